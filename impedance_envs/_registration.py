@@ -1,0 +1,21 @@
+"""Registration of every environment id in the ``impedance_envs/`` namespace.
+
+One table for the whole package, so ``tests/test_registered_envs.py`` sees each env the moment it is
+added here. Entry points are strings, so registering imports nothing heavy.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+
+NAMESPACE = "impedance_envs"
+
+#: id (without namespace) -> keyword arguments of :func:`gymnasium.register`.
+ENV_SPECS: dict[str, dict] = {}
+
+
+def register_envs() -> None:
+    for name, spec in ENV_SPECS.items():
+        env_id = f"{NAMESPACE}/{name}"
+        if env_id not in gym.registry:
+            gym.register(id=env_id, **spec)
