@@ -1,0 +1,472 @@
+"""The state equation of Brown's gripper (1985, Appendix B) and its compiled fixed-step integrator.
+
+This module is the one source of the gripper's physics. :func:`derivative` is the listing of Appendix B
+with its typos fixed (``if = ...`` -> ``f = ...``, ``fs`` -> ``f2``, ``1.2e - 4`` -> ``1.2e-4``) and one
+change asked for by the model spec: the listing's ``La*(Ia - Ia_sv)/dt`` device (not an ODE) becomes two
+armature-current states, driven by a current loop of time constant ``current_loop_tau``. Everything else
+(simulate, the envs, the batched envs, the LSODA reference) calls these functions.
+
+State vector (20), global x: left finger opens toward -x, right toward +x, both 0 when closed::
+
+    0 x1   left finger position [m]          10 left velocity RC network   [m]
+    1 v1   left finger velocity [m/s]        11 left acceleration RC       [m/s]
+    2 th1  left motor angle [rad]            12 right velocity RC          [m]
+    3 w1   left motor angular vel. [rad/s]   13 right acceleration RC      [m/s]
+    4 x2   right finger position             14 common-mode velocity RC    [m]
+    5 v2   right finger velocity             15 common-mode acceleration RC [m/s]
+    6 th2  right motor angle                 16 left motor-driver pole (current command) [A]
+    7 w2   right motor angular velocity      17 right motor-driver pole [A]
+    8 xb   ball position                     18 left armature current Ia1  [A]
+    9 vb   ball velocity                     19 right armature current Ia2 [A]
+
+Inputs per step: position commands u1, u2 and the position-sensor noise n1, n2 (the controller sees
+x + n). Gains g = (a, b, c, d, e, f). Parameters are packed into a float64 vector by :func:`pack_params`.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from impedance_envs.gripper.params import Ball, GripperParams
+
+N_STATE = 20
+
+# --- layout of the packed parameter vector ---
+(P_M, P_P, P_RG, P_H, P_KG, P_PG, P_RA, P_LA, P_KA, P_KM, P_JM, P_BM, P_RC, P_TD, P_TI, P_VMAX, P_IMAX,
+ P_FS, P_VS, P_DET, P_DETP, P_STOPS, P_KSTOP, P_PSTOP, P_XL0, P_XL1, P_XR0, P_XR1, P_DITH_A, P_DITH_W,
+ P_BALL, P_R, P_M3, P_K3, P_P3,
+ # reciprocals, so that the kernel multiplies instead of dividing
+ P_INV_RC, P_INV_TD, P_INV_LA, P_INV_JM, P_INV_M, P_INV_M3, P_LA_OVER_TI, N_PARAMS) = range(43)
+
+# --- layout of the per-sample readout vector (see :func:`readout`) ---
+(O_FL, O_FR, O_V1, O_V2, O_GEAR1, O_GEAR2, O_ACC1, O_ACC2, O_VEST1, O_AEST1, O_VEST2, O_AEST2, O_CMD1, O_CMD2,
+ N_OUT) = range(15)
+
+# --- layout of the integrator's bookkeeping vector ``aux`` (kept across calls, e.g. by an env) ---
+# 0,1: held current commands (zero-order hold); 2: steps until the next control sample;
+# 3,4: last gear face in contact (+1/-1, 0 = none yet); 5,6: gear-face switch counts;
+# 7,8: peak contact force (left, right) since the counters were zeroed; 9: diverged flag; 10: time [s]
+A_HOLD1, A_HOLD2, A_NEXT, A_FACE1, A_FACE2, A_SW1, A_SW2, A_PK1, A_PK2, A_DIV, A_TIME, N_AUX = range(12)
+
+#: |state| beyond this (any component) counts as divergence; positions are centimetres, angles a few rad.
+DIVERGENCE_LIMIT = 1e6
+
+
+def pack_params(params: GripperParams, ball: Ball | None) -> np.ndarray:
+    """Pack the dataclasses into the float64 vector :func:`derivative` reads."""
+    p = np.zeros(N_PARAMS)
+    p[P_M] = params.finger_mass
+    p[P_P] = params.finger_damping
+    p[P_RG] = params.pinion_radius
+    p[P_H] = params.backlash
+    p[P_KG] = params.gear_stiffness
+    p[P_PG] = params.gear_damping
+    p[P_RA] = params.armature_resistance
+    p[P_LA] = params.armature_inductance
+    p[P_KA] = params.emf_constant
+    p[P_KM] = params.torque_constant
+    p[P_JM] = params.armature_inertia
+    p[P_BM] = params.armature_damping
+    p[P_RC] = params.differentiator_tau
+    p[P_TD] = params.driver_tau
+    p[P_TI] = params.current_loop_tau
+    p[P_VMAX] = params.voltage_limit
+    p[P_IMAX] = params.current_limit
+    p[P_FS] = params.static_friction
+    p[P_VS] = params.friction_velocity
+    p[P_DET] = params.detent_force
+    p[P_DETP] = params.detent_period
+    p[P_STOPS] = 1.0 if params.travel_limits else 0.0
+    p[P_KSTOP] = params.stop_stiffness
+    p[P_PSTOP] = params.stop_damping
+    (p[P_XL0], p[P_XL1]), (p[P_XR0], p[P_XR1]) = params.finger_limits
+    p[P_DITH_A] = params.dither_amplitude
+    p[P_DITH_W] = 2.0 * math.pi * params.dither_frequency
+    p[P_INV_RC] = 1.0 / params.differentiator_tau
+    p[P_INV_TD] = 1.0 / params.driver_tau
+    p[P_INV_LA] = 1.0 / params.armature_inductance
+    p[P_INV_JM] = 1.0 / params.armature_inertia
+    p[P_INV_M] = 1.0 / params.finger_mass
+    p[P_LA_OVER_TI] = params.armature_inductance / params.current_loop_tau
+    set_ball(p, ball)
+    return p
+
+
+def set_ball(p: np.ndarray, ball: Ball | None) -> None:
+    """Overwrite the ball entries of a packed vector in place (envs resample the object per episode)."""
+    if ball is None:
+        p[P_BALL], p[P_R], p[P_M3], p[P_K3], p[P_P3] = 0.0, 0.0, 1.0, 0.0, 0.0
+    else:
+        p[P_BALL], p[P_R], p[P_M3], p[P_K3], p[P_P3] = 1.0, ball.radius, ball.mass, ball.stiffness, ball.damping
+    p[P_INV_M3] = 1.0 / p[P_M3] if p[P_BALL] > 0.0 else 0.0
+
+
+def initial_state(params: GripperParams, ball: Ball | None,
+                  left: float = -0.03175, right: float = 0.03175) -> np.ndarray:
+    """Fingers at rest at ``left``/``right`` (default fully open), each motor angle x/rg (gear centred in its
+    backlash), differentiators at their steady state for those positions, currents zero, ball at rest."""
+    x = np.zeros(N_STATE)
+    x[0], x[4] = left, right
+    x[2], x[6] = left / params.pinion_radius, right / params.pinion_radius
+    x[8] = ball.position if ball is not None else 0.0
+    x[10], x[12], x[14] = left, right, left + right
+    return x
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _gear_force(slip: float, slip_rate: float, H: float, kg: float, pg: float) -> float:
+    """App. B: the gear pushes only while its teeth touch (|rg*theta - x| > H), and only toward contact."""
+    if slip > H:
+        f = (slip - H) * kg + slip_rate * pg
+        return f if f > 0.0 else 0.0
+    if slip < -H:
+        f = (slip + H) * kg + slip_rate * pg
+        return f if f < 0.0 else 0.0
+    return 0.0
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _current_commands(x1, x2, r10, r11, r12, r13, r14, r15, u1, u2, n1, n2, irc, a, b, c, d, e, f):
+    """App. B dy[16], dy[17]: the Fig. 2 feedback on the measured positions x + n and the RC estimates.
+
+    Returns (cmd1, cmd2, vel1, acc1, vel2, acc2): velocity estimate dy[10] = (y - y10)/RC and acceleration
+    estimate dy[11] = (dy[10] - y11)/RC of each finger and of the common mode (x1 + x2)."""
+    y1 = x1 + n1
+    y2 = x2 + n2
+    vel1 = (y1 - r10) * irc
+    acc1 = (vel1 - r11) * irc
+    vel2 = (y2 - r12) * irc
+    acc2 = (vel2 - r13) * irc
+    velc = (y1 + y2 - r14) * irc
+    accc = (velc - r15) * irc
+    cm = -d * accc - e * velc
+    cmd1 = -a * acc1 - b * vel1 + (c + f) * (u1 - y1) + cm + f * (u2 - y2)
+    cmd2 = -a * acc2 - b * vel2 + (c + f) * (u2 - y2) + cm + f * (u1 - y1)
+    return cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _driver_voltage(icmd, ia, w, imax, vmax, ra, ka, la_over_ti):
+    """Driver output: the command clipped to +-Imax (App. B), then the voltage that forces the armature
+    current toward it within current_loop_tau, clipped to +-Vmax: V = Ra*Ic + Ka*w + La*(Ic - Ia)/tau_i."""
+    ic = icmd if icmd < imax else imax
+    ic = ic if ic > -imax else -imax
+    v = ra * ic + ka * w + la_over_ti * (ic - ia)
+    v = v if v < vmax else vmax
+    return v if v > -vmax else -vmax
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _finger_extras(xf, vf, lo, hi, fs, vs, stops, kstop, pstop):
+    """Section V hardware effects on one slide: Coulomb friction (regularised) and the travel end stops.
+
+    (Helpers take scalars only: array arguments would cost numba a reference-count pair per call.)"""
+    f = 0.0
+    if fs > 0.0:
+        f -= fs * vf / (abs(vf) + vs)
+    if stops > 0.0:
+        if xf < lo:
+            s = kstop * (lo - xf) - pstop * vf
+            f += s if s > 0.0 else 0.0
+        elif xf > hi:
+            s = kstop * (hi - xf) - pstop * vf
+            f += s if s < 0.0 else 0.0
+    return f
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx):
+    """dx/dt of the 20-state gripper model (Brown 1985, App. B), written into ``dx``.
+
+    ``use_hold`` > 0 replaces the analog current commands by the held values (digital control, Sec. IV).
+    Returns nothing; see :func:`readout` for forces, voltages and estimates at a state.
+    """
+    M, P, rg, H, kg, pg = p[P_M], p[P_P], p[P_RG], p[P_H], p[P_KG], p[P_PG]
+    # gear forces, left and right (App. B "gear force")
+    f1l = _gear_force(rg * x[2] - x[0], rg * x[3] - x[1], H, kg, pg)
+    f1r = _gear_force(rg * x[6] - x[4], rg * x[7] - x[5], H, kg, pg)
+    # ball contacts, one-sided (App. B "rubber ball force"; f2 left, f3 right)
+    f2 = 0.0
+    f3 = 0.0
+    if p[P_BALL] > 0.0:
+        R, k3, p3 = p[P_R], p[P_K3], p[P_P3]
+        pen = x[0] - x[8] + R
+        if pen > 0.0:
+            f2 = pen * k3 + (x[1] - x[9]) * p3
+            f2 = f2 if f2 > 0.0 else 0.0
+        pen = x[8] + R - x[4]
+        if pen > 0.0:
+            f3 = pen * k3 + (x[9] - x[5]) * p3
+            f3 = f3 if f3 > 0.0 else 0.0
+    # fingers (App. B dy[1], dy[5]) with the optional Sec. V slide effects
+    dx[0] = x[1]
+    iM = p[P_INV_M]
+    fs, vs, stops, kstop, pstop = p[P_FS], p[P_VS], p[P_STOPS], p[P_KSTOP], p[P_PSTOP]
+    dx[1] = (-P * x[1] + f1l - f2 + _finger_extras(x[0], x[1], p[P_XL0], p[P_XL1], fs, vs, stops, kstop, pstop)) * iM
+    dx[4] = x[5]
+    dx[5] = (-P * x[5] + f1r + f3 + _finger_extras(x[4], x[5], p[P_XR0], p[P_XR1], fs, vs, stops, kstop, pstop)) * iM
+    # electronics (App. B dy[10]..dy[17])
+    cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _current_commands(x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC], g[0], g[1], g[2], g[3], g[4], g[5])
+    if use_hold > 0:
+        cmd1 = hold1
+        cmd2 = hold2
+    if p[P_DITH_A] > 0.0:
+        dith = p[P_DITH_A] * math.sin(p[P_DITH_W] * t)
+        cmd1 += dith
+        cmd2 += dith
+    dx[10] = vel1
+    dx[11] = acc1
+    dx[12] = vel2
+    dx[13] = acc2
+    dx[14] = velc
+    dx[15] = accc
+    itd = p[P_INV_TD]
+    dx[16] = (cmd1 - x[16]) * itd
+    dx[17] = (cmd2 - x[17]) * itd
+    # motors: driver voltage, armature current state, torque Km*Ia (App. B dy[3], dy[7])
+    iLa, Ra, Ka, Km, iJm, bm = p[P_INV_LA], p[P_RA], p[P_KA], p[P_KM], p[P_INV_JM], p[P_BM]
+    imax, vmax, lti = p[P_IMAX], p[P_VMAX], p[P_LA_OVER_TI]
+    v1 = _driver_voltage(x[16], x[18], x[3], imax, vmax, Ra, Ka, lti)
+    v2 = _driver_voltage(x[17], x[19], x[7], imax, vmax, Ra, Ka, lti)
+    dx[18] = (v1 - Ra * x[18] - Ka * x[3]) * iLa
+    dx[19] = (v2 - Ra * x[19] - Ka * x[7]) * iLa
+    tq1 = 0.0
+    tq2 = 0.0
+    if p[P_DET] > 0.0:
+        # detent wells every detent_period of finger travel: force -F*sin(2*pi*x/period) at the rack
+        k = 2.0 * math.pi / p[P_DETP]
+        tq1 = -p[P_DET] * math.sin(k * rg * x[2]) * rg
+        tq2 = -p[P_DET] * math.sin(k * rg * x[6]) * rg
+    dx[2] = x[3]
+    dx[3] = (Km * x[18] - bm * x[3] - f1l * rg + tq1) * iJm
+    dx[6] = x[7]
+    dx[7] = (Km * x[19] - bm * x[7] - f1r * rg + tq2) * iJm
+    # ball (App. B dy[8], dy[9])
+    dx[8] = x[9]
+    dx[9] = (f2 - f3) * p[P_INV_M3]
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def readout(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx, out):
+    """Auxiliary outputs at state ``x`` (the paper's output equation): contact forces, driver voltages,
+    gear forces, true accelerations and the differentiator estimates. ``dx`` is scratch."""
+    derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx)
+    rg, H, kg, pg = p[P_RG], p[P_H], p[P_KG], p[P_PG]
+    out[O_GEAR1] = _gear_force(rg * x[2] - x[0], rg * x[3] - x[1], H, kg, pg)
+    out[O_GEAR2] = _gear_force(rg * x[6] - x[4], rg * x[7] - x[5], H, kg, pg)
+    fl = 0.0
+    fr = 0.0
+    if p[P_BALL] > 0.0:
+        R, k3, p3 = p[P_R], p[P_K3], p[P_P3]
+        pen = x[0] - x[8] + R
+        if pen > 0.0:
+            fl = max(pen * k3 + (x[1] - x[9]) * p3, 0.0)
+        pen = x[8] + R - x[4]
+        if pen > 0.0:
+            fr = max(pen * k3 + (x[9] - x[5]) * p3, 0.0)
+    out[O_FL] = fl
+    out[O_FR] = fr
+    out[O_V1] = _driver_voltage(x[16], x[18], x[3], p[P_IMAX], p[P_VMAX], p[P_RA], p[P_KA], p[P_LA_OVER_TI])
+    out[O_V2] = _driver_voltage(x[17], x[19], x[7], p[P_IMAX], p[P_VMAX], p[P_RA], p[P_KA], p[P_LA_OVER_TI])
+    out[O_ACC1] = dx[1]
+    out[O_ACC2] = dx[5]
+    cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _current_commands(x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC], g[0], g[1], g[2], g[3], g[4], g[5])
+    out[O_VEST1] = vel1
+    out[O_AEST1] = acc1
+    out[O_VEST2] = vel2
+    out[O_AEST2] = acc2
+    out[O_CMD1] = hold1 if use_hold > 0 else cmd1
+    out[O_CMD2] = hold2 if use_hold > 0 else cmd2
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
+    """One classical RK4 step, Brown (1985) App. A eqs. (31)-(35); x updated in place, k (4, n) the slopes.
+
+    The four stages share one call site of :func:`derivative` (inlined) to keep compile time small."""
+    n = x.shape[0]
+    for i in range(n):
+        xt[i] = x[i]
+    for s in range(4):
+        ts = t if s == 0 else (t + h if s == 3 else t + 0.5 * h)
+        derivative(ts, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k[s])
+        if s < 3:
+            c = h if s == 2 else 0.5 * h
+            ks = k[s]
+            for i in range(n):
+                xt[i] = x[i] + c * ks[i]
+    k1 = k[0]
+    k2 = k[1]
+    k3 = k[2]
+    k4 = k[3]
+    for i in range(n):
+        x[i] += h * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _bookkeeping(x, p, aux):
+    """Per-step counters: gear-face switches (chatter), peak contact forces, divergence."""
+    rg, H = p[P_RG], p[P_H]
+    for side in range(2):
+        slip = rg * x[2 + 4 * side] - x[4 * side]
+        face = 1.0 if slip > H else (-1.0 if slip < -H else 0.0)
+        if face != 0.0:
+            last = aux[A_FACE1 + side]
+            if last != 0.0 and last != face:
+                aux[A_SW1 + side] += 1.0
+            aux[A_FACE1 + side] = face
+    if p[P_BALL] > 0.0:
+        R, k3, p3 = p[P_R], p[P_K3], p[P_P3]
+        pen = x[0] - x[8] + R
+        if pen > 0.0:
+            fl = pen * k3 + (x[1] - x[9]) * p3
+            if fl > aux[A_PK1]:
+                aux[A_PK1] = fl
+        pen = x[8] + R - x[4]
+        if pen > 0.0:
+            fr = pen * k3 + (x[9] - x[5]) * p3
+            if fr > aux[A_PK2]:
+                aux[A_PK2] = fr
+    total = 0.0
+    for i in range(x.shape[0]):
+        total += abs(x[i])
+    if not (total < DIVERGENCE_LIMIT):  # also catches NaN and inf
+        aux[A_DIV] = 1.0
+        return True
+    return False
+
+
+@nb.njit(cache=True, error_model="numpy")
+def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, rec_out):
+    """Integrate ``n_steps`` fixed RK4 steps of size ``h`` from state ``x`` (in place).
+
+    u: (n_steps, 2) position commands per step (held over the step); noise: (n_steps, 2) sensor noise per
+    step, or shape (0, 2) for none; g: gains (6,); p: packed params; hold_steps: control sample period in
+    steps (0 = analog); aux: bookkeeping vector (time, hold, counters), updated; rec_every: record every
+    this many steps into rec_x (m, 20) and rec_out (m, N_OUT) (rec_every = 0: no recording). The first record
+    is the state before the first step. Returns the number of steps taken (< n_steps if it diverged).
+    """
+    n = x.shape[0]
+    slopes = np.empty((4, n))
+    xt = np.empty(n)
+    scratch = np.empty(n)
+    has_noise = noise.shape[0] > 0
+    n1 = 0.0
+    n2 = 0.0
+    use_hold = 1 if hold_steps > 0 else 0
+    t = aux[A_TIME]
+    j = 0
+    for k in range(n_steps):
+        u1 = u[k, 0]
+        u2 = u[k, 1]
+        if has_noise:
+            n1 = noise[k, 0]
+            n2 = noise[k, 1]
+        if use_hold > 0:
+            if aux[A_NEXT] <= 0.0:
+                c1, c2, _, _, _, _, _, _ = _current_commands(x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC], g[0], g[1], g[2], g[3], g[4], g[5])
+                aux[A_HOLD1] = c1
+                aux[A_HOLD2] = c2
+                aux[A_NEXT] = hold_steps
+            aux[A_NEXT] -= 1.0
+        if rec_every > 0 and k % rec_every == 0:
+            for i in range(n):
+                rec_x[j, i] = x[i]
+            readout(t, x, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, scratch, rec_out[j])
+            j += 1
+        _rk4_step(t, x, h, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, slopes, xt)
+        t = aux[A_TIME] + (k + 1) * h
+        if _bookkeeping(x, p, aux):
+            aux[A_TIME] = t
+            return k + 1
+    aux[A_TIME] = t
+    return n_steps
+
+
+@nb.njit(cache=True, parallel=True, error_model="numpy")
+def advance_batch(X, h, n_steps, U, NOISE, G, Pm, hold_steps, AUX):
+    """:func:`advance` for N independent grippers (rows of X, U (N, n_steps, 2), NOISE (N, n or 0, 2),
+    G (N, 6), Pm (N, N_PARAMS), AUX (N, N_AUX)) in one compiled call, threads over the rows. No recording.
+    Rows already flagged diverged are skipped. Returns steps taken per row."""
+    N = X.shape[0]
+    taken = np.zeros(N, dtype=np.int64)
+    empty_x = np.empty((0, N_STATE))
+    empty_o = np.empty((0, N_OUT))
+    for i in nb.prange(N):
+        if AUX[i, A_DIV] > 0.0:
+            continue
+        taken[i] = advance(X[i], h, n_steps, U[i], NOISE[i], G[i], Pm[i], hold_steps, AUX[i], 0, empty_x,
+                           empty_o)
+    return taken
+
+
+@nb.njit(cache=True, error_model="numpy")
+def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_dt, g, p, aux,
+                     rec_x, rec_out, rec_t):
+    """Brown (1985) App. A: RK4 with the author's step-size rule, eq. (36).
+
+    After each step the figure of merit ``alpha*h^2*max_i |x_pred_i - x_hat_i| / scale_i`` compares the
+    second-order predictor x + h*k3 (the argument of k4, eq. (35)) with the fourth-order result x_hat (31);
+    above ``bound`` the step is repeated with h/2, below bound/1000 the next h doubles (capped at h_max;
+    an accepted step also never exceeds h_max so that samples stay dense). Commands are read from
+    ``u_grid`` sampled every ``u_dt``. Records every accepted step (rec_* sized by the caller; stops early if
+    full). Returns (records written, steps taken, steps rejected).
+    """
+    n = x.shape[0]
+    slopes = np.empty((4, n))
+    k3 = slopes[2]
+    xt = np.empty(n)
+    xn = np.empty(n)
+    scratch = np.empty(n)
+    t = aux[A_TIME]
+    h = h0
+    j = 0
+    steps = 0
+    rejected = 0
+    m = rec_x.shape[0]
+    while t < t_end - 1e-15 and j < m:
+        iu = int(t / u_dt + 1e-9)
+        if iu >= u_grid.shape[0]:
+            iu = u_grid.shape[0] - 1
+        u1 = u_grid[iu, 0]
+        u2 = u_grid[iu, 1]
+        for i in range(n):
+            rec_x[j, i] = x[i]
+        readout(t, x, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, p, scratch, rec_out[j])
+        rec_t[j] = t
+        j += 1
+        if h > t_end - t:
+            h = t_end - t
+        while True:
+            for i in range(n):
+                xn[i] = x[i]
+            _rk4_step(t, xn, h, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, p, slopes, xt)
+            err = 0.0
+            for i in range(n):
+                pred = x[i] + h * k3[i]
+                e = abs(pred - xn[i]) / scale[i]
+                if e > err:
+                    err = e
+            err *= alpha * h * h
+            if err > bound and h > h_min:
+                h = max(0.5 * h, h_min)
+                rejected += 1
+                continue
+            break
+        for i in range(n):
+            x[i] = xn[i]
+        t += h
+        steps += 1
+        if _bookkeeping(x, p, aux):
+            break
+        if err < bound / 1000.0:
+            h = min(2.0 * h, h_max)
+    aux[A_TIME] = t
+    return j, steps, rejected
+
+
+def new_aux() -> np.ndarray:
+    return np.zeros(N_AUX)
