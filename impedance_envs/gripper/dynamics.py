@@ -340,14 +340,14 @@ def _bookkeeping(x, p, aux):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, rec_out):
+def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, rec_out, rec_offset=0):
     """Integrate ``n_steps`` fixed RK4 steps of size ``h`` from state ``x`` (in place).
 
     u: (n_steps, 2) position commands per step (held over the step); noise: (n_steps, 2) sensor noise per
     step, or shape (0, 2) for none; g: gains (6,); p: packed params; hold_steps: control sample period in
     steps (0 = analog); aux: bookkeeping vector (time, hold, counters), updated; rec_every: record every
-    this many steps into rec_x (m, 20) and rec_out (m, N_OUT) (rec_every = 0: no recording). The first record
-    is the state before the first step. Returns the number of steps taken (< n_steps if it diverged).
+    this many steps into rec_x (m, 20) and rec_out (m, N_OUT) (rec_every = 0: no recording), the first one
+    before step ``rec_offset``. Returns the number of steps taken (< n_steps if it diverged).
     """
     n = x.shape[0]
     slopes = np.empty((4, n))
@@ -372,7 +372,7 @@ def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, re
                 aux[A_HOLD2] = c2
                 aux[A_NEXT] = hold_steps
             aux[A_NEXT] -= 1.0
-        if rec_every > 0 and k % rec_every == 0:
+        if rec_every > 0 and k >= rec_offset and (k - rec_offset) % rec_every == 0:
             for i in range(n):
                 rec_x[j, i] = x[i]
             readout(t, x, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, scratch, rec_out[j])
@@ -399,7 +399,7 @@ def advance_batch(X, h, n_steps, U, NOISE, G, Pm, hold_steps, AUX):
         if AUX[i, A_DIV] > 0.0:
             continue
         taken[i] = advance(X[i], h, n_steps, U[i], NOISE[i], G[i], Pm[i], hold_steps, AUX[i], 0, empty_x,
-                           empty_o)
+                           empty_o, 0)
     return taken
 
 

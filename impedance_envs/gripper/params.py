@@ -13,6 +13,7 @@ construction and raises :class:`ValueError` naming the offending field.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field, fields
 
@@ -28,6 +29,23 @@ def _doc(symbol: str, text: str) -> dict:
     return {"doc": f"({symbol}) {text}"}
 
 
+def _strict_fields(cls):
+    """Make an unknown keyword a ValueError naming it (a dataclass would raise TypeError)."""
+    init = cls.__init__
+    names = frozenset(f.name for f in fields(cls))
+
+    @functools.wraps(init)
+    def __init__(self, *args, **kwargs):
+        unknown = sorted(set(kwargs) - names)
+        if unknown:
+            raise ValueError(f"{cls.__name__} has no field {unknown[0]!r}")
+        init(self, *args, **kwargs)
+
+    cls.__init__ = __init__
+    return cls
+
+
+@_strict_fields
 @dataclass(frozen=True)
 class GripperParams:
     """Every constant of the gripper model (Brown 1985), SI units, paper symbol in each field's doc.
@@ -199,6 +217,7 @@ class GripperParams:
         return np.round(np.asarray(u) / lsb) * lsb
 
 
+@_strict_fields
 @dataclass(frozen=True)
 class Gains:
     """Feedback gains of Fig. 2 / App. B, with the listing's signs and units.
@@ -255,6 +274,7 @@ class Gains:
         )
 
 
+@_strict_fields
 @dataclass(frozen=True)
 class Ball:
     """The grasped object of Sec. IV: a rubber ball rolling on the table without friction, touched by each

@@ -13,6 +13,7 @@ from typing import Callable, Union
 import numpy as np
 
 from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.controller import Measurement, Supervisor
 from impedance_envs.gripper.params import Ball, Gains, GripperParams
 
 Reference = Union[tuple, Callable[[float], tuple]]
@@ -163,7 +164,8 @@ def simulate(duration: float, gains: GainSchedule = Gains(), ball: Ball | None =
              step: float | None = None, sample_interval: float = MAX_SAMPLE_INTERVAL,
              integrator: str = "rk4", initial: tuple[float, float] | None = None,
              seed: int | None = None, on_divergence: str = "raise",
-             adaptive_alpha: float = 1.0, adaptive_bound: float = 1e-14) -> Trajectory:
+             adaptive_alpha: float = 1.0, adaptive_bound: float = 1e-14,
+             supervisor: Supervisor | None = None) -> Trajectory:
     """Simulate the gripper closing from fully open (Brown 1985, Sec. IV set-up) for ``duration`` seconds.
 
     gains: :class:`Gains`, or a callable t -> Gains (sampled every 100 us; the "move finger" schedule).
@@ -171,6 +173,8 @@ def simulate(duration: float, gains: GainSchedule = Gains(), ball: Ball | None =
     every integration step). params: :class:`GripperParams`. step: RK4 step (default 5 us). integrator:
     "rk4" (compiled fixed step) or "adaptive" (App. A step-size rule, eq. (36), ``adaptive_alpha``,
     ``adaptive_bound``; continuous models only). initial: start positions (left, right), default fully open.
+    supervisor: a :class:`~impedance_envs.gripper.controller.Supervisor` called every ``supervisor.period`` with
+    the measurement, returning commands and gains (overrides ``gains`` and ``reference``; e.g. CloseToForce).
     seed: sensor-noise seed. on_divergence: "raise" (SimulationDiverged) or "flag" (trajectory truncated,
     ``diverged=True``). Gains are rounded to the MDAC grid when ``params.gain_bits`` > 0.
     """
@@ -202,7 +206,11 @@ def simulate(duration: float, gains: GainSchedule = Gains(), ball: Ball | None =
             raise ValueError(f"gains(t) must return Gains, got {type(gg).__name__}")
         return gg.quantized(params).to_array()
 
+    if supervisor is not None and not isinstance(supervisor, Supervisor):
+        raise ValueError(f"supervisor must be a Supervisor, got {type(supervisor).__name__}")
     if integrator == "adaptive":
+        if supervisor is not None or callable(gains):
+            raise ValueError("integrator='adaptive' takes constant gains and no supervisor")
         return _simulate_adaptive(duration, gains_at, ball, reference, params, p, x, aux, h, on_divergence,
                                   adaptive_alpha, adaptive_bound)
     if integrator != "rk4":
@@ -210,27 +218,42 @@ def simulate(duration: float, gains: GainSchedule = Gains(), ball: Ball | None =
 
     n_steps = int(math.ceil(duration / h - 1e-9))
     rec_every = max(1, int(math.floor(sample_interval / h + 1e-9)))
-    times = np.arange(n_steps) * h
-    u = reference_samples(reference, times, params)
     noise = sensor_noise(params, n_steps, h, np.random.default_rng(seed))
     hold = hold_steps_for(params, h)
-    chunk = n_steps if not callable(gains) else max(1, int(round(GAIN_SAMPLE_INTERVAL / h)))
-    chunk = -(-chunk // rec_every) * rec_every  # keep the record grid regular across chunks
-    n_rec = -(-n_steps // rec_every) + 1
+    if supervisor is not None:
+        chunk = _steps_per(supervisor.period, h, "supervisor.period")
+        u = np.empty((n_steps, 2))
+    else:
+        u = reference_samples(reference, np.arange(n_steps) * h, params)
+        chunk = n_steps if not callable(gains) else max(1, int(round(GAIN_SAMPLE_INTERVAL / h)))
+    n_rec = -(-n_steps // rec_every) + 1 + -(-n_steps // chunk)
     rec_x = np.empty((n_rec, dyn.N_STATE))
     rec_o = np.empty((n_rec, dyn.N_OUT))
+    rec_k = np.empty(n_rec, dtype=np.int64)  # step index of each record
     j = 0
     k0 = 0
     diverged = False
-    g = gains_at(0.0)
+    g = gains_at(0.0) if supervisor is None else None
     while k0 < n_steps:
         n = min(chunk, n_steps - k0)
-        if callable(gains):
+        if supervisor is not None:
+            m = measure(x, noise[k0] if noise.shape[0] else (0.0, 0.0), k0 * h, params)
+            if k0 == 0:
+                supervisor.reset(m)
+            (u1, u2), gg = supervisor(m)
+            g = gg.quantized(params).to_array()
+            u[k0:k0 + n] = params.quantize_command(np.array([u1, u2]))
+        elif callable(gains):
             g = gains_at(k0 * h)
-        nr = -(-n // rec_every)
+        # records fall on the global grid k % rec_every == 0
+        first = (-k0) % rec_every
+        nr = 0 if first >= n else -(-(n - first) // rec_every)
         taken = dyn.advance(x, h, n, u[k0:k0 + n], noise[k0:k0 + n] if noise.shape[0] else noise, g, p, hold,
-                            aux, rec_every, rec_x[j:j + nr], rec_o[j:j + nr])
-        j += -(-min(taken, n) // rec_every)
+                            aux, rec_every, rec_x[j:j + nr], rec_o[j:j + nr], first)
+        done = min(taken, n)
+        nw = 0 if first >= done else -(-(done - first) // rec_every)
+        rec_k[j:j + nw] = k0 + first + rec_every * np.arange(nw)
+        j += nw
         k0 += taken
         if taken < n:
             diverged = True
@@ -238,23 +261,33 @@ def simulate(duration: float, gains: GainSchedule = Gains(), ball: Ball | None =
     if diverged:
         if on_divergence == "raise":
             raise SimulationDiverged(f"gripper simulation diverged at t = {aux[dyn.A_TIME]:.6g} s "
-                                     f"(gains {g.tolist()}, step {h} s)")
-        n_rec = j
+                                     f"(gains {np.asarray(g).tolist()}, step {h} s)")
     else:
-        # final sample at t = duration
-        u_end = u[-1]
         rec_x[j] = x
-        dyn.readout(aux[dyn.A_TIME], x, u_end[0], u_end[1], 0.0, 0.0, aux[dyn.A_HOLD1], aux[dyn.A_HOLD2],
+        dyn.readout(aux[dyn.A_TIME], x, u[-1, 0], u[-1, 1], 0.0, 0.0, aux[dyn.A_HOLD1], aux[dyn.A_HOLD2],
                     1 if hold else 0, g, p, np.empty(dyn.N_STATE), rec_o[j])
+        rec_k[j] = n_steps
         j += 1
-    t_rec = np.arange(j) * (rec_every * h)
-    t_rec[-1] = min(t_rec[-1], aux[dyn.A_TIME]) if not diverged else t_rec[-1]
-    if not diverged:
-        t_rec[-1] = aux[dyn.A_TIME]
-    idx = np.minimum((t_rec / h).astype(np.int64), n_steps - 1)
-    return Trajectory(time=t_rec, state=rec_x[:j].copy(), outputs=rec_o[:j].copy(), reference=u[idx],
-                      params=params, ball=ball, diverged=diverged,
-                      gear_face_switches=aux[[dyn.A_SW1, dyn.A_SW2]].copy(), steps=k0)
+    t_rec = rec_k[:j] * h
+    return Trajectory(time=t_rec, state=rec_x[:j].copy(), outputs=rec_o[:j].copy(),
+                      reference=u[np.minimum(rec_k[:j], n_steps - 1)], params=params, ball=ball,
+                      diverged=diverged, gear_face_switches=aux[[dyn.A_SW1, dyn.A_SW2]].copy(), steps=k0)
+
+
+def _steps_per(period: float, h: float, name: str) -> int:
+    ratio = period / h
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-6 * ratio:
+        raise ValueError(f"{name} = {period} s is not an integer multiple of the integration step {h} s")
+    return n
+
+
+def measure(x: np.ndarray, noise, t: float, params: GripperParams) -> Measurement:
+    """What the hardware senses at state ``x``: positions with sensor noise, the RC velocity estimates
+    (App. B dy[10], dy[12]) and the armature currents."""
+    y = np.array([x[0] + noise[0], x[4] + noise[1]])
+    vel = (y - x[[10, 12]]) / params.differentiator_tau
+    return Measurement(t=t, position=y, velocity=vel, current=x[[18, 19]].copy())
 
 
 def _simulate_adaptive(duration, gains_at, ball, reference, params, p, x, aux, h0, on_divergence, alpha, bound):

@@ -1,0 +1,208 @@
+"""The gripper core against independent numbers: the issue's LSODA reference figures, scipy's LSODA on the
+same equations, closed-form results of Sec. II, and the API's input checking."""
+
+import math
+
+import numpy as np
+import pytest
+
+from impedance_envs.gripper import (
+    Ball,
+    Gains,
+    GripperParams,
+    SimulationDiverged,
+    critical_damping_constants,
+    critical_velocity_gain,
+    simulate,
+)
+from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.metrics import first_impact
+from impedance_envs.gripper.reference import simulate_lsoda
+
+FIG5_BALL = Ball(radius=0.01, mass=0.5, stiffness=1e4, damping=1.0, position=0.01)
+FIG5_PARAMS = GripperParams(differentiator_tau=1e-5, current_loop_tau=1e-5)
+
+
+def fig5(a, **kw):
+    return simulate(0.25, Gains(a=a, b=14.95, c=500.0), FIG5_BALL, (0.0, 0.0), FIG5_PARAMS, **kw)
+
+
+# Independent figures given with the issue (scipy LSODA, rtol 1e-7, same equations): required agreement
+# 1 % on forces, 0.05 mm on positions.
+ISSUE_REFERENCE = {
+    0.0: dict(peaks=(63.73, 52.45), first=36.8, first_side=1, end=(-7.854e-3, 7.828e-3), end_force=(21.3, 21.9)),
+    -0.11: dict(peaks=(37.17, 24.70), first=24.70, first_side=1, end=(-7.857e-3, 7.803e-3)),
+}
+
+
+@pytest.mark.parametrize("a", [0.0, -0.11])
+def test_fig5_matches_issue_reference_figures(a):
+    ref = ISSUE_REFERENCE[a]
+    tr = fig5(a)
+    np.testing.assert_allclose(tr.contact_force.max(axis=0), ref["peaks"], rtol=0.01)
+    fi = first_impact(tr.time, tr.contact_force)
+    assert fi.side == ref["first_side"]  # the ball sits 1 cm toward the right finger
+    assert fi.peak == pytest.approx(ref["first"], rel=0.01)
+    np.testing.assert_allclose(tr.finger_position[-1], ref["end"], atol=5e-5)
+    if "end_force" in ref:
+        # "forces ~21.3 and 21.9 N": the ball still rings at 0.25 s, so compare to the quoted 3 digits
+        np.testing.assert_allclose(tr.contact_force[-1], ref["end_force"], atol=0.15)
+
+
+@pytest.mark.parametrize("a", [0.0, -0.11])
+def test_default_rk4_agrees_with_lsoda(a):
+    """The default step (5 us) against LSODA at rtol 1e-9 on the same derivative: measured 0.011 % on the peaks
+    and 0.35 um on the final positions; asserted at 0.1 % and 1 um."""
+    tr = fig5(a)
+    ref = simulate_lsoda(0.25, Gains(a=a, b=14.95, c=500.0), FIG5_BALL, (0.0, 0.0), FIG5_PARAMS, rtol=1e-9)
+    np.testing.assert_allclose(tr.contact_force.max(axis=0), ref.contact_force.max(axis=0), rtol=1e-3)
+    np.testing.assert_allclose(tr.finger_position[-1], ref.finger_position[-1], atol=1e-6)
+    assert first_impact(tr.time, tr.contact_force).peak == pytest.approx(
+        first_impact(ref.time, ref.contact_force).peak, rel=1e-3)
+
+
+def test_adaptive_step_of_appendix_a_agrees_with_fixed_step():
+    fixed = fig5(-0.11)
+    adaptive = fig5(-0.11, integrator="adaptive")
+    assert adaptive.steps > 0 and adaptive.rejected_steps >= 0
+    assert np.all(np.diff(adaptive.time) <= 2e-5 + 1e-12)
+    np.testing.assert_allclose(adaptive.contact_force.max(axis=0), fixed.contact_force.max(axis=0), rtol=5e-3)
+    np.testing.assert_allclose(adaptive.finger_position[-1], fixed.finger_position[-1], atol=5e-6)
+
+
+def test_critical_damping_constants_give_paper_velocity_gain():
+    # Sec. IV: "critical damping was established by a velocity feedback of 14.95 A-s/m" at c = 500 A/m.
+    assert critical_velocity_gain(500.0) == pytest.approx(14.95, abs=0.005)
+    k1, k2 = critical_damping_constants()
+    p = GripperParams()
+    assert k1 == pytest.approx(2 * math.sqrt((0.6 + 1.54e-6 / 0.0081**2) * 0.0081 / 0.0446), rel=1e-12)
+    assert k2 == pytest.approx((0.5 + 2.74e-6 / 0.0081**2) * 0.0081 / 0.0446, rel=1e-12)
+    assert p.force_per_amp * 500 == pytest.approx(2753, abs=1)  # "a spring rate of about 2750 N/m"
+
+
+def test_free_finger_oscillates_at_servo_resonance():
+    """Position feedback alone (Sec. II (17)): omega = sqrt(c*Km/rg / (M + m/rg^2)) = 66.45 rad/s at c = 500.
+    Small step (0.5 mm) so that neither driver limit is reached; backlash and the driver pole shift it by
+    well under 1 %."""
+    p = GripperParams()
+    c = 500.0
+    tr = simulate(0.5, Gains(c=c), None, (-0.03125, 0.03125), p)
+    x = tr.finger_position[:, 0] + 0.03125
+    crossings = tr.time[1:][np.diff(np.sign(x)) > 0]
+    period = np.mean(np.diff(crossings))
+    omega = math.sqrt(c * p.force_per_amp / p.effective_mass)
+    assert 2 * math.pi / period == pytest.approx(omega, rel=0.01)
+    assert np.abs(tr.motor_current).max() < p.current_limit
+
+
+def test_initial_state_is_at_rest():
+    p = GripperParams()
+    x = dyn.initial_state(p, FIG5_BALL)
+    dx = np.empty(dyn.N_STATE)
+    dyn.derivative(0.0, x, x[0], x[4], 0.0, 0.0, 0.0, 0.0, 0, Gains(a=-0.11, b=14.95, c=500).to_array(),
+                   dyn.pack_params(p, FIG5_BALL), dx)
+    np.testing.assert_array_equal(dx, 0.0)
+
+
+def test_trajectory_fields_shapes_and_signs():
+    tr = fig5(0.0)
+    n = len(tr.time)
+    assert np.all(np.diff(tr.time) <= 2e-5 + 1e-12) and tr.time[-1] == pytest.approx(0.25)
+    for name, shape in [("finger_position", (n, 2)), ("contact_force", (n, 2)), ("motor_current", (n, 2)),
+                        ("motor_voltage", (n, 2)), ("ball_position", (n,))]:
+        assert getattr(tr, name).shape == shape, name
+    assert tr.contact_force.min() >= 0.0
+    assert np.abs(tr.motor_voltage).max() <= 50.0 + 1e-9
+    assert np.abs(tr.current_command.clip(-8, 8)).max() <= 8.0
+
+
+def test_driver_limits_saturate_on_a_large_step():
+    """Fig. 4a set-up: a full-travel step with stiff position feedback saturates the voltage at 50 V while the
+    current heads for 8 A, then back-EMF takes over (Sec. IV)."""
+    tr = simulate(0.05, Gains(c=4000.0), None, (0.0, 0.0), GripperParams())
+    v = tr.motor_voltage[:, 1]
+    assert v.min() == pytest.approx(-50.0)
+    assert np.abs(tr.motor_current).max() > 6.0
+    assert np.abs(tr.motor_current).max() <= 8.0 + 1e-6
+
+
+def test_batched_kernel_equals_single_kernel_bitwise():
+    p = GripperParams()
+    pk = dyn.pack_params(p, FIG5_BALL)
+    g = Gains(a=-0.11, b=14.95, c=500.0).to_array()
+    n = 4000
+    u = np.zeros((n, 2))
+    x = dyn.initial_state(p, FIG5_BALL)
+    aux = dyn.new_aux()
+    dyn.advance(x, 5e-6, n, u, np.zeros((0, 2)), g, pk, 0, aux, 0, np.empty((0, 20)), np.empty((0, dyn.N_OUT)))
+    N = 3
+    X = np.tile(dyn.initial_state(p, FIG5_BALL), (N, 1))
+    AUX = np.zeros((N, dyn.N_AUX))
+    dyn.advance_batch(X, 5e-6, n, np.zeros((N, n, 2)), np.zeros((N, 0, 2)), np.tile(g, (N, 1)),
+                      np.tile(pk, (N, 1)), 0, AUX)
+    for i in range(N):
+        np.testing.assert_array_equal(X[i], x)
+        np.testing.assert_array_equal(AUX[i], aux)
+
+
+def test_divergence_raises_or_is_flagged_never_nan():
+    # An RK4 step of 60 us is beyond the stability limit of the 10 us poles (2.785 * 10 us = 27.9 us): the
+    # integration blows up within a few hundred steps.
+    with pytest.raises(SimulationDiverged, match="diverged"):
+        simulate(0.1, Gains(a=-0.11, b=14.95, c=500.0), FIG5_BALL, (0.0, 0.0), step=6e-5)
+    tr = simulate(0.1, Gains(a=-0.11, b=14.95, c=500.0), FIG5_BALL, (0.0, 0.0), step=6e-5, on_divergence="flag")
+    assert tr.diverged and tr.time[-1] < 0.1
+    assert np.all(np.isfinite(tr.state)) and np.all(np.isfinite(tr.outputs))
+
+
+@pytest.mark.parametrize("call, field", [
+    (lambda: GripperParams(finger_mass=-0.1), "finger_mass"),
+    (lambda: GripperParams(backlash=float("nan")), "backlash"),
+    (lambda: GripperParams(no_such_field=1.0), "no_such_field"),
+    (lambda: Gains(b=float("nan")), "b"),
+    (lambda: Gains(q=1.0), "q"),
+    (lambda: Ball(mass=-1.0), "mass"),
+    (lambda: Ball(radius=0.01, position=0.03), "position"),
+    (lambda: simulate(0.0), "duration"),
+    (lambda: simulate(-1.0), "duration"),
+    (lambda: simulate(0.01, reference=(0.0, float("nan"))), "reference"),
+    (lambda: simulate(0.01, step=0.0), "step"),
+    (lambda: simulate(0.01, params=GripperParams(control_sample_rate=3000.0)), "control_sample_rate"),
+])
+def test_bad_input_names_the_field(call, field):
+    with pytest.raises(ValueError, match=field):
+        call()
+
+
+def test_sensor_noise_is_seeded_and_sized_by_snr():
+    p = GripperParams(sensor_snr_db=50.0)
+    # s/n 50 dB against a full-travel sinusoid: 0.038/(2*sqrt 2) * 10**-2.5 = 42.5 um RMS
+    assert p.sensor_noise_rms == pytest.approx(0.038 / (2 * math.sqrt(2)) * 10**-2.5)
+    g = Gains(b=5.0, c=500.0)
+    a = simulate(0.02, g, None, (0.0, 0.0), p, seed=3)
+    b = simulate(0.02, g, None, (0.0, 0.0), p, seed=3)
+    c = simulate(0.02, g, None, (0.0, 0.0), p, seed=4)
+    np.testing.assert_array_equal(a.state, b.state)
+    assert not np.array_equal(a.state, c.state)
+
+
+def test_quantization_grids():
+    hw = GripperParams.hardware()
+    # Sec. II: 10-bit command DACs, "a positioning resolution of about 40 um"
+    lsb = 0.038 / 1023
+    assert float(hw.quantize_command(0.001)) == pytest.approx(round(0.001 / lsb) * lsb)
+    assert lsb == pytest.approx(37e-6, rel=0.01)
+    # "controllable from zero to about 23,000 N/m in increments of about 90 N/m"
+    q = Gains(c=500.0).quantized(hw)
+    step_n_per_m = hw.max_position_gain / 255 * hw.force_per_amp
+    assert step_n_per_m == pytest.approx(90.2, abs=0.5)
+    assert abs(q.c - 500.0) <= 0.5 * hw.max_position_gain / 255 + 1e-9
+
+
+def test_sampled_control_needs_an_integer_step_ratio_and_holds_the_command():
+    p = GripperParams(control_sample_rate=5000.0)
+    tr = simulate(0.01, Gains(b=14.95, c=500.0), None, (0.0, 0.0), p, step=5e-6, sample_interval=5e-6)
+    # zero-order hold: the driver input changes only every 200 us = 40 steps
+    cmd = tr.outputs[:, dyn.O_CMD1]
+    changes = np.flatnonzero(np.diff(cmd) != 0) + 1
+    assert len(changes) > 10 and np.all(changes % 40 == 0)
