@@ -412,8 +412,9 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
     second-order predictor x + h*k3 (the argument of k4, eq. (35)) with the fourth-order result x_hat (31);
     above ``bound`` the step is repeated with h/2, below bound/1000 the next h doubles (capped at h_max;
     an accepted step also never exceeds h_max so that samples stay dense). Commands are read from
-    ``u_grid`` sampled every ``u_dt``. Records every accepted step (rec_* sized by the caller; stops early if
-    full). Returns (records written, steps taken, steps rejected).
+    ``u_grid`` sampled every ``u_dt``. Records every accepted step; returns when ``t_end`` is reached or the
+    record buffers are full, so the caller can continue from ``x``/``aux``. Returns (records written, steps
+    taken, steps rejected, next step size).
     """
     n = x.shape[0]
     slopes = np.empty((4, n))
@@ -465,7 +466,7 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
         if err < bound / 1000.0:
             h = min(2.0 * h, h_max)
     aux[A_TIME] = t
-    return j, steps, rejected
+    return j, steps, rejected, h
 
 
 def new_aux() -> np.ndarray:

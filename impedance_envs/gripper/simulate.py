@@ -304,17 +304,28 @@ def _simulate_adaptive(duration, gains_at, ball, reference, params, p, x, aux, h
     rg = params.pinion_radius
     scale = np.array([1e-2, 1.0, 1e-2 / rg, 1.0 / rg] * 2 + [1e-2, 1.0] + [1e-2, 1.0] * 3 + [1.0] * 4)
     h_max = MAX_SAMPLE_INTERVAL
-    cap = int(duration / 1e-9) if duration < 1e-3 else int(duration / 1e-7) + 10
-    cap = min(cap, 50_000_000)
-    rec_x = np.empty((min(cap, 4 * int(duration / 1e-6) + 10), dyn.N_STATE))
-    rec_o = np.empty((rec_x.shape[0], dyn.N_OUT))
-    rec_t = np.empty(rec_x.shape[0])
-    j, steps, rejected = dyn.advance_adaptive(x, duration, min(h0, h_max), 1e-9, h_max, alpha, bound, scale,
-                                              u, u_dt, g, p, aux, rec_x, rec_o, rec_t)
+    blocks_x, blocks_o, blocks_t = [], [], []
+    steps = rejected = 0
+    h = min(h0, h_max)
+    while aux[dyn.A_TIME] < duration - 1e-15 and aux[dyn.A_DIV] == 0:
+        rec_x = np.empty((20000, dyn.N_STATE))
+        rec_o = np.empty((20000, dyn.N_OUT))
+        rec_t = np.empty(20000)
+        j, s, r, h = dyn.advance_adaptive(x, duration, h, 1e-9, h_max, alpha, bound, scale, u, u_dt, g, p, aux,
+                                          rec_x, rec_o, rec_t)
+        steps += s
+        rejected += r
+        blocks_x.append(rec_x[:j])
+        blocks_o.append(rec_o[:j])
+        blocks_t.append(rec_t[:j])
+    rec_x = np.concatenate(blocks_x + [np.empty((1, dyn.N_STATE))])
+    rec_o = np.concatenate(blocks_o + [np.empty((1, dyn.N_OUT))])
+    rec_t = np.concatenate(blocks_t + [np.empty(1)])
+    j = len(rec_t) - 1
     diverged = aux[dyn.A_DIV] > 0
     if diverged and on_divergence == "raise":
         raise SimulationDiverged(f"gripper simulation diverged at t = {aux[dyn.A_TIME]:.6g} s")
-    if not diverged and j < rec_x.shape[0]:
+    if not diverged:
         rec_x[j] = x
         dyn.readout(aux[dyn.A_TIME], x, u[-1, 0], u[-1, 1], 0.0, 0.0, 0.0, 0.0, 0, g, p, np.empty(dyn.N_STATE),
                     rec_o[j])
