@@ -1,0 +1,459 @@
+"""Impedance control of the active RCC (Fig. 11): inner position loop G, sensitivity S, compensator H,
+environment E, the stability bounds (8), (11)-(14), and the simulator that runs it on the MuJoCo model.
+
+Conventions (used by every caller)
+----------------------------------
+* Endpoint coordinates X = (Xt, Xn) [m] are measured from the nominal endpoint (Fig. 8).
+* F = (Ft, Fn) [N] is the contact force the tool exerts *on the environment* (the paper's F = E X for
+  a spring environment), read by the force sensor between endpoint and tool (Fig. 3).
+* The inner loop G (Section V, Fig. 11): one PD law per motor on the resolver angle and the
+  tachometer rate, ``tau_i = kp_i (e_qi - q_i) + kd_i (dr_qi/dt - dq_i)``. The rate term uses the
+  trajectory r only (backward difference): without it a loop as compliant as Section VI's S cannot
+  reach 15 Hz, and applied to the force path it would differentiate the measured force. The joint
+  command is the Cartesian
+  command mapped through the nominal Jacobian, ``e_q = J0^-1 e`` (J0 is diagonal at the nominal pose,
+  Section IV, so each motor serves one direction).
+* The compensator (Fig. 11): ``e = r - H F``. H is diagonal (Section VI); its normal entry may be
+  low-passed, ``H_n(s) = h_n w_f / (s + w_f)``, the frequency shaping of Fig. 6 (compliant at the robot
+  oscillation frequencies, stiff at the burr frequencies).
+
+Linear model per direction (endpoint coordinates; m = I/J^2, b = kd/J^2, k = kp/J^2 from the MuJoCo
+M0 and J0 at the nominal pose and the gains). The digital controller samples every T and holds its
+output (zero-order hold, mean delay T/2); the force reading is one physics step old (the sensor is
+evaluated in the step before). With D(s) = exp(-s T/2):
+
+    G(s)   = (b s + k) D / (m s^2 + (b s + k) D)  position transfer function r -> X (Fig. 12)
+    G_H(s) = k D / (m s^2 + (b s + k) D)          the G that multiplies H in (6)-(13) (e - r -> X)
+    S(s)   = 1 / (m s^2 + (b s + k) D)            sensitivity (force on the tool -> X), S(0) = J^2/kp
+    loop with a spring environment E and constant H:  L(s) = H E G_H(s) exp(-s dt) / (1 + E S(s))
+
+Both G's are ~1 at low frequency (G_H only up to the servo corner); wherever the paper writes G next
+to H (eqs. (6)-(14)) this module uses G_H.
+
+so the gains follow from the reading of Section VI in ``params.py``: kp_i = J_ii^2 / S_i.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from impedance_envs.rcc import model as rcc_model
+from impedance_envs.rcc.params import DEFAULT_PARAMS, RccParams
+
+
+# ---------------------------------------------------------------------------------------------
+# Gains and transfer functions
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class ServoGains:
+    """Inner-loop PD gains and the endpoint-space linear model of both directions (t, n)."""
+
+    kp: tuple[float, float]          # [N m/rad] motors 1, 2
+    kd: tuple[float, float]          # [N m s/rad]
+    inertia: tuple[float, float]     # diagonal of M0 [kg m^2]
+    jacobian: tuple[float, float]    # diagonal of J0 [m/rad]
+    period: float                    # controller sampling period T [s]
+    force_delay: float               # age of the force reading [s]
+    force_filter: float              # corner of the force low-pass [rad/s]
+    tool_mass: float                 # mass beyond the force sensor [kg]
+
+    @property
+    def mass(self) -> np.ndarray:
+        return np.array(self.inertia) / np.array(self.jacobian) ** 2
+
+    @property
+    def damping(self) -> np.ndarray:
+        return np.array(self.kd) / np.array(self.jacobian) ** 2
+
+    @property
+    def stiffness(self) -> np.ndarray:
+        """Endpoint servo stiffness 1/S(0) [N/m] (t, n)."""
+        return np.array(self.kp) / np.array(self.jacobian) ** 2
+
+
+def _bandwidth_kd(inertia: float, kp: float, f_bw: float) -> float:
+    """kd placing |G(j 2 pi f_bw)| = 1/sqrt(2) for the continuous PD loop, or 0 if unreachable."""
+    w = 2 * math.pi * f_bw
+    x = (inertia * w * w - kp) ** 2 - 2 * kp * kp
+    return math.sqrt(x) / w if (x > 0 and inertia * w * w > kp) else 0.0
+
+
+def design_gains(p: RccParams = DEFAULT_PARAMS) -> ServoGains:
+    """Per-motor PD gains: kp_i = J_ii^2 / S_i (Section VI-A values, our reading) and kd_i the larger
+    of critical damping and the value giving the 15 Hz bandwidth (Section II). M0 and J0 are the
+    nominal-pose values of (A1)-(A2), which MuJoCo reproduces (tests/test_rcc_mechanism.py)."""
+    J0 = rcc_model.jacobian_a1(rcc_model.NOMINAL_THETA, p)
+    M0 = rcc_model.mass_matrix_a2(rcc_model.NOMINAL_THETA, p)
+    jac = (float(J0[0, 0]), float(J0[1, 1]))
+    inertia = (float(M0[0, 0]), float(M0[1, 1]))
+    s = (p.tangential_sensitivity, p.normal_sensitivity)
+    kp = tuple(j * j / si for j, si in zip(jac, s))
+    kd = tuple(max(2 * math.sqrt(k * i), _bandwidth_kd(i, k, p.servo_bandwidth)) for k, i in zip(kp, inertia))
+    return ServoGains(kp=kp, kd=kd, inertia=inertia, jacobian=jac, period=p.control_period,
+                      force_delay=p.physics_timestep, force_filter=2 * math.pi * p.force_filter_bandwidth,
+                      tool_mass=p.tool_mass)
+
+
+def force_path(gains: ServoGains, omega) -> np.ndarray:
+    """P(j w): force reading -> controller: first-order low-pass and the one-physics-step age."""
+    w = np.asarray(omega, dtype=float)
+    return gains.force_filter / (1j * w + gains.force_filter) * np.exp(-1j * w * gains.force_delay)
+
+
+def transfer_functions(gains: ServoGains, omega, axis: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """G(j w) (command r -> X), G_H(j w) (the G multiplying H) and S(j w) of one direction
+    (axis 0 = t, 1 = n); the model in the module docstring."""
+    s = 1j * np.asarray(omega, dtype=float)
+    m, b, k = gains.mass[axis], gains.damping[axis], gains.stiffness[axis]
+    D = np.exp(-s * gains.period / 2)
+    den = m * s * s + (b * s + k) * D
+    return (b * s + k) * D / den, k * D / den, 1.0 / den
+
+
+def transfer_g_s(gains: ServoGains, omega, axis: int) -> tuple[np.ndarray, np.ndarray]:
+    """(G_H, S): the pair that enters (6)-(14)."""
+    _, gh, s = transfer_functions(gains, omega, axis)
+    return gh, s
+
+
+def compliance_h(h: float, omega: np.ndarray, corner: float | None = None) -> np.ndarray:
+    """H(j w) [m/N]: constant, or h w_f / (j w + w_f) with corner w_f [rad/s]."""
+    omega = np.asarray(omega, dtype=float)
+    if corner is None or not math.isfinite(corner):
+        return np.full(omega.shape, h, dtype=complex)
+    return h * corner / (1j * omega + corner)
+
+
+def endpoint_admittance(gains: ServoGains, omega, axis: int, h: float, corner=None) -> np.ndarray:
+    """S + G H (j w) [m/N]: the endpoint admittance of (9) (Fig. 15; ~S + H within the band, (10))."""
+    G, S = transfer_g_s(gains, omega, axis)
+    return S + G * compliance_h(h, omega, corner) * force_path(gains, omega)
+
+
+def contact_force_eq10(gains: ServoGains, axis: int, h: float, x0: float) -> float:
+    """Static contact force against a rigid wall, (10): F = (S + H)^-1 X0 [N] (S, H at DC)."""
+    return x0 / (1.0 / gains.stiffness[axis] + h)
+
+
+def _omega_grid(gains: ServoGains, n: int = 4000) -> np.ndarray:
+    return np.geomspace(0.1, math.pi / gains.period, n)  # up to the controller's Nyquist frequency
+
+
+def bound_eq12(gains: ServoGains, axis: int) -> float:
+    """(12): sigma_max(H) <= sigma_min(S) "within the band", rigid environment. As Section VI uses
+    it, S is the in-band (flat, DC) value J^2/kp [m/N]."""
+    return 1.0 / gains.stiffness[axis]
+
+
+def bound_eq14(gains: ServoGains, axis: int, E: float) -> float:
+    """(14): |H| < |S + 1/E| within the band with G ~ 1, S at its in-band (DC) value [m/N]."""
+    return 1.0 / gains.stiffness[axis] + 1.0 / E
+
+
+def bound_eq13(gains: ServoGains, axis: int, E: float, omega=None) -> float:
+    """(13) (the 1-DOF form of (8)): |H G| < |S + 1/E| for all w; the largest constant H allowed
+    [m/N]. The force-reading delay is part of the loop, so it multiplies G here."""
+    w = _omega_grid(gains) if omega is None else omega
+    G, S = transfer_g_s(gains, w, axis)
+    return float(np.min(np.abs(S + 1.0 / E) / np.abs(G)))
+
+
+def bound_eq8(gains: ServoGains, E: tuple[float, float], omega=None) -> float:
+    """(8): sigma_max(H) <= 1 / sigma_max(E (S E + I)^-1 G) for all w, diagonal 2x2 matrices [m/N]."""
+    w = _omega_grid(gains) if omega is None else omega
+    worst = np.zeros_like(w)
+    for axis in (0, 1):
+        G, S = transfer_g_s(gains, w, axis)
+        worst = np.maximum(worst, np.abs(E[axis] * G / (S * E[axis] + 1)))
+    return float(1.0 / np.max(worst))
+
+
+def sampled_loop_matrix(gains: ServoGains, axis: int, E: float, h: float) -> np.ndarray:
+    """One control period of the simulator, linearized about contact with a spring wall, as a
+    matrix (one physics step per period, MuJoCo's semi-implicit Euler, the rigid linkage reduced to
+    the endpoint mass m of M0 and J0). State z = (x, v, s, y): endpoint penetration, velocity, the
+    sensor value of the last step (contact force E x plus the tool's inertial force m_t a) and the
+    filtered force reading of the last period. Not in the paper; the independent check of the
+    simulator's stability boundary."""
+    T = gains.period
+    m, b, k = gains.mass[axis], gains.damping[axis], gains.stiffness[axis]
+    mt = gains.tool_mass
+    a = 1.0 - math.exp(-gains.force_filter * T)
+    # y_k = (1-a) y_prev + a s ;  u = k(-h y_k - x) - b v ;  acc = (u - E x)/m
+    y = np.array([0.0, 0.0, a, 1.0 - a])
+    u = -k * h * y + np.array([-k, -b, 0.0, 0.0])
+    acc = (u + np.array([-E, 0.0, 0.0, 0.0])) / m
+    v1 = np.array([0.0, 1.0, 0.0, 0.0]) + T * acc
+    x1 = np.array([1.0, 0.0, 0.0, 0.0]) + T * v1
+    s1 = mt * acc + np.array([E, 0.0, 0.0, 0.0])
+    return np.vstack([x1, v1, s1, y])
+
+
+def bound_sampled(gains: ServoGains, axis: int, E: float, h_hi: float = 1.0, tol: float = 1e-3) -> float:
+    """Largest constant H [m/N] for which :func:`sampled_loop_matrix` has spectral radius < 1
+    (bisection; assumes a single stable interval [0, H*], which holds for this loop)."""
+    rho = lambda h: float(np.max(np.abs(np.linalg.eigvals(sampled_loop_matrix(gains, axis, E, h)))))
+    if rho(0.0) >= 1.0:
+        return 0.0
+    lo, hi = 0.0, h_hi
+    if rho(hi) < 1.0:
+        return hi
+    while hi - lo > tol * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if rho(mid) < 1.0 else (lo, mid)
+    return lo
+
+
+# ---------------------------------------------------------------------------------------------
+# Environments seen by the tool
+# ---------------------------------------------------------------------------------------------
+
+class Environment:
+    """Force law of the world on the tool. ``force(x, v, t)`` gets the endpoint position and velocity
+    (Xt, Xn) [m, m/s] relative to the nominal endpoint and the time [s]; returns the force ON THE TOOL
+    (world x, y) [N]. Called once per physics step, so it may integrate its own state."""
+
+    def reset(self) -> None:
+        pass
+
+    def force(self, x: float, y: float, vx: float, vy: float, t: float) -> tuple[float, float]:
+        return 0.0, 0.0
+
+
+class SpringWall(Environment):
+    """A stiff flat surface, the E of Fig. 11: a unilateral spring of stiffness E [N/m] (and optional
+    damping [N s/m]) whose face is at ``position`` along ``axis`` (0 = Xt, 1 = Xn), the tool pressing
+    towards +axis when ``side`` = +1. Figs. 8, 16-17: the edge of a part."""
+
+    def __init__(self, stiffness: float, position: float, axis: int = 1, side: int = 1,
+                 damping: float = 0.0):
+        if not (math.isfinite(stiffness) and stiffness > 0):
+            raise ValueError(f"stiffness must be finite and positive, got {stiffness!r}")
+        if axis not in (0, 1) or side not in (-1, 1):
+            raise ValueError(f"axis must be 0 or 1 and side +-1, got axis={axis!r}, side={side!r}")
+        self.stiffness, self.position, self.axis, self.side, self.damping = stiffness, position, axis, side, damping
+
+    def force(self, x, y, vx, vy, t):
+        s = self.side
+        pen = s * ((y if self.axis else x) - self.position)
+        if pen <= 0.0:
+            return 0.0, 0.0
+        f = self.stiffness * pen + self.damping * s * (vy if self.axis else vx)
+        f = -s * max(f, 0.0)
+        return (0.0, f) if self.axis else (f, 0.0)
+
+
+# ---------------------------------------------------------------------------------------------
+# The simulator: MuJoCo linkage + digital controller of Fig. 11
+# ---------------------------------------------------------------------------------------------
+
+class RccSim:
+    """The linkage in MuJoCo with the digital impedance controller of Fig. 11.
+
+    One :meth:`tick` is one control period: sample the resolvers (quantized), tachometers and force
+    sensor (quantized), form ``e = r - H F``, command the PD torques (saturated, zero-order hold),
+    then advance ``physics_substeps`` MuJoCo steps, the environment force re-evaluated each step.
+    """
+
+    MOTOR_LIMIT = math.radians(25.0)  # beyond this the linkage is far outside Fig. 8: flag divergence
+
+    def __init__(self, params: RccParams = DEFAULT_PARAMS, environment: Environment | None = None,
+                 quantize: bool = True):
+        self.params = params
+        self.gains = design_gains(params)
+        self.model = rcc_model.build_model(params)
+        self.data = mujoco.MjData(self.model)
+        self.environment = environment if environment is not None else Environment()
+        self.quantize = quantize
+        m = self.model
+        self._tool = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "tool")
+        self._site_e = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "endpoint")
+        self._site_f = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "force_sensor")
+        self._nominal = np.array(rcc_model.endpoint_position(math.pi / 2, math.pi, params))
+        self._vel6 = np.zeros(6)
+        self._q_step = params.resolver_step
+        self._f_step = params.force_resolution
+        self._tlim = params.torque_limit
+        self._kp, self._kd = self.gains.kp, self.gains.kd
+        self._jac = self.gains.jacobian
+        self._a_force = 1.0 - math.exp(-2 * math.pi * params.force_filter_bandwidth * params.control_period)
+        self.reset()
+
+    # -- state -------------------------------------------------------------------------------
+    def reset(self, dtheta=(0.0, 0.0)) -> None:
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[:] = rcc_model.qpos_from_motors(dtheta[0], dtheta[1], self.params)
+        mujoco.mj_forward(self.model, self.data)
+        self.environment.reset()
+        self.time = 0.0
+        self.force_filtered_n = 0.0
+        self.force_reading = (0.0, 0.0)
+        self._r_prev = None
+        self.env_force = (0.0, 0.0)
+        self.torque = (0.0, 0.0)
+        self.saturated = False
+        self.max_closure_violation = 0.0
+        self.diverged = False
+
+    def endpoint(self) -> tuple[float, float]:
+        """(Xt, Xn) [m] relative to the nominal endpoint."""
+        p = self.data.site_xpos[self._site_e]
+        return float(p[0] - self._nominal[0]), float(p[1] - self._nominal[1])
+
+    def endpoint_velocity(self) -> tuple[float, float]:
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, self._site_e, self._vel6, 0)
+        return float(self._vel6[3]), float(self._vel6[4])
+
+    def measured_force(self) -> tuple[float, float]:
+        """(Ft, Fn) [N] from the force sensor: force of the tool on the environment, world frame,
+        quantized to the sensor resolution (Section VI: 2.2e-3 lbf)."""
+        R = self.data.site_xmat[self._site_f]
+        s = self.data.sensordata
+        # MuJoCo's force sensor reports the force the parent (link 2) exerts on the tool, in the site
+        # frame. Quasi-statically that equals the force the tool exerts on the environment.
+        fx = R[0] * s[0] + R[1] * s[1] + R[2] * s[2]
+        fy = R[3] * s[0] + R[4] * s[1] + R[5] * s[2]
+        if self.quantize:
+            q = self._f_step
+            fx, fy = round(fx / q) * q, round(fy / q) * q
+        return float(fx), float(fy)
+
+    def motor_angles(self) -> tuple[float, float]:
+        """Resolver readings (deviation from nominal) [rad], quantized to 12 bits."""
+        q1, q4 = float(self.data.qpos[0]), float(self.data.qpos[2])
+        if self.quantize:
+            s = self._q_step
+            q1, q4 = round(q1 / s) * s, round(q4 / s) * s
+        return q1, q4
+
+    # -- control period ----------------------------------------------------------------------
+    def tick(self, r_t: float, r_n: float, h_t: float, h_n: float, normal_corner: float | None = None) -> None:
+        """One control period with command r = (r_t, r_n) [m] and compensator H = diag(h_t, h_n)
+        [m/N]; ``normal_corner`` [rad/s] low-passes the normal H path (None: constant H)."""
+        d = self.data
+        f_t, f_n = self.measured_force()
+        a = self._a_force
+        self.force_reading = (self.force_reading[0] + a * (f_t - self.force_reading[0]),
+                              self.force_reading[1] + a * (f_n - self.force_reading[1]))
+        f_t, f_n = self.force_reading
+        if normal_corner is None:
+            self.force_filtered_n = f_n
+        else:
+            a = 1.0 - math.exp(-normal_corner * self.params.control_period)
+            self.force_filtered_n += a * (f_n - self.force_filtered_n)
+        e_t = r_t - h_t * f_t                      # Fig. 11: e = r - H F
+        e_n = r_n - h_n * self.force_filtered_n
+        q1, q4 = self.motor_angles()
+        kp, kd, J = self._kp, self._kd, self._jac
+        eq1, eq4 = e_t / J[0], e_n / J[1]
+        rq1, rq4 = r_t / J[0], r_n / J[1]
+        if self._r_prev is None:
+            self._r_prev = (rq1, rq4)
+        inv_t = 1.0 / self.params.control_period
+        de1, de4 = (rq1 - self._r_prev[0]) * inv_t, (rq4 - self._r_prev[1]) * inv_t
+        self._r_prev = (rq1, rq4)
+        t1 = kp[0] * (eq1 - q1) + kd[0] * (de1 - float(d.qvel[0]))
+        t2 = kp[1] * (eq4 - q4) + kd[1] * (de4 - float(d.qvel[2]))
+        lim = self._tlim
+        self.saturated = abs(t1) > lim or abs(t2) > lim
+        t1, t2 = min(max(t1, -lim), lim), min(max(t2, -lim), lim)
+        d.ctrl[0], d.ctrl[1] = t1, t2
+        self.torque = (t1, t2)
+        self.step_physics()
+
+    def step_physics(self) -> None:
+        m, d, env = self.model, self.data, self.environment
+        dt = self.params.physics_timestep
+        xfrc = d.xfrc_applied[self._tool]
+        nom = self._nominal
+        for _ in range(self.params.physics_substeps):
+            mujoco.mj_step1(m, d)
+            p = d.site_xpos[self._site_e]
+            vx, vy = self.endpoint_velocity()
+            fx, fy = env.force(float(p[0] - nom[0]), float(p[1] - nom[1]), vx, vy, self.time)
+            xfrc[0], xfrc[1] = fx, fy
+            self.env_force = (fx, fy)
+            mujoco.mj_step2(m, d)
+            self.time += dt
+        q1, q4 = float(d.qpos[0]), float(d.qpos[2])
+        if not (abs(q1) < self.MOTOR_LIMIT and abs(q4) < self.MOTOR_LIMIT) or not np.isfinite(d.qvel).all():
+            self.diverged = True
+
+    def closure_violation(self) -> float:
+        v = rcc_model.closure_violation(self.model, self.data)
+        self.max_closure_violation = max(self.max_closure_violation, v)
+        return v
+
+
+# ---------------------------------------------------------------------------------------------
+# Experiments shared by the tests and the reproduction script
+# ---------------------------------------------------------------------------------------------
+
+def contact_run(params: RccParams, stiffness: float, h: float, axis: int = 1, preload: float = 2e-4,
+                duration: float = 0.4, other_h: float | None = None, command=None,
+                quantize: bool = True) -> dict:
+    """Press the tool into a :class:`SpringWall` of stiffness E [N/m] along ``axis`` with the
+    command r = ``preload`` [m] beyond the wall (the wall face at the nominal endpoint) and constant
+    H = ``h`` [m/N] along that axis (``other_h`` on the other axis, default the paper's).
+    Returns time series of the measured force and the endpoint."""
+    wall = SpringWall(stiffness, 0.0, axis=axis, side=1)
+    sim = RccSim(params, wall, quantize=quantize)
+    if other_h is None:
+        other_h = params.paper_tangential_compensator if axis == 1 else params.paper_normal_compensator
+    hs = (h, other_h) if axis == 0 else (other_h, h)
+    n = int(round(duration / params.control_period))
+    F = np.zeros((n, 2))
+    X = np.zeros((n, 2))
+    for k in range(n):
+        r = preload if command is None else command(k * params.control_period)
+        rs = (r, 0.0) if axis == 0 else (0.0, r)
+        sim.tick(rs[0], rs[1], hs[0], hs[1])
+        F[k] = sim.measured_force()
+        X[k] = sim.endpoint()
+        if sim.diverged:
+            F[k + 1:] = np.nan
+            X[k + 1:] = np.nan
+            break
+    return {"t": np.arange(1, n + 1) * params.control_period, "F": F, "X": X, "diverged": sim.diverged,
+            "closure_violation": sim.closure_violation(), "sim": sim}
+
+
+def contact_is_stable(params: RccParams, stiffness: float, h: float, axis: int = 1,
+                      preload: float = 2e-4, duration: float = 0.6) -> bool:
+    """Stability of the contact loop in simulation (sensors not quantized, so only the loop itself
+    can oscillate): the command ramps ``preload`` beyond the wall in 50 ms and holds. Stable when the
+    force over the last quarter of the run stays positive (no separation) and its ripple (peak to
+    peak) is either below 0.1 % of the mean or smaller than over the quarter before (decaying)."""
+    ramp = 0.05
+    out = contact_run(params, stiffness, h, axis, preload, duration, quantize=False,
+                      command=lambda t: preload * min(t / ramp, 1.0))
+    if out["diverged"]:
+        return False
+    f = out["F"][:, axis]
+    n = len(f)
+    early, late = f[n // 2: 3 * n // 4], f[3 * n // 4:]
+    mean = float(np.mean(late))
+    if not (mean > 0 and np.min(late) > 0):
+        return False
+    return bool(np.ptp(late) < 1e-3 * mean or np.ptp(late) < 0.8 * np.ptp(early))
+
+
+def stability_boundary(params: RccParams, stiffness: float, axis: int = 1, h_lo: float = 0.0,
+                       h_hi: float = 0.1, iterations: int = 8, duration: float = 0.6) -> float:
+    """Largest stable constant H [m/N] found by geometric bisection between h_lo (stable) and h_hi."""
+    lo = max(h_lo, 1e-7)
+    hi = h_hi
+    if contact_is_stable(params, stiffness, hi, axis, duration=duration):
+        return hi
+    for _ in range(iterations):
+        mid = math.sqrt(lo * hi)
+        if contact_is_stable(params, stiffness, mid, axis, duration=duration):
+            lo = mid
+        else:
+            hi = mid
+    return math.sqrt(lo * hi)
