@@ -20,9 +20,11 @@ Reference = Union[tuple, Callable[[float], tuple]]
 GainSchedule = Union[Gains, Callable[[float], Gains]]
 
 #: Default RK4 step [s]. The fastest poles of the default model are the RC differentiators and the current
-#: loop (1/10 us = 1e5 1/s); RK4's real-axis stability limit is 2.785/|lambda| = 27.9 us. At 5 us the Fig. 5
-#: run agrees with LSODA (rtol 1e-9) to < 0.1 % on peak forces (tests/test_gripper_accuracy.py).
-DEFAULT_STEP = 5e-6
+#: loop (1/10 us + Ra/La = 1.02e5 1/s); RK4's real-axis stability limit is 2.785/|lambda| = 27 us. At 10 us
+#: the Fig. 5 runs agree with LSODA (rtol 1e-9) to 0.009 % on peak forces and 1.2 um on the final finger
+#: positions; ball stiffness 1e2-1e6 N/m and c up to 5000 A/m stay within 0.05 % (tests/test_gripper_core.py,
+#: benchmarks/bench_gripper_core.py). Halving it changes the Fig. 5 peaks by < 0.01 %.
+DEFAULT_STEP = 1e-5
 #: Gains callables are sampled at this interval (10 kHz), references every step.
 GAIN_SAMPLE_INTERVAL = 1e-4
 MAX_SAMPLE_INTERVAL = 2e-5
