@@ -457,3 +457,48 @@ def stability_boundary(params: RccParams, stiffness: float, axis: int = 1, h_lo:
         else:
             hi = mid
     return math.sqrt(lo * hi)
+
+
+class SinusoidalForce(Environment):
+    """The eccentric rotating mass of Fig. 13: a sinusoidal force on the tool along ``axis``."""
+
+    def __init__(self, amplitude: float, frequency: float, axis: int):
+        self.amplitude, self.omega, self.axis = amplitude, 2 * math.pi * frequency, axis
+
+    def force(self, x, y, vx, vy, t):
+        f = self.amplitude * math.sin(self.omega * t)
+        return (0.0, f) if self.axis else (f, 0.0)
+
+
+def measure_response(params: RccParams, axis: int, frequency: float, kind: str = "G",
+                     h: tuple[float, float] = (0.0, 0.0), amplitude: float | None = None,
+                     periods: int = 6, settle_periods: int = 2, quantize: bool = True) -> complex:
+    """Measured frequency response of one direction from the simulator (lock-in over whole periods).
+
+    kind "G": sinusoidal command r (Fig. 12), returns X/r. kind "S": sinusoidal force on the tool
+    from the rotating mass of Fig. 13, returns X / (force on the tool) with the given H (H = 0 gives
+    S, Fig. 14; the paper's H gives the endpoint admittance of Fig. 15)."""
+    if kind not in ("G", "S"):
+        raise ValueError(f"kind must be 'G' or 'S', got {kind!r}")
+    w = 2 * math.pi * frequency
+    if kind == "G":
+        amp = 1e-3 if amplitude is None else amplitude
+        sim = RccSim(params, quantize=quantize)
+    else:
+        amp = 0.25 if amplitude is None else amplitude
+        sim = RccSim(params, SinusoidalForce(amp, frequency, axis), quantize=quantize)
+    T = params.control_period
+    n_settle = int(round(settle_periods / frequency / T))
+    n = int(round(periods / frequency / T))
+    acc = 0j
+    for k in range(n_settle + n):
+        t = k * T
+        r = amp * math.sin(w * t) if kind == "G" else 0.0
+        rs = (r, 0.0) if axis == 0 else (0.0, r)
+        sim.tick(rs[0], rs[1], h[0], h[1])
+        if k >= n_settle:
+            # the state after the tick is at time t + T; the force of step k acted at its start
+            acc += sim.endpoint()[axis] * np.exp(-1j * w * (t + T))
+    x = 2 * acc / n
+    # the input sin(w t) has phasor -j: response = x / (-j amp)
+    return complex(x / (-1j * amp))
