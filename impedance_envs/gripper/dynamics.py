@@ -284,26 +284,27 @@ def readout(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx, out):
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
-    """One classical RK4 step, Brown (1985) App. A eqs. (31)-(35); x updated in place, k (4, n) the slopes.
+    """One classical RK4 step, Brown (1985) App. A eqs. (31)-(35); x updated in place, k (4, 20) the slopes.
 
-    The four stages share one call site of :func:`derivative` (inlined) to keep compile time small."""
-    n = x.shape[0]
-    for i in range(n):
-        xt[i] = x[i]
-    for s in range(4):
-        ts = t if s == 0 else (t + h if s == 3 else t + 0.5 * h)
-        derivative(ts, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k[s])
-        if s < 3:
-            c = h if s == 2 else 0.5 * h
-            ks = k[s]
-            for i in range(n):
-                xt[i] = x[i] + c * ks[i]
+    Loops run over the constant N_STATE so that LLVM unrolls and vectorises them."""
     k1 = k[0]
     k2 = k[1]
     k3 = k[2]
     k4 = k[3]
-    for i in range(n):
-        x[i] += h * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]) / 6.0
+    hh = 0.5 * h
+    derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k1)
+    for i in range(N_STATE):
+        xt[i] = x[i] + hh * k1[i]
+    derivative(t + hh, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k2)
+    for i in range(N_STATE):
+        xt[i] = x[i] + hh * k2[i]
+    derivative(t + hh, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k3)
+    for i in range(N_STATE):
+        xt[i] = x[i] + h * k3[i]
+    derivative(t + h, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k4)
+    h6 = h / 6.0
+    for i in range(N_STATE):
+        x[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
