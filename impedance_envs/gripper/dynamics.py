@@ -39,7 +39,7 @@ N_STATE = 20
  P_FS, P_VS, P_DET, P_DETP, P_STOPS, P_KSTOP, P_PSTOP, P_XL0, P_XL1, P_XR0, P_XR1, P_DITH_A, P_DITH_W,
  P_BALL, P_R, P_M3, P_K3, P_P3,
  # reciprocals, so that the kernel multiplies instead of dividing
- P_INV_RC, P_INV_TD, P_INV_LA, P_INV_JM, P_INV_M, P_INV_M3, P_LA_OVER_TI, N_PARAMS) = range(43)
+ P_INV_RC, P_INV_TD, P_INV_LA, P_INV_JM, P_INV_M, P_INV_M3, P_LA_OVER_TI, P_M_OVER_TAU, N_PARAMS) = range(44)
 
 # --- layout of the per-sample readout vector (see :func:`readout`) ---
 (O_FL, O_FR, O_V1, O_V2, O_GEAR1, O_GEAR2, O_ACC1, O_ACC2, O_VEST1, O_AEST1, O_VEST2, O_AEST2, O_CMD1, O_CMD2,
@@ -91,6 +91,7 @@ def pack_params(params: GripperParams, ball: Ball | None) -> np.ndarray:
     p[P_INV_JM] = 1.0 / params.armature_inertia
     p[P_INV_M] = 1.0 / params.finger_mass
     p[P_LA_OVER_TI] = params.armature_inductance / params.current_loop_tau
+    p[P_M_OVER_TAU] = params.finger_mass / params.friction_stick_tau
     set_ball(p, ball)
     return p
 
@@ -160,13 +161,15 @@ def _driver_voltage(icmd, ia, w, imax, vmax, ra, ka, la_over_ti):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _finger_extras(xf, vf, lo, hi, fs, vs, stops, kstop, pstop):
-    """Section V hardware effects on one slide: Coulomb friction (regularised) and the travel end stops.
+def _finger_extras(xf, vf, f_other, lo, hi, fs, vs, mass_over_tau, stops, kstop, pstop):
+    """Section V hardware effects on one slide: static friction and the travel end stops.
 
-    (Helpers take scalars only: array arguments would cost numba a reference-count pair per call.)"""
+    Friction (Sec. V: "the frictional force appears to be a constant independent of velocity"): a Karnopp-type
+    stick-slip law. Outside the stick band |v| < vs it is Coulomb, -fs*sign(v). Inside, it holds the slide:
+    it cancels the other forces ``f_other`` and brakes the residual velocity with time constant tau, up to
+    +-fs; larger forces break it free (this is what dither exploits). Helpers take scalars only: array
+    arguments would cost numba a reference-count pair per call."""
     f = 0.0
-    if fs > 0.0:
-        f -= fs * vf / (abs(vf) + vs)
     if stops > 0.0:
         if xf < lo:
             s = kstop * (lo - xf) - pstop * vf
@@ -174,6 +177,12 @@ def _finger_extras(xf, vf, lo, hi, fs, vs, stops, kstop, pstop):
         elif xf > hi:
             s = kstop * (hi - xf) - pstop * vf
             f += s if s < 0.0 else 0.0
+    if fs > 0.0:
+        if abs(vf) >= vs:
+            f -= fs if vf > 0.0 else -fs
+        else:
+            hold = -(f_other + f) - mass_over_tau * vf
+            f += hold if abs(hold) <= fs else (fs if hold > 0.0 else -fs)
     return f
 
 
@@ -204,10 +213,12 @@ def derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx):
     # fingers (App. B dy[1], dy[5]) with the optional Sec. V slide effects
     dx[0] = x[1]
     iM = p[P_INV_M]
-    fs, vs, stops, kstop, pstop = p[P_FS], p[P_VS], p[P_STOPS], p[P_KSTOP], p[P_PSTOP]
-    dx[1] = (-P * x[1] + f1l - f2 + _finger_extras(x[0], x[1], p[P_XL0], p[P_XL1], fs, vs, stops, kstop, pstop)) * iM
+    fs, vs, mt, stops, kstop, pstop = p[P_FS], p[P_VS], p[P_M_OVER_TAU], p[P_STOPS], p[P_KSTOP], p[P_PSTOP]
+    fo = -P * x[1] + f1l - f2
+    dx[1] = (fo + _finger_extras(x[0], x[1], fo, p[P_XL0], p[P_XL1], fs, vs, mt, stops, kstop, pstop)) * iM
     dx[4] = x[5]
-    dx[5] = (-P * x[5] + f1r + f3 + _finger_extras(x[4], x[5], p[P_XR0], p[P_XR1], fs, vs, stops, kstop, pstop)) * iM
+    fo = -P * x[5] + f1r + f3
+    dx[5] = (fo + _finger_extras(x[4], x[5], fo, p[P_XR0], p[P_XR1], fs, vs, mt, stops, kstop, pstop)) * iM
     # electronics (App. B dy[10]..dy[17])
     cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _current_commands(x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC], g[0], g[1], g[2], g[3], g[4], g[5])
     if use_hold > 0:

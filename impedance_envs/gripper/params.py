@@ -84,10 +84,12 @@ class GripperParams:
     current_limit: float = field(default=8.0, metadata=_doc("Imax", "driver current limit [A], Sec. IV"))
     # --- Section V hardware effects (off by default) ---
     static_friction: float = field(default=0.0, metadata=_doc(
-        "-", "Coulomb friction force of each slide [N] (Sec. V observes it, gives no value); regularised as "
-        "-F*v/(|v|+friction_velocity)"))
+        "-", "static (= Coulomb) friction force of each slide [N]; Sec. V observes it, gives no value. "
+        "Stick-slip law in dynamics._finger_extras"))
     friction_velocity: float = field(default=1e-4, metadata=_doc(
-        "-", "velocity scale of the friction regularisation [m/s]"))
+        "-", "half-width of the stick band of the friction law [m/s]"))
+    friction_stick_tau: float = field(default=1e-3, metadata=_doc(
+        "-", "time constant with which a sticking slide is brought to rest [s]"))
     detent_force: float = field(default=0.0, metadata=_doc(
         "-", "amplitude of the motor detent (cogging) force at the rack [N] (Sec. V, no value given)"))
     detent_period: float = field(default=4e-3, metadata=_doc(
@@ -141,7 +143,7 @@ class GripperParams:
                 raise ValueError(f"GripperParams.{f.name} must be finite, got {v!r}")
         for name in ("armature_resistance", "armature_inductance", "torque_constant", "armature_inertia",
                      "pinion_radius", "finger_mass", "differentiator_tau", "driver_tau", "current_loop_tau",
-                     "voltage_limit", "current_limit", "friction_velocity", "detent_period",
+                     "voltage_limit", "current_limit", "friction_velocity", "friction_stick_tau", "detent_period",
                      "sensor_noise_hold", "max_position_gain", "max_velocity_gain"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"GripperParams.{name} must be > 0, got {getattr(self, name)!r}")
@@ -180,14 +182,16 @@ class GripperParams:
         return ((-FULLY_OPEN, -FULLY_OPEN + TRAVEL), (FULLY_OPEN - TRAVEL, FULLY_OPEN))
 
     @classmethod
-    def hardware(cls, sensor_snr_db: float = 90.0, **overrides) -> "GripperParams":
+    def hardware(cls, sensor_snr_db: float = 90.0, dither: bool = False, **overrides) -> "GripperParams":
         """The gripper as built (Sec. V), with the effects the simulation of Sec. IV left out.
 
         Measured masses: finger + slide 137 g (translating mass M), motor + gear inertia 1.77e-6 kg m^2;
         together 164 g at the rack, the k/omega1^2 = 3900/154.2^2 of Sec. V. Sensor noise at
         ``sensor_snr_db`` (50 dB before, 90 dB after the sensor fix). 10-bit commands, 8-bit gains, end stops.
-        Friction, detent and dither magnitudes are not given by the paper; the values here are assumptions
-        sized to give sub-millimetre positioning errors at c = 500 A/m (Sec. V: sensor error about 0.5 mm).
+        Friction and detent magnitudes are not given by the paper; 0.2 N each is an assumption that gives the
+        sub-millimetre positioning errors Sec. V describes at low position gain (0.73 mm at c = 50 A/m).
+        ``dither=True`` adds the fix of Sec. V: 0.2 A at 200 Hz on each current command, which frees the slides
+        (tests/test_gripper_hardware.py).
         """
         values = dict(
             finger_mass=0.137,
@@ -200,6 +204,8 @@ class GripperParams:
             static_friction=0.2,
             detent_force=0.2,
         )
+        if dither:
+            values.update(dither_amplitude=0.2, dither_frequency=200.0)
         values.update(overrides)
         return cls(**values)
 
