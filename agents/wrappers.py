@@ -1,0 +1,68 @@
+"""Observation wrappers that help learning, selectable by name from a hyperparameter file.
+
+``wrappers: [{history: {length: 4}}]`` in ``train/hyperparams/<algo>.yml`` wraps every training and
+evaluation env the same way (the wrapper list is saved in the run's config.yaml, and ``eval.compare``
+rebuilds it from there).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import gymnasium as gym
+import numpy as np
+
+
+class ObservationHistory(gym.ObservationWrapper):
+    """Concatenate the last ``length`` observations (newest last) into one flat ``Box``.
+
+    Contact with an unknown object shows in the sensors only as a change: a kink in the measured finger
+    position, a step in the differentiator outputs and motor current. A memoryless MLP sees one sample; with
+    a short history it sees the derivative and can detect the impact within a few agent periods. At reset the
+    history is filled with the first observation (no made-up zeros).
+    """
+
+    def __init__(self, env: gym.Env, length: int = 4):
+        super().__init__(env)
+        if not isinstance(env.observation_space, gym.spaces.Box) or len(env.observation_space.shape) != 1:
+            raise TypeError(f"ObservationHistory needs a flat Box observation, got {env.observation_space}")
+        if length < 1:
+            raise ValueError(f"length must be >= 1, got {length}")
+        self.length = int(length)
+        space = env.observation_space
+        self.observation_space = gym.spaces.Box(
+            low=np.tile(space.low, self.length), high=np.tile(space.high, self.length), dtype=space.dtype
+        )
+        self._frames: deque = deque(maxlen=self.length)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._frames.clear()
+        for _ in range(self.length):
+            self._frames.append(obs)
+        return self.observation(None), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._frames.append(obs)
+        return self.observation(None), reward, terminated, truncated, info
+
+    def observation(self, observation):
+        return np.concatenate(list(self._frames)).astype(self.observation_space.dtype, copy=False)
+
+
+#: name in a hyperparameter file -> wrapper class (constructed as ``cls(env, **kwargs)``).
+WRAPPERS = {"history": ObservationHistory}
+
+
+def apply_wrappers(env: gym.Env, specs: list | None) -> gym.Env:
+    """Wrap ``env`` by ``[{name: kwargs}, ...]`` (or plain names), innermost first."""
+    for spec in specs or []:
+        if isinstance(spec, str):
+            name, kwargs = spec, {}
+        else:
+            ((name, kwargs),) = spec.items()
+        if name not in WRAPPERS:
+            raise ValueError(f"unknown wrapper {name!r}; known: {sorted(WRAPPERS)}")
+        env = WRAPPERS[name](env, **(kwargs or {}))
+    return env

@@ -1,0 +1,82 @@
+"""Building the envs a run trains and evaluates on: one place, used by train.train and eval.compare."""
+
+from __future__ import annotations
+
+from typing import Any, Callable
+
+import gymnasium as gym
+
+import impedance_envs  # noqa: F401  (registers the impedance_envs/ ids)
+from agents.wrappers import apply_wrappers
+
+
+def has_vector_entry_point(env_id: str) -> bool:
+    spec = gym.spec(env_id)
+    return getattr(spec, "vector_entry_point", None) is not None
+
+
+def make_single_env(env_id: str, env_kwargs: dict | None = None, wrappers: list | None = None, **make_kwargs) -> gym.Env:
+    """``gym.make(env_id, **env_kwargs)`` wrapped by the run's observation wrappers."""
+    env = gym.make(env_id, **(env_kwargs or {}), **make_kwargs)
+    return apply_wrappers(env, wrappers)
+
+
+def _sb3_adapter(vector_env):
+    """The SB3 VecEnv over a batched gymnasium VectorEnv, provided by the env package."""
+    try:
+        from impedance_envs.vector import SB3VecEnv  # type: ignore[attr-defined]
+    except ImportError:
+        try:
+            from impedance_envs.gripper.envs import SB3VecEnv  # type: ignore[attr-defined]
+        except ImportError as exc:
+            raise RuntimeError(
+                "the env has a vector_entry_point but no SB3 VecEnv adapter was found "
+                "(expected impedance_envs.vector.SB3VecEnv or impedance_envs.gripper.envs.SB3VecEnv)"
+            ) from exc
+    return SB3VecEnv(vector_env)
+
+
+def make_vec_env(
+    env_id: str,
+    n_envs: int,
+    seed: int,
+    env_kwargs: dict | None = None,
+    wrappers: list | None = None,
+    vectorization: str = "auto",
+):
+    """An unnormalized SB3 VecEnv of ``n_envs`` copies, env ``i`` seeded ``seed + i`` at its first reset.
+
+    ``vectorization``: ``"batched"`` -- the env's own batched VectorEnv (one compiled call for all copies),
+    ``"dummy"`` -- SB3's DummyVecEnv of single envs, ``"subproc"`` -- one process per env, ``"auto"`` --
+    batched when the env has one and no observation wrapper is asked for, else dummy.
+    """
+    from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
+
+    if vectorization == "auto":
+        vectorization = "batched" if has_vector_entry_point(env_id) and not wrappers else "dummy"
+    if vectorization == "batched":
+        if wrappers:
+            raise ValueError("observation wrappers apply to single envs: use --vectorization dummy")
+        vector_env = gym.make_vec(
+            env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **(env_kwargs or {})
+        )
+        venv = VecMonitor(_sb3_adapter(vector_env))
+        venv.seed(seed)
+        return venv
+    if vectorization not in ("dummy", "subproc"):
+        raise ValueError(f"vectorization must be auto, batched, dummy or subproc, got {vectorization!r}")
+    env_fn: Callable[[], gym.Env] = _EnvFactory(env_id, env_kwargs, wrappers)
+    return sb3_make_vec_env(
+        env_fn, n_envs=n_envs, seed=seed, vec_env_cls=SubprocVecEnv if vectorization == "subproc" else DummyVecEnv
+    )
+
+
+class _EnvFactory:
+    """Picklable ``make_single_env`` closure (SubprocVecEnv and checkpointing pickle it)."""
+
+    def __init__(self, env_id: str, env_kwargs: dict | None, wrappers: list | None):
+        self.env_id, self.env_kwargs, self.wrappers = env_id, dict(env_kwargs or {}), list(wrappers or [])
+
+    def __call__(self, **kwargs: Any) -> gym.Env:
+        return make_single_env(self.env_id, self.env_kwargs, self.wrappers, **kwargs)

@@ -1,0 +1,27 @@
+# PPO hyperparameters per env id (rl-baselines3-zoo layout): an entry is merged over `default`.
+# Meta keys (n_timesteps, n_envs, policy, normalize, env_kwargs, wrappers) are documented in train/hyperparams.py.
+default:
+  n_timesteps: 100000
+  n_envs: 4
+  policy: MlpPolicy
+  normalize: true
+  n_steps: 512
+  batch_size: 256
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs:
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh
+
+Pendulum-v1:
+  n_timesteps: 100000
+  n_steps: 1024
+  gae_lambda: 0.95
+  gamma: 0.9
+  n_epochs: 10
+  learning_rate: 1.0e-3
+  clip_range: 0.2

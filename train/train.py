@@ -1,0 +1,316 @@
+"""Train an SB3 agent (PPO, SAC, TD3) on any registered Gymnasium id, with exact resume.
+
+    python -m train.train --env impedance_envs/GripperGrasp-v0 --algo ppo --seed 0
+    python -m train.train --resume runs/GripperGrasp-v0_ppo_s0            # after a crash or kill -9
+    python -m train.train --env Pendulum-v1 --algo sac --hp learning_rate=1e-3 --total-timesteps 2000
+
+Read top to bottom: the arguments, the run directory, the envs, the model, the callback that checkpoints
+and keeps the best model, and ``train()``. Hyperparameters come from ``train/hyperparams/<algo>.yml``
+(see :mod:`train.hyperparams`); what a run used is saved beside it in ``config.yaml`` and a resume uses
+that saved copy, never the (possibly edited) YAML.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import os
+import pickle
+import shlex
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from train import checkpoint as ckpt
+from train.envs import make_vec_env
+from train.hyperparams import load_hyperparams, make_action_noise, split_hyperparams
+
+
+def _arg(default, help: str, **kw):
+    return field(default=default, metadata={"help": help, **kw})
+
+
+@dataclass
+class Args:
+    env: str = _arg("Pendulum-v1", "registered Gymnasium id, e.g. impedance_envs/GripperGrasp-v0")
+    algo: str = _arg("ppo", "ppo, sac or td3", choices=("ppo", "sac", "td3"))
+    seed: int = _arg(0, "seeds python, numpy, torch and env i with seed + i")
+    total_timesteps: int | None = _arg(None, "env steps to train for (default: n_timesteps from the YAML)")
+    n_envs: int | None = _arg(None, "parallel envs (default: n_envs from the YAML, else 1)")
+    vectorization: str = _arg("auto", "auto, batched (the env's own VectorEnv), dummy or subproc",
+                              choices=("auto", "batched", "dummy", "subproc"))
+    hyperparams: str | None = _arg(None, "YAML file (default train/hyperparams/<algo>.yml)")
+    hp: list[str] = _arg(None, "hyperparameter overrides key=value (value parsed as YAML), repeatable",
+                         nargs="*")
+    run_dir: str | None = _arg(None, "run directory (default runs/<env-slug>_<algo>_s<seed>)")
+    resume: str | None = _arg(None, "resume the run in this directory from its LATEST checkpoint")
+    checkpoint_freq: int = _arg(10_000, "env steps between checkpoints (taken at rollout boundaries)")
+    keep_checkpoints: int = _arg(2, "how many checkpoints to keep")
+    eval_freq: int = _arg(0, "env steps between evaluations for best.zip (0: off)")
+    eval_episodes: int = _arg(5, "episodes per evaluation")
+    eval_seed: int = _arg(1_000_000, "seed of the evaluation env (disjoint from training's seed + i)")
+    torch_threads: int = _arg(1, "torch.set_num_threads (the machine is shared)")
+    progress_bar: bool = _arg(True, "tqdm/rich progress bar")
+    verbose: int = _arg(0, "SB3 verbosity")
+
+
+#: Fields that define what is trained: a resume or a checkpoint must agree on all of them.
+IDENTITY_FIELDS = ("env", "algo", "seed", "n_envs", "vectorization")
+#: Fields a resume may change.
+RESUMABLE_FIELDS = ("total_timesteps", "checkpoint_freq", "keep_checkpoints", "torch_threads", "progress_bar",
+                    "verbose", "resume", "eval_freq", "eval_episodes")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], argument_default=argparse.SUPPRESS)
+    for f in dataclasses.fields(Args):
+        meta = dict(f.metadata)
+        flag = "--" + f.name.replace("_", "-")
+        help_ = meta.pop("help")
+        if f.type == "bool":
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, help=help_)
+        else:
+            typ = {"int": int, "int | None": int}.get(f.type, str)
+            parser.add_argument(flag, type=typ, help=f"{help_} (default: {f.default})", **meta)
+    return parser
+
+
+def parse_args(argv: list[str] | None = None) -> tuple[Args, set[str]]:
+    """``(args, names given on the command line)``."""
+    ns = vars(build_parser().parse_args(argv))
+    return Args(**ns), set(ns)
+
+
+def env_slug(env_id: str) -> str:
+    return env_id.split("/")[-1].replace(":", "_")
+
+
+def algo_class(name: str):
+    from stable_baselines3 import PPO, SAC, TD3
+
+    return {"ppo": PPO, "sac": SAC, "td3": TD3}[name]
+
+
+# --- the run directory -------------------------------------------------------------------------------
+
+
+def resolve_config(args: Args) -> dict[str, Any]:
+    """Args + merged hyperparameters (with ``--hp`` overrides): everything a run needs, as saved."""
+    hp = load_hyperparams(args.algo, args.env, args.hyperparams)
+    for item in args.hp or []:
+        key, _, value = item.partition("=")
+        if not _:
+            raise SystemExit(f"--hp expects key=value, got {item!r}")
+        hp[key] = yaml.safe_load(value)
+    n_envs = args.n_envs or int(hp.get("n_envs", 1))
+    total = args.total_timesteps or int(float(hp.get("n_timesteps", 100_000)))
+    args = dataclasses.replace(args, n_envs=n_envs, total_timesteps=total)
+    return {"args": dataclasses.asdict(args), "hyperparams": hp}
+
+
+def identity_of(config: dict[str, Any]) -> dict[str, Any]:
+    """The part of a config a checkpoint must match (see :data:`IDENTITY_FIELDS`)."""
+    a = config["args"]
+    hp = {k: v for k, v in config["hyperparams"].items() if k not in ("n_timesteps", "n_envs")}
+    return {"env_id": a["env"], "algo": a["algo"], **{k: a[k] for k in IDENTITY_FIELDS[2:]}, "hyperparams": hp}
+
+
+def package_versions() -> dict[str, Any]:
+    from importlib import metadata
+
+    from stable_baselines3.common.utils import get_system_info
+
+    info, _ = get_system_info(print_info=False)
+    pkgs = {}
+    for name in ("impedance_envs", "stable-baselines3", "gymnasium", "torch", "numpy", "numba", "scipy", "mujoco"):
+        try:
+            pkgs[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            pkgs[name] = None
+    try:
+        commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
+                                cwd=Path(__file__).parent, timeout=10).stdout.strip() or None
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    return {"sb3_system_info": {k: str(v) for k, v in info.items()}, "packages": pkgs, "git_commit": commit}
+
+
+def write_run_files(run_dir: Path, config: dict[str, Any], argv: list[str] | None) -> None:
+    run_dir.mkdir(parents=True, exist_ok=True)
+    ckpt.atomic_write_text(run_dir / "config.yaml", yaml.safe_dump(config, sort_keys=False))
+    command = "python -m train.train " + shlex.join(sys.argv[1:] if argv is None else argv)
+    with open(run_dir / "command.txt", "a") as f:
+        f.write(f"# {time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n{command}\n")
+    ckpt.atomic_write_text(run_dir / "versions.yaml", yaml.safe_dump(package_versions(), sort_keys=False))
+
+
+# --- envs and model ----------------------------------------------------------------------------------
+
+
+def build_env(config: dict[str, Any], seed_offset: int = 0):
+    """The raw (unnormalized) training VecEnv of a config."""
+    a, hp = config["args"], config["hyperparams"]
+    return make_vec_env(a["env"], a["n_envs"], a["seed"] + seed_offset, hp.get("env_kwargs"), hp.get("wrappers"),
+                        a["vectorization"])
+
+
+def wrap_normalize(venv, hp: dict[str, Any], training: bool = True):
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    norm = hp.get("normalize", False)
+    if not norm:
+        return venv
+    kwargs = dict(norm) if isinstance(norm, dict) else {}
+    kwargs.setdefault("gamma", hp.get("gamma", 0.99))
+    return VecNormalize(venv, training=training, **kwargs)
+
+
+def build_model(config: dict[str, Any], run_dir: Path):
+    a, hp = config["args"], config["hyperparams"]
+    kwargs, meta = split_hyperparams(hp)
+    env = wrap_normalize(build_env(config), hp)
+    if "action_noise" in meta:
+        kwargs["action_noise"] = make_action_noise(meta["action_noise"], env.action_space.shape[0])
+    return algo_class(a["algo"])(meta["policy"], env, seed=a["seed"], tensorboard_log=str(run_dir / "tb"),
+                                 verbose=a["verbose"], device="cpu", **kwargs)
+
+
+# --- the callback: checkpoints at rollout boundaries, best model on held-out seeds ---------------------
+
+
+def save_model_with_stats(model, path: Path) -> None:
+    """``path`` (zip) and ``<stem>_vecnormalize.pkl`` beside it, each replaced atomically."""
+    tmp = path.with_name(path.stem + ".tmp.zip")
+    model.save(tmp)
+    os.replace(tmp, path)
+    vecnorm = model.get_vec_normalize_env()
+    if vecnorm is not None:
+        stats = path.with_name(path.stem + "_vecnormalize.pkl")
+        with open(stats.with_suffix(".tmp"), "wb") as f:
+            pickle.dump(vecnorm, f)
+        os.replace(stats.with_suffix(".tmp"), stats)
+
+
+def _make_callback(config: dict[str, Any], run_dir: Path, state: dict[str, Any]):
+    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import sync_envs_normalization
+
+    a, hp = config["args"], config["hyperparams"]
+    identity = identity_of(config)
+
+    class RunCallback(BaseCallback):
+        """Checkpoint every ``checkpoint_freq`` steps at a rollout boundary; keep ``best.zip`` by eval reward.
+
+        Its counters live in ``state`` and are saved inside each checkpoint, so the schedule of checkpoints
+        and evaluations does not restart after a resume.
+        """
+
+        def _init_callback(self) -> None:
+            self.eval_env = None
+            if a["eval_freq"] > 0:
+                raw = make_vec_env(a["env"], 1, a["eval_seed"], hp.get("env_kwargs"), hp.get("wrappers"), "dummy")
+                self.eval_env = wrap_normalize(raw, hp, training=False)
+                if self.eval_env is not raw:
+                    self.eval_env.norm_reward = False
+            state.setdefault("last_checkpoint", self.model.num_timesteps)
+            state.setdefault("next_eval", a["eval_freq"])
+            state.setdefault("best_mean_reward", -float("inf"))
+
+        def _checkpoint(self) -> None:
+            ckpt.save_checkpoint(run_dir / "checkpoints", self.model, identity, dict(state),
+                                 keep=a["keep_checkpoints"])
+
+        def _on_rollout_start(self) -> None:
+            if self.model.num_timesteps - state["last_checkpoint"] >= a["checkpoint_freq"]:
+                state["last_checkpoint"] = self.model.num_timesteps
+                self._checkpoint()
+
+        def _on_step(self) -> bool:
+            if self.eval_env is not None and self.model.num_timesteps >= state["next_eval"]:
+                state["next_eval"] += a["eval_freq"]
+                sync_envs_normalization(self.training_env, self.eval_env)
+                mean, std = evaluate_policy(self.model, self.eval_env, n_eval_episodes=a["eval_episodes"],
+                                            deterministic=True, warn=False)
+                self.logger.record("eval/mean_reward", mean)
+                if mean > state["best_mean_reward"]:
+                    state["best_mean_reward"] = float(mean)
+                    save_model_with_stats(self.model, run_dir / "best.zip")
+            return True
+
+        def _on_training_end(self) -> None:
+            state["last_checkpoint"] = self.model.num_timesteps
+            self._checkpoint()
+
+    return RunCallback()
+
+
+# --- main --------------------------------------------------------------------------------------------
+
+
+def train(args: Args, given: set[str] | None = None, argv: list[str] | None = None):
+    """Train (or resume) and return the model. ``given``: names set on the command line (for resume)."""
+    import torch
+
+    torch.set_num_threads(args.torch_threads)
+    given = given if given is not None else set()
+
+    if args.resume:
+        run_dir = Path(args.resume)
+        if not (run_dir / "config.yaml").exists():
+            raise SystemExit(f"--resume {run_dir}: no config.yaml there")
+        config = yaml.safe_load((run_dir / "config.yaml").read_text())
+        saved = config["args"]
+        clash = [f"{k}: run={saved.get(k)!r} command line={getattr(args, k)!r}" for k in sorted(given)
+                 if k not in RESUMABLE_FIELDS and getattr(args, k) != saved.get(k)]
+        if clash:
+            raise SystemExit(f"--resume {run_dir}: the command line contradicts the run's config: {'; '.join(clash)}")
+        for k in given & set(RESUMABLE_FIELDS):
+            saved[k] = getattr(args, k)
+        saved["resume"] = str(run_dir)
+        identity = identity_of(config)
+        path = ckpt.latest_checkpoint(run_dir / "checkpoints")
+        step = ckpt.verify_checkpoint(path, identity)["step"]
+        model, state, exact = ckpt.load_checkpoint(
+            path, identity, algo_class(config["args"]["algo"]), lambda: build_env(config, seed_offset=step))
+        if not exact:
+            print(f"resume: env state was not picklable; envs re-seeded with seed + {step} (not bit-exact)")
+        write_run_files(run_dir, config, argv)
+        print(f"resumed {run_dir} from {path.name} (step {model.num_timesteps})")
+    else:
+        config = resolve_config(args)
+        run_dir = Path(args.run_dir or f"runs/{env_slug(args.env)}_{args.algo}_s{args.seed}")
+        if (run_dir / "checkpoints" / ckpt.LATEST).exists():
+            raise SystemExit(f"{run_dir} already holds a run: --resume {run_dir}, or choose another --run-dir")
+        write_run_files(run_dir, config, argv)
+        model, state = build_model(config, run_dir), {}
+
+    a = config["args"]
+    remaining = a["total_timesteps"] - model.num_timesteps
+    t0 = time.time()
+    if remaining > 0:
+        model.learn(total_timesteps=remaining, callback=_make_callback(config, run_dir, state),
+                    reset_num_timesteps=not args.resume, tb_log_name="run", progress_bar=a["progress_bar"])
+    save_model_with_stats(model, run_dir / "final.zip")
+    if not (run_dir / "best.zip").exists():
+        save_model_with_stats(model, run_dir / "best.zip")
+    with open(run_dir / "timing.txt", "a") as f:
+        f.write(f"{model.num_timesteps} steps, {time.time() - t0:.1f} s wall this session\n")
+    return model
+
+
+def main(argv: list[str] | None = None) -> None:
+    args, given = parse_args(argv)
+    try:
+        train(args, given, argv)
+    except ckpt.CheckpointError as exc:
+        raise SystemExit(f"refusing to resume: {exc}") from None
+
+
+if __name__ == "__main__":
+    main()
