@@ -1,0 +1,433 @@
+"""Compare saved agents with the analog baselines on one fixed set of objects, and write a report.
+
+    python -m eval.compare --env impedance_envs/GripperGrasp-v0 \\
+        --policies analog naive runs/GripperGrasp-v0_ppo_s0/best.zip --objects objects.json --out reports/grasp
+
+Every policy meets the same objects: episode ``k`` of every policy is reset with the same seed and the same
+``options`` (``--objects``: a JSON list of ``reset(options=...)`` dicts such as ``{"ball": {...},
+"target_force": N}``; without it, ``--n-objects`` draws from the env's own distribution with seeds from
+``--seed`` on, far from training's ``seed + i``). A policy is a baseline name (``analog``, ``naive``:
+:data:`BASELINES`) or a path to an SB3 zip; the zip's VecNormalize statistics (``<stem>_vecnormalize.pkl`` or
+``vecnormalize.pkl`` beside it) are frozen, and the env wrappers and kwargs it was trained with are read
+from the run's ``config.yaml`` beside it. Everything acts through SB3's ``predict(obs, state, episode_start,
+deterministic=True)``: baselines and agents share one scoring path.
+
+Writes ``<out>/results.json`` -- per policy the mean and 95 % Student-t interval of every
+``info["metrics"]`` entry, paired differences against the reference policy (first baseline given) on the
+same objects, and the per-episode rows -- plus ``metrics.png`` (per-metric comparison) and
+``time_response_<k>.png`` (the same object under every policy over time, paper style).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import pickle
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import yaml
+
+import impedance_envs  # noqa: F401  (registers the ids)
+from agents.wrappers import apply_wrappers
+
+#: env family (id prefix) -> baseline name -> "module:Class" (constructed as Class(env)).
+BASELINES = {
+    "impedance_envs/Gripper": {"analog": "impedance_envs.baselines:AnalogBaseline",
+                               "naive": "impedance_envs.baselines:NaiveBaseline"},
+    "impedance_envs/Rcc": {"analog": "impedance_envs.baselines:RccFixedHBaseline",
+                           "fixed_h": "impedance_envs.baselines:RccFixedHBaseline"},
+}
+#: Time-response traces plotted when present in ``info`` (flattened ``privileged.*`` keys), per env family.
+TRACE_KEYS = ("privileged.contact_force", "privileged.finger_position", "privileged.ball_position")
+
+
+@dataclass
+class Args:
+    env: str = field(metadata={"help": "registered Gymnasium id"})
+    policies: list[str] = field(metadata={"help": "baseline names and/or paths to SB3 zips", "nargs": "+"})
+    objects: str | None = field(default=None, metadata={"help": "JSON list of reset options (fixed objects)"})
+    n_objects: int = field(default=20, metadata={"help": "objects drawn by the held-out sampler without --objects"})
+    episodes: int = field(default=1, metadata={"help": "episodes per object (seed seed + k*episodes + e)"})
+    seed: int = field(default=2_000_000, metadata={"help": "first reset seed (held out: training uses 0..n_envs)"})
+    env_kwargs: str = field(default="{}", metadata={"help": "YAML/JSON dict of gym.make kwargs for baselines"})
+    reference: str | None = field(default=None, metadata={"help": "policy the others are compared to (default: first baseline)"})
+    plot_objects: int = field(default=1, metadata={"help": "time-response figures for the first N objects"})
+    out: str = field(default="reports/compare", metadata={"help": "output directory"})
+
+
+# --- policies ----------------------------------------------------------------------------------------
+
+
+def _import(path: str):
+    module, _, name = path.partition(":")
+    return getattr(__import__(module, fromlist=[name]), name)
+
+
+def baseline_names(env_id: str) -> dict[str, str]:
+    for prefix, table in BASELINES.items():
+        if env_id.startswith(prefix):
+            return table
+    return {}
+
+
+def find_vecnormalize(zip_path: Path) -> Path | None:
+    for cand in (zip_path.with_name(zip_path.stem + "_vecnormalize.pkl"), zip_path.with_name("vecnormalize.pkl")):
+        if cand.exists():
+            return cand
+    return None
+
+
+def find_run_config(zip_path: Path) -> dict[str, Any] | None:
+    for cand in (zip_path.with_name("config.yaml"), zip_path.parent.parent / "config.yaml"):
+        if cand.exists():
+            return yaml.safe_load(cand.read_text())
+    return None
+
+
+class AgentPolicy:
+    """An SB3 model behind frozen VecNormalize statistics, with SB3's ``predict`` signature."""
+
+    def __init__(self, model, vecnorm=None):
+        self.model, self.vecnorm = model, vecnorm
+        if vecnorm is not None:
+            vecnorm.training = False  # frozen: evaluation never updates the statistics
+            vecnorm.norm_reward = False
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        obs = self.vecnorm.normalize_obs(observation) if self.vecnorm is not None else observation
+        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
+
+
+@dataclass
+class PolicySpec:
+    """How to build one policy and the env it acts in."""
+
+    label: str
+    kind: str  # "baseline" or "agent"
+    env_kwargs: dict
+    wrappers: list
+    build: Any  # callable(env) -> object with predict
+
+    def make_env(self, env_id: str) -> gym.Env:
+        return apply_wrappers(gym.make(env_id, **self.env_kwargs), self.wrappers)
+
+
+def load_policy(spec: str, env_id: str, env_kwargs: dict) -> PolicySpec:
+    table = baseline_names(env_id)
+    if spec in table:
+        cls = _import(table[spec])
+        return PolicySpec(spec, "baseline", dict(env_kwargs), [], lambda env: cls(env))
+    path = Path(spec)
+    if path.suffix != ".zip" or not path.exists():
+        raise SystemExit(f"policy {spec!r}: neither a baseline of {env_id} ({sorted(table)}) nor an SB3 zip")
+    config = find_run_config(path)
+    algo, hp = None, {}
+    if config is not None:
+        algo, hp = config["args"]["algo"], config["hyperparams"]
+        if config["args"]["env"] != env_id:
+            raise SystemExit(f"policy {spec}: trained on {config['args']['env']}, not {env_id}")
+    from stable_baselines3 import PPO, SAC, TD3
+
+    classes = {"ppo": PPO, "sac": SAC, "td3": TD3}
+    model = None
+    for name in [algo] if algo else list(classes):
+        try:
+            model = classes[name].load(path, device="cpu")
+            break
+        except Exception:  # without a config, try each algorithm
+            if algo:
+                raise
+    if model is None:
+        raise SystemExit(f"policy {spec}: not loadable as PPO, SAC or TD3")
+    stats = find_vecnormalize(path)
+    vecnorm = pickle.loads(stats.read_bytes()) if stats else None
+    label = str(path.parent.name + "/" + path.stem) if path.parent.name else path.stem
+    return PolicySpec(label, "agent", dict(hp.get("env_kwargs") or {}), list(hp.get("wrappers") or []),
+                      lambda env: AgentPolicy(model, vecnorm))
+
+
+# --- episodes ----------------------------------------------------------------------------------------
+
+
+def _flatten_info(info: dict, prefix: str = "") -> dict[str, Any]:
+    out = {}
+    for key, value in info.items():
+        if key == "metrics":
+            continue
+        if isinstance(value, dict):
+            out.update(_flatten_info(value, f"{prefix}{key}."))
+        elif isinstance(value, (int, float, np.floating, np.integer, bool, np.bool_)):
+            out[prefix + key] = float(value)
+        elif isinstance(value, np.ndarray) and value.dtype.kind in "fiub" and value.size <= 8:
+            out[prefix + key] = value.astype(float).ravel()
+    return out
+
+
+def run_episode(env: gym.Env, policy, seed: int, options: dict | None, record: bool = False):
+    """One episode; returns ``(metrics, trace)`` (trace: per-step arrays of numeric info, reward)."""
+    obs, info = env.reset(seed=seed, options=options)
+    state, start = None, np.ones((1,), dtype=bool)
+    trace: dict[str, list] = {"reward": []}
+    ret, steps = 0.0, 0
+    while True:
+        action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
+        obs, reward, terminated, truncated, info = env.step(action)
+        start = np.zeros((1,), dtype=bool)
+        ret += float(reward)
+        steps += 1
+        if record:
+            trace["reward"].append(float(reward))
+            for key, value in _flatten_info(info).items():
+                trace.setdefault(key, []).append(value)
+        if terminated or truncated:
+            break
+    metrics = {k: _scalar(v) for k, v in (info.get("metrics") or {}).items()}
+    metrics.setdefault("return", ret)
+    metrics.setdefault("episode_steps", steps)
+    return metrics, {k: np.asarray(v) for k, v in trace.items()}
+
+
+def _scalar(v):
+    if isinstance(v, (bool, np.bool_)):
+        return float(bool(v))
+    try:
+        return float(v)
+    except (TypeError, ValueError):
+        return None
+
+
+def held_out_object(env: gym.Env) -> dict | None:
+    """The object the env sampled at its last reset, as reset options (for the report), if it says."""
+    episode = getattr(env.unwrapped, "episode", None)
+    if isinstance(episode, dict):
+        out = {}
+        if episode.get("ball_dict") is not None:
+            out["ball"] = episode["ball_dict"]
+        for key in ("target_force",):
+            if key in episode:
+                out[key] = _scalar(episode[key])
+        return out or None
+    return None
+
+
+# --- statistics --------------------------------------------------------------------------------------
+
+
+def t_interval(values) -> dict[str, Any]:
+    """Mean and 95 % Student-t interval of the finite entries (interval is the mean itself for n = 1)."""
+    from scipy import stats
+
+    x = np.asarray([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    n = int(x.size)
+    if n == 0:
+        return {"mean": None, "ci95": [None, None], "n": 0}
+    mean = float(x.mean())
+    if n == 1:
+        return {"mean": mean, "ci95": [mean, mean], "n": 1}
+    half = float(stats.t.ppf(0.975, n - 1) * x.std(ddof=1) / math.sqrt(n))
+    return {"mean": mean, "ci95": [mean - half, mean + half], "n": n}
+
+
+def summarize(rows: list[dict], metric_names: list[str]) -> dict[str, dict]:
+    return {m: t_interval([r["metrics"].get(m) for r in rows]) for m in metric_names}
+
+
+def paired(rows_a: list[dict], rows_b: list[dict], metric_names: list[str]) -> dict[str, dict]:
+    """``a - b`` per metric on the same (object, episode), with its 95 % interval."""
+    b_by_key = {(r["object"], r["episode"]): r for r in rows_b}
+    out = {}
+    for m in metric_names:
+        diffs = []
+        for r in rows_a:
+            other = b_by_key.get((r["object"], r["episode"]))
+            va, vb = r["metrics"].get(m), other["metrics"].get(m) if other else None
+            if va is not None and vb is not None and math.isfinite(va) and math.isfinite(vb):
+                diffs.append(va - vb)
+        out[m] = t_interval(diffs)
+    return out
+
+
+# --- plots -------------------------------------------------------------------------------------------
+
+
+def plot_metrics(results: dict, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = list(results["policies"])
+    metrics = results["metric_names"]
+    cols = min(4, len(metrics))
+    rows = math.ceil(len(metrics) / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
+    for ax, m in zip(axes.flat, metrics):
+        means, lo, hi = [], [], []
+        for label in labels:
+            s = results["policies"][label]["summary"][m]
+            mean = s["mean"] if s["mean"] is not None else np.nan
+            means.append(mean)
+            lo.append(mean - (s["ci95"][0] if s["ci95"][0] is not None else np.nan))
+            hi.append((s["ci95"][1] if s["ci95"][1] is not None else np.nan) - mean)
+        ax.bar(range(len(labels)), means, yerr=[lo, hi], capsize=3, color=[f"C{i}" for i in range(len(labels))])
+        ax.set_xticks(range(len(labels)), labels, rotation=30, ha="right", fontsize=7)
+        ax.set_title(m, fontsize=9)
+    for ax in list(axes.flat)[len(metrics):]:
+        ax.axis("off")
+    fig.suptitle(f"{results['env']}: mean and 95 % interval over {results['n_episodes']} episodes", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_time_response(traces: dict[str, dict], period: float, title: str, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    keys = [k for k in TRACE_KEYS if any(k in t for t in traces.values())]
+    if not keys:  # a generic env: the reward
+        keys = ["reward"]
+    fig, axes = plt.subplots(len(keys), 1, figsize=(7, 2.2 * len(keys)), sharex=True, squeeze=False)
+    for ax, key in zip(axes[:, 0], keys):
+        for i, (label, trace) in enumerate(traces.items()):
+            if key not in trace:
+                continue
+            y = trace[key]
+            t = np.arange(1, len(y) + 1) * period * 1e3
+            if y.ndim == 1:
+                ax.plot(t, y, color=f"C{i}", lw=1, label=label)
+            else:
+                for j in range(y.shape[1]):
+                    ax.plot(t, y[:, j], color=f"C{i}", lw=1, ls=("-", "--")[j % 2],
+                            label=label if j == 0 else None)
+        ax.set_ylabel(key.split(".")[-1], fontsize=8)
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=7)
+    axes[0, 0].set_title(title, fontsize=9)
+    axes[-1, 0].set_xlabel("time [ms]" if period != 1 else "step")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+# --- main --------------------------------------------------------------------------------------------
+
+
+def compare(args: Args) -> dict:
+    from tqdm import tqdm
+
+    env_kwargs = yaml.safe_load(args.env_kwargs) or {}
+    specs = [load_policy(p, args.env, env_kwargs) for p in args.policies]
+    labels = [s.label for s in specs]
+    if len(set(labels)) != len(labels):
+        raise SystemExit(f"two policies share the label {labels}: put the zips in differently named run dirs")
+    if args.objects:
+        objects = json.loads(Path(args.objects).read_text())
+        if not isinstance(objects, list):
+            raise SystemExit(f"{args.objects}: expected a JSON list of reset options")
+    else:
+        objects = [None] * args.n_objects
+    reference = args.reference or next((s.label for s in specs if s.kind == "baseline"), labels[0])
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    rows: dict[str, list] = {s.label: [] for s in specs}
+    traces: dict[int, dict[str, dict]] = {}
+    used_objects: list = [None] * len(objects)
+    period = 1.0
+    total = len(specs) * len(objects) * args.episodes
+    with tqdm(total=total, desc=f"compare {args.env}", unit="ep") as bar:
+        for spec in specs:
+            env = spec.make_env(args.env)
+            period = float(getattr(env.unwrapped, "period", getattr(env.unwrapped, "dt", 1.0)) or 1.0)
+            policy = spec.build(env)
+            for k, options in enumerate(objects):
+                for e in range(args.episodes):
+                    seed = args.seed + k * args.episodes + e
+                    record = e == 0 and k < args.plot_objects
+                    metrics, trace = run_episode(env, policy, seed, options, record=record)
+                    if options is None and used_objects[k] is None:
+                        used_objects[k] = held_out_object(env)
+                    rows[spec.label].append({"object": k, "episode": e, "seed": seed, "metrics": metrics})
+                    if record:
+                        traces.setdefault(k, {})[spec.label] = trace
+                    bar.update()
+            env.close()
+
+    metric_names = sorted({m for rs in rows.values() for r in rs for m in r["metrics"]})
+    results = {
+        "env": args.env,
+        "policies": {label: {"kind": s.kind, "source": p, "summary": summarize(rows[label], metric_names),
+                             "rows": rows[label]} for label, s, p in zip(labels, specs, args.policies)},
+        "reference": reference,
+        "paired_vs_reference": {label: paired(rows[label], rows[reference], metric_names)
+                                for label in labels if label != reference},
+        "metric_names": metric_names,
+        "n_episodes": len(objects) * args.episodes,
+        "objects": objects if args.objects else used_objects,
+        "objects_source": args.objects or f"held-out sampler, seeds {args.seed}..",
+        "command": vars(args),
+    }
+    (out / "results.json").write_text(json.dumps(results, indent=1, default=_json_default))
+    plot_metrics(results, out / "metrics.png")
+    for k, tr in traces.items():
+        plot_time_response(tr, period, f"{args.env}, object {k}", out / f"time_response_{k}.png")
+    return results
+
+
+def _json_default(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    return str(o)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    import dataclasses
+
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    for f in dataclasses.fields(Args):
+        meta = dict(f.metadata)
+        help_ = meta.pop("help")
+        flag = "--" + f.name.replace("_", "-")
+        typ = int if f.type == "int" else str
+        if f.default is dataclasses.MISSING:
+            parser.add_argument(flag, type=typ, required=True, help=help_, **meta)
+        else:
+            parser.add_argument(flag, type=typ, default=f.default, help=f"{help_} (default: {f.default})", **meta)
+    return parser
+
+
+def print_summary(results: dict) -> None:
+    ref = results["reference"]
+    for m in results["metric_names"]:
+        cells = []
+        for label, p in results["policies"].items():
+            s = p["summary"][m]
+            if s["mean"] is not None:
+                cells.append(f"{label}={s['mean']:.4g} [{s['ci95'][0]:.4g}, {s['ci95'][1]:.4g}]")
+        print(f"{m:>22}: " + "  ".join(cells))
+    for label, d in results["paired_vs_reference"].items():
+        print(f"\n{label} - {ref} (paired, 95 % interval):")
+        for m, s in d.items():
+            if s["mean"] is not None:
+                print(f"{m:>22}: {s['mean']:+.4g} [{s['ci95'][0]:+.4g}, {s['ci95'][1]:+.4g}]  n={s['n']}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = Args(**vars(build_parser().parse_args(argv)))
+    results = compare(args)
+    print_summary(results)
+    print(f"\nwrote {Path(args.out) / 'results.json'}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,86 @@
+"""eval.compare: deterministic on a fixed object set, and its summary numbers follow from its rows."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from scipy import stats
+
+import impedance_envs  # noqa: F401
+from eval.compare import Args, compare, find_vecnormalize
+from train.train import parse_args, train
+
+PENDULUM_OBJECTS = [{"x_init": 0.5, "y_init": 0.2}, {"x_init": 2.0, "y_init": 0.8}, {"x_init": 3.0, "y_init": 1.0}]
+
+
+@pytest.fixture(scope="module")
+def pendulum_agent(tmp_path_factory):
+    run = tmp_path_factory.mktemp("run")
+    argv = ["--env", "Pendulum-v1", "--algo", "ppo", "--run-dir", str(run), "--total-timesteps", "128",
+            "--no-progress-bar", "--n-envs", "2", "--hp", "n_steps=64", "batch_size=64", "n_epochs=1",
+            "policy_kwargs={net_arch: [8]}"]
+    train(*parse_args(argv))
+    return run / "final.zip"
+
+
+def _recompute(values):
+    x = np.array([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    if x.size < 2:
+        return float(x.mean()), float(x.mean()), float(x.mean())
+    half = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)
+    return float(x.mean()), float(x.mean() - half), float(x.mean() + half)
+
+
+def _check_report(results, path):
+    on_disk = json.loads((path / "results.json").read_text())
+    for label, pol in on_disk["policies"].items():
+        for metric, summary in pol["summary"].items():
+            mean, lo, hi = _recompute([r["metrics"].get(metric) for r in pol["rows"]])
+            assert summary["mean"] == pytest.approx(mean, rel=1e-12, abs=1e-12), (label, metric)
+            assert summary["ci95"] == pytest.approx([lo, hi], rel=1e-12, abs=1e-12), (label, metric)
+    ref_rows = {(r["object"], r["episode"]): r for r in on_disk["policies"][on_disk["reference"]]["rows"]}
+    for label, diffs in on_disk["paired_vs_reference"].items():
+        for metric, summary in diffs.items():
+            d = [r["metrics"][metric] - ref_rows[(r["object"], r["episode"])]["metrics"][metric]
+                 for r in on_disk["policies"][label]["rows"]]
+            assert summary["mean"] == pytest.approx(_recompute(d)[0], abs=1e-12)
+    assert (path / "metrics.png").exists() and (path / "time_response_0.png").exists()
+
+
+def test_agent_comparison_is_deterministic_and_consistent(tmp_path, pendulum_agent):
+    objects = tmp_path / "objects.json"
+    objects.write_text(json.dumps(PENDULUM_OBJECTS))
+    assert find_vecnormalize(pendulum_agent).name == "final_vecnormalize.pkl"
+    runs = []
+    for name in ("a", "b"):
+        args = Args(env="Pendulum-v1", policies=[str(pendulum_agent), str(pendulum_agent.with_name("best.zip"))],
+                    objects=str(objects), episodes=2, out=str(tmp_path / name))
+        runs.append(compare(args))
+        _check_report(runs[-1], tmp_path / name)
+    a, b = (json.loads((tmp_path / n / "results.json").read_text()) for n in ("a", "b"))
+    assert a["policies"] == b["policies"]
+    rows = a["policies"][next(iter(a["policies"]))]["rows"]
+    assert len(rows) == len(PENDULUM_OBJECTS) * 2
+    # the fixed objects were really used: different initial angles give different returns
+    assert rows[0]["metrics"]["return"] != rows[-1]["metrics"]["return"]
+
+
+GRIPPER_IDS = ["impedance_envs/GripperGrasp-v0", "impedance_envs/GripperTransport-v0",
+               "impedance_envs/GripperPosition-v0"]
+
+
+@pytest.mark.parametrize("env_id", GRIPPER_IDS)
+def test_baselines_on_held_out_objects_are_deterministic(tmp_path, env_id):
+    if env_id not in gym.registry:
+        pytest.skip(f"{env_id} is not registered yet")
+    res = []
+    for name in ("a", "b"):
+        args = Args(env=env_id, policies=["analog", "naive"], n_objects=2, out=str(tmp_path / name))
+        res.append(compare(args))
+        _check_report(res[-1], tmp_path / name)
+    assert res[0]["policies"] == res[1]["policies"]
+    assert res[0]["objects"] == res[1]["objects"]
