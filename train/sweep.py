@@ -1,0 +1,121 @@
+"""Seeds and hyperparameter sweeps over :func:`train.train.train`, on Optuna with a database storage.
+
+    pip install -e ".[sweep]"          # optuna; the local default (train.train) needs none of this
+    python -m train.sweep --env Pendulum-v1 --algo ppo --n-trials 20 --total-timesteps 20000 \\
+        --storage sqlite:///runs/sweeps/pendulum.db --study pendulum-ppo
+    python -m train.sweep --env impedance_envs/GripperGrasp-v0 --algo ppo --seeds 0 1 2 3 \\
+        --storage sqlite:///runs/sweeps/grasp.db --study grasp-seeds
+
+As in rl-baselines3-zoo, every worker started with the same ``--storage`` and ``--study`` (on this machine
+or others sharing a database such as ``postgresql://...``) pulls the next trial from the study, so the same
+command run N times runs N trials in parallel. A trial is an ordinary run under ``<sweep-dir>/trial_<n>``
+(config, checkpoints, TensorBoard) scored by the mean reward of its final model, normalization frozen, on
+``--eval-episodes`` held-out episodes. ``--seeds`` turns the sweep into a grid over seeds with the YAML's
+hyperparameters; otherwise the space of ``train/hyperparams/search.yml`` for the algorithm is searched (TPE).
+"""
+
+from __future__ import annotations
+
+import argparse
+import pickle
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from train.envs import make_vec_env
+from train.train import parse_args, resolve_config, train
+
+SEARCH_SPACE = Path(__file__).parent / "hyperparams" / "search.yml"
+
+
+def suggest(trial, space: dict[str, Any]) -> list[str]:
+    """``--hp key=value`` overrides drawn from ``space`` (``{key: {low, high, log} | {choices: [...]}}``)."""
+    overrides = []
+    for key, dist in space.items():
+        if "choices" in dist:
+            idx = trial.suggest_categorical(key, list(range(len(dist["choices"]))))
+            value = dist["choices"][idx]
+        elif isinstance(dist["low"], int) and isinstance(dist["high"], int) and not dist.get("log"):
+            value = trial.suggest_int(key, dist["low"], dist["high"])
+        else:
+            value = trial.suggest_float(key, float(dist["low"]), float(dist["high"]), log=bool(dist.get("log")))
+        overrides.append(f"{key}={yaml.safe_dump(value, default_flow_style=True).strip().removesuffix('...').strip()}")
+    return overrides
+
+
+def score(run_dir: Path, n_episodes: int, seed: int) -> float:
+    """Mean reward of ``final.zip`` on held-out seeds, its VecNormalize statistics frozen."""
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    from train.train import algo_class
+
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    a, hp = config["args"], config["hyperparams"]
+    env = make_vec_env(a["env"], 1, seed, hp.get("env_kwargs"), hp.get("wrappers"), "dummy")
+    stats = run_dir / "final_vecnormalize.pkl"
+    if stats.exists():
+        vecnorm = pickle.loads(stats.read_bytes())
+        vecnorm.set_venv(env)
+        vecnorm.training, vecnorm.norm_reward = False, False
+        env = vecnorm
+    model = algo_class(a["algo"]).load(run_dir / "final.zip", device="cpu")
+    mean, _ = evaluate_policy(model, env, n_eval_episodes=n_episodes, deterministic=True, warn=False)
+    return float(mean)
+
+
+def main(argv: list[str] | None = None) -> None:
+    try:
+        import optuna
+    except ImportError as exc:
+        raise SystemExit('train.sweep needs optuna: pip install -e ".[sweep]"') from exc
+
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--env", required=True)
+    p.add_argument("--algo", default="ppo", choices=("ppo", "sac", "td3"))
+    p.add_argument("--total-timesteps", type=int, default=None, help="per trial (default: the YAML's)")
+    p.add_argument("--n-trials", type=int, default=10, help="trials this worker runs")
+    p.add_argument("--seeds", type=int, nargs="*", default=None, help="grid over these seeds, no search")
+    p.add_argument("--storage", default=None, help="optuna storage URL, e.g. sqlite:///runs/sweeps/x.db")
+    p.add_argument("--study", default=None, help="study name (default <env>-<algo>)")
+    p.add_argument("--sweep-dir", default=None, help="trial runs go here (default runs/sweeps/<study>)")
+    p.add_argument("--eval-episodes", type=int, default=10)
+    p.add_argument("--eval-seed", type=int, default=3_000_000)
+    p.add_argument("--train-args", nargs=argparse.REMAINDER, default=[], help="passed on to train.train")
+    args = p.parse_args(argv)
+
+    study_name = args.study or f"{args.env.split('/')[-1]}-{args.algo}"
+    sweep_dir = Path(args.sweep_dir or f"runs/sweeps/{study_name}")
+    sweep_dir.mkdir(parents=True, exist_ok=True)
+    space = (yaml.safe_load(SEARCH_SPACE.read_text()) or {}).get(args.algo, {})
+    if args.seeds:
+        sampler = optuna.samplers.GridSampler({"seed": list(args.seeds)})
+        n_trials = min(args.n_trials, len(args.seeds)) if args.n_trials else len(args.seeds)
+    else:
+        sampler = optuna.samplers.TPESampler(seed=0)
+        n_trials = args.n_trials
+    study = optuna.create_study(study_name=study_name, storage=args.storage, sampler=sampler,
+                                direction="maximize", load_if_exists=True)
+
+    def objective(trial) -> float:
+        run_dir = sweep_dir / f"trial_{trial.number:04d}"
+        argv_t = ["--env", args.env, "--algo", args.algo, "--run-dir", str(run_dir), "--no-progress-bar",
+                  *args.train_args]
+        if args.total_timesteps:
+            argv_t += ["--total-timesteps", str(args.total_timesteps)]
+        if args.seeds:
+            argv_t += ["--seed", str(trial.suggest_categorical("seed", list(args.seeds)))]
+        else:
+            argv_t += ["--hp", *suggest(trial, space)]
+        trial.set_user_attr("run_dir", str(run_dir))
+        trial.set_user_attr("config", resolve_config(parse_args(argv_t)[0]))
+        train(*parse_args(argv_t), argv=argv_t)
+        return score(run_dir, args.eval_episodes, args.eval_seed)
+
+    study.optimize(objective, n_trials=n_trials)
+    best = study.best_trial
+    print(f"best trial {best.number}: {best.value:.4g} {best.params} -> {best.user_attrs.get('run_dir')}")
+
+
+if __name__ == "__main__":
+    main()
