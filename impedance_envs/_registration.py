@@ -19,3 +19,16 @@ def register_envs() -> None:
         env_id = f"{NAMESPACE}/{name}"
         if env_id not in gym.registry:
             gym.register(id=env_id, **spec)
+
+# --- Brown (1985) gripper (issue 3): 1 ms agent period, physics step 20 us ---
+ENV_SPECS.update({
+    "GripperGrasp-v0": dict(entry_point="impedance_envs.gripper.envs:GripperGraspEnv",
+                            vector_entry_point="impedance_envs.gripper.envs:GripperGraspVectorEnv",
+                            max_episode_steps=500),
+    "GripperTransport-v0": dict(entry_point="impedance_envs.gripper.envs:GripperTransportEnv",
+                                vector_entry_point="impedance_envs.gripper.envs:GripperTransportVectorEnv",
+                                max_episode_steps=500),
+    "GripperPosition-v0": dict(entry_point="impedance_envs.gripper.envs:GripperPositionEnv",
+                               vector_entry_point="impedance_envs.gripper.envs:GripperPositionVectorEnv",
+                               max_episode_steps=200),
+})

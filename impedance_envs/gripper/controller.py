@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+import numba as nb
 import numpy as np
 
 from impedance_envs.gripper.params import FULLY_OPEN, Gains, GripperParams, critical_velocity_gain
@@ -124,6 +125,92 @@ class OpenLoop(Supervisor):
         return (float(u[0]), float(u[1])), g
 
 
+# --- Close-to-force schedule, compiled: one implementation for simulate(), the single and the batched envs ---
+# Configuration vector of one supervised gripper (rows of an (N, N_CTF_CONFIG) array in the batched envs):
+(C_GRIP, C_KF, C_C, C_A, C_B_FULL, C_B_HOLD, C_E, C_F, C_TAU, C_HIGH, C_MOVING_SPEED, C_CONTACT_SPEED,
+ C_CONTACT_ERROR, C_FILTER_W, C_FORCE_STEP, C_TARGET1, C_TARGET2, C_FORCE_PHASE, N_CTF_CONFIG) = range(19)
+# State vector (rows of an (N, N_CTF_STATE) array): closing start, move time, contact flags, command width.
+(S_START1, S_START2, S_T0, S_LAST_MOVE, S_IN1, S_IN2, S_HAS_WIDTH, S_WIDTH, S_CENTER, S_VEL1, S_VEL2, S_CUR1,
+ S_CUR2, N_CTF_STATE) = range(14)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def close_to_force_reset(s, cfg, t, y1, y2):
+    """Start a closing at time ``t`` from the measured positions (y1, y2): see :class:`CloseToForce`."""
+    s[:] = 0.0
+    s[S_START1] = y1
+    s[S_START2] = y2
+    s[S_T0] = t
+    s[S_LAST_MOVE] = t
+    s[S_CENTER] = 0.5 * (cfg[C_TARGET1] + cfg[C_TARGET2])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def close_to_force_hold(s, cfg, t, u1, u2, i1, i2):
+    """Start in the holding phase (object already grasped, commands (u1, u2), armature currents (i1, i2) at
+    rest): the force loop only."""
+    s[:] = 0.0
+    s[S_START1] = u1
+    s[S_START2] = u2
+    s[S_T0] = t - 1e3
+    s[S_LAST_MOVE] = t - 1e3
+    s[S_IN1] = 1.0
+    s[S_IN2] = 1.0
+    s[S_HAS_WIDTH] = 1.0
+    s[S_WIDTH] = u2 - u1
+    s[S_CENTER] = 0.5 * (u1 + u2)
+    s[S_CUR1] = i1
+    s[S_CUR2] = i2
+
+
+@nb.njit(cache=True, error_model="numpy")
+def close_to_force_step(s, cfg, t, y1, y2, v1, v2, i1, i2, out):
+    """One period of :class:`CloseToForce` on the measurement (positions y, velocity estimates v, armature
+    currents i) at time t. Writes (u1, u2, a, b, c, d, e, f) into ``out`` and updates the state ``s``."""
+    w = cfg[C_FILTER_W]
+    s[S_VEL1] += w * (v1 - s[S_VEL1])
+    s[S_VEL2] += w * (v2 - s[S_VEL2])
+    s[S_CUR1] += w * (i1 - s[S_CUR1])
+    s[S_CUR2] += w * (i2 - s[S_CUR2])
+    if abs(s[S_VEL1]) > cfg[C_MOVING_SPEED] or abs(s[S_VEL2]) > cfg[C_MOVING_SPEED]:
+        s[S_LAST_MOVE] = t
+    if s[S_HAS_WIDTH] == 0.0:
+        # exponential closing toward the targets (Sec. IV, Fig. 8); tau <= 0 is a step
+        tau = cfg[C_TAU]
+        wexp = 0.0
+        if t < s[S_T0]:
+            wexp = 1.0
+        elif tau > 0.0:
+            wexp = math.exp(-(t - s[S_T0]) / tau)
+        u1 = cfg[C_TARGET1] + (s[S_START1] - cfg[C_TARGET1]) * wexp
+        u2 = cfg[C_TARGET2] + (s[S_START2] - cfg[C_TARGET2]) * wexp
+        if cfg[C_FORCE_PHASE] > 0.0 and t - s[S_T0] > 0.25 * tau:
+            # a finger that has stopped short of its command is on the object (left closes toward +x)
+            if abs(s[S_VEL1]) < cfg[C_CONTACT_SPEED] and (u1 - y1) > cfg[C_CONTACT_ERROR]:
+                s[S_IN1] = 1.0
+            if abs(s[S_VEL2]) < cfg[C_CONTACT_SPEED] and -(u2 - y2) > cfg[C_CONTACT_ERROR]:
+                s[S_IN2] = 1.0
+        if s[S_IN1] > 0.0 and s[S_IN2] > 0.0:
+            s[S_HAS_WIDTH] = 1.0
+            s[S_WIDTH] = u2 - u1
+            s[S_CENTER] = 0.5 * (u1 + u2)
+    if s[S_HAS_WIDTH] > 0.0:
+        # squeeze force from the armature currents (Sec. II: static gear force = Km/rg * Ia), integral action
+        kf = cfg[C_KF]
+        force = 0.5 * kf * (s[S_CUR1] - s[S_CUR2])
+        s[S_WIDTH] -= cfg[C_FORCE_STEP] * (cfg[C_GRIP] - force) / (cfg[C_C] * kf)
+        u1 = s[S_CENTER] - 0.5 * s[S_WIDTH]
+        u2 = s[S_CENTER] + 0.5 * s[S_WIDTH]
+    out[0] = u1
+    out[1] = u2
+    out[2] = cfg[C_A]
+    out[3] = cfg[C_B_FULL] if t - s[S_LAST_MOVE] < cfg[C_HIGH] else cfg[C_B_HOLD]
+    out[4] = cfg[C_C]
+    out[5] = 0.0
+    out[6] = cfg[C_E]
+    out[7] = cfg[C_F]
+
+
 @dataclass
 class CloseToForce(Supervisor):
     """Close on an unknown object with a given compliance and grip force (Sec. V, last paragraph).
@@ -137,6 +224,10 @@ class CloseToForce(Supervisor):
     symmetric about the closing target, so the position servo centres the object there; common-mode gains e, f
     (Sec. II) optionally stiffen that. The high velocity gain is kept while a finger moves and for
     ``high_velocity_time`` after ("move finger", Sec. V), then lowered to avoid gear chatter.
+
+    The schedule itself is the compiled :func:`close_to_force_step` on the vectors :meth:`config` and
+    ``state`` (layouts ``C_*``, ``S_*``), which the gripper environments run for a whole batch; this class
+    is its :class:`Supervisor` front end for :func:`~impedance_envs.gripper.simulate`.
     """
 
     grip_force: float = 10.0  #: target grip force [N]
@@ -165,44 +256,55 @@ class CloseToForce(Supervisor):
         self.full = critical_gains(self.position_gain, self.acceleration_gain, self.params,
                                    e=self.cm_velocity_gain, f=self.cm_position_gain)
         self.hold = replace(self.full, b=self.full.b * self.hold_velocity_fraction)
+        self.state = np.zeros(N_CTF_STATE)
+        self._out = np.zeros(8)
+        self._started = False
+
+    def config(self, force_phase: bool = True) -> np.ndarray:
+        """The configuration vector (layout ``C_*``) of :func:`close_to_force_step`."""
+        c = np.zeros(N_CTF_CONFIG)
+        c[C_GRIP] = self.grip_force
+        c[C_KF] = self.params.force_per_amp
+        c[C_C] = self.position_gain
+        c[C_A] = self.full.a
+        c[C_B_FULL] = self.full.b
+        c[C_B_HOLD] = self.hold.b
+        c[C_E] = self.full.e
+        c[C_F] = self.full.f
+        c[C_TAU] = self.closing_tau
+        c[C_HIGH] = self.high_velocity_time
+        c[C_MOVING_SPEED] = self.moving_speed
+        c[C_CONTACT_SPEED] = self.contact_speed
+        c[C_CONTACT_ERROR] = self.contact_error
+        c[C_FILTER_W] = min(1.0, self.period / self.filter_tau)
+        c[C_FORCE_STEP] = self.force_rate * self.period
+        c[C_TARGET1], c[C_TARGET2] = self.close_target
+        c[C_FORCE_PHASE] = 1.0 if force_phase else 0.0
+        return c
 
     def reset(self, m: Measurement) -> None:
-        self.start = np.array(m.position, dtype=float)
-        self.t0 = m.t
-        self.last_move = m.t
-        self.closing = exponential_reference(tuple(self.start), self.close_target, self.closing_tau, m.t)
-        self.in_contact = np.zeros(2, dtype=bool)
-        self.width = None  # command width u2 - u1 once both fingers touch
-        self.center = 0.5 * (self.close_target[0] + self.close_target[1])
-        self.velocity = np.zeros(2)  # low-passed measurements (the ball rings at ~100 Hz)
-        self.current = np.zeros(2)
+        self._cfg = self.config()
+        close_to_force_reset(self.state, self._cfg, float(m.t), float(m.position[0]), float(m.position[1]))
+        self._started = True
+
+    @property
+    def in_contact(self) -> np.ndarray:
+        return self.state[[S_IN1, S_IN2]] > 0.0
+
+    @property
+    def width(self) -> float | None:
+        """Command width u2 - u1 of the force loop once both fingers touch (None before)."""
+        return float(self.state[S_WIDTH]) if self.state[S_HAS_WIDTH] > 0.0 else None
 
     def __call__(self, m: Measurement):
-        if not hasattr(self, "start"):
+        if not self._started:
             self.reset(m)
-        kf = self.params.force_per_amp
-        inward = np.array([1.0, -1.0])  # the left finger closes toward +x, the right toward -x
-        w = min(1.0, self.period / self.filter_tau)
-        self.velocity += w * (m.velocity - self.velocity)
-        self.current += w * (m.current - self.current)
-        if np.any(np.abs(self.velocity) > self.moving_speed):
-            self.last_move = m.t
-        if self.width is None:
-            u = np.array(self.closing(m.t))
-            for s in range(2):
-                stopped = abs(self.velocity[s]) < self.contact_speed
-                short = inward[s] * (u[s] - m.position[s]) > self.contact_error
-                self.in_contact[s] |= stopped and short and m.t - self.t0 > 0.25 * self.closing_tau
-            if self.in_contact.all():
-                self.width = u[1] - u[0]
-                self.center = 0.5 * (u[0] + u[1])
-        if self.width is not None:
-            # squeeze force of each finger from its armature current (static: gear force = Km/rg * Ia)
-            force = float(np.mean(inward * kf * self.current))
-            self.width -= self.force_rate * self.period * (self.grip_force - force) / (self.position_gain * kf)
-            u = np.array([self.center - 0.5 * self.width, self.center + 0.5 * self.width])
-        g = self.full if m.t - self.last_move < self.high_velocity_time else self.hold
-        return (float(u[0]), float(u[1])), g
+        o = self._out
+        close_to_force_step(self.state, self._cfg, float(m.t), float(m.position[0]), float(m.position[1]),
+                            float(m.velocity[0]), float(m.velocity[1]), float(m.current[0]),
+                            float(m.current[1]), o)
+        g = Gains(a=float(o[2]), b=float(o[3]), c=float(o[4]), d=0.0, e=float(o[6]), f=float(o[7]))
+        return (float(o[0]), float(o[1])), g
 
 
 def naive_gains(c: float = PAPER_POSITION_GAIN, params: GripperParams = GripperParams()) -> Gains:
@@ -211,7 +313,8 @@ def naive_gains(c: float = PAPER_POSITION_GAIN, params: GripperParams = GripperP
 
 
 __all__ = [
-    "EXPONENTIAL_TAU", "HIGH_VELOCITY_TIME", "PAPER_ACCELERATION_GAIN", "PAPER_POSITION_GAIN", "CloseToForce",
+    "EXPONENTIAL_TAU", "HIGH_VELOCITY_TIME", "N_CTF_CONFIG", "N_CTF_STATE", "close_to_force_hold",
+    "close_to_force_reset", "close_to_force_step", "PAPER_ACCELERATION_GAIN", "PAPER_POSITION_GAIN", "CloseToForce",
     "Measurement", "OpenLoop", "Supervisor", "critical_gains", "exponential_reference", "incremental_reference",
     "move_finger_gains", "naive_gains", "FULLY_OPEN",
 ]

@@ -1,0 +1,521 @@
+"""Physics/task split of the gripper environments (as dm_control's ``Physics`` and ``Task``).
+
+:class:`GripperCore` holds N grippers as arrays (state, bookkeeping, packed parameters, baseline schedule,
+task vectors) and advances them one agent period with the compiled :mod:`~impedance_envs.gripper.envs.kernel`
+(the physics is :mod:`impedance_envs.gripper.dynamics`, never copied). A :class:`Task` owns the reset
+distribution, the baseline configuration, the reward weights and the metrics. :class:`GripperEnv` (one
+gripper, N = 1, serial kernel) and :class:`GripperVectorEnv` (N grippers, threaded kernel) are thin adapters
+over both, so a batch row and a single env with the same seed produce identical rollouts.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
+
+from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.controller import N_CTF_CONFIG, N_CTF_STATE, PAPER_ACCELERATION_GAIN
+from impedance_envs.gripper.envs import kernel as kn
+from impedance_envs.gripper.params import FULLY_OPEN, TRAVEL, Gains, GripperParams
+
+#: Physics step of the envs [s]. RK4's stability limit is 27.9 us for the 10 us current loop; at 20 us the
+#: envs' analog baseline on the Fig. 5 ball agrees with LSODA (rtol 1e-9) to the figures in
+#: tests/test_gripper_envs.py::test_physics_step_accuracy (peak force < 0.5 %, positions < 5 um).
+DEFAULT_PHYSICS_STEP = 2e-5
+DEFAULT_PERIOD = 1e-3
+#: Hardware differentiator time constant (Sec. IV: 100 us gives ~10 % estimate errors and a virtually identical
+#: response); the envs default to it instead of the core's near-ideal 10 us.
+ENV_DIFFERENTIATOR_TAU = 1e-4
+#: Common-mode acceleration gain range when enabled (the paper found d destabilizing, Sec. II) [A s^2/m].
+MAX_CM_ACCELERATION_GAIN = 0.02
+#: Scales of the observation (so entries are O(1)).
+VELOCITY_SCALE = 0.5  # m/s
+ACCELERATION_SCALE = 100.0  # m/s^2
+GAIN_NAMES = ("a", "b", "c", "d", "e", "f")
+
+
+def steps_per_period(period: float, step: float) -> int:
+    """Physics substeps per agent period; refuses a period that is not an integer multiple of the step."""
+    for name, v in (("period", period), ("physics_step", step)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+    ratio = period / step
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
+        raise ValueError(f"period = {period!r} s is not an integer multiple of the physics step {step!r} s")
+    return n
+
+
+def acceleration_gain_limit(params: GripperParams) -> float:
+    """Most negative a allowed: the paper's -0.11 A s^2/m scaled to ``params``' effective mass, i.e. the same
+    ~3 % of the mass left (Sec. II (17): mass M + m/rg^2 + a*Km/rg; beyond it the finger mass turns negative)."""
+    return PAPER_ACCELERATION_GAIN * params.effective_mass / GripperParams().effective_mass
+
+
+class Task:
+    """Reset distribution, baseline schedule, reward and metrics of one environment (subclasses)."""
+
+    task_id: int
+    default_duration: float
+    reward_terms: tuple  # names of the kernel's N_REWARD slots (None = unused)
+    default_weights: tuple
+    task_obs: tuple  # (name, meaning) of the task entries after the common 18
+    record_first_impact = False
+
+    def __init__(self, params: GripperParams, period: float, **kwargs):
+        self.params = params
+        self.period = period
+        if kwargs:
+            raise ValueError(f"unknown argument {sorted(kwargs)[0]!r}")
+
+    def sample(self, rng: np.random.Generator, options: dict | None) -> dict:
+        raise NotImplementedError
+
+    def setup(self, core: "GripperCore", i: int, episode: dict) -> None:
+        raise NotImplementedError
+
+    def metrics(self, hist: np.ndarray, task: np.ndarray, n: int) -> dict:
+        raise NotImplementedError
+
+
+class GripperCore:
+    """N grippers and their task state as arrays, stepped by :mod:`~impedance_envs.gripper.envs.kernel`."""
+
+    def __init__(self, task: Task, n: int, *, physics_step: float, period: float, duration: float,
+                 action_mode: str, control_reference: bool, common_mode_acceleration: bool,
+                 residual_scale: float, reference_scale: float, privileged_obs: bool,
+                 reward_weights: dict | None, parallel: bool):
+        params = task.params
+        self.task = task
+        self.n = n
+        self.params = params
+        self.h = float(physics_step)
+        self.nsub = steps_per_period(period, physics_step)
+        self.period = float(period)
+        if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration >= period):
+            raise ValueError(f"duration must be a number >= period, got {duration!r}")
+        self.n_steps = int(round(duration / period))
+        self.duration = self.n_steps * self.period
+        if action_mode not in ("residual", "absolute"):
+            raise ValueError(f"action_mode must be 'residual' or 'absolute', got {action_mode!r}")
+        for name, v in (("residual_scale", residual_scale), ("reference_scale", reference_scale)):
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+        if residual_scale <= 1:
+            raise ValueError(f"residual_scale must be > 1, got {residual_scale!r}")
+        self.action_mode = action_mode
+        self.parallel = parallel
+        self._hold = 0
+        if params.control_sample_rate > 0:
+            self._hold = steps_per_period(1.0 / params.control_sample_rate, physics_step)
+
+        # --- shared configuration vector ---
+        k = np.zeros(kn.N_K)
+        k[kn.K_H] = self.h
+        k[kn.K_NSUB] = self.nsub
+        k[kn.K_HOLD] = self._hold
+        k[kn.K_TASK] = task.task_id
+        k[kn.K_GAIN_BITS] = params.gain_bits
+        k[kn.K_CMD_LSB] = TRAVEL / (2 ** params.command_bits - 1) if params.command_bits else 0.0
+        k[kn.K_BMAX] = params.max_velocity_gain
+        k[kn.K_CMAX] = params.max_position_gain
+        k[kn.K_EMAX] = params.max_cm_velocity_gain
+        k[kn.K_FMAX] = params.max_cm_position_gain
+        k[kn.K_AMIN] = acceleration_gain_limit(params)
+        k[kn.K_DMAX] = MAX_CM_ACCELERATION_GAIN if common_mode_acceleration else 0.0
+        (k[kn.K_U1LO], k[kn.K_U1HI]), (k[kn.K_U2LO], k[kn.K_U2HI]) = params.finger_limits
+        self.noise_hold = max(1, int(round(params.sensor_noise_hold / self.h)))
+        k[kn.K_NOISE_HOLD] = self.noise_hold
+        k[kn.K_NOISE] = 1.0 if params.sensor_noise_rms > 0 else 0.0
+        k[kn.K_VSCALE] = VELOCITY_SCALE
+        k[kn.K_ASCALE] = ACCELERATION_SCALE
+        k[kn.K_FSCALE] = getattr(task, "force_scale", 20.0)
+        k[kn.K_DURATION] = self.duration
+        k[kn.K_PRIV] = 1.0 if privileged_obs else 0.0
+        k[kn.K_POS_SCALE] = 0.01
+        k[kn.K_CENTER_SCALE] = 0.01 if task.task_id == kn.TASK_GRASP else 0.001
+        weights = dict(zip([t for t in task.reward_terms if t], task.default_weights))
+        if reward_weights:
+            unknown = set(reward_weights) - set(weights)
+            if unknown:
+                raise ValueError(f"reward_weights has no term {sorted(unknown)[0]!r}; terms: {sorted(weights)}")
+            weights.update(reward_weights)
+        self.reward_weights = weights
+        for slot, name in enumerate(task.reward_terms):
+            if name:
+                w = weights[name]
+                if not (isinstance(w, (int, float)) and math.isfinite(w)):
+                    raise ValueError(f"reward_weights[{name!r}] must be a finite number, got {w!r}")
+                k[kn.K_W0 + slot] = w
+        self.k = k
+        self.term_slots = [(f"reward_{name}", slot) for slot, name in enumerate(task.reward_terms) if name]
+
+        # --- action layout ---
+        slots, kinds, p0, p1, names = [], [], [], [], []
+        bmax, cmax = params.max_velocity_gain, params.max_position_gain
+        gain_slots = [kn.SLOT_A, kn.SLOT_B, kn.SLOT_C] + ([kn.SLOT_D] if common_mode_acceleration else []) + \
+            [kn.SLOT_E, kn.SLOT_F]
+        absolute = {
+            kn.SLOT_A: (kn.KIND_ABS_LIN, k[kn.K_AMIN], -k[kn.K_AMIN]),
+            kn.SLOT_B: (kn.KIND_ABS_LOG, bmax / 255.0, math.log(255.0)),
+            kn.SLOT_C: (kn.KIND_ABS_LOG, cmax / 255.0, math.log(255.0)),
+            kn.SLOT_D: (kn.KIND_ABS_LIN, -k[kn.K_DMAX], 2 * k[kn.K_DMAX]),
+            kn.SLOT_E: (kn.KIND_ABS_LIN, -k[kn.K_EMAX], 2 * k[kn.K_EMAX]),
+            kn.SLOT_F: (kn.KIND_ABS_LIN, -k[kn.K_FMAX], 2 * k[kn.K_FMAX]),
+            kn.SLOT_U1: (kn.KIND_ABS_LIN, k[kn.K_U1LO], k[kn.K_U1HI] - k[kn.K_U1LO]),
+            kn.SLOT_U2: (kn.KIND_ABS_LIN, k[kn.K_U2LO], k[kn.K_U2HI] - k[kn.K_U2LO]),
+        }
+        ls = math.log(residual_scale)
+        residual = {
+            kn.SLOT_A: (kn.KIND_RES_ADD, -k[kn.K_AMIN], 0.0),
+            kn.SLOT_B: (kn.KIND_RES_LOG, ls, 0.0),
+            kn.SLOT_C: (kn.KIND_RES_LOG, ls, 0.0),
+            kn.SLOT_D: (kn.KIND_RES_ADD, k[kn.K_DMAX], 0.0),
+            kn.SLOT_E: (kn.KIND_RES_ADD, k[kn.K_EMAX], 0.0),
+            kn.SLOT_F: (kn.KIND_RES_ADD, k[kn.K_FMAX], 0.0),
+            kn.SLOT_U1: (kn.KIND_RES_ADD, reference_scale, 0.0),
+            kn.SLOT_U2: (kn.KIND_RES_ADD, reference_scale, 0.0),
+        }
+        table = absolute if action_mode == "absolute" else residual
+        for s in gain_slots + ([kn.SLOT_U1, kn.SLOT_U2] if control_reference else []):
+            kind, a0, a1 = table[s]
+            slots.append(s)
+            kinds.append(kind)
+            p0.append(a0)
+            p1.append(a1)
+            names.append(("u1", "u2", "a", "b", "c", "d", "e", "f")[s])
+        self.action_names = tuple(names)
+        self.slots = np.array(slots, dtype=np.int64)
+        self.kinds = np.array(kinds, dtype=np.int64)
+        self.p0 = np.array(p0)
+        self.p1 = np.array(p1)
+        self.n_act = len(slots)
+
+        # --- per-env arrays ---
+        self.n_obs = kn.N_OBS_COMMON + len(task.task_obs) + (kn.N_PRIVILEGED if privileged_obs else 0)
+        self.X = np.zeros((n, dyn.N_STATE))
+        self.AUX = np.zeros((n, dyn.N_AUX))
+        self.P = np.tile(dyn.pack_params(params, None), (n, 1))
+        self.SS = np.zeros((n, N_CTF_STATE))
+        self.SC = np.zeros((n, N_CTF_CONFIG))
+        self.BASE = np.zeros((n, 8))
+        self.APPLIED = np.zeros((n, 8))
+        self.ACT = np.zeros((n, self.n_act))
+        self.TASK = np.zeros((n, kn.N_T))
+        self.U = np.zeros((n, self.nsub, 2))
+        nh = -(-self.nsub // self.noise_hold)
+        self.noise_rows = nh * self.n_steps + 1
+        has_noise = params.sensor_noise_rms > 0
+        self.NOISE_EP = np.zeros((n, self.noise_rows if has_noise else 1, 2))
+        self.NOISE = np.zeros((n, self.nsub, 2))
+        self.record_every_substep = False
+        self.rec_mode = 2 if task.record_first_impact else 0
+        self.REC_X = np.zeros((n, self.nsub, dyn.N_STATE))
+        self.REC_O = np.zeros((n, self.nsub, dyn.N_OUT))
+        self.HIST = np.zeros((n, self.n_steps + 1, kn.N_H))
+        self.OBS = np.zeros((n, self.n_obs))
+        self.REW = np.zeros((n, kn.N_REWARD))
+        self.XBAK = np.zeros((n, dyn.N_STATE))
+        self.SCRATCH = np.zeros((n, dyn.N_STATE))
+        self.OUT = np.zeros((n, dyn.N_OUT))
+        self.DONE = np.zeros(n, dtype=np.bool_)
+        self.episodes: list[dict | None] = [None] * n
+        self._step_fn = kn.step_parallel if parallel else kn.step_serial
+
+    # --- reset and step ---
+    def reset_row(self, i: int, rng: np.random.Generator, options: dict | None) -> None:
+        episode = self.task.sample(rng, options)
+        self.episodes[i] = episode
+        self.AUX[i] = 0.0
+        self.TASK[i] = 0.0
+        self.TASK[i, kn.T_DONE] = self.n_steps
+        self.HIST[i] = 0.0
+        self.BASE[i] = 0.0
+        self.task.setup(self, i, episode)  # sets P, X, SC, SS, TASK targets
+        if self.params.sensor_noise_rms > 0:
+            sigma = self.params.sensor_noise_rms
+            self.NOISE_EP[i] = rng.normal(0.0, sigma, size=(self.noise_rows, 2))
+        kn.observe_reset(self.X[i], self.AUX[i], self.P[i], self.SS[i], self.SC[i], self.BASE[i], self.APPLIED[i],
+                         self.k, self.TASK[i], self.NOISE_EP[i], self.HIST[i], self.OBS[i], self.SCRATCH[i],
+                         self.OUT[i])
+
+    def step(self, actions: np.ndarray) -> None:
+        self.ACT[:] = actions
+        self._step_fn(self.X, self.AUX, self.P, self.SS, self.SC, self.BASE, self.APPLIED, self.ACT, self.slots,
+                      self.kinds, self.p0, self.p1, self.k, self.TASK, self.U, self.NOISE_EP, self.NOISE, self.REC_X,
+                      self.REC_O, 1 if self.record_every_substep else self.rec_mode, self.HIST, self.OBS, self.REW,
+                      self.XBAK, self.SCRATCH, self.OUT, self.DONE)
+
+    # --- helpers for tasks, baselines and tests ---
+    def set_baseline(self, i: int, config: np.ndarray, state_init) -> None:
+        self.SC[i] = config
+        state_init(self.SS[i])
+
+    def encode(self, values: np.ndarray) -> np.ndarray:
+        """Absolute-mode action reproducing commands and gains ``values`` (N, 8) (u1, u2, a..f): the inverse
+        of the action map (up to float32 rounding and clipping)."""
+        if self.action_mode != "absolute":
+            raise ValueError("encode() is the inverse of the absolute action map; this env has "
+                             "action_mode='residual' (there the analog baseline is the zero action)")
+        values = np.atleast_2d(values)
+        out = np.empty((values.shape[0], self.n_act), dtype=np.float32)
+        for j, (s, kind) in enumerate(zip(self.slots, self.kinds)):
+            v = values[:, s]
+            if kind == kn.KIND_ABS_LOG:
+                x = 2.0 * np.log(np.maximum(v, self.p0[j]) / self.p0[j]) / self.p1[j] - 1.0
+            else:
+                x = 2.0 * (v - self.p0[j]) / self.p1[j] - 1.0 if self.p1[j] > 0 else np.zeros_like(v)
+            out[:, j] = np.clip(x, -1.0, 1.0)
+        return out
+
+    def baseline_action(self) -> np.ndarray:
+        """(N, n_act) actions that apply the analog baseline's schedule for the next period."""
+        if self.action_mode == "residual":
+            return np.zeros((self.n, self.n_act), dtype=np.float32)
+        return self.encode(self.BASE)
+
+    def metrics(self, i: int) -> dict:
+        n = int(self.TASK[i, kn.T_STEP])
+        m = self.task.metrics(self.HIST[i, : n + 1], self.TASK[i], n)
+        m["diverged"] = bool(self.TASK[i, kn.T_DIVERGED] > 0)
+        if m["diverged"]:
+            m["success"] = False
+        return m
+
+    def privileged(self, i: int) -> dict:
+        o = self.OUT[i]
+        x = self.X[i]
+        return {"contact_force": np.array([o[dyn.O_FL], o[dyn.O_FR]]),
+                "finger_position": np.array([x[0], x[4]]), "ball_position": float(x[8]),
+                "ball_velocity": float(x[9]),
+                "ball": dict(self.episodes[i]["ball_dict"]) if self.episodes[i].get("ball_dict") else None,
+                "gains": dict(zip(GAIN_NAMES, self.APPLIED[i, 2:8].tolist())),
+                "command": self.APPLIED[i, :2].copy(), "time": float(self.AUX[i, dyn.A_TIME])}
+
+
+_COMMON_KW = dict(physics_step=DEFAULT_PHYSICS_STEP, period=DEFAULT_PERIOD, action_mode="residual",
+                  control_reference=False, common_mode_acceleration=False, residual_scale=8.0,
+                  reference_scale=5e-3, privileged_obs=False, reward_weights=None)
+
+
+def _make_params(params: GripperParams | None, hardware: bool, default: GripperParams) -> GripperParams:
+    if params is not None and not isinstance(params, GripperParams):
+        raise ValueError(f"params must be a GripperParams, got {type(params).__name__}")
+    if params is not None and hardware:
+        raise ValueError("pass either params or hardware=True (GripperParams.hardware()), not both")
+    if params is not None:
+        return params
+    if hardware:
+        return GripperParams.hardware()
+    return default
+
+
+class _Common:
+    """Construction shared by the single and the batched env."""
+
+    task_class: type = Task
+    default_params = GripperParams(differentiator_tau=ENV_DIFFERENTIATOR_TAU)
+
+    def _build(self, n: int, parallel: bool, kwargs: dict):
+        common = {key: kwargs.pop(key, default) for key, default in _COMMON_KW.items()}
+        params = _make_params(kwargs.pop("params", None), kwargs.pop("hardware", False), self.default_params)
+        duration = kwargs.pop("duration", self.task_class.default_duration)
+        self.render_mode = kwargs.pop("render_mode", None)
+        if self.render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {self.render_mode!r}")
+        self._record = bool(kwargs.pop("record", False))
+        steps_per_period(common["period"], common["physics_step"])
+        task = self.task_class(params, common["period"], **kwargs)
+        core = GripperCore(task, n, duration=duration, parallel=parallel, **common)
+        core.record_every_substep = self._record
+        obs_space = spaces.Box(-np.inf, np.inf, shape=(core.n_obs,), dtype=np.float32)
+        act_space = spaces.Box(-1.0, 1.0, shape=(core.n_act,), dtype=np.float32)
+        return core, obs_space, act_space
+
+
+class GripperEnv(_Common, gym.Env):
+    """One gripper (see the task subclasses for the documentation)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(self, **kwargs):
+        self.core, self.observation_space, self.action_space = self._build(1, False, kwargs)
+        self._act = np.zeros((1, self.core.n_act))
+        self._names = self.core.term_slots
+        self._renderer = None
+        self._trace: list | None = None
+
+    @property
+    def params(self) -> GripperParams:
+        return self.core.params
+
+    @property
+    def episode(self) -> dict | None:
+        return self.core.episodes[0]
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self.core.reset_row(0, self.np_random, options)
+        if self._record:
+            self._trace = []
+        return self.core.OBS[0].astype(np.float32), self._info(False)
+
+    def step(self, action):
+        core = self.core
+        a = np.asarray(action, dtype=np.float64).reshape(1, core.n_act)
+        core.step(a)
+        if self._trace is not None:
+            self._trace.append((core.REC_X[0].copy(), core.REC_O[0].copy(), core.U[0, 0].copy(),
+                                core.APPLIED[0].copy()))
+        rew = core.REW[0]
+        done = bool(core.DONE[0])
+        terminated = bool(core.TASK[0, kn.T_DIVERGED] > 0)
+        info = self._info(done)
+        for name, slot in self._names:
+            info[name] = float(rew[slot])
+        reward = float(rew.sum())
+        return core.OBS[0].astype(np.float32), reward, terminated, done and not terminated, info
+
+    def _info(self, done: bool) -> dict:
+        core = self.core
+        info = {"privileged": core.privileged(0)}
+        if done:
+            info["metrics"] = core.metrics(0)
+        return info
+
+    def baseline_action(self) -> np.ndarray:
+        """The action that applies the analog baseline for the next period (zeros in residual mode)."""
+        return self.core.baseline_action()[0]
+
+    def encode_action(self, command=(0.0, 0.0), gains: Gains = Gains()) -> np.ndarray:
+        """Absolute-mode action that applies ``command`` (u1, u2) [m] and ``gains``."""
+        return self.core.encode(np.r_[command, gains.to_array()][None])[0]
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from impedance_envs.gripper.envs.render import render_frame
+        if self._renderer is None:
+            from impedance_envs.gripper.envs.render import GripperRenderer
+            self._renderer = GripperRenderer()
+        return render_frame(self._renderer, self.core, 0)
+
+    def plot_episode(self, path=None):
+        """Paper-style figure (Brown 1985 Figs. 4-10 layout) of the episode recorded with ``record=True``."""
+        from impedance_envs.gripper.envs.render import plot_episode
+        if self._trace is None:
+            raise ValueError("plot_episode needs the env built with record=True (recording is off by default "
+                             "to keep step() lean)")
+        return plot_episode(self, self._trace, path)
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self):
+        d = dict(self.__dict__)
+        d["_renderer"] = None
+        return d
+
+
+class GripperVectorEnv(_Common, VectorEnv):
+    """N grippers stepped in one compiled call (threads over envs); same kernel as :class:`GripperEnv`.
+
+    ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` builds it. Env ``i``
+    reset with ``seed=s`` equals the single env reset with ``seed=s + i``. Autoreset follows
+    ``autoreset_mode`` (default NEXT_STEP, gymnasium's default; SAME_STEP puts the final observation in
+    ``info["final_obs"]`` and ``info["final_info"]``, as the SB3 adapter uses).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, num_envs: int = 1, autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 **kwargs):
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        mode = AutoresetMode(autoreset_mode)
+        if mode == AutoresetMode.DISABLED:
+            raise ValueError("autoreset_mode DISABLED is not supported; use NEXT_STEP or SAME_STEP")
+        self.num_envs = int(num_envs)
+        self.core, self.single_observation_space, self.single_action_space = self._build(self.num_envs, True,
+                                                                                        kwargs)
+        self.metadata = dict(self.metadata, autoreset_mode=mode)
+        self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = gym.vector.utils.batch_space(self.single_action_space, self.num_envs)
+        self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
+        self._needs_reset = np.zeros(self.num_envs, dtype=bool)
+        self._names = self.core.term_slots
+
+    def reset(self, *, seed: int | list | None = None, options: dict | None = None):
+        if seed is not None:
+            seeds = [seed + i for i in range(self.num_envs)] if isinstance(seed, (int, np.integer)) else list(seed)
+            if len(seeds) != self.num_envs:
+                raise ValueError(f"seed list must have {self.num_envs} entries, got {len(seeds)}")
+            # gymnasium.Env.reset seeds np_random with seeding.np_random(seed); match it exactly
+            self._rngs = [gym.utils.seeding.np_random(s)[0] if s is not None else np.random.default_rng()
+                          for s in seeds]
+        mask = None if options is None else options.get("reset_mask")
+        opts = None if options is None else {key: v for key, v in options.items() if key != "reset_mask"}
+        rows = range(self.num_envs) if mask is None else np.flatnonzero(mask)
+        for i in rows:
+            self.core.reset_row(i, self._rngs[i], opts or None)
+            self._needs_reset[i] = False
+        return self.core.OBS.astype(np.float32), {}
+
+    def step(self, actions):
+        core = self.core
+        pending = np.flatnonzero(self._needs_reset)
+        core.step(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, core.n_act))
+        rewards = core.REW.sum(axis=1)
+        done = core.DONE.copy()
+        terminated = core.TASK[:, kn.T_DIVERGED] > 0
+        truncated = done & ~terminated
+        info: dict[str, Any] = {name: core.REW[:, slot].copy() for name, slot in self._names}
+        finished = np.flatnonzero(done)
+        mode = self.metadata["autoreset_mode"]
+        if mode == AutoresetMode.NEXT_STEP and pending.size:
+            # the rows finished last step: this step's transition is the reset (gymnasium NEXT_STEP semantics)
+            for i in pending:
+                core.reset_row(i, self._rngs[i], None)
+            rewards[pending] = 0.0
+            terminated[pending] = False
+            truncated[pending] = False
+            for name, _ in self._names:
+                info[name][pending] = 0.0
+            finished = np.setdiff1d(finished, pending)
+        self._needs_reset[:] = False
+        if finished.size:
+            metrics = {i: core.metrics(i) for i in finished}
+            keys = list(next(iter(metrics.values())).keys())
+            info["metrics"] = {key: np.array([metrics[i][key] if i in metrics else np.nan
+                                              for i in range(self.num_envs)], dtype=float) for key in keys}
+            info["_metrics"] = np.isin(np.arange(self.num_envs), finished)
+        obs = core.OBS.astype(np.float32)
+        if finished.size and mode == AutoresetMode.SAME_STEP:
+            info["final_obs"] = np.array([obs[i] if i in finished else None for i in range(self.num_envs)],
+                                         dtype=object)
+            info["_final_obs"] = np.isin(np.arange(self.num_envs), finished)
+            for i in finished:
+                core.reset_row(i, self._rngs[i], None)
+            obs = core.OBS.astype(np.float32)
+        elif finished.size:
+            self._needs_reset[finished] = True
+        return obs, rewards, terminated, truncated, info
+
+    def baseline_action(self) -> np.ndarray:
+        """(N, n_act) actions that apply the analog baseline for the next period (zeros in residual mode)."""
+        return self.core.baseline_action()
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        from impedance_envs.gripper.envs.render import GripperRenderer, render_frame
+        if getattr(self, "_renderer", None) is None:
+            self._renderer = GripperRenderer()
+        return tuple(render_frame(self._renderer, self.core, i) for i in range(self.num_envs))

@@ -1,0 +1,253 @@
+"""GripperGrasp-v0: close on an unknown object with a first impact near the target force, then hold it."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.controller import (PAPER_POSITION_GAIN, CloseToForce, close_to_force_reset)
+from impedance_envs.gripper.envs import kernel as kn
+from impedance_envs.gripper.envs.base import GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit
+from impedance_envs.gripper.metrics import settle_time
+from impedance_envs.gripper.params import FULLY_OPEN, Ball, GripperParams
+
+#: Object distribution of issue 3: radius 0.5-2.5 cm, mass 0.05-1 kg, stiffness log-uniform 1e2-1e6 N/m,
+#: damping log-uniform 0.01-100 N s/m, off centre by up to 1 cm (the Fig. 5 ball sits at +1 cm).
+DEFAULT_RANGES = dict(radius_range=(0.005, 0.025), mass_range=(0.05, 1.0), stiffness_range=(1e2, 1e6),
+                      damping_range=(0.01, 100.0), position_range=(-0.01, 0.01), target_force_range=(2.0, 20.0))
+#: A target grip force is feasible only if each finger presses the ball by at most this fraction of its radius.
+MAX_PENETRATION_FRACTION = 0.5
+_LOG = ("stiffness_range", "damping_range")
+
+
+def _check_range(name, r, positive=True):
+    try:
+        lo, hi = float(r[0]), float(r[1])
+    except (TypeError, ValueError, IndexError):
+        raise ValueError(f"{name} must be a pair (low, high), got {r!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi) or (positive and lo <= 0):
+        raise ValueError(f"{name} must be finite with low <= high{' and low > 0' if positive else ''}, got {r!r}")
+    return lo, hi
+
+
+class ObjectDistribution:
+    """Samples the grasped ball and the target grip force; ``options`` fix any of them (reset options)."""
+
+    def __init__(self, **ranges):
+        unknown = set(ranges) - set(DEFAULT_RANGES)
+        if unknown:
+            raise ValueError(f"unknown argument {sorted(unknown)[0]!r}")
+        self.ranges = {}
+        for name, default in DEFAULT_RANGES.items():
+            self.ranges[name] = _check_range(name, ranges.get(name, default), positive=name != "position_range")
+
+    def sample(self, rng: np.random.Generator, options: dict | None, centered: bool = False) -> tuple[Ball, float]:
+        options = dict(options or {})
+        unknown = set(options) - {"ball", "target_force"}
+        if unknown:
+            raise ValueError(f"unknown reset option {sorted(unknown)[0]!r}; known: 'ball', 'target_force'")
+        values = {}
+        for field in ("radius", "mass", "stiffness", "damping", "position"):
+            lo, hi = self.ranges[f"{field}_range"]
+            if f"{field}_range" in _LOG:
+                values[field] = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
+            else:
+                values[field] = float(rng.uniform(lo, hi))
+        if centered:
+            values["position"] = 0.0
+        given = options.get("ball")
+        if isinstance(given, Ball):
+            given = given.to_dict()
+        if given is not None:
+            if not isinstance(given, dict):
+                raise ValueError(f"options['ball'] must be a dict of Ball fields or a Ball, got {given!r}")
+            Ball.from_dict(dict(given))  # validates names and values
+            values.update({key: float(v) for key, v in given.items()})
+        # keep a sampled (not a given) position inside the open fingers
+        if given is None or "position" not in given:
+            room = FULLY_OPEN - values["radius"] - 1e-3
+            values["position"] = float(np.clip(values["position"], -room, room))
+        ball = Ball(**values)
+        target = options.get("target_force")
+        if target is None:
+            target = float(rng.uniform(*self.ranges["target_force_range"]))
+            target = min(target, MAX_PENETRATION_FRACTION * ball.stiffness * ball.radius)
+        elif isinstance(target, bool) or not isinstance(target, (int, float)) or not math.isfinite(target) \
+                or target <= 0:
+            raise ValueError(f"options['target_force'] must be a finite number > 0, got {target!r}")
+        return ball, float(target)
+
+
+class GraspTask(Task):
+    task_id = kn.TASK_GRASP
+    default_duration = 0.5
+    reward_terms = ("force", "impact", "centering", "chatter", "diverged")
+    default_weights = (1.0, 1.0, 0.1, 0.01, 100.0)
+    task_obs = ("target_force", "time")
+    record_first_impact = True
+
+    def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
+                 success_impact_ratio: float = 1.5, success_centering: float = 2e-3, **ranges):
+        self.objects = ObjectDistribution(**ranges)
+        self.force_scale = self.objects.ranges["target_force_range"][1]
+        stiffness = PAPER_POSITION_GAIN * params.force_per_amp if baseline_stiffness is None else baseline_stiffness
+        self.baseline = dict(stiffness=stiffness, acceleration_gain=acceleration_gain_limit(params), params=params,
+                             period=period)
+        CloseToForce(**self.baseline)  # validates
+        self.success_impact_ratio = float(success_impact_ratio)
+        self.success_centering = float(success_centering)
+        super().__init__(params, period)
+
+    def sample(self, rng, options):
+        ball, target = self.objects.sample(rng, options)
+        return {"ball": ball, "ball_dict": ball.to_dict(), "target_force": target}
+
+    def setup(self, core, i, episode):
+        ball = episode["ball"]
+        core.P[i] = dyn.pack_params(self.params, ball)
+        core.X[i] = dyn.initial_state(self.params, ball)
+        core.SC[i] = CloseToForce(grip_force=episode["target_force"], **self.baseline).config()
+        close_to_force_reset(core.SS[i], core.SC[i], 0.0, core.X[i, 0], core.X[i, 4])
+        core.TASK[i, kn.T_TARGET_FORCE] = episode["target_force"]
+
+    def metrics(self, hist, task, n):
+        return grasp_metrics(hist, task, n, self.success_impact_ratio, self.success_centering)
+
+
+def _holding_chatter(hist) -> float:
+    """Gear-face switches per second over the steps in which both fingers touch the object."""
+    held = (hist[1:, kn.H_FL] > 0) & (hist[1:, kn.H_FR] > 0)
+    if not held.any():
+        return 0.0
+    dt = float(np.diff(hist[:, kn.H_TIME])[0])
+    return float(hist[1:, kn.H_SWITCHES][held].sum() / (held.sum() * dt))
+
+
+def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3) -> dict:
+    target = float(task[kn.T_TARGET_FORCE])
+    time = hist[:, kn.H_TIME]
+    force = 0.5 * (hist[:, kn.H_FL] + hist[:, kn.H_FR])
+    tail = slice(max(1, n - max(1, n // 5) + 1), n + 1)  # last 20 % of the steps
+    touched = task[kn.T_FI_STATE] >= 1.0
+    st = settle_time(time[1:], force[1:], target, 0.05 * target) if n > 0 else math.inf
+    err = float(np.mean(np.abs(force[tail] - target)))
+    cerr = float(np.mean(np.abs(hist[tail, kn.H_XB])))
+    first = float(task[kn.T_FI_PEAK]) if touched else 0.0
+    return {
+        "first_impact_force": first,
+        "first_impact_time": float(task[kn.T_FI_TIME]) if touched else math.inf,
+        "peak_force": float(hist[1:, kn.H_PEAK].max()) if n > 0 else 0.0,
+        "target_force": target,
+        "settle_time": float(st),
+        "grip_force_error": err,
+        "grip_force_error_relative": err / target,
+        "centering_error": cerr,
+        "chatter": _holding_chatter(hist),
+        "success": bool(touched and math.isfinite(st) and first <= impact_ratio * target and cerr <= centering),
+    }
+
+
+class GripperGraspEnv(GripperEnv):
+    """Close Brown's gripper on an unknown object and hold it at a target grip force (Brown 1985; issue 3).
+
+    ## Description
+    The two-fingered controlled-impedance gripper of M. K. Brown (AT&T Tech. J. 1985) starts fully open
+    (fingers at -+3.175 cm). Between the fingers lies a ball of unknown radius, mass, contact stiffness and
+    damping, off centre. The agent schedules the analog feedback gains of Fig. 2 (a acceleration, b velocity,
+    c position, e/f common-mode velocity/position; d only if asked) every agent period, by default as
+    residuals around the paper's best analog configuration (:class:`impedance_envs.baselines.AnalogBaseline`:
+    critical damping by (29), a = -0.11, 50 ms exponential closing, high velocity gain for the first 50 ms,
+    then close-to-force). Goal: close fast with a first impact close to the target force, reach and hold the
+    target force, keep the object centred, no gear chatter -- the adaptive control named in Sec. VI.
+    Physics: the 20-state App. B model (:mod:`impedance_envs.gripper.dynamics`), RK4 at ``physics_step``.
+
+    ## Action Space
+    ``Box(-1, 1, (n,), float32)``; the order is ``env.unwrapped.core.action_names``:
+    ``(a, b, c, e, f)``; with ``common_mode_acceleration=True`` d is inserted after c; with
+    ``control_reference=True`` the commands (u1, u2) are appended.
+
+    | mode | a [A s^2/m] | b [A s/m], c [A/m] | e, f | d | u1, u2 [m] |
+    |---|---|---|---|---|---|
+    | ``"residual"`` (default) | a_base + x*0.11 | base * 8**x (``residual_scale``) | base + x*e_max, base + x*f_max | base + x*0.02 | base + x*5 mm (``reference_scale``) |
+    | ``"absolute"`` | linear in [-0.11, 0] | log over [max/255, max] (b_max 50, c_max 4177) | linear +-e_max (30), +-f_max (2000) | linear +-0.02 | linear over each finger's 3.8 cm travel |
+
+    After the map: a in [a_min, 0] with a_min = -0.11 scaled to the effective mass (3 % of it left),
+    e >= -b/2 and f >= -c/2 (common-mode damping and stiffness b + 2e, c + 2f stay >= 0, Sec. II (14)-(15)),
+    commands within the travel; with ``params.gain_bits`` (the hardware preset: 8) b, c, e, f are rounded to the
+    MDAC grid and with ``params.command_bits`` (10) the commands to the DAC grid, as on the hardware.
+    The zero action in residual mode is exactly the analog baseline.
+
+    ## Observation Space
+    ``Box(-inf, inf, (20,), float32)`` (28 with ``privileged_obs=True``):
+
+    | index | observation | scale (obs = value / scale) | unit |
+    |---|---|---|---|
+    | 0, 1 | measured finger positions (left, right), with sensor noise when on | 0.03175 | m |
+    | 2, 3 | velocity estimates (RC differentiator outputs, App. B dy[10], dy[12]) | 0.5 | m/s |
+    | 4, 5 | acceleration estimates (dy[11], dy[13]) | 100 | m/s^2 |
+    | 6, 7 | armature currents | 8 (I_max) | A |
+    | 8, 9 | driver voltages | 50 (V_max) | V |
+    | 10, 11 | position commands applied in the last period | 0.03175 | m |
+    | 12-17 | gains a, b, c, d, e, f applied in the last period | 0.11, 50, 4177, 0.02 (0 if off), 30, 2000 | SI |
+    | 18 | target grip force | upper end of ``target_force_range`` (20) | N |
+    | 19 | time / episode duration | - | - |
+    | 20-27 | privileged (``privileged_obs=True``): contact forces L, R (/20 N), ball position (/0.03175 m), ball velocity (/0.5 m/s), radius (/0.025 m), mass (kg), (log10 k - 4)/2, log10(p)/2 | | |
+
+    ``info["privileged"]`` always holds the true contact forces, finger and ball states, ball parameters,
+    applied gains and commands.
+
+    ## Rewards
+    Per step, terms in ``info["reward_*"]`` summing to the reward (weights: ``reward_weights`` dict):
+    ``force`` = -w*|F - F_target|/F_target with F the mean of the two contact forces at the end of the step
+    (w 1); ``impact`` = -w*max(0, peak force in the step - F_target)/F_target (w 1); ``centering`` =
+    -w*|ball position|/1 cm (w 0.1); ``chatter`` = -w*gear-face switches in the step (w 0.01);
+    ``diverged`` = -w once if the simulation diverges (w 100).
+
+    ## Metrics (``info["metrics"]`` at the end of every episode)
+    ``first_impact_force`` peak of the first contact of either finger until it separates (Sec. IV's measure,
+    resolved at every physics step) [N]; ``first_impact_time`` [s]; ``peak_force`` max contact force [N];
+    ``target_force`` [N]; ``settle_time`` first time after which the mean contact force stays within +-5 % of
+    the target (inf if never) [s]; ``grip_force_error`` mean |F - F_target| over the last 20 % of the steps [N]
+    (and ``grip_force_error_relative``); ``centering_error`` mean |ball position| over the last 20 % [m];
+    ``chatter`` gear-face switches per second over the steps in which both fingers touch the object [1/s];
+    ``diverged``; ``success`` = touched, settled, first impact <= ``success_impact_ratio`` (1.5) x target and
+    centering error <= ``success_centering`` (2 mm) and not diverged.
+
+    ## Starting State
+    Fingers fully open at rest, motors centred in the backlash, filters at steady state (App. B initial
+    state). Ball at rest, sampled: radius U(0.5, 2.5) cm, mass U(0.05, 1) kg, stiffness log-U(1e2, 1e6) N/m,
+    damping log-U(0.01, 100) N s/m, position U(-1, 1) cm; target force U(2, 20) N capped at
+    0.5*k*radius (feasible squeeze). ``reset(options={"ball": {...Ball fields...}, "target_force": N})``
+    fixes any of them (given fields are taken as they are).
+
+    ## Episode End
+    Truncation after ``duration`` (0.5 s = 500 steps at the 1 ms default period; registered
+    ``max_episode_steps`` 500; pass both if you change the period). Termination only if the simulation
+    diverges (state flagged by the kernel; the last finite observation is returned).
+
+    ## Arguments
+    ``params`` (GripperParams; default ``GripperParams(differentiator_tau=1e-4)``, the hardware's 100 us
+    differentiators), ``hardware`` (True: ``GripperParams.hardware()``: Sec. V masses, 90 dB sensor noise,
+    friction, detent, 8-bit gains, 10-bit commands, end stops), ``physics_step`` (2e-5 s), ``period``
+    (1e-3 s, an integer multiple of ``physics_step``, else ValueError), ``duration`` (0.5 s),
+    ``action_mode`` ("residual" | "absolute"), ``control_reference`` (False), ``common_mode_acceleration``
+    (False), ``residual_scale`` (8), ``reference_scale`` (5e-3 m), ``privileged_obs`` (False),
+    ``reward_weights`` (dict), ``baseline_stiffness`` (servo stiffness of the baseline, default 500 A/m *
+    Km/rg = 2753 N/m), the object ranges ``radius_range``, ``mass_range``, ``stiffness_range``,
+    ``damping_range``, ``position_range``, ``target_force_range``, ``success_impact_ratio``,
+    ``success_centering``, ``render_mode`` ("rgb_array"), ``record`` (True: keep every physics step for
+    ``plot_episode``; off by default to keep ``step`` lean).
+
+    ## Version History
+    v0: initial version.
+    """
+
+    task_class = GraspTask
+
+
+class GripperGraspVectorEnv(GripperVectorEnv):
+    """Batched :class:`GripperGraspEnv` (same kernel, one compiled call per step); see its docstring."""
+
+    task_class = GraspTask

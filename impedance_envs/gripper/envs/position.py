@@ -1,0 +1,164 @@
+"""GripperPosition-v0: move the fingers to commanded positions fast, then hold still without gear chatter."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.controller import C_TAU, CloseToForce, close_to_force_reset
+from impedance_envs.gripper.envs import kernel as kn
+from impedance_envs.gripper.envs.base import ENV_DIFFERENTIATOR_TAU, GripperEnv, GripperVectorEnv, Task
+from impedance_envs.gripper.envs.grasp import _check_range
+from impedance_envs.gripper.metrics import settle_time
+from impedance_envs.gripper.params import FULLY_OPEN, GripperParams
+
+#: Position gain of the baseline [A/m]: "high position gain" of Sec. V (about 11,000 N/m), critically damped
+#: by (29) with b = 30 A s/m, which under sensor noise makes the gears chatter unless lowered after 50 ms.
+BASELINE_POSITION_GAIN = 2000.0
+
+
+class PositionTask(Task):
+    task_id = kn.TASK_POSITION
+    default_duration = 0.2
+    reward_terms = ("position", "chatter", None, None, "diverged")
+    default_weights = (1.0, 0.01, 0.0, 0.0, 100.0)
+    task_obs = ("target_left", "target_right", "time")
+
+    def __init__(self, params: GripperParams, period: float, baseline_position_gain: float = BASELINE_POSITION_GAIN,
+                 start_range=(-FULLY_OPEN, -0.005), target_range=(-FULLY_OPEN, -0.002),
+                 settle_tolerance: float = 1e-4, success_settle_time: float = 0.1, success_chatter: float = 20.0):
+        self.start_range = _check_range("start_range", start_range, positive=False)
+        self.target_range = _check_range("target_range", target_range, positive=False)
+        for name, r in (("start_range", self.start_range), ("target_range", self.target_range)):
+            if r[0] < -FULLY_OPEN or r[1] > 0:
+                raise ValueError(f"{name} (left finger; the right one mirrors it) must lie in [-{FULLY_OPEN}, 0], "
+                                 f"got {r!r}")
+        self.baseline = dict(stiffness=baseline_position_gain * params.force_per_amp, acceleration_gain=0.0,
+                             params=params, period=period)
+        CloseToForce(**self.baseline)
+        self.settle_tolerance = float(settle_tolerance)
+        self.success_settle_time = float(success_settle_time)
+        self.success_chatter = float(success_chatter)
+        super().__init__(params, period)
+
+    def sample(self, rng, options):
+        options = dict(options or {})
+        unknown = set(options) - {"start", "target"}
+        if unknown:
+            raise ValueError(f"unknown reset option {sorted(unknown)[0]!r}; known: 'start', 'target'")
+        start = (float(rng.uniform(*self.start_range)), -float(rng.uniform(*self.start_range)))
+        target = (float(rng.uniform(*self.target_range)), -float(rng.uniform(*self.target_range)))
+        for name in ("start", "target"):
+            if name in options:
+                try:
+                    left, right = (float(v) for v in options[name])
+                except (TypeError, ValueError):
+                    raise ValueError(f"options[{name!r}] must be a pair (left, right) [m]") from None
+                (l0, l1), (r0, r1) = self.params.finger_limits
+                if not (l0 <= left <= l1 and r0 <= right <= r1 and left < right):
+                    raise ValueError(f"options[{name!r}] = {options[name]!r} is outside the finger travel")
+                if name == "start":
+                    start = (left, right)
+                else:
+                    target = (left, right)
+        return {"start": start, "target": target, "ball_dict": None}
+
+    def setup(self, core, i, episode):
+        (l, r), (t1, t2) = episode["start"], episode["target"]
+        core.P[i] = dyn.pack_params(self.params, None)
+        core.X[i] = dyn.initial_state(self.params, None, l, r)
+        # "move finger" (Sec. V): a step of the commands, critical damping, high velocity gain for 50 ms only
+        cfg = CloseToForce(close_target=(t1, t2), **self.baseline).config(force_phase=False)
+        cfg[C_TAU] = 0.0  # a step input, not the closing exponential
+        core.SC[i] = cfg
+        close_to_force_reset(core.SS[i], cfg, 0.0, l, r)
+        core.TASK[i, kn.T_TARGET1] = t1
+        core.TASK[i, kn.T_TARGET2] = t2
+
+    def metrics(self, hist, task, n):
+        time = hist[1:, kn.H_TIME]
+        target = np.array([task[kn.T_TARGET1], task[kn.T_TARGET2]])
+        x = hist[1:, [kn.H_X1, kn.H_X2]]
+        err = np.abs(x - target).max(axis=1)
+        st = settle_time(time, err, 0.0, self.settle_tolerance) if n else math.inf
+        move = np.abs(hist[0, [kn.H_X1, kn.H_X2]] - target)
+        # past the target in the direction of the move
+        direction = np.sign(target - hist[0, [kn.H_X1, kn.H_X2]])
+        over = np.maximum(0.0, ((x - target) * direction).max(axis=0)) if n else np.zeros(2)
+        tail = slice(max(0, n - max(1, n // 5)), n)
+        dt = float(hist[1, kn.H_TIME] - hist[0, kn.H_TIME]) if n else 1.0
+        holding = time >= st if math.isfinite(st) else np.zeros(n, dtype=bool)
+        if not holding.any():
+            holding = np.zeros(n, dtype=bool)
+            holding[tail] = True
+        chatter = float(hist[1:, kn.H_SWITCHES][holding].sum() / (holding.sum() * dt)) if n else 0.0
+        return {
+            "target_left": float(target[0]), "target_right": float(target[1]),
+            "settle_time": float(st),
+            "overshoot": float(np.max(over / np.maximum(move, 1e-9))) if n else 0.0,
+            "final_position_error": float(np.mean(np.abs(x[tail] - target))) if n else 0.0,
+            "chatter": chatter,
+            "success": bool(st <= self.success_settle_time and chatter <= self.success_chatter),
+        }
+
+
+class GripperPositionEnv(GripperEnv):
+    """Move both fingers to commanded positions as fast as critical damping allows, then hold them still
+    without gear chatter, with the position sensor's noise on (Brown 1985 Sec. V).
+
+    ## Description
+    No object. Each finger starts at rest somewhere in its half of the travel and is commanded to a new
+    position. High position gain gives a fast move, but its critical velocity gain (29) amplifies the sensor
+    noise through the velocity differentiator and the gears chatter in their backlash while the finger is
+    still (Sec. V). The paper's remedy, "move finger", keeps the high velocity gain for only 50 ms after the
+    move starts; that is the baseline (:class:`impedance_envs.baselines.AnalogBaseline`: step command,
+    c = 2000 A/m, b by (29), no acceleration feedback, b lowered to 1/4 after 50 ms without motion).
+
+    ## Action Space
+    As :class:`~impedance_envs.gripper.envs.grasp.GripperGraspEnv` (residual or absolute gains; with
+    ``control_reference=True`` the commands u1, u2 too).
+
+    ## Observation Space
+    ``Box(-inf, inf, (21,), float32)`` (29 with ``privileged_obs``): indices 0-17 as GripperGrasp-v0 (measured
+    positions with noise, velocity and acceleration estimates, currents, voltages, commands, gains), 18 and 19
+    the target positions (/0.03175 m), 20 time / duration; privileged entries as there (ball entries 0).
+
+    ## Rewards
+    ``position`` = -w*(|x1 - target1| + |x2 - target2|)/1 cm (w 1); ``chatter`` = -w*gear-face switches in the
+    step (w 0.01); ``diverged`` (w 100). They sum to the reward.
+
+    ## Metrics
+    ``target_left``, ``target_right`` [m]; ``settle_time`` first time after which both fingers stay within
+    ``settle_tolerance`` (0.1 mm) of their targets [s]; ``overshoot`` largest travel past the target over the
+    move distance [-]; ``final_position_error`` mean |x - target| over the last 20 % [m]; ``chatter`` gear-face
+    switches per second while holding (after the settle time; the last 20 % if never settled) [1/s];
+    ``diverged``; ``success`` = settled within ``success_settle_time`` (0.1 s) and chatter <=
+    ``success_chatter`` (20 /s).
+
+    ## Starting State
+    Left finger at rest at U(``start_range`` = (-3.175, -0.5) cm), right mirrored independently; targets
+    U(``target_range`` = (-3.175, -0.2) cm) likewise. ``reset(options={"start": (l, r), "target": (l, r)})``.
+
+    ## Episode End
+    Truncation after ``duration`` (0.2 s, 200 steps); termination if the simulation diverges.
+
+    ## Arguments
+    As GripperGrasp-v0 except the object ranges; ``params`` defaults to ``GripperParams(differentiator_tau=1e-4,
+    sensor_snr_db=90)`` (Sec. V's sensor after the fix); ``baseline_position_gain`` (2000 A/m),
+    ``start_range``, ``target_range``, ``settle_tolerance``, ``success_settle_time``, ``success_chatter``.
+
+    ## Version History
+    v0: initial version.
+    """
+
+    task_class = PositionTask
+    default_params = GripperParams(differentiator_tau=ENV_DIFFERENTIATOR_TAU, sensor_snr_db=90.0)
+
+
+class GripperPositionVectorEnv(GripperVectorEnv):
+    """Batched :class:`GripperPositionEnv`; see its docstring."""
+
+    task_class = PositionTask
+    default_params = GripperPositionEnv.default_params

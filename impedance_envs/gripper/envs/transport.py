@@ -1,0 +1,186 @@
+"""GripperTransport-v0: hold an object while the arm shakes the gripper (Brown 1985 Sec. IV, Fig. 9)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.controller import (C_C, PAPER_POSITION_GAIN, CloseToForce, close_to_force_hold)
+from impedance_envs.gripper.envs import kernel as kn
+from impedance_envs.gripper.envs.base import GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit
+from impedance_envs.gripper.envs.grasp import ObjectDistribution, _check_range, _holding_chatter
+from impedance_envs.gripper.params import Ball, Gains, GripperParams, critical_velocity_gain
+
+
+def held_state(params: GripperParams, ball: Ball, force: float, c: float) -> tuple[np.ndarray, tuple]:
+    """Static equilibrium of App. B with ``ball`` squeezed by ``force`` [N] under position gain ``c``:
+    returns (state, commands). Each finger presses the ball by force/k3; its gear is loaded past the
+    backlash by force/kg (the face that pushes inward); armature current and driver pole at force/(Km/rg);
+    commands off the fingers by force/(c*Km/rg) (symmetric, so f cancels: App. B dy[16]); filters at rest."""
+    kf = params.force_per_amp
+    rg, H, kg = params.pinion_radius, params.backlash, params.gear_stiffness
+    d = force / ball.stiffness
+    x1 = ball.position - ball.radius + d
+    x2 = ball.position + ball.radius - d
+    x = dyn.initial_state(params, ball, x1, x2)
+    x[2] = (x1 + H + force / kg) / rg
+    x[6] = (x2 - H - force / kg) / rg
+    i = force / kf
+    x[16], x[17], x[18], x[19] = i, -i, i, -i
+    delta = force / (c * kf)
+    return x, (x1 + delta, x2 - delta)
+
+
+class TransportTask(Task):
+    task_id = kn.TASK_TRANSPORT
+    default_duration = 0.5
+    reward_terms = ("force", "overshoot", "centering", "chatter", "diverged")
+    default_weights = (1.0, 1.0, 0.1, 0.01, 100.0)
+    task_obs = ("target_force", "time")
+
+    def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
+                 acceleration_range=(0.0, 20.0), frequency_range=(1.0, 20.0), success_centering: float = 1e-3,
+                 success_force_error: float = 0.1, **ranges):
+        ranges.setdefault("position_range", (0.0, 0.0))
+        self.objects = ObjectDistribution(**ranges)
+        self.force_scale = self.objects.ranges["target_force_range"][1]
+        self.acceleration_range = _check_range("acceleration_range", acceleration_range, positive=False)
+        self.frequency_range = _check_range("frequency_range", frequency_range)
+        if self.acceleration_range[0] < 0:
+            raise ValueError(f"acceleration_range must be >= 0, got {acceleration_range!r}")
+        c = (PAPER_POSITION_GAIN if baseline_stiffness is None else baseline_stiffness / params.force_per_amp)
+        # Fig. 9: common-mode stiffness and damping added to the grip; here f = c (common-mode stiffness
+        # c + 2f = 3c) and e for critical damping of the common mode, b + 2e = k1*sqrt(c + 2f) - k2 (29)
+        f = c
+        e = 0.5 * (critical_velocity_gain(c + 2 * f, params) - critical_velocity_gain(c, params))
+        e = min(e, params.max_cm_velocity_gain)
+        f = min(f, params.max_cm_position_gain)
+        self.baseline = dict(stiffness=c * params.force_per_amp, acceleration_gain=acceleration_gain_limit(params),
+                             cm_velocity_gain=e, cm_position_gain=f, params=params, period=period)
+        CloseToForce(**self.baseline)
+        self.success_centering = float(success_centering)
+        self.success_force_error = float(success_force_error)
+        super().__init__(params, period)
+
+    def sample(self, rng, options):
+        options = dict(options or {})
+        acc = options.pop("acceleration", None)
+        freq = options.pop("frequency", None)
+        ball, target = self.objects.sample(rng, options, centered=False)
+        a_s = float(rng.uniform(*self.acceleration_range))
+        f_s = float(rng.uniform(*self.frequency_range))
+        acc = a_s if acc is None else float(acc)
+        freq = f_s if freq is None else float(freq)
+        if not (math.isfinite(acc) and acc >= 0):
+            raise ValueError(f"options['acceleration'] must be finite and >= 0, got {acc!r}")
+        if not (math.isfinite(freq) and freq > 0):
+            raise ValueError(f"options['frequency'] must be finite and > 0, got {freq!r}")
+        return {"ball": ball, "ball_dict": ball.to_dict(), "target_force": target, "acceleration": acc,
+                "frequency": freq}
+
+    def setup(self, core, i, episode):
+        ball, force = episode["ball"], episode["target_force"]
+        params = self.params
+        cfg = CloseToForce(grip_force=force, **self.baseline).config()
+        c = Gains(c=cfg[C_C]).quantized(params).c
+        x, (u1, u2) = held_state(params, ball, force, c)
+        u1, u2 = (float(v) for v in params.quantize_command(np.array([u1, u2])))
+        p = dyn.pack_params(params, ball)
+        # arm acceleration alpha*sin(2 pi f t): its inertial force on each finger slide, M*alpha, enters as a
+        # common current command (the kernel's dither input) of amplitude M*alpha/(Km/rg). The ball's own
+        # inertial force is not modelled (the kernel has no external-force input).
+        p[dyn.P_DITH_A] = params.finger_mass * episode["acceleration"] / params.force_per_amp
+        p[dyn.P_DITH_W] = 2.0 * math.pi * episode["frequency"]
+        core.P[i] = p
+        core.X[i] = x
+        core.SC[i] = cfg
+        close_to_force_hold(core.SS[i], cfg, 0.0, u1, u2, x[18], x[19])
+        core.TASK[i, kn.T_TARGET_FORCE] = force
+
+    def metrics(self, hist, task, n):
+        target = float(task[kn.T_TARGET_FORCE])
+        rows = slice(1, n + 1)
+        force = 0.5 * (hist[rows, kn.H_FL] + hist[rows, kn.H_FR])
+        xb = hist[rows, kn.H_XB]
+        lost = (hist[rows, kn.H_FL] <= 0) | (hist[rows, kn.H_FR] <= 0)
+        err = float(np.mean(np.abs(force - target))) if n else 0.0
+        cerr = float(np.sqrt(np.mean(xb ** 2))) if n else 0.0
+        dropped = bool(lost.any())
+        return {
+            "target_force": target,
+            "grip_force_error": err,
+            "grip_force_error_relative": err / target,
+            "grip_force_std": float(force.std()) if n else 0.0,
+            "min_grip_force": float(np.minimum(hist[rows, kn.H_FL], hist[rows, kn.H_FR]).min()) if n else 0.0,
+            "peak_force": float(hist[rows, kn.H_PEAK].max()) if n else 0.0,
+            "centering_error": cerr,
+            "max_centering_error": float(np.abs(xb).max()) if n else 0.0,
+            "contact_lost_time": float(lost.sum() * (hist[1, kn.H_TIME] - hist[0, kn.H_TIME])) if n else 0.0,
+            "chatter": _holding_chatter(hist[: n + 1]),
+            "success": bool(not dropped and cerr <= self.success_centering and err / target <= self.success_force_error),
+        }
+
+
+class GripperTransportEnv(GripperEnv):
+    """Hold an object steady and centred while the robot arm shakes the gripper (Brown 1985 Secs. II, IV).
+
+    ## Description
+    The ball is already grasped at the target force (static equilibrium of App. B, :func:`held_state`), the
+    gripper centred on it. The arm's motion accelerates the gripper sideways, alpha*sin(2*pi*f*t), with random
+    amplitude and frequency: "the fingers of the gripper will swing from side to side under the acceleration
+    influence of the arm motion" (Sec. IV). The remedy of Sec. II is soft differential and stiff common-mode
+    compliance (gains e, f); the agent schedules a, b, c, e, f to keep the object centred and the grip force
+    steady. Model of the disturbance: the inertial force on each finger slide, M*alpha*sin(...), injected as a
+    common current command (``GripperParams.dither_*`` input of the kernel, amplitude M*alpha/(Km/rg)); the
+    ball's own inertial force is not modelled (no external-force input in the App. B kernel).
+
+    ## Action Space
+    As :class:`~impedance_envs.gripper.envs.grasp.GripperGraspEnv` (residual around the baseline below or
+    absolute; optional d and commands).
+
+    ## Observation Space
+    As GripperGrasp-v0 (20 entries; 28 with ``privileged_obs``): index 18 is the target force, 19 the time.
+
+    ## Rewards
+    ``force`` = -w*|F - F_target|/F_target (w 1); ``overshoot`` = -w*max(0, peak force in the step -
+    F_target)/F_target (w 1); ``centering`` = -w*|ball position|/1 mm (w 0.1); ``chatter`` = -w*gear-face
+    switches in the step (w 0.01); ``diverged`` (w 100). They sum to the reward.
+
+    ## Metrics
+    ``target_force``; ``grip_force_error`` mean |F - F_target| over the episode [N] (and ``_relative``);
+    ``grip_force_std`` [N]; ``min_grip_force`` smaller finger force, minimum over the steps [N];
+    ``peak_force`` [N]; ``centering_error`` RMS ball position [m]; ``max_centering_error`` [m];
+    ``contact_lost_time`` time with either finger off the object [s]; ``chatter`` gear-face switches per second
+    while both fingers touch [1/s]; ``diverged``; ``success`` = never lost contact, centering error <=
+    ``success_centering`` (1 mm), relative grip error <= ``success_force_error`` (0.1).
+
+    ## Baseline
+    :class:`impedance_envs.baselines.AnalogBaseline`: the close-to-force loop of GripperGrasp-v0 in its holding
+    phase (c = 500 A/m, a = -0.11, b by (29) lowered to 1/4 once still) plus Fig. 9's common-mode feedback:
+    f = c (common-mode stiffness 3c) and e for critical common-mode damping by (29).
+
+    ## Starting State
+    Ball sampled as in GripperGrasp-v0 but centred (``position_range`` (0, 0)); target force as there;
+    acceleration amplitude U(``acceleration_range`` = (0, 20)) m/s^2, frequency U(``frequency_range`` = (1, 20))
+    Hz. ``reset(options={"ball": {...}, "target_force": N, "acceleration": m/s^2, "frequency": Hz})``.
+
+    ## Episode End
+    Truncation after ``duration`` (0.5 s, 500 steps); termination if the simulation diverges.
+
+    ## Arguments
+    As GripperGrasp-v0, plus ``acceleration_range``, ``frequency_range``, ``success_centering``,
+    ``success_force_error``.
+
+    ## Version History
+    v0: initial version.
+    """
+
+    task_class = TransportTask
+
+
+class GripperTransportVectorEnv(GripperVectorEnv):
+    """Batched :class:`GripperTransportEnv`; see its docstring."""
+
+    task_class = TransportTask
