@@ -548,7 +548,7 @@ def plot_acceleration_study(study: AccelerationStudy, path) -> None:
     ax[0].set_ylabel("omega(a) / omega(0)")
     ax[0].legend(fontsize=8)
     ax[1].semilogy(r, np.maximum(study.chatter, 0.5), "o-")
-    ax[1].set_ylabel(f"gear-face switches at rest ({study.snr_db:g} dB)")
+    ax[1].set_ylabel(f"gear-face switches in {CHATTER_HOLD:g} s at rest\n({study.snr_db:g} dB; 0 drawn at 0.5)")
     ax[1].set_xlabel("effective mass ratio")
     for a in ax:
         a.grid(True, lw=0.3)
