@@ -58,6 +58,7 @@ def fmt(x, digits=3):
 
 def main() -> None:
     args = parse_args()
+    rows.clear()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     t_start = time.time()
@@ -265,6 +266,13 @@ def main() -> None:
                      f"{r['tolerance']} | {r['result']} |")
     n_pass = sum(r["result"] == "pass" for r in rows)
     lines.append(f"\n{n_pass}/{len(rows)} pass; {elapsed:.0f} s; settings: see impedance_envs/gripper/figures.py")
+    lines.append("\n## Figures\n")
+    for key, run in runs.items():
+        lines.append(f"- `{key}.png`: {run.title}. {run.notes}")
+    for s in (s6a, s6b, s7):
+        lines.append(f"- `{s.key}.png`: {s.title}; {s.notes}; a = {F.PAPER_A} vs 0")
+    lines.append(f"- `sampling.png`: first impact and static-grip ripple vs zero-order-hold rate; {samp.notes}")
+    lines.append(f"- `sec5_acceleration.png`: resonance ratio vs mass ratio and gear chatter at rest; {acc.notes}")
     (out / "table.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
 

@@ -32,3 +32,9 @@ ENV_SPECS.update({
                                vector_entry_point="impedance_envs.gripper.envs:GripperPositionVectorEnv",
                                max_episode_steps=200),
 })
+
+# --- Kazerooni (1988) active RCC (issue 4): 2 ms agent period (2 control periods of 1 ms) ---
+ENV_SPECS.update({
+    "RccContact-v0": dict(entry_point="impedance_envs.rcc.envs:RccContactEnv", max_episode_steps=300),
+    "RccDeburr-v0": dict(entry_point="impedance_envs.rcc.envs:RccDeburrEnv", max_episode_steps=1650),
+})

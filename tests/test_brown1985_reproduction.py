@@ -263,3 +263,20 @@ def test_critical_damping_and_spring_rate_of_the_paper():
     p = GripperParams()
     assert 500 * p.force_per_amp == pytest.approx(2750.0, rel=0.01)  # Sec. IV: "about 2750 N/m"
     assert critical_velocity_gain(500.0, p) == pytest.approx(14.95, rel=5e-3)  # Sec. IV, eq. (29)
+
+
+def test_reproduction_script_writes_pages_and_table(tmp_path):
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    subprocess.run([sys.executable, "-m", "eval.reproduce_brown1985", "--out", str(tmp_path), "--quick"],
+                   cwd=root, check=True, capture_output=True)
+    for key in ("fig4a", "fig4b", "fig5a", "fig5b", "fig6a", "fig6b", "fig7", "fig8", "fig9", "fig10",
+                "sampling", "sec5_acceleration"):
+        assert (tmp_path / f"{key}.png").stat().st_size > 10_000  # a drawn page, not an empty canvas
+    table = json.loads((tmp_path / "table.json").read_text())
+    assert len(table["rows"]) >= 40 and all(r["result"] in ("pass", "FAIL") for r in table["rows"])
+    assert "| where | claim |" in (tmp_path / "table.md").read_text()

@@ -4,3 +4,7 @@
 from impedance_envs.baselines.gripper import AnalogBaseline, NaiveBaseline  # noqa: E402
 
 __all__ = ["AnalogBaseline", "NaiveBaseline"]
+
+from impedance_envs.baselines.rcc import RccContactModelBaseline, RccFixedHBaseline  # noqa: E402
+
+__all__ += ["RccContactModelBaseline", "RccFixedHBaseline"]
