@@ -173,7 +173,7 @@ def bound_eq8(gains: ServoGains, E: tuple[float, float], omega=None) -> float:
     return float(1.0 / np.max(worst))
 
 
-def sampled_loop_matrix(gains: ServoGains, axis: int, E: float, h: float) -> np.ndarray:
+def sampled_loop_matrix(gains: ServoGains, axis: int, E: float, h: float, damping: float = 0.0) -> np.ndarray:
     """One control period of the simulator, linearized about contact with a spring wall, as a
     matrix (one physics step per period, MuJoCo's semi-implicit Euler, the rigid linkage reduced to
     the endpoint mass m of M0 and J0). State z = (x, v, s, y): endpoint penetration, velocity, the
@@ -187,17 +187,18 @@ def sampled_loop_matrix(gains: ServoGains, axis: int, E: float, h: float) -> np.
     # y_k = (1-a) y_prev + a s ;  u = k(-h y_k - x) - b v ;  acc = (u - E x)/m
     y = np.array([0.0, 0.0, a, 1.0 - a])
     u = -k * h * y + np.array([-k, -b, 0.0, 0.0])
-    acc = (u + np.array([-E, 0.0, 0.0, 0.0])) / m
+    acc = (u + np.array([-E, -damping, 0.0, 0.0])) / m
     v1 = np.array([0.0, 1.0, 0.0, 0.0]) + T * acc
     x1 = np.array([1.0, 0.0, 0.0, 0.0]) + T * v1
-    s1 = mt * acc + np.array([E, 0.0, 0.0, 0.0])
+    s1 = mt * acc + np.array([E, damping, 0.0, 0.0])
     return np.vstack([x1, v1, s1, y])
 
 
-def bound_sampled(gains: ServoGains, axis: int, E: float, h_hi: float = 1.0, tol: float = 1e-3) -> float:
+def bound_sampled(gains: ServoGains, axis: int, E: float, h_hi: float = 1.0, tol: float = 1e-3,
+                  damping: float = 0.0) -> float:
     """Largest constant H [m/N] for which :func:`sampled_loop_matrix` has spectral radius < 1
     (bisection; assumes a single stable interval [0, H*], which holds for this loop)."""
-    rho = lambda h: float(np.max(np.abs(np.linalg.eigvals(sampled_loop_matrix(gains, axis, E, h)))))
+    rho = lambda h: float(np.max(np.abs(np.linalg.eigvals(sampled_loop_matrix(gains, axis, E, h, damping)))))
     if rho(0.0) >= 1.0:
         return 0.0
     lo, hi = 0.0, h_hi
@@ -237,6 +238,10 @@ class SpringWall(Environment):
         if axis not in (0, 1) or side not in (-1, 1):
             raise ValueError(f"axis must be 0 or 1 and side +-1, got axis={axis!r}, side={side!r}")
         self.stiffness, self.position, self.axis, self.side, self.damping = stiffness, position, axis, side, damping
+
+    @property
+    def needs_velocity(self) -> bool:
+        return self.damping != 0.0
 
     def force(self, x, y, vx, vy, t):
         s = self.side
@@ -282,7 +287,31 @@ class RccSim:
         self._kp, self._kd = self.gains.kp, self.gains.kd
         self._jac = self.gains.jacobian
         self._a_force = 1.0 - math.exp(-2 * math.pi * params.force_filter_bandwidth * params.control_period)
+        self._inv_period = 1.0 / params.control_period
+        self._dt_phys = params.physics_timestep
+        self._n_sub = params.physics_substeps
+        self._nominal_xy = (float(self._nominal[0]), float(self._nominal[1]))
+        self._bind_views()
         self.reset()
+
+    def _bind_views(self) -> None:
+        d = self.data
+        self._qpos, self._qvel, self._ctrl, self._sens = d.qpos, d.qvel, d.ctrl, d.sensordata
+        self._xmat_f = d.site_xmat[self._site_f]
+        self._xpos_e = d.site_xpos[self._site_e]
+        self._xfrc = d.xfrc_applied[self._tool]
+        self._warn = tuple(d.warning[int(k)] for k in (mujoco.mjtWarning.mjWARN_BADQPOS,
+                                                         mujoco.mjtWarning.mjWARN_BADQVEL,
+                                                         mujoco.mjtWarning.mjWARN_BADQACC))
+
+    _VIEWS = ("_qpos", "_qvel", "_ctrl", "_sens", "_xmat_f", "_xpos_e", "_xfrc", "_warn")
+
+    def __getstate__(self):
+        return {k: v for k, v in self.__dict__.items() if k not in self._VIEWS}
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._bind_views()
 
     # -- state -------------------------------------------------------------------------------
     def reset(self, dtheta=(0.0, 0.0)) -> None:
@@ -293,6 +322,8 @@ class RccSim:
         self.time = 0.0
         self.force_filtered_n = 0.0
         self.force_reading = (0.0, 0.0)
+        self._corner_cached = None
+        self._a_corner = 1.0
         self._r_prev = None
         self.env_force = (0.0, 0.0)
         self.torque = (0.0, 0.0)
@@ -312,12 +343,12 @@ class RccSim:
     def measured_force(self) -> tuple[float, float]:
         """(Ft, Fn) [N] from the force sensor: force of the tool on the environment, world frame,
         quantized to the sensor resolution (Section VI: 2.2e-3 lbf)."""
-        R = self.data.site_xmat[self._site_f]
-        s = self.data.sensordata
+        R = self._xmat_f.tolist()
+        s0, s1, s2 = self._sens.tolist()
         # MuJoCo's force sensor reports the force the parent (link 2) exerts on the tool, in the site
         # frame. Quasi-statically that equals the force the tool exerts on the environment.
-        fx = R[0] * s[0] + R[1] * s[1] + R[2] * s[2]
-        fy = R[3] * s[0] + R[4] * s[1] + R[5] * s[2]
+        fx = R[0] * s0 + R[1] * s1 + R[2] * s2
+        fy = R[3] * s0 + R[4] * s1 + R[5] * s2
         if self.quantize:
             q = self._f_step
             fx, fy = round(fx / q) * q, round(fy / q) * q
@@ -335,54 +366,78 @@ class RccSim:
     def tick(self, r_t: float, r_n: float, h_t: float, h_n: float, normal_corner: float | None = None) -> None:
         """One control period with command r = (r_t, r_n) [m] and compensator H = diag(h_t, h_n)
         [m/N]; ``normal_corner`` [rad/s] low-passes the normal H path (None: constant H)."""
-        d = self.data
+        # --- sample: force sensor (one physics step old), resolvers, tachometers
         f_t, f_n = self.measured_force()
         a = self._a_force
-        self.force_reading = (self.force_reading[0] + a * (f_t - self.force_reading[0]),
-                              self.force_reading[1] + a * (f_n - self.force_reading[1]))
-        f_t, f_n = self.force_reading
+        fr_t, fr_n = self.force_reading
+        fr_t += a * (f_t - fr_t)
+        fr_n += a * (f_n - fr_n)
+        self.force_reading = (fr_t, fr_n)
         if normal_corner is None:
-            self.force_filtered_n = f_n
+            self.force_filtered_n = fr_n
         else:
-            a = 1.0 - math.exp(-normal_corner * self.params.control_period)
-            self.force_filtered_n += a * (f_n - self.force_filtered_n)
-        e_t = r_t - h_t * f_t                      # Fig. 11: e = r - H F
-        e_n = r_n - h_n * self.force_filtered_n
-        q1, q4 = self.motor_angles()
-        kp, kd, J = self._kp, self._kd, self._jac
-        eq1, eq4 = e_t / J[0], e_n / J[1]
-        rq1, rq4 = r_t / J[0], r_n / J[1]
+            if normal_corner != self._corner_cached:
+                self._corner_cached = normal_corner
+                self._a_corner = 1.0 - math.exp(-normal_corner * self.params.control_period)
+            self.force_filtered_n += self._a_corner * (fr_n - self.force_filtered_n)
+        q1, _, q4, _ = self._qpos.tolist()
+        dq1, _, dq4, _ = self._qvel.tolist()
+        if self.quantize:
+            st = self._q_step
+            q1, q4 = round(q1 / st) * st, round(q4 / st) * st
+        # --- Fig. 11: e = r - H F, mapped to the motors through the diagonal nominal J0
+        J1, J4 = self._jac
+        eq1 = (r_t - h_t * fr_t) / J1
+        eq4 = (r_n - h_n * self.force_filtered_n) / J4
+        rq1, rq4 = r_t / J1, r_n / J4
         if self._r_prev is None:
             self._r_prev = (rq1, rq4)
-        inv_t = 1.0 / self.params.control_period
+        inv_t = self._inv_period
         de1, de4 = (rq1 - self._r_prev[0]) * inv_t, (rq4 - self._r_prev[1]) * inv_t
         self._r_prev = (rq1, rq4)
-        t1 = kp[0] * (eq1 - q1) + kd[0] * (de1 - float(d.qvel[0]))
-        t2 = kp[1] * (eq4 - q4) + kd[1] * (de4 - float(d.qvel[2]))
+        # --- inner loop G: PD per motor, torque saturated at the amplifier limit
+        kp, kd = self._kp, self._kd
+        t1 = kp[0] * (eq1 - q1) + kd[0] * (de1 - dq1)
+        t2 = kp[1] * (eq4 - q4) + kd[1] * (de4 - dq4)
         lim = self._tlim
         self.saturated = abs(t1) > lim or abs(t2) > lim
         t1, t2 = min(max(t1, -lim), lim), min(max(t2, -lim), lim)
-        d.ctrl[0], d.ctrl[1] = t1, t2
+        ctrl = self._ctrl
+        ctrl[0] = t1
+        ctrl[1] = t2
         self.torque = (t1, t2)
         self.step_physics()
 
     def step_physics(self) -> None:
         m, d, env = self.model, self.data, self.environment
-        dt = self.params.physics_timestep
-        xfrc = d.xfrc_applied[self._tool]
-        nom = self._nominal
-        for _ in range(self.params.physics_substeps):
+        dt = self._dt_phys
+        xfrc = self._xfrc
+        nx, ny = self._nominal_xy
+        pe = self._xpos_e
+        need_v = getattr(env, "needs_velocity", True)
+        vx = vy = 0.0
+        for _ in range(self._n_sub):
             mujoco.mj_step1(m, d)
-            p = d.site_xpos[self._site_e]
-            vx, vy = self.endpoint_velocity()
-            fx, fy = env.force(float(p[0] - nom[0]), float(p[1] - nom[1]), vx, vy, self.time)
-            xfrc[0], xfrc[1] = fx, fy
+            px, py, _ = pe.tolist()
+            if need_v:
+                vx, vy = self.endpoint_velocity()
+            fx, fy = env.force(px - nx, py - ny, vx, vy, self.time)
+            xfrc[0] = fx
+            xfrc[1] = fy
             self.env_force = (fx, fy)
             mujoco.mj_step2(m, d)
             self.time += dt
-        q1, q4 = float(d.qpos[0]), float(d.qpos[2])
-        if not (abs(q1) < self.MOTOR_LIMIT and abs(q4) < self.MOTOR_LIMIT) or not np.isfinite(d.qvel).all():
+        q1, _, q4, _ = self._qpos.tolist()
+        v1, _, v4, _ = self._qvel.tolist()
+        lim = self.MOTOR_LIMIT
+        # MuJoCo resets the data (time -> 0) when it meets a non-finite state: that is divergence too
+        if not (abs(q1) < lim and abs(q4) < lim and math.isfinite(v1) and math.isfinite(v4)
+                and abs(d.time - self.time) < 1e-6 and self._bad_state_warnings() == 0):
             self.diverged = True
+
+    def _bad_state_warnings(self) -> int:
+        a, b, c = self._warn
+        return a.number + b.number + c.number
 
     def closure_violation(self) -> float:
         v = rcc_model.closure_violation(self.model, self.data)
@@ -464,6 +519,8 @@ class SinusoidalForce(Environment):
 
     def __init__(self, amplitude: float, frequency: float, axis: int):
         self.amplitude, self.omega, self.axis = amplitude, 2 * math.pi * frequency, axis
+
+    needs_velocity = False
 
     def force(self, x, y, vx, vy, t):
         f = self.amplitude * math.sin(self.omega * t)

@@ -125,7 +125,6 @@ def mjcf(p: RccParams = DEFAULT_PARAMS) -> str:
     <camera name="top" pos="{l5 / 2!r} {(l1 - l3) / 2!r} 0.28" xyaxes="1 0 0 0 1 0"/>
     <geom name="motor1_housing" type="cylinder" pos="0 0 -0.03" size="{MOTOR_RADIUS!r} 0.025" material="motor"/>
     <geom name="motor2_housing" type="cylinder" pos="{o2[0]!r} {o2[1]!r} -0.03" size="{MOTOR_RADIUS!r} 0.025" material="motor"/>
-    <geom name="part" type="box" pos="{l5!r} {l1 + 0.02!r} -0.03" size="0.04 0.02 0.01" material="part"/>
     <site name="nominal_endpoint" pos="{l5!r} {l1!r} 0" size="0.0015" rgba="0 1 0 1"/>
     <body name="link1" euler="0 0 {half_pi!r}">
       <joint name="motor1" armature="{p.rotor_inertia!r}"/>

@@ -1,0 +1,558 @@
+"""Gymnasium environments of the active RCC (Kazerooni 1988): the agent schedules the compensator H of
+Fig. 11 while the MuJoCo linkage and its digital impedance controller run underneath.
+
+Both environments share the action: a float32 Box in [-1, 1]^3 mapped affinely to
+
+    H_n = H_N_MAX (a0 + 1)/2 [m/N],   H_t = H_T_MAX (a1 + 1)/2 [m/N],
+    f_c = 10^(log10(0.5) + (a2 + 1)/2 * (log10(200) - log10(0.5))) [Hz]
+
+where f_c is the corner of the low-pass on the normal H path, H_n(s) = H_n w_c/(s + w_c) (the
+frequency shaping of Fig. 6). With ``stability="project"`` (default) H is clipped to 90 % of the
+largest constant H that keeps the sampled contact loop stable against the stiffest environment the
+task can present (:func:`impedance_envs.rcc.control.bound_sampled`, minimum over the stiffness range); with ``"report"`` it is not
+clipped and ``info["stability_violation"]`` says whether the bound for the *actual* environment is
+exceeded. ``info["stability_bound"]`` gives the bound used for projection.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from impedance_envs.rcc import control as C
+from impedance_envs.rcc.model import TOOL_RADIUS
+from impedance_envs.rcc.deburr import DeburrParams, DeburrProcess, part_from_options, random_part
+from impedance_envs.rcc.params import DEFAULT_PARAMS, RccParams
+
+H_N_MAX = 8.0e-3   # [m/N] 1.4 in/lbf: well above the normal stability bound (~4.4e-3)
+H_T_MAX = 2.0e-2   # [m/N] 3.5 in/lbf: covers the Fig. 17 controller (2.43 in/lbf)
+CORNER_RANGE_HZ = (0.5, 200.0)
+PROJECTION_MARGIN = 0.9
+_LOG_CORNER = (math.log10(CORNER_RANGE_HZ[0]), math.log10(CORNER_RANGE_HZ[1]))
+
+
+def action_to_h(action: np.ndarray) -> tuple[float, float, float]:
+    """(H_n [m/N], H_t [m/N], corner [rad/s]) of an action in [-1, 1]^3 (module docstring)."""
+    a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
+    lo, hi = math.log10(CORNER_RANGE_HZ[0]), math.log10(CORNER_RANGE_HZ[1])
+    f_c = 10 ** (lo + 0.5 * (a[2] + 1.0) * (hi - lo))
+    return H_N_MAX * 0.5 * (a[0] + 1.0), H_T_MAX * 0.5 * (a[1] + 1.0), 2 * math.pi * f_c
+
+
+def h_to_action(h_n: float, h_t: float, corner_hz: float) -> np.ndarray:
+    """Inverse of :func:`action_to_h` (corner in Hz), clipped to the action box."""
+    lo, hi = math.log10(CORNER_RANGE_HZ[0]), math.log10(CORNER_RANGE_HZ[1])
+    a = [2 * h_n / H_N_MAX - 1, 2 * h_t / H_T_MAX - 1,
+         2 * (math.log10(min(max(corner_hz, CORNER_RANGE_HZ[0]), CORNER_RANGE_HZ[1])) - lo) / (hi - lo) - 1]
+    return np.clip(np.array(a, dtype=np.float32), -1, 1)
+
+
+class _RccEnv(gym.Env):
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 50}
+
+    def __init__(self, render_mode: str | None = None, frame_skip: int = 2, stability: str = "project",
+                 params: RccParams | None = None, width: int = 480, height: int = 360):
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        if not (isinstance(frame_skip, (int, np.integer)) and frame_skip >= 1):
+            raise ValueError(f"frame_skip must be an int >= 1, got {frame_skip!r}")
+        if stability not in ("project", "report"):
+            raise ValueError(f"stability must be 'project' or 'report', got {stability!r}")
+        if params is not None and not isinstance(params, RccParams):
+            raise ValueError(f"params must be an RccParams, got {type(params).__name__}")
+        for name, v in (("width", width), ("height", height)):
+            if not (isinstance(v, (int, np.integer)) and 16 <= v <= 4096):
+                raise ValueError(f"{name} must be an int in [16, 4096], got {v!r}")
+        self.render_mode = render_mode
+        self.frame_skip = int(frame_skip)
+        self.stability = stability
+        self.params = params if params is not None else DEFAULT_PARAMS
+        self.width, self.height = int(width), int(height)
+        self.dt = self.frame_skip * self.params.control_period
+        self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self.dt)))
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
+        self.gains = C.design_gains(self.params)
+        self._renderer = None
+        self.sim: C.RccSim | None = None
+
+    # -- H schedule ----------------------------------------------------------------------------
+    def _apply_action(self, action) -> None:
+        try:
+            a0, a1, a2 = np.asarray(action, dtype=np.float64).reshape(-1).tolist()
+        except ValueError:
+            raise ValueError(f"action must have shape (3,), got {np.shape(action)}") from None
+        if not (math.isfinite(a0) and math.isfinite(a1) and math.isfinite(a2)):
+            a0 = a1 = a2 = 0.0  # a non-finite action is treated as the centre of the box
+        a0, a1, a2 = (min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0), min(max(a2, -1.0), 1.0))
+        h_n, h_t = H_N_MAX * 0.5 * (a0 + 1.0), H_T_MAX * 0.5 * (a1 + 1.0)
+        corner = 2 * math.pi * 10 ** (_LOG_CORNER[0] + 0.5 * (a2 + 1.0) * (_LOG_CORNER[1] - _LOG_CORNER[0]))
+        if self.stability == "project":
+            h_n = min(h_n, self._bound[0])
+            h_t = min(h_t, self._bound[1])
+        self.h_n, self.h_t, self.corner = h_n, h_t, corner
+        self._a2 = a2
+
+    def _wall_damping(self, E: float, axis: int) -> float:
+        return 0.0
+
+    def _actual_bound(self, actual_stiffness: tuple[float, float]) -> tuple[float, float]:
+        """Stability bounds (H_n, H_t) for the environment of this episode (cached per stiffness)."""
+        key = tuple(actual_stiffness)
+        cache = self.__dict__.setdefault("_bound_cache", {})
+        if key not in cache:
+            cache[key] = (C.bound_sampled(self.gains, 1, key[1], damping=self._wall_damping(key[1], 1)),
+                          C.bound_sampled(self.gains, 0, key[0], damping=self._wall_damping(key[0], 0)))
+        return cache[key]
+
+    def _stability_info(self, actual_stiffness: tuple[float, float]) -> dict:
+        bn, bt = self._actual_bound(actual_stiffness)
+        viol = bool(self.h_n > bn or self.h_t > bt)
+        return {"stability_bound": tuple(self._bound), "stability_violation": viol}
+
+    # -- rendering -----------------------------------------------------------------------------
+    def render(self):
+        if self.render_mode != "rgb_array":
+            return None
+        if self._renderer is None:
+            import mujoco
+            try:
+                self._renderer = mujoco.Renderer(self.sim.model, self.height, self.width)
+            except Exception as exc:  # no GL context
+                raise RuntimeError(
+                    "rendering needs an OpenGL context: set MUJOCO_GL=egl (GPU/headless EGL) or "
+                    f"MUJOCO_GL=osmesa (software); MUJOCO_GL is {os.environ.get('MUJOCO_GL')!r}. "
+                    f"Cause: {exc}") from exc
+        self._renderer.update_scene(self.sim.data, camera="top")
+        self._decorate_scene(self._renderer.scene)
+        return self._renderer.render()
+
+    def _decorate_scene(self, scene) -> None:
+        pass
+
+    def close(self):
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
+
+    def _check_diverged(self, obs: np.ndarray) -> bool:
+        return bool(self.sim.diverged or not np.all(np.isfinite(obs)))
+
+
+class RccContactEnv(_RccEnv):
+    """## Description
+    The active RCC of H. Kazerooni (1988) approaches a flat surface along Xn and must reach a target
+    contact force quickly, without instability (chatter) or separation. The surface stiffness E and
+    its distance are unknown. The command r_n ramps at 20 mm/s to 4 mm beyond the nominal endpoint and
+    holds; the contact force is then set by the compensator H the agent schedules: in the band,
+    F = (r - d_w) / (S_n + H_n + 1/E) (eqs. (6), (10)). Against stiff surfaces large H_n destabilizes
+    the sampled loop (Section V, eqs. (8), (11)-(14)). MuJoCo simulates the 5-bar linkage (loop closed
+    by an equality constraint), the PD position loop G at 1 kHz and the force sensor.
+
+    ## Action Space
+    ``Box(-1, 1, (3,), float32)``: H_n, H_t and the corner of the normal H low-pass (see module
+    docstring for the affine maps).
+
+    ## Observation Space
+    ``Box(-10, 10, (12,), float32)``:
+
+    | idx | observation                                  | min | max | unit (scale)   |
+    |-----|----------------------------------------------|-----|-----|----------------|
+    | 0   | endpoint deflection Xn                       | -10 | 10  | mm             |
+    | 1   | endpoint velocity dXn/dt                     | -10 | 10  | 0.05 m/s       |
+    | 2   | measured normal force Fn                     | -10 | 10  | 2 N            |
+    | 3   | target force F*                              | 0   | 1   | 2 N            |
+    | 4   | force error (Fn - F*) / F*                   | -10 | 10  | 1              |
+    | 5   | normal command r_n                           | 0   | 1   | 4 mm           |
+    | 6   | applied H_n / H_N_MAX                        | 0   | 1   | 1              |
+    | 7   | applied H_t / H_T_MAX                        | 0   | 1   | 1              |
+    | 8   | previous action a2 (corner)                  | -1  | 1   | 1              |
+    | 9   | elapsed time / episode duration              | 0   | 1   | 1              |
+    | 10  | endpoint deflection Xt                       | -10 | 10  | mm             |
+    | 11  | measured tangential force Ft                 | -10 | 10  | 2 N            |
+
+    ## Rewards
+    ``reward = reward_force + reward_chatter + reward_separation + reward_diverged`` (each in
+    ``info``): ``reward_force = -min(|Fn - F*| / F*, 2) / N`` (N steps per episode),
+    ``reward_chatter = -0.5 min(|dFn| / F*, 2) / N`` (force change over the step),
+    ``reward_separation = -0.2`` per loss of contact after the force first exceeded F*/2,
+    ``reward_diverged = -10`` once if the simulation diverges.
+
+    ## Starting State
+    Linkage at the nominal pose of Fig. 8 at rest. Per episode: E log-uniform in
+    [3e3, 1e5] N/m (the surface is a spring with damping ratio 0.1 on the endpoint mass), wall
+    distance uniform in [0.5, 1.5] mm, F* uniform in [1.0, 1.6] N (every such
+    target is reachable by a constant H within the stability bound).
+
+    ## Episode End
+    Terminated when the simulation diverges (``info["diverged"] = True``; the observation stays
+    finite). Truncated after 0.6 s (300 steps at the default frame_skip). ``info["metrics"]`` at
+    the end: settle_time [s] (from which |Fn - F*| <= 5 % F* holds to the end; the duration if
+    never), final_force_error (relative), rms_force_error (relative, after first contact),
+    force_ripple (peak to peak over the last 20 % of the episode, relative to F*),
+    peak_force [N], separations, diverged, time [s], stiffness [N/m], target_force [N].
+
+    ## Arguments
+    ``render_mode`` (None | "rgb_array"), ``frame_skip`` (control periods of 1 ms per step, 2),
+    ``stability`` ("project" | "report"), ``params`` (:class:`RccParams`), ``width``, ``height``,
+    ``duration`` [s] (0.6). ``reset(options=...)`` keys: ``stiffness`` [N/m], ``wall_distance`` [m],
+    ``target_force`` [N] fix the surface for held-out evaluation.
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    STIFFNESS_RANGE = (3.0e3, 1.0e5)
+    WALL_RANGE = (0.5e-3, 1.5e-3)
+    TARGET_RANGE = (1.0, 1.6)
+    APPROACH_SPEED = 0.02
+    WALL_DAMPING_RATIO = 0.1
+    COMMAND_MAX = 4.0e-3
+
+    def __init__(self, render_mode=None, frame_skip: int = 2, stability: str = "project",
+                 params: RccParams | None = None, width: int = 480, height: int = 360,
+                 duration: float = 0.6):
+        super().__init__(render_mode, frame_skip, stability, params, width, height)
+        if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration >= self.dt):
+            raise ValueError(f"duration must be a finite number >= one step ({self.dt} s), got {duration!r}")
+        self.duration = float(duration)
+        self.n_steps = int(round(self.duration / self.dt))
+        self.observation_space = spaces.Box(-10.0, 10.0, shape=(12,), dtype=np.float32)
+        grid = np.geomspace(*self.STIFFNESS_RANGE, 9)
+        self._bound = (PROJECTION_MARGIN * min(self._actual_bound((E, E))[0] for E in grid),
+                       PROJECTION_MARGIN * min(self._actual_bound((E, E))[1] for E in grid))
+        self.wall = C.SpringWall(self.STIFFNESS_RANGE[0], self.WALL_RANGE[0], axis=1, side=1)
+        self.sim = C.RccSim(self.params, self.wall)
+
+    def _wall_damping(self, E: float, axis: int) -> float:
+        return 2 * self.WALL_DAMPING_RATIO * math.sqrt(E * self.gains.mass[axis])
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        rng = self.np_random
+        lo, hi = self.STIFFNESS_RANGE
+        E = float(options.pop("stiffness", math.exp(rng.uniform(math.log(lo), math.log(hi)))))
+        d_w = float(options.pop("wall_distance", rng.uniform(*self.WALL_RANGE)))
+        F_t = float(options.pop("target_force", rng.uniform(*self.TARGET_RANGE)))
+        if options:
+            raise ValueError(f"unknown reset options: {sorted(options)}")
+        for name, v in (("stiffness", E), ("wall_distance", d_w), ("target_force", F_t)):
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"options['{name}'] must be finite and positive, got {v!r}")
+        self.wall.stiffness, self.wall.position = E, d_w
+        # a lightly damped surface: damping ratio 0.1 of the endpoint mass on the spring E
+        self.wall.damping = self._wall_damping(E, 1)
+        self.target_force = F_t
+        self.sim.reset()
+        self.step_count = 0
+        self.h_n = self.h_t = 0.0
+        self.corner = 2 * math.pi * CORNER_RANGE_HZ[1]
+        self._a2 = 1.0
+        self._f_prev = 0.0
+        self._contact = False
+        self._separations = 0
+        self._forces = []
+        self._diverged = False
+        obs = self._obs()
+        return obs, {"diverged": False}
+
+    def _command(self, t: float) -> float:
+        return min(self.APPROACH_SPEED * t, self.COMMAND_MAX)
+
+    def _obs(self) -> np.ndarray:
+        sim = self.sim
+        xt, xn = sim.endpoint()
+        vn = float(sim.data.qvel[2]) * sim.gains.jacobian[1]
+        ft, fn = sim.force_reading
+        F = self.target_force
+        o = np.array([xn / 1e-3, vn / 0.05, fn / 2.0, F / 2.0, (fn - F) / F,
+                      self._command(sim.time) / self.COMMAND_MAX, self.h_n / H_N_MAX, self.h_t / H_T_MAX,
+                      self._a2, self.step_count / self.n_steps, xt / 1e-3, ft / 2.0], dtype=np.float32)
+        return _finite_clip(o)
+
+    def step(self, action):
+        self._apply_action(action)
+        sim = self.sim
+        for _ in range(self.frame_skip):
+            r_n = self._command(sim.time + self.params.control_period)
+            sim.tick(0.0, r_n, self.h_t, self.h_n, self.corner)
+            if sim.diverged:
+                break
+        self.step_count += 1
+        fn = sim.force_reading[1]
+        F = self.target_force
+        N = self.n_steps
+        diverged = bool(sim.diverged or not math.isfinite(fn))
+        r = {"reward_force": -min(abs(fn - F) / F, 2.0) / N if not diverged else 0.0,
+             "reward_chatter": -0.5 * min(abs(fn - self._f_prev) / F, 2.0) / N if not diverged else 0.0,
+             "reward_separation": 0.0, "reward_diverged": -10.0 if diverged else 0.0}
+        if not diverged:
+            # contact from the wall's force law (the sensor reading is filtered and includes inertia)
+            f_wall = -sim.env_force[1]
+            if fn > 0.5 * F and f_wall > 0.0:
+                self._contact = True
+            elif self._contact and f_wall <= 0.0:
+                self._separations += 1
+                self._contact = False
+                r["reward_separation"] = -0.2
+            self._forces.append(fn)
+            self._f_prev = fn
+        obs = self._obs()
+        if diverged:
+            obs = np.zeros_like(obs)
+        reward = float(sum(r.values()))
+        terminated = diverged
+        truncated = (not terminated) and self.step_count >= self.n_steps
+        info = dict(r, diverged=diverged, contact_force=fn, h_n=self.h_n, h_t=self.h_t,
+                    **self._stability_info((self.wall.stiffness, self.wall.stiffness)))
+        if terminated or truncated:
+            info["metrics"] = self._metrics(diverged)
+        return obs, reward, terminated, truncated, info
+
+    def _metrics(self, diverged: bool) -> dict:
+        F = self.target_force
+        f = np.asarray(self._forces, dtype=float)
+        err = np.abs(f - F) / F if len(f) else np.array([1.0])
+        ok = err <= 0.05
+        settle = self.duration
+        if len(ok) and ok[-1]:
+            bad = np.nonzero(~ok)[0]
+            settle = (bad[-1] + 1 if len(bad) else 0) * self.dt
+        first = np.nonzero(f > 0.5 * F)[0] if len(f) else []
+        rms = float(np.sqrt(np.mean(err[first[0]:] ** 2))) if len(first) else 1.0
+        tail = f[int(0.8 * len(f)):] if len(f) >= 5 else np.zeros(1)
+        return {"settle_time": float(settle), "final_force_error": float(err[-1]), "rms_force_error": rms,
+                "force_ripple": float(np.ptp(tail) / F),
+                "peak_force": float(f.max()) if len(f) else 0.0, "separations": int(self._separations),
+                "diverged": bool(diverged), "time": float(self.sim.time), "stiffness": float(self.wall.stiffness),
+                "target_force": float(F)}
+
+    def _decorate_scene(self, scene) -> None:
+        _add_box(scene, pos=(self.sim._nominal[0], self.sim._nominal[1] + self.wall.position + 0.01 + TOOL_RADIUS, 0.0),
+                 size=(0.02, 0.01, 0.004), rgba=(0.35, 0.45, 0.6, 1.0))
+
+
+class RccDeburrEnv(_RccEnv):
+    """## Description
+    One deburring pass along an edge (Kazerooni 1988, Section III, Figs. 5-6). The robot carries the
+    active RCC along the edge at 10 mm/s with low-frequency oscillation and a fixturing error; the
+    tool must cut a 1 mm chamfer through burrs of unknown size on a part of unknown hardness, ending
+    within 0.07 mm of the commanded line, without stalling the spindle and with bounded normal
+    force. The cutting model (force proportional to the removal rate, force ratio, stall) is in
+    :mod:`impedance_envs.rcc.deburr`. The agent schedules H: large normal compliance at the robot
+    oscillation frequencies, small at the burr frequencies (the low-pass corner), compliance in the
+    tangential direction to slow down on large burrs. The normal command shapes the nominal cutting
+    force: r_n = (S_n + H_n) F_nom, F_nom the normal force of the stock d0 at mid-range hardness.
+
+    ## Action Space
+    ``Box(-1, 1, (3,), float32)``: H_n, H_t and the corner of the normal H low-pass (module docstring).
+
+    ## Observation Space
+    ``Box(-10, 10, (12,), float32)``:
+
+    | idx | observation                                  | min | max | unit (scale)   |
+    |-----|----------------------------------------------|-----|-----|----------------|
+    | 0   | endpoint deflection Xt                       | -10 | 10  | mm             |
+    | 1   | endpoint deflection Xn                       | -10 | 10  | mm             |
+    | 2   | endpoint velocity dXt/dt                     | -10 | 10  | 0.02 m/s       |
+    | 3   | endpoint velocity dXn/dt                     | -10 | 10  | 0.02 m/s       |
+    | 4   | measured tangential force Ft                 | -10 | 10  | 0.2 N          |
+    | 5   | measured normal force Fn                     | -10 | 10  | 0.4 N          |
+    | 6   | progress along the pass                      | 0   | 1   | 1              |
+    | 7   | spindle stalled (0/1)                        | 0   | 1   | 1              |
+    | 8   | applied H_n / H_N_MAX                        | 0   | 1   | 1              |
+    | 9   | applied H_t / H_T_MAX                        | 0   | 1   | 1              |
+    | 10  | previous action a2 (corner)                  | -1  | 1   | 1              |
+    | 11  | low-passed normal force on the H path        | -10 | 10  | 0.4 N          |
+
+    ## Rewards
+    ``reward = reward_surface + reward_stall + reward_force + reward_diverged`` (each in ``info``):
+    ``reward_surface = -sum(min(|s| / tol, 5)) / n_cells`` over the profile cells the tool left
+    behind in this step (the episode sum is minus the mean normalized surface error);
+    ``reward_stall = -1`` per stall; ``reward_force = -min(max(Fn - F_lim, 0) / F_lim, 5) / N``;
+    ``reward_diverged = -10`` once if the simulation diverges.
+
+    ## Starting State
+    Linkage at the nominal pose at rest, the tool 1 mm before the part. Per episode a random part:
+    burrs (thickness 0-0.25 mm, length 0.5-3 mm, gaps 1-5 mm), specific energy, force ratio, robot
+    oscillation (0-0.1 mm at 1-3 Hz), fixturing offset (+-0.1 mm) and slope (+-0.2 deg).
+
+    ## Episode End
+    Terminated when the pass is complete (the base has passed the part's end plus 1 mm) or the
+    simulation diverges (``info["diverged"] = True``, finite observation). Truncated by the time limit
+    (1.5x the pass duration). ``info["metrics"]`` at the end: surface_error_max [mm],
+    surface_error_rms [mm], within_tolerance (fraction of the edge), success (max error <= tol, no
+    stall, completed), stalls, peak_normal_force [N], rms_normal_force [N], time [s], completed, diverged.
+
+    ## Arguments
+    ``render_mode``, ``frame_skip`` (2), ``stability`` ("project" | "report"), ``params``,
+    ``deburr_params`` (:class:`DeburrParams`), ``width``, ``height``. ``reset(options=...)`` fixes the
+    part: ``part_seed`` (int) or the explicit keys of :meth:`Part.as_options` (``burrs`` as rows
+    (start, length, thickness) [m], ``specific_energy`` [J/m^3], ``force_ratio``, ``oscillation``
+    (amplitude [m], frequency [Hz], phase), ``fixture`` (offset [m], slope [rad])).
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    FINAL_MARGIN = 0.3e-3  # profile cells this far behind the tool are final (wheel has passed)
+
+    def __init__(self, render_mode=None, frame_skip: int = 2, stability: str = "project",
+                 params: RccParams | None = None, deburr_params: DeburrParams | None = None,
+                 width: int = 480, height: int = 360):
+        super().__init__(render_mode, frame_skip, stability, params, width, height)
+        if deburr_params is not None and not isinstance(deburr_params, DeburrParams):
+            raise ValueError(f"deburr_params must be a DeburrParams, got {type(deburr_params).__name__}")
+        self.dp = deburr_params if deburr_params is not None else DeburrParams()
+        self.pass_time = (self.dp.pass_length + 2 * self.dp.lead_in) / self.dp.feed_speed
+        self.n_steps = int(math.ceil(self.pass_time / self.dt))
+        self.max_steps = int(math.ceil(1.5 * self.n_steps))
+        self.observation_space = spaces.Box(-10.0, 10.0, shape=(12,), dtype=np.float32)
+        self._bound = (PROJECTION_MARGIN * C.bound_sampled(self.gains, 1, self.dp.part_stiffness),
+                       PROJECTION_MARGIN * C.bound_sampled(self.gains, 0, 1.0e3))
+        mid = lambda r: 0.5 * (r[0] + r[1])
+        self.nominal_force = (mid(self.dp.force_ratio_range) * mid(self.dp.specific_energy_range)
+                              / self.dp.wheel_speed * self.dp.cut_width * self.dp.stock_depth
+                              * self.dp.feed_speed)
+        self.process = DeburrProcess(self.dp, random_part(np.random.default_rng(0), self.dp))
+        self.sim = C.RccSim(self.params, self.process)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        options = dict(options or {})
+        if "part_seed" in options:
+            seed_p = options.pop("part_seed")
+            if options:
+                raise ValueError(f"part_seed excludes other options, got {sorted(options)}")
+            part = random_part(np.random.default_rng(int(seed_p)), self.dp)
+        elif options:
+            unknown = set(options) - {"burrs", "specific_energy", "force_ratio", "oscillation", "fixture"}
+            if unknown:
+                raise ValueError(f"unknown reset options: {sorted(unknown)}")
+            part = part_from_options(options, self.dp)
+        else:
+            part = random_part(self.np_random, self.dp)
+        self.process = DeburrProcess(self.dp, part)
+        self.sim.environment = self.process
+        self.sim.reset()
+        self.step_count = 0
+        self.h_n = self.h_t = 0.0
+        self.corner = 2 * math.pi * CORNER_RANGE_HZ[1]
+        self._a2 = 1.0
+        self._final_index = 0
+        self._stalls_seen = 0
+        self._fn = []
+        self._x0 = float(self.process.x[0])
+        self._first_cell = int(np.searchsorted(self.process.x, 0.0))
+        self._last_cell = int(np.searchsorted(self.process.x, self.dp.pass_length, side="right"))
+        return self._obs(), {"diverged": False}
+
+    def _obs(self) -> np.ndarray:
+        sim, pr = self.sim, self.process
+        xt, xn = sim.endpoint()
+        J = sim.gains.jacobian
+        vt, vn = float(sim.data.qvel[0]) * J[0], float(sim.data.qvel[2]) * J[1]
+        ft, fn = sim.force_reading
+        progress = (pr.base[0] + self.dp.lead_in) / (self.dp.pass_length + 2 * self.dp.lead_in)
+        o = np.array([xt / 1e-3, xn / 1e-3, vt / 0.02, vn / 0.02, ft / 0.2, fn / 0.4, progress,
+                      float(sim.time < pr.stall_until), self.h_n / H_N_MAX, self.h_t / H_T_MAX,
+                      self._a2, sim.force_filtered_n / 0.4], dtype=np.float32)
+        return _finite_clip(o)
+
+    def step(self, action):
+        self._apply_action(action)
+        sim, pr = self.sim, self.process
+        r_n = (1.0 / self.gains.stiffness[1] + self.h_n) * self.nominal_force  # shapes F_nom, Sec. V
+        for _ in range(self.frame_skip):
+            sim.tick(0.0, r_n, self.h_t, self.h_n, self.corner)
+            if sim.diverged:
+                break
+        self.step_count += 1
+        fn = sim.force_reading[1]
+        diverged = bool(sim.diverged or not math.isfinite(fn))
+        # cells the wheel has left behind are final
+        final_x = pr.tool[0] - self.FINAL_MARGIN
+        new_final = min(max(int((final_x - self._x0) / self.dp.cell) + 1, 0), len(pr.x))
+        lo = max(self._final_index, self._first_cell)
+        hi = min(max(new_final, lo), self._last_cell)
+        n_cells = self._last_cell - self._first_cell
+        surf = 0.0
+        if hi > lo and not diverged:
+            surf = -float(np.sum(np.minimum(np.abs(pr.s[lo:hi]) / self.dp.tolerance, 5.0))) / n_cells
+        self._final_index = max(self._final_index, new_final)
+        new_stalls = pr.stalls - self._stalls_seen
+        self._stalls_seen = pr.stalls
+        lim = self.dp.normal_force_limit
+        r = {"reward_surface": surf, "reward_stall": -1.0 * new_stalls,
+             "reward_force": (-min(max(fn - lim, 0.0) / lim, 5.0) / self.n_steps) if not diverged else 0.0,
+             "reward_diverged": -10.0 if diverged else 0.0}
+        if not diverged:
+            self._fn.append(fn)
+        completed = pr.base[0] >= self.dp.pass_length + self.dp.lead_in
+        terminated = diverged or completed
+        truncated = (not terminated) and self.step_count >= self.max_steps
+        obs = np.zeros(12, dtype=np.float32) if diverged else self._obs()
+        info = dict(r, diverged=diverged, stalled=bool(sim.time < pr.stall_until), h_n=self.h_n,
+                    h_t=self.h_t, **self._stability_info((1.0e3, self.dp.part_stiffness)))
+        if terminated or truncated:
+            if completed and not diverged:
+                # cells still under the wheel at the end are final too
+                lo = max(self._final_index, self._first_cell)
+                if self._last_cell > lo:
+                    extra = -float(np.sum(np.minimum(np.abs(pr.s[lo:self._last_cell]) / self.dp.tolerance, 5.0))) / n_cells
+                    r["reward_surface"] += extra
+                    info["reward_surface"] = r["reward_surface"]
+                self._final_index = self._last_cell
+            info["metrics"] = self._metrics(completed, diverged)
+        return obs, float(sum(r.values())), terminated, truncated, info
+
+    def _metrics(self, completed: bool, diverged: bool) -> dict:
+        err = np.abs(self.process.surface_error())
+        fn = np.asarray(self._fn, dtype=float) if self._fn else np.zeros(1)
+        tol = self.dp.tolerance
+        return {"surface_error_max": float(err.max()) * 1e3, "surface_error_rms": float(np.sqrt(np.mean(err ** 2))) * 1e3,
+                "within_tolerance": float(np.mean(err <= tol)),
+                "success": bool(completed and not diverged and err.max() <= tol and self.process.stalls == 0),
+                "stalls": int(self.process.stalls), "peak_normal_force": float(fn.max()),
+                "rms_normal_force": float(np.sqrt(np.mean(fn ** 2))), "time": float(self.sim.time),
+                "completed": bool(completed), "diverged": bool(diverged)}
+
+    def _decorate_scene(self, scene) -> None:
+        # the material profile near the tool, drawn in the world frame of the linkage
+        pr, nom = self.process, self.sim._nominal
+        bx, by = pr.base
+        i0 = int(np.searchsorted(pr.x, bx - 0.02))
+        i1 = int(np.searchsorted(pr.x, bx + 0.02))
+        idx = np.linspace(i0, max(i1 - 1, i0), 60).astype(int)
+        for i in idx:
+            x = nom[0] + pr.x[i] - bx
+            y = nom[1] + pr.s[i] - by
+            _add_box(scene, pos=(x, y + 0.004 + TOOL_RADIUS, 0.0), size=(0.0004, 0.004, 0.002),
+                     rgba=(0.35, 0.45, 0.6, 1.0))
+
+
+def _finite_clip(o: np.ndarray) -> np.ndarray:
+    """Clip an observation to the box [-10, 10]; non-finite entries (never expected) become 0."""
+    np.clip(o, -10.0, 10.0, out=o)
+    if not np.isfinite(o).all():
+        o[~np.isfinite(o)] = 0.0
+    return o
+
+
+def _add_box(scene, pos, size, rgba) -> None:
+    import mujoco
+    if scene.ngeom >= scene.maxgeom:
+        return
+    g = scene.geoms[scene.ngeom]
+    mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_BOX, np.asarray(size, float), np.asarray(pos, float),
+                        np.eye(3).ravel(), np.asarray(rgba, np.float32))
+    scene.ngeom += 1

@@ -1,0 +1,237 @@
+"""RccContact-v0 and RccDeburr-v0: API standards, reward bookkeeping, metrics, reset options,
+stability projection, baselines; plus the contact force of the fixed-H baseline against (6)/(10)."""
+
+import math
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env as gym_check_env
+from stable_baselines3.common.env_checker import check_env as sb3_check_env
+from stable_baselines3.common.evaluation import evaluate_policy
+
+import impedance_envs  # noqa: F401  (registers the ids)
+from impedance_envs.baselines import RccContactModelBaseline, RccFixedHBaseline
+from impedance_envs.rcc import control as C
+from impedance_envs.rcc.deburr import DeburrParams
+from impedance_envs.rcc.envs import H_N_MAX, RccContactEnv, RccDeburrEnv, action_to_h, h_to_action
+
+SHORT_DEBURR = DeburrParams(pass_length=2e-3)  # ~200 steps per episode
+
+
+def _short(cls):
+    return RccContactEnv(duration=0.1) if cls is RccContactEnv else RccDeburrEnv(deburr_params=SHORT_DEBURR)
+
+
+@pytest.mark.parametrize("env_id", ["impedance_envs/RccContact-v0", "impedance_envs/RccDeburr-v0"])
+def test_registered_and_spec_matches_env_limit(env_id):
+    env = gym.make(env_id)
+    u = env.unwrapped
+    limit = u.n_steps if isinstance(u, RccContactEnv) else u.max_steps
+    assert env.spec.max_episode_steps == limit
+    assert env.action_space.dtype == np.float32 and env.observation_space.dtype == np.float32
+
+
+@pytest.mark.parametrize("cls", [RccContactEnv, RccDeburrEnv])
+def test_checkers_pass(cls):
+    gym_check_env(_short(cls), skip_render_check=True)
+    sb3_check_env(_short(cls), warn=True)
+
+
+@pytest.mark.parametrize("cls", [RccContactEnv, RccDeburrEnv])
+def test_reward_terms_sum_and_metrics_at_episode_end(cls):
+    env = _short(cls)
+    env.reset(seed=1)
+    rng = np.random.default_rng(0)
+    for _ in range(2000):
+        obs, reward, term, trunc, info = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
+        terms = [v for k, v in info.items() if k.startswith("reward_")]
+        assert len(terms) >= 3
+        assert reward == pytest.approx(sum(terms), abs=1e-12)
+        assert obs.dtype == np.float32 and np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
+        if term or trunc:
+            break
+    assert term or trunc
+    m = info["metrics"]
+    keys = ({"settle_time", "final_force_error", "rms_force_error", "peak_force", "separations", "time"}
+            if cls is RccContactEnv else
+            {"surface_error_max", "surface_error_rms", "within_tolerance", "success", "stalls",
+             "peak_normal_force", "rms_normal_force", "time"})
+    assert keys <= set(m)
+    assert all(np.isfinite(float(v)) for v in m.values())
+
+
+@pytest.mark.parametrize("cls", [RccContactEnv, RccDeburrEnv])
+def test_same_seed_same_rollout_and_pickle_continues_identically(cls):
+    def roll(env, n=60):
+        return np.array([env.step(np.array([0.4, -0.3, 0.2], np.float32))[0] for _ in range(n)])
+    a, b = _short(cls), _short(cls)
+    a.reset(seed=7)
+    b.reset(seed=7)
+    np.testing.assert_array_equal(roll(a), roll(b))
+    c = pickle.loads(pickle.dumps(a))
+    np.testing.assert_array_equal(roll(a, 30), roll(c, 30))
+
+
+def test_contact_reset_options_fix_the_surface():
+    env = RccContactEnv(duration=0.05)
+    opts = {"stiffness": 2.0e4, "wall_distance": 1.0e-3, "target_force": 1.2}
+    o1, _ = env.reset(seed=1, options=opts)
+    e1 = (env.wall.stiffness, env.wall.position, env.target_force)
+    o2, _ = env.reset(seed=99, options=opts)
+    assert (env.wall.stiffness, env.wall.position, env.target_force) == e1 == (2.0e4, 1.0e-3, 1.2)
+    np.testing.assert_array_equal(o1, o2)
+    with pytest.raises(ValueError, match="stiffness"):
+        env.reset(options={"stiffness": -1.0})
+    with pytest.raises(ValueError, match="unknown"):
+        env.reset(options={"hardness": 1.0})
+
+
+def test_deburr_reset_options_fix_the_part():
+    env = RccDeburrEnv(deburr_params=SHORT_DEBURR)
+    env.reset(seed=3, options={"part_seed": 11})
+    part = env.process.part.as_options()
+    s0 = env.process.s0.copy()
+    env.reset(seed=4, options={"part_seed": 11})
+    np.testing.assert_array_equal(env.process.s0, s0)
+    env.reset(seed=5, options=part)
+    np.testing.assert_array_equal(env.process.s0, s0)
+    assert env.process.part.specific_energy == part["specific_energy"]
+    env.reset(seed=5)
+    assert not np.array_equal(env.process.s0, s0) or env.process.part.specific_energy != part["specific_energy"]
+
+
+def test_stability_projection_and_report():
+    proj = RccContactEnv(duration=0.02)
+    proj.reset(seed=0, options={"stiffness": 1e5})
+    _, _, _, _, info = proj.step(np.ones(3, np.float32))
+    grid = np.geomspace(*RccContactEnv.STIFFNESS_RANGE, 9)
+    bound = min(C.bound_sampled(proj.gains, 1, E, damping=proj._wall_damping(E, 1)) for E in grid)
+    assert info["h_n"] == pytest.approx(0.9 * bound) and info["h_n"] < H_N_MAX
+    assert not info["stability_violation"]
+    rep = RccContactEnv(duration=0.02, stability="report")
+    rep.reset(seed=0, options={"stiffness": 1e5})
+    _, _, _, _, info = rep.step(np.ones(3, np.float32))
+    assert info["h_n"] == pytest.approx(H_N_MAX) and info["stability_violation"]
+
+
+def test_h_beyond_bound_chatters_projected_h_does_not():
+    opts = {"stiffness": 1e5, "wall_distance": 1e-3, "target_force": 1.3}
+    out = {}
+    for mode in ("project", "report"):
+        env = RccContactEnv(stability=mode)
+        env.reset(seed=0, options=opts)
+        a = h_to_action(H_N_MAX, 0.0, 200.0)
+        while True:
+            _, _, term, trunc, info = env.step(a)
+            if term or trunc:
+                break
+        out[mode] = info["metrics"]
+    # beyond the bound the contact force oscillates; the projected H settles
+    assert out["report"]["force_ripple"] > 0.2
+    assert out["project"]["force_ripple"] < 0.05 and out["project"]["separations"] == 0
+
+
+def test_diverging_simulation_is_flagged_with_finite_observation():
+    env = RccContactEnv()
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.zeros(3, np.float32))
+    env.sim.data.qvel[:] = 1e6  # a blow-up: the linkage leaves its workspace within one step
+    obs, reward, term, trunc, info = env.step(np.zeros(3, np.float32))
+    assert term and info["diverged"] and np.all(np.isfinite(obs)) and math.isfinite(reward)
+    assert info["metrics"]["diverged"]
+
+
+def test_fixed_h_baseline_contact_force_matches_eq6():
+    env = RccContactEnv()
+    opts = {"stiffness": 2.0e4, "wall_distance": 1.0e-3, "target_force": 1.3}
+    obs, _ = env.reset(seed=0, options=opts)
+    pol = RccFixedHBaseline(env)
+    while True:
+        act, _ = pol.predict(obs)
+        obs, _, term, trunc, info = env.step(act)
+        if term or trunc:
+            break
+    p = env.params
+    expected = (env.COMMAND_MAX - 1.0e-3) / (1 / env.gains.stiffness[1] + p.paper_normal_compensator + 1 / 2.0e4)
+    # quasi-static: within one sensor count plus 1 % of the settling residue at 0.6 s
+    assert info["contact_force"] == pytest.approx(expected, rel=0.01, abs=p.force_resolution)
+
+
+@pytest.mark.parametrize("cls,baseline", [(RccContactEnv, RccFixedHBaseline), (RccContactEnv, RccContactModelBaseline),
+                                          (RccDeburrEnv, RccFixedHBaseline)])
+def test_baselines_predict_single_and_batch_and_evaluate(cls, baseline):
+    env = _short(cls)
+    pol = baseline(env)
+    obs, _ = env.reset(seed=0)
+    a, state = pol.predict(obs)
+    assert a.shape == (3,) and a.dtype == np.float32 and state is None and env.action_space.contains(a)
+    batch, _ = pol.predict(np.stack([obs, obs, obs]))
+    assert batch.shape == (3, 3)
+    mean, std = evaluate_policy(pol, env, n_eval_episodes=2)
+    assert np.isfinite(mean) and np.isfinite(std)
+
+
+def test_model_baseline_beats_fixed_h_on_contact():
+    scores = {}
+    for baseline in (RccFixedHBaseline, RccContactModelBaseline):
+        env = RccContactEnv()
+        tot = []
+        for seed in range(4):
+            obs, _ = env.reset(seed=seed)
+            pol, ret = baseline(env), 0.0
+            while True:
+                obs, r, term, trunc, _ = env.step(pol.predict(obs)[0])
+                ret += r
+                if term or trunc:
+                    break
+            tot.append(ret)
+        scores[baseline.__name__] = np.mean(tot)
+    assert scores["RccContactModelBaseline"] > scores["RccFixedHBaseline"]
+
+
+def test_action_maps_round_trip():
+    a = h_to_action(1e-3, 5e-3, 3.0)
+    h_n, h_t, corner = action_to_h(a)
+    assert h_n == pytest.approx(1e-3, rel=1e-6) and h_t == pytest.approx(5e-3, rel=1e-6)
+    assert corner / (2 * math.pi) == pytest.approx(3.0, rel=1e-5)
+
+
+@pytest.mark.parametrize("kwargs,field", [({"frame_skip": 0}, "frame_skip"), ({"stability": "maybe"}, "stability"),
+                                          ({"render_mode": "human"}, "render_mode"), ({"width": 3}, "width"),
+                                          ({"params": 1.0}, "params")])
+def test_bad_constructor_input(kwargs, field):
+    for cls in (RccContactEnv, RccDeburrEnv):
+        with pytest.raises(ValueError, match=field):
+            cls(**kwargs)
+    with pytest.raises(ValueError, match="duration"):
+        RccContactEnv(duration=-1.0)
+    with pytest.raises(ValueError, match="deburr_params"):
+        RccDeburrEnv(deburr_params=3)
+
+
+def _gl_available() -> tuple[bool, str]:
+    try:
+        import mujoco
+        m = mujoco.MjModel.from_xml_string("<mujoco/>")
+        r = mujoco.Renderer(m, 16, 16)
+        r.close()
+        return True, ""
+    except Exception as exc:  # pragma: no cover - depends on the machine
+        return False, f"no OpenGL context (MUJOCO_GL) on this machine: {exc}"
+
+
+@pytest.mark.parametrize("cls", [RccContactEnv, RccDeburrEnv])
+def test_render_rgb_array(cls):
+    ok, reason = _gl_available()
+    if not ok:
+        pytest.skip(reason)
+    env = RccContactEnv(render_mode="rgb_array", width=96, height=64) if cls is RccContactEnv else \
+        RccDeburrEnv(render_mode="rgb_array", width=96, height=64, deburr_params=SHORT_DEBURR)
+    env.reset(seed=0)
+    env.step(np.zeros(3, np.float32))
+    img = env.render()
+    assert img.shape == (64, 96, 3) and img.dtype == np.uint8 and img.max() > img.min()
+    env.close()
