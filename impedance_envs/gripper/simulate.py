@@ -20,11 +20,13 @@ Reference = Union[tuple, Callable[[float], tuple]]
 GainSchedule = Union[Gains, Callable[[float], Gains]]
 
 #: Default RK4 step [s]. The fastest poles of the default model are the RC differentiators and the current
-#: loop (1/10 us + Ra/La = 1.02e5 1/s); RK4's real-axis stability limit is 2.785/|lambda| = 27 us. At 10 us
-#: the Fig. 5 runs agree with LSODA (rtol 1e-9) to 0.009 % on peak forces and 1.2 um on the final finger
-#: positions; ball stiffness 1e2-1e6 N/m and c up to 5000 A/m stay within 0.05 % (tests/test_gripper_core.py,
-#: benchmarks/bench_gripper_core.py). Halving it changes the Fig. 5 peaks by < 0.01 %.
-DEFAULT_STEP = 1e-5
+#: loop (1/10 us + Ra/La = 1.02e5 1/s); RK4's real-axis stability limit is 2.785/|lambda| = 27 us. 5 us is
+#: what the paper's whole parameter range needs: at 10 us the Fig. 5 runs already agree with LSODA (rtol 1e-9)
+#: to 0.009 % on peak forces, but a very damped ball (Fig. 6b, p3 = 1e3-1e4 N s/m) makes the contact force jump
+#: at touch-down and its first-impact ratio is off by 27 % at 10 us, converged (0.8645 +- 1e-4) at 5, 2.5 and
+#: 1.25 us. At 5 us the Fig. 5 peaks agree with LSODA to 0.011 %, the final positions to 0.35 um
+#: (tests/test_gripper_core.py, benchmarks/bench_gripper_core.py).
+DEFAULT_STEP = 5e-6
 #: Gains callables are sampled at this interval (10 kHz), references every step.
 GAIN_SAMPLE_INTERVAL = 1e-4
 MAX_SAMPLE_INTERVAL = 2e-5
