@@ -225,6 +225,8 @@ class GripperCore:
         self.OUT = np.zeros((n, dyn.N_OUT))
         self.DONE = np.zeros(n, dtype=np.bool_)
         self.episodes: list[dict | None] = [None] * n
+        #: a TimeLimit shorter than ``duration`` ends the episode there (so that metrics are still reported)
+        self.step_cap: int | None = None
         self._step_fn = kn.step_parallel if parallel else kn.step_serial
 
     # --- reset and step ---
@@ -233,7 +235,7 @@ class GripperCore:
         self.episodes[i] = episode
         self.AUX[i] = 0.0
         self.TASK[i] = 0.0
-        self.TASK[i, kn.T_DONE] = self.n_steps
+        self.TASK[i, kn.T_DONE] = self.n_steps if self.step_cap is None else min(self.n_steps, self.step_cap)
         self.HIST[i] = 0.0
         self.BASE[i] = 0.0
         self.task.setup(self, i, episode)  # sets P, X, SC, SS, TASK targets
@@ -360,6 +362,8 @@ class GripperEnv(_Common, gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
+        if self.spec is not None and self.spec.max_episode_steps:
+            self.core.step_cap = int(self.spec.max_episode_steps)
         self.core.reset_row(0, self.np_random, options)
         if self._record:
             self._trace = []
@@ -439,6 +443,7 @@ class GripperVectorEnv(_Common, VectorEnv):
                  **kwargs):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
+        cap = kwargs.pop("max_episode_steps", None)
         mode = AutoresetMode(autoreset_mode)
         if mode == AutoresetMode.DISABLED:
             raise ValueError("autoreset_mode DISABLED is not supported; use NEXT_STEP or SAME_STEP")
@@ -446,6 +451,7 @@ class GripperVectorEnv(_Common, VectorEnv):
         self.core, self.single_observation_space, self.single_action_space = self._build(self.num_envs, True,
                                                                                         kwargs)
         self.metadata = dict(self.metadata, autoreset_mode=mode)
+        self.core.step_cap = None if cap is None else int(cap)
         self.observation_space = gym.vector.utils.batch_space(self.single_observation_space, self.num_envs)
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, self.num_envs)
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]

@@ -56,6 +56,7 @@ class GripperRenderer:
         self.model = mujoco.MjModel.from_xml_string(SCENE_XML)
         self.data = mujoco.MjData(self.model)
         try:
+            _prefer_headless_gl()
             self.renderer = mujoco.Renderer(self.model, height, width)
         except Exception as exc:  # no GL context could be made
             raise RuntimeError(
@@ -80,6 +81,24 @@ class GripperRenderer:
 
     def close(self):
         self.renderer.close()
+
+
+def _prefer_headless_gl() -> None:
+    """MuJoCo picks its GL backend when it is first imported. If that happened before MUJOCO_GL was set (another
+    module imported mujoco first), it chose GLFW, which needs a display: switch to EGL (or OSMesa) then."""
+    from mujoco.rendering.classic import gl_context
+
+    if getattr(gl_context, "_MUJOCO_GL", "x") != "" or os.environ.get("DISPLAY"):
+        return
+    want = os.environ.get("MUJOCO_GL", "egl").lower()
+    try:
+        if want == "osmesa":
+            from mujoco.osmesa import GLContext
+        else:
+            from mujoco.egl import GLContext
+    except ImportError:
+        return
+    gl_context.GLContext = GLContext
 
 
 def render_frame(renderer: GripperRenderer, core, i: int) -> np.ndarray:

@@ -1,0 +1,366 @@
+"""The gripper environments of issue 3: action map, quantization, reset options, metrics against simulate(),
+single vs batched, the SB3 adapter, period checks, physics-step accuracy, baselines, rendering."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import impedance_envs  # noqa: F401
+from impedance_envs.baselines import AnalogBaseline, NaiveBaseline
+from impedance_envs.gripper import Ball, Gains, GripperParams, simulate
+from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.controller import CloseToForce
+from impedance_envs.gripper.envs import (GripperGraspEnv, GripperPositionEnv, GripperSB3VecEnv,
+                                         GripperTransportEnv, make_sb3_vec_env)
+from impedance_envs.gripper.envs import kernel as kn
+from impedance_envs.gripper.envs.base import acceleration_gain_limit
+from impedance_envs.gripper.envs.transport import held_state
+from impedance_envs.gripper.metrics import first_impact
+from impedance_envs.gripper.reference import simulate_lsoda
+
+GRIPPER_IDS = ["impedance_envs/GripperGrasp-v0", "impedance_envs/GripperTransport-v0",
+               "impedance_envs/GripperPosition-v0"]
+FIG5_BALL = dict(radius=0.01, mass=0.5, stiffness=1e4, damping=1.0, position=0.01)
+
+
+def _make(env_id, **kw):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return gym.make(env_id, disable_env_checker=True, **kw)
+
+
+def test_zero_residual_action_applies_the_baseline_schedule():
+    env = GripperGraspEnv()
+    env.reset(seed=0)
+    core = env.core
+    for _ in range(80):
+        base = core.BASE[0].copy()
+        env.step(np.zeros(5, np.float32))
+        np.testing.assert_array_equal(core.APPLIED[0], base)
+
+
+def test_residual_map_multiplies_b_c_and_clips_to_hardware_ranges():
+    env = GripperGraspEnv()
+    env.reset(seed=0)
+    core = env.core
+    base = core.BASE[0].copy()
+    # (a, b, c, e, f): c x 8**0.5, b / 8, a + 0.11 (clipped to 0), f + f_max, e unchanged
+    env.step(np.array([1.0, -1.0, 0.5, 0.0, 1.0], np.float32))
+    g = dict(zip("abcdef", core.APPLIED[0, 2:]))
+    assert g["c"] == pytest.approx(base[4] * 8 ** 0.5, rel=1e-12)
+    assert g["b"] == pytest.approx(base[3] / 8, rel=1e-12)
+    assert g["a"] == 0.0
+    assert g["f"] == pytest.approx(min(base[7] + 2000.0, 2000.0))
+    assert g["e"] == base[6]
+
+
+def test_absolute_map_roundtrips_gains_and_commands():
+    env = GripperGraspEnv(action_mode="absolute", control_reference=True)
+    env.reset(seed=0)
+    assert env.core.action_names == ("a", "b", "c", "e", "f", "u1", "u2")
+    want = Gains(a=-0.05, b=14.95, c=500.0, e=3.0, f=-100.0)
+    env.step(env.encode_action((-0.004, 0.006), want))
+    got = env.core.APPLIED[0]
+    np.testing.assert_allclose(got[2:], want.to_array(), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(got[:2], (-0.004, 0.006), atol=1e-8)
+    # the extremes of the absolute map are the hardware ranges (Sec. II: 8-bit MDAC full scales)
+    env.step(np.ones(7, np.float32))
+    p = env.params
+    np.testing.assert_allclose(env.core.APPLIED[0, [3, 4, 6, 7]],
+                               [p.max_velocity_gain, p.max_position_gain, p.max_cm_velocity_gain,
+                                p.max_cm_position_gain], rtol=1e-12)
+    assert env.core.APPLIED[0, 2] == 0.0 and env.core.APPLIED[0, 1] == pytest.approx(p.finger_limits[1][1])
+
+
+def test_acceleration_gain_limit_is_the_papers_value_and_scales_with_mass():
+    assert acceleration_gain_limit(GripperParams()) == pytest.approx(-0.11)
+    hw = GripperParams.hardware()
+    # same fraction (3 %) of the effective mass left: M + m/rg^2 + a Km/rg
+    left = (hw.effective_mass + acceleration_gain_limit(hw) * hw.force_per_amp) / hw.effective_mass
+    d = GripperParams()
+    assert left == pytest.approx((d.effective_mass - 0.11 * d.force_per_amp) / d.effective_mass, rel=1e-9)
+    assert 0.02 < left < 0.05  # "about 5 percent" (Sec. IV)
+
+
+def test_hardware_quantization_matches_params_grids():
+    env = GripperGraspEnv(hardware=True, action_mode="absolute", control_reference=True)
+    env.reset(seed=0)
+    p = env.params
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        a = rng.uniform(-1, 1, 7).astype(np.float32)
+        a[3] = a[4] = 0.9  # large b, c so that e >= -b/2, f >= -c/2 do not clip
+        env.step(a)
+        got = env.core.APPLIED[0]
+        g = Gains(*got[2:])
+        np.testing.assert_allclose(got[2:], g.quantized(p).to_array(), rtol=0, atol=1e-9)
+        np.testing.assert_allclose(got[:2], p.quantize_command(got[:2]), rtol=0, atol=1e-12)
+    # the 8-bit grid of c: ~90 N/m steps (Sec. II)
+    assert p.max_position_gain / 255 * p.force_per_amp == pytest.approx(90.2, abs=0.5)
+
+
+@pytest.mark.parametrize("env_id", GRIPPER_IDS)
+def test_period_must_be_an_integer_multiple_of_the_physics_step(env_id):
+    with pytest.raises(ValueError, match="period"):
+        _make(env_id, period=1.5e-5)
+    with pytest.raises(ValueError, match="period"):
+        _make(env_id, period=1e-3, physics_step=3e-5)
+    env = _make(env_id, period=2e-3, duration=0.02)
+    env.reset(seed=0)
+    assert env.unwrapped.core.nsub == 100
+
+
+def test_reset_options_fix_object_and_target():
+    env = GripperGraspEnv()
+    runs = []
+    for seed in (1, 2):
+        obs, _ = env.reset(seed=seed, options={"ball": FIG5_BALL, "target_force": 7.5})
+        assert env.episode["ball"] == Ball(**FIG5_BALL)
+        assert obs[18] == pytest.approx(7.5 / 20.0)
+        runs.append([env.step(np.zeros(5, np.float32))[0] for _ in range(30)])
+    np.testing.assert_array_equal(runs[0], runs[1])
+    env.reset(seed=3, options={"ball": {"stiffness": 5e3}})
+    assert env.episode["ball"].stiffness == 5e3 and env.episode["ball"].radius != 0.01
+    with pytest.raises(ValueError, match="mass"):
+        env.reset(options={"ball": {"mass": -1.0}})
+    with pytest.raises(ValueError, match="colour"):
+        env.reset(options={"colour": 1})
+
+
+def test_sampled_objects_cover_the_issue_ranges():
+    env = GripperGraspEnv()
+    balls = []
+    for s in range(300):
+        env.reset(seed=s)
+        balls.append(env.episode["ball"])
+    r = np.array([b.radius for b in balls])
+    k = np.log10([b.stiffness for b in balls])
+    p = np.log10([b.damping for b in balls])
+    assert 0.005 <= r.min() < 0.007 and 0.023 < r.max() <= 0.025
+    assert 2.0 <= k.min() < 2.3 and 5.7 < k.max() <= 6.0
+    assert -2.0 <= p.min() < -1.7 and 1.7 < p.max() <= 2.0
+
+
+def test_grasp_metrics_match_simulate_with_the_same_schedule():
+    """The env's analog baseline is CloseToForce: simulate(..., supervisor=CloseToForce) with the same step gives
+    the same trajectory, so the metrics must equal Trajectory/first_impact values."""
+    env = GripperGraspEnv(duration=0.3)
+    obs, _ = env.reset(seed=0, options={"ball": FIG5_BALL, "target_force": 10.0})
+    policy = AnalogBaseline(env)
+    while True:
+        obs, r, term, trunc, info = env.step(policy.predict(obs)[0])
+        if term or trunc:
+            break
+    m = info["metrics"]
+    p = env.params
+    sup = CloseToForce(grip_force=10.0, acceleration_gain=acceleration_gain_limit(p), params=p, period=1e-3)
+    tr = simulate(0.3, ball=Ball(**FIG5_BALL), params=p, supervisor=sup, step=2e-5, sample_interval=2e-5)
+    fi = first_impact(tr.time, tr.contact_force)
+    assert m["first_impact_force"] == pytest.approx(fi.peak, rel=1e-6)
+    assert m["first_impact_time"] == pytest.approx(fi.time, abs=1e-9)
+    assert m["peak_force"] == pytest.approx(tr.contact_force.max(), rel=1e-3)
+    np.testing.assert_allclose(env.core.X[0, [0, 4, 8]], tr.state[-1, [0, 4, 8]], atol=1e-9)
+    assert m["target_force"] == 10.0
+    # Fig. 5b / Fig. 8: 50 ms exponential closing with acceleration feedback, first impact near the static grip
+    assert 5.0 < m["first_impact_force"] < 20.0
+    assert m["centering_error"] < 1e-3
+    assert not m["diverged"]
+
+
+def test_naive_baseline_has_the_larger_first_impact():
+    """Brown Fig. 5a vs Fig. 8: a step input without acceleration feedback hits several times harder than the
+    50 ms exponential closing with a = -0.11."""
+    results = {}
+    for name, cls in (("naive", NaiveBaseline), ("analog", AnalogBaseline)):
+        env = GripperGraspEnv(duration=0.15, action_mode="absolute", control_reference=True)
+        obs, _ = env.reset(seed=0, options={"ball": FIG5_BALL, "target_force": 10.0})
+        pol = cls(env)
+        while True:
+            obs, r, term, trunc, info = env.step(pol.predict(obs)[0])
+            if term or trunc:
+                break
+        results[name] = info["metrics"]["first_impact_force"]
+    assert results["naive"] > 2.0 * results["analog"]
+    # Fig. 5a's first impact with the 100 us differentiators: the issue's 36.8 N at 10 us, within 15 %
+    assert results["naive"] == pytest.approx(36.8, rel=0.15)
+    with pytest.raises(ValueError, match="absolute"):
+        NaiveBaseline(GripperGraspEnv())
+
+
+def test_physics_step_accuracy_against_lsoda():
+    """The env's 20 us RK4 step on the Fig. 5 closing (env differentiators 100 us, a = -0.11): peak forces within
+    0.1 % and positions within 10 um of LSODA (rtol 1e-9); measured 0.031 % and 2.9 um."""
+    p = GripperParams(differentiator_tau=1e-4)
+    g = Gains(a=-0.11, b=14.95, c=500.0)
+    ref = simulate_lsoda(0.1, g, Ball(**FIG5_BALL), (0.0, 0.0), p, rtol=1e-9, sample_interval=2e-5)
+    tr = simulate(0.1, g, Ball(**FIG5_BALL), (0.0, 0.0), p, step=2e-5, sample_interval=2e-5)
+    n = min(len(tr.time), len(ref.time))
+    np.testing.assert_allclose(tr.contact_force.max(axis=0), ref.contact_force.max(axis=0), rtol=1e-3)
+    assert np.abs(tr.finger_position[:n] - ref.finger_position[:n]).max() < 1e-5
+
+
+def test_transport_starts_in_static_equilibrium():
+    p = GripperParams(differentiator_tau=1e-4)
+    ball = Ball(radius=0.015, mass=0.3, stiffness=2e4, damping=1.0, position=0.0)
+    x, (u1, u2) = held_state(p, ball, 8.0, 500.0)
+    pk = dyn.pack_params(p, ball)
+    g = Gains(b=3.7, c=500.0, e=5.0, f=500.0).to_array()
+    dx = np.empty(dyn.N_STATE)
+    dyn.derivative(0.0, x, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, pk, dx)
+    out = np.empty(dyn.N_OUT)
+    dyn.readout(0.0, x, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, pk, np.empty(dyn.N_STATE), out)
+    assert out[dyn.O_FL] == pytest.approx(8.0) and out[dyn.O_FR] == pytest.approx(8.0)
+    assert np.abs(dx[[1, 3, 5, 7, 9]]).max() < 1e-6  # accelerations
+    assert np.abs(dx[16:]).max() < 1e-6  # currents
+
+
+def test_transport_disturbance_moves_the_object_and_common_mode_stiffness_reduces_it():
+    def rms(**kw):
+        env = GripperTransportEnv(duration=0.2)
+        env.reset(seed=0, options={"ball": dict(FIG5_BALL, position=0.0), "target_force": 15.0,
+                                   "acceleration": 10.0, "frequency": 5.0})
+        a = np.zeros(5, np.float32)
+        for j, v in kw.items():
+            a["abcef".index(j)] = v
+        while True:
+            *_, term, trunc, info = env.step(a)
+            if term or trunc:
+                return info["metrics"]
+    base = rms()
+    soft = rms(f=-1.0, e=-1.0)  # f -> f - f_max (clipped at -c/2): no common-mode stiffness
+    assert base["centering_error"] > 1e-5
+    assert soft["centering_error"] > 2.0 * base["centering_error"]
+
+
+def test_position_baseline_reaches_target_and_chatters_less_than_constant_high_gain():
+    """Sec. V: with 90 dB sensor noise, keeping the critical velocity gain of c = 2000 A/m makes the gears
+    chatter; lowering it after 50 ms ("move finger") reduces the chatter."""
+    out = {}
+    for name, cls in (("analog", AnalogBaseline), ("naive", NaiveBaseline)):
+        env = GripperPositionEnv(action_mode="absolute", control_reference=True)
+        obs, _ = env.reset(seed=0, options={"start": (-0.03, 0.03), "target": (-0.01, 0.01)})
+        pol = cls(env)
+        while True:
+            obs, r, term, trunc, info = env.step(pol.predict(obs)[0])
+            if term or trunc:
+                break
+        out[name] = info["metrics"]
+    assert out["analog"]["settle_time"] < 0.1
+    assert out["analog"]["final_position_error"] < 1e-4
+    assert out["analog"]["chatter"] < out["naive"]["chatter"]
+
+
+@pytest.mark.parametrize("env_id", GRIPPER_IDS)
+def test_single_and_batched_rollouts_are_identical(env_id):
+    n = 3
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", duration=0.012)
+    singles = [_make(env_id, duration=0.012) for _ in range(n)]
+    obs_v, _ = venv.reset(seed=10)
+    obs_s = [e.reset(seed=10 + i)[0] for i, e in enumerate(singles)]
+    np.testing.assert_array_equal(obs_v, np.array(obs_s))
+    rng = np.random.default_rng(0)
+    pending = [False] * n
+    for _ in range(30):  # crosses two episode ends (12 steps each): NEXT_STEP autoreset
+        act = rng.uniform(-1, 1, (n, venv.single_action_space.shape[0])).astype(np.float32)
+        ov, rv, tv, trv, info = venv.step(act)
+        for i, e in enumerate(singles):
+            if pending[i]:
+                o, r, te, tr = e.reset()[0], 0.0, False, False
+            else:
+                o, r, te, tr, _ = e.step(act[i])
+            pending[i] = te or tr
+            np.testing.assert_array_equal(ov[i], o)
+            assert rv[i] == pytest.approx(r, rel=1e-12, abs=1e-15)
+            assert (tv[i], trv[i]) == (te, tr)
+
+
+def test_vector_env_reports_metrics_and_reward_terms():
+    venv = gym.make_vec("impedance_envs/GripperGrasp-v0", num_envs=4, vectorization_mode="vector_entry_point",
+                        duration=0.01)
+    venv.reset(seed=0)
+    for _ in range(10):
+        _, r, term, trunc, info = venv.step(np.zeros((4, 5), np.float32))
+    assert trunc.all()
+    terms = sum(v for k, v in info.items() if k.startswith("reward_"))
+    np.testing.assert_allclose(terms, r, rtol=1e-12)
+    assert info["_metrics"].all() and np.isfinite(info["metrics"]["peak_force"]).all()
+
+
+def test_sb3_vec_env_adapter_trains_and_evaluates():
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import VecEnv
+
+    venv = make_sb3_vec_env("impedance_envs/GripperGrasp-v0", n_envs=4, seed=0, duration=0.02)
+    assert isinstance(venv, VecEnv) and isinstance(venv, GripperSB3VecEnv)
+    obs = venv.reset()
+    assert obs.shape == (4, 20)
+    for _ in range(20):
+        obs, rew, done, infos = venv.step(np.zeros((4, 5), np.float32))
+    assert done.all()
+    assert all("terminal_observation" in i and i["TimeLimit.truncated"] and "metrics" in i for i in infos)
+    assert not np.array_equal(obs, np.array([i["terminal_observation"] for i in infos]))  # auto-reset
+    mean, std = evaluate_policy(AnalogBaseline(venv), venv, n_eval_episodes=4)
+    assert math.isfinite(mean) and mean < 0
+    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(64)
+
+
+def test_baselines_work_with_evaluate_policy_on_a_single_env():
+    from stable_baselines3.common.evaluation import evaluate_policy
+
+    env = _make("impedance_envs/GripperGrasp-v0", duration=0.03)
+    mean, _ = evaluate_policy(AnalogBaseline(env), env, n_eval_episodes=2)
+    assert math.isfinite(mean)
+    env = _make("impedance_envs/GripperPosition-v0", duration=0.03, action_mode="absolute", control_reference=True)
+    mean_n, _ = evaluate_policy(NaiveBaseline(env), env, n_eval_episodes=2)
+    mean_a, _ = evaluate_policy(AnalogBaseline(env), env, n_eval_episodes=2)
+    assert math.isfinite(mean_n) and math.isfinite(mean_a)
+    batched = AnalogBaseline(env).predict(np.zeros((3, 21), np.float32))[0]
+    assert batched.shape == (3, 7)
+
+
+def test_divergence_terminates_with_finite_observation():
+    # a below the allowed range only through params: a tiny effective mass with a at its limit and huge gains
+    env = GripperGraspEnv(action_mode="absolute", physics_step=2.5e-5, period=1e-3)
+    env.reset(seed=0)
+    obs = None
+    for _ in range(200):
+        obs, r, term, trunc, info = env.step(np.ones(5, np.float32) * np.array([-1, 1, 1, -1, 1], np.float32))
+        assert np.all(np.isfinite(obs)) and np.isfinite(r)
+        if term or trunc:
+            break
+    if term:
+        assert info["metrics"]["diverged"] and info["reward_diverged"] == -100.0
+
+
+def test_rgb_array_render():
+    env = GripperGraspEnv(render_mode="rgb_array")
+    env.reset(seed=0)
+    env.step(np.zeros(5, np.float32))
+    try:
+        frame = env.render()
+    except RuntimeError as exc:
+        if "MUJOCO_GL" in str(exc):
+            pytest.skip(f"no offscreen GL context here: {exc}")
+        raise
+    assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
+    assert frame.std() > 5  # a scene, not a blank image
+    env.close()
+
+
+def test_plot_episode_writes_a_figure(tmp_path):
+    env = GripperGraspEnv(record=True, duration=0.02)
+    env.reset(seed=0)
+    for _ in range(20):
+        env.step(np.zeros(5, np.float32))
+    path = tmp_path / "episode.png"
+    env.plot_episode(path)
+    assert path.stat().st_size > 10_000
+    with pytest.raises(ValueError, match="record=True"):
+        GripperGraspEnv().plot_episode()
