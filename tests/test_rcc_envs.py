@@ -15,6 +15,7 @@ import impedance_envs  # noqa: F401  (registers the ids)
 from impedance_envs.baselines import RccContactModelBaseline, RccFixedHBaseline
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc.deburr import DeburrParams
+from impedance_envs.rcc.model import driving_map
 from impedance_envs.rcc.envs import H_N_MAX, RccContactEnv, RccDeburrEnv, action_to_h, h_to_action
 
 SHORT_DEBURR = DeburrParams(pass_length=2e-3)  # ~200 steps per episode
@@ -138,7 +139,8 @@ def test_diverging_simulation_is_flagged_with_finite_observation():
     env.reset(seed=0)
     for _ in range(3):
         env.step(np.zeros(3, np.float32))
-    env.sim.data.qvel[:] = 1e6  # a blow-up: the linkage leaves its workspace within one step
+    # a blow-up consistent with the loop closure: motor 1 at 1000 rad/s leaves the workspace in a step
+    env.sim.data.qvel[:] = 1e3 * driving_map(env.sim.model, env.sim.data)[:, 0]
     obs, reward, term, trunc, info = env.step(np.zeros(3, np.float32))
     assert term and info["diverged"] and np.all(np.isfinite(obs)) and math.isfinite(reward)
     assert info["metrics"]["diverged"]
@@ -213,14 +215,16 @@ def test_bad_constructor_input(kwargs, field):
 
 
 def _gl_available() -> tuple[bool, str]:
-    try:
-        import mujoco
-        m = mujoco.MjModel.from_xml_string("<mujoco/>")
-        r = mujoco.Renderer(m, 16, 16)
-        r.close()
-        return True, ""
-    except Exception as exc:  # pragma: no cover - depends on the machine
-        return False, f"no OpenGL context (MUJOCO_GL) on this machine: {exc}"
+    """Probe an offscreen GL context in a subprocess (a failing GLFW/EGL backend may abort)."""
+    import os
+    import subprocess
+    import sys
+    code = "import mujoco; r = mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 16, 16); r.close()"
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    if res.returncode != 0:
+        return False, (f"no OpenGL context with MUJOCO_GL={os.environ.get('MUJOCO_GL')!r} "
+                       f"(set MUJOCO_GL=egl or osmesa): {res.stderr.strip()[-200:]}")
+    return True, ""
 
 
 @pytest.mark.parametrize("cls", [RccContactEnv, RccDeburrEnv])

@@ -119,6 +119,9 @@ class _RccEnv(gym.Env):
             return None
         if self._renderer is None:
             import mujoco
+            if os.environ.get("MUJOCO_GL") is None and not os.environ.get("DISPLAY"):
+                raise RuntimeError("rendering needs an OpenGL context and no display is set: set "
+                                   "MUJOCO_GL=egl (headless EGL) or MUJOCO_GL=osmesa (software)")
             try:
                 self._renderer = mujoco.Renderer(self.sim.model, self.height, self.width)
             except Exception as exc:  # no GL context
