@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import pickle
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,14 +32,19 @@ import numpy as np
 import yaml
 
 import impedance_envs  # noqa: F401  (registers the ids)
+from agents.policies import find_vecnormalize, load_agent  # noqa: F401  (find_vecnormalize: re-export)
 from agents.wrappers import apply_wrappers
 
-#: env family (id prefix) -> baseline name -> "module:Class" (constructed as Class(env)).
+#: env family (id prefix) -> baseline name -> ("module:Class", env kwargs it needs). Built as Class(env) on
+#: an env made with those kwargs over --env-kwargs (the task and its objects are the same; only the action
+#: parametrization differs, e.g. the naive step input sets gains and commands directly).
 BASELINES = {
-    "impedance_envs/Gripper": {"analog": "impedance_envs.baselines:AnalogBaseline",
-                               "naive": "impedance_envs.baselines:NaiveBaseline"},
-    "impedance_envs/Rcc": {"analog": "impedance_envs.baselines:RccFixedHBaseline",
-                           "fixed_h": "impedance_envs.baselines:RccFixedHBaseline"},
+    "impedance_envs/Gripper": {
+        "analog": ("impedance_envs.baselines:AnalogBaseline", {}),
+        "naive": ("impedance_envs.baselines:NaiveBaseline", {"action_mode": "absolute", "control_reference": True}),
+    },
+    "impedance_envs/Rcc": {"analog": ("impedance_envs.baselines:RccFixedHBaseline", {}),
+                           "fixed_h": ("impedance_envs.baselines:RccFixedHBaseline", {})},
 }
 #: Time-response traces plotted when present in ``info`` (flattened ``privileged.*`` keys), per env family.
 TRACE_KEYS = ("privileged.contact_force", "privileged.finger_position", "privileged.ball_position")
@@ -75,34 +79,6 @@ def baseline_names(env_id: str) -> dict[str, str]:
     return {}
 
 
-def find_vecnormalize(zip_path: Path) -> Path | None:
-    for cand in (zip_path.with_name(zip_path.stem + "_vecnormalize.pkl"), zip_path.with_name("vecnormalize.pkl")):
-        if cand.exists():
-            return cand
-    return None
-
-
-def find_run_config(zip_path: Path) -> dict[str, Any] | None:
-    for cand in (zip_path.with_name("config.yaml"), zip_path.parent.parent / "config.yaml"):
-        if cand.exists():
-            return yaml.safe_load(cand.read_text())
-    return None
-
-
-class AgentPolicy:
-    """An SB3 model behind frozen VecNormalize statistics, with SB3's ``predict`` signature."""
-
-    def __init__(self, model, vecnorm=None):
-        self.model, self.vecnorm = model, vecnorm
-        if vecnorm is not None:
-            vecnorm.training = False  # frozen: evaluation never updates the statistics
-            vecnorm.norm_reward = False
-
-    def predict(self, observation, state=None, episode_start=None, deterministic=True):
-        obs = self.vecnorm.normalize_obs(observation) if self.vecnorm is not None else observation
-        return self.model.predict(obs, state=state, episode_start=episode_start, deterministic=deterministic)
-
-
 @dataclass
 class PolicySpec:
     """How to build one policy and the env it acts in."""
@@ -120,38 +96,30 @@ class PolicySpec:
 def load_policy(spec: str, env_id: str, env_kwargs: dict) -> PolicySpec:
     table = baseline_names(env_id)
     if spec in table:
-        cls = _import(table[spec])
-        return PolicySpec(spec, "baseline", dict(env_kwargs), [], lambda env: cls(env))
+        target, needs = table[spec]
+        cls = _import(target)
+        return PolicySpec(spec, "baseline", {**env_kwargs, **needs}, [], lambda env: cls(env))
     path = Path(spec)
     if path.suffix != ".zip" or not path.exists():
         raise SystemExit(f"policy {spec!r}: neither a baseline of {env_id} ({sorted(table)}) nor an SB3 zip")
-    config = find_run_config(path)
-    algo, hp = None, {}
-    if config is not None:
-        algo, hp = config["args"]["algo"], config["hyperparams"]
-        if config["args"]["env"] != env_id:
-            raise SystemExit(f"policy {spec}: trained on {config['args']['env']}, not {env_id}")
-    from stable_baselines3 import PPO, SAC, TD3
-
-    classes = {"ppo": PPO, "sac": SAC, "td3": TD3}
-    model = None
-    for name in [algo] if algo else list(classes):
-        try:
-            model = classes[name].load(path, device="cpu")
-            break
-        except Exception:  # without a config, try each algorithm
-            if algo:
-                raise
-    if model is None:
-        raise SystemExit(f"policy {spec}: not loadable as PPO, SAC or TD3")
-    stats = find_vecnormalize(path)
-    vecnorm = pickle.loads(stats.read_bytes()) if stats else None
+    agent = load_agent(path)
+    if agent.env_id is not None and agent.env_id != env_id:
+        raise SystemExit(f"policy {spec}: trained on {agent.env_id}, not {env_id}")
     label = str(path.parent.name + "/" + path.stem) if path.parent.name else path.stem
-    return PolicySpec(label, "agent", dict(hp.get("env_kwargs") or {}), list(hp.get("wrappers") or []),
-                      lambda env: AgentPolicy(model, vecnorm))
+    return PolicySpec(label, "agent", agent.env_kwargs, agent.wrappers, lambda env: agent)
 
 
 # --- episodes ----------------------------------------------------------------------------------------
+
+
+def env_period(env: gym.Env) -> float:
+    """Seconds per env step where the env says (the gripper's ``core.period``, MuJoCo's ``dt``), else 1."""
+    u = env.unwrapped
+    for obj, name in ((u, "period"), (getattr(u, "core", None), "period"), (u, "dt")):
+        value = getattr(obj, name, None)
+        if isinstance(value, (int, float)) and value > 0:
+            return float(value)
+    return 1.0
 
 
 def _flatten_info(info: dict, prefix: str = "") -> dict[str, Any]:
@@ -213,6 +181,31 @@ def held_out_object(env: gym.Env) -> dict | None:
                 out[key] = _scalar(episode[key])
         return out or None
     return None
+
+
+def add_derived_metrics(rows: dict[str, list], period: float) -> None:
+    """Metrics computed from the env's, in place, identically for every policy.
+
+    * ``first_impact_ratio`` = first_impact_force / target_force (the issue's "first impact / target force");
+    * for a metric that is infinite in some episode (``settle_time`` when the force never settles),
+      ``<m>_capped`` replaces inf by the episode's duration, so failures count instead of being dropped from
+      the mean, and ``<m>_finite`` is the fraction of episodes where it is finite.
+    """
+    all_rows = [r for rs in rows.values() for r in rs]
+    for r in all_rows:
+        m = r["metrics"]
+        if m.get("first_impact_force") is not None and m.get("target_force"):
+            m["first_impact_ratio"] = m["first_impact_force"] / m["target_force"]
+    names = {k for r in all_rows for k in r["metrics"]}
+    for name in sorted(names):
+        values = [r["metrics"].get(name) for r in all_rows]
+        if any(v is not None and math.isinf(v) for v in values):
+            for r in all_rows:
+                v = r["metrics"].get(name)
+                if v is None:
+                    continue
+                r["metrics"][name + "_finite"] = float(math.isfinite(v))
+                r["metrics"][name + "_capped"] = v if math.isfinite(v) else r["metrics"]["episode_steps"] * period
 
 
 # --- statistics --------------------------------------------------------------------------------------
@@ -346,7 +339,7 @@ def compare(args: Args) -> dict:
     with tqdm(total=total, desc=f"compare {args.env}", unit="ep") as bar:
         for spec in specs:
             env = spec.make_env(args.env)
-            period = float(getattr(env.unwrapped, "period", getattr(env.unwrapped, "dt", 1.0)) or 1.0)
+            period = env_period(env)
             policy = spec.build(env)
             for k, options in enumerate(objects):
                 for e in range(args.episodes):
@@ -361,6 +354,7 @@ def compare(args: Args) -> dict:
                     bar.update()
             env.close()
 
+    add_derived_metrics(rows, period)
     metric_names = sorted({m for rs in rows.values() for r in rs for m in r["metrics"]})
     results = {
         "env": args.env,

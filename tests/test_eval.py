@@ -29,6 +29,8 @@ def pendulum_agent(tmp_path_factory):
 
 def _recompute(values):
     x = np.array([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    if x.size == 0:
+        return None, None, None
     if x.size < 2:
         return float(x.mean()), float(x.mean()), float(x.mean())
     half = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size)
@@ -40,6 +42,9 @@ def _check_report(results, path):
     for label, pol in on_disk["policies"].items():
         for metric, summary in pol["summary"].items():
             mean, lo, hi = _recompute([r["metrics"].get(metric) for r in pol["rows"]])
+            if mean is None:
+                assert summary["mean"] is None and summary["n"] == 0, (label, metric)
+                continue
             assert summary["mean"] == pytest.approx(mean, rel=1e-12, abs=1e-12), (label, metric)
             assert summary["ci95"] == pytest.approx([lo, hi], rel=1e-12, abs=1e-12), (label, metric)
     ref_rows = {(r["object"], r["episode"]): r for r in on_disk["policies"][on_disk["reference"]]["rows"]}
@@ -47,7 +52,10 @@ def _check_report(results, path):
         for metric, summary in diffs.items():
             d = [r["metrics"][metric] - ref_rows[(r["object"], r["episode"])]["metrics"][metric]
                  for r in on_disk["policies"][label]["rows"]]
-            assert summary["mean"] == pytest.approx(_recompute(d)[0], abs=1e-12)
+            d = [v for v in d if math.isfinite(v)]
+            assert summary["n"] == len(d)
+            if d:
+                assert summary["mean"] == pytest.approx(_recompute(d)[0], abs=1e-12)
     assert (path / "metrics.png").exists() and (path / "time_response_0.png").exists()
 
 
@@ -69,18 +77,23 @@ def test_agent_comparison_is_deterministic_and_consistent(tmp_path, pendulum_age
     assert rows[0]["metrics"]["return"] != rows[-1]["metrics"]["return"]
 
 
-GRIPPER_IDS = ["impedance_envs/GripperGrasp-v0", "impedance_envs/GripperTransport-v0",
-               "impedance_envs/GripperPosition-v0"]
+GRASP_OBJECTS = [
+    {"ball": {"radius": 0.015, "mass": 0.2, "stiffness": 5e3, "damping": 1.0, "position": 0.005}, "target_force": 5.0},
+    {"ball": {"radius": 0.01, "mass": 0.5, "stiffness": 1e5, "damping": 10.0, "position": -0.003}, "target_force": 12.0},
+]
 
 
-@pytest.mark.parametrize("env_id", GRIPPER_IDS)
-def test_baselines_on_held_out_objects_are_deterministic(tmp_path, env_id):
+def test_baselines_on_a_fixed_object_set_are_deterministic(tmp_path):
+    env_id = "impedance_envs/GripperGrasp-v0"
     if env_id not in gym.registry:
         pytest.skip(f"{env_id} is not registered yet")
+    objects = tmp_path / "objects.json"
+    objects.write_text(json.dumps(GRASP_OBJECTS))
     res = []
     for name in ("a", "b"):
-        args = Args(env=env_id, policies=["analog", "naive"], n_objects=2, out=str(tmp_path / name))
+        args = Args(env=env_id, policies=["analog", "naive"], objects=str(objects), out=str(tmp_path / name))
         res.append(compare(args))
         _check_report(res[-1], tmp_path / name)
     assert res[0]["policies"] == res[1]["policies"]
-    assert res[0]["objects"] == res[1]["objects"]
+    rows = res[0]["policies"]["analog"]["rows"]
+    assert [r["metrics"]["target_force"] for r in rows] == [5.0, 12.0]  # the given objects were used

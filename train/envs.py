@@ -21,19 +21,22 @@ def make_single_env(env_id: str, env_kwargs: dict | None = None, wrappers: list 
     return apply_wrappers(env, wrappers)
 
 
-def _sb3_adapter(vector_env):
-    """The SB3 VecEnv over a batched gymnasium VectorEnv, provided by the env package."""
-    try:
-        from impedance_envs.vector import SB3VecEnv  # type: ignore[attr-defined]
-    except ImportError:
-        try:
-            from impedance_envs.gripper.envs import SB3VecEnv  # type: ignore[attr-defined]
-        except ImportError as exc:
-            raise RuntimeError(
-                "the env has a vector_entry_point but no SB3 VecEnv adapter was found "
-                "(expected impedance_envs.vector.SB3VecEnv or impedance_envs.gripper.envs.SB3VecEnv)"
-            ) from exc
-    return SB3VecEnv(vector_env)
+#: env id prefix -> "module:function(env_id, n_envs, seed, **env_kwargs)" building the SB3 VecEnv over the
+#: env's own batched VectorEnv (the env package owns the adapter; SB3 needs same-step autoreset).
+BATCHED_ADAPTERS = {"impedance_envs/Gripper": "impedance_envs.gripper.envs.sb3:make_sb3_vec_env"}
+
+
+def _batched_sb3_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict):
+    for prefix, target in BATCHED_ADAPTERS.items():
+        if env_id.startswith(prefix):
+            module, _, name = target.partition(":")
+            return getattr(__import__(module, fromlist=[name]), name)(env_id, n_envs, seed, **env_kwargs)
+    raise ValueError(f"{env_id}: no SB3 adapter for its batched VectorEnv is known (see BATCHED_ADAPTERS); "
+                     "use --vectorization dummy")
+
+
+def has_batched_adapter(env_id: str) -> bool:
+    return has_vector_entry_point(env_id) and any(env_id.startswith(p) for p in BATCHED_ADAPTERS)
 
 
 def make_vec_env(
@@ -54,15 +57,11 @@ def make_vec_env(
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
     if vectorization == "auto":
-        vectorization = "batched" if has_vector_entry_point(env_id) and not wrappers else "dummy"
+        vectorization = "batched" if has_batched_adapter(env_id) and not wrappers else "dummy"
     if vectorization == "batched":
         if wrappers:
             raise ValueError("observation wrappers apply to single envs: use --vectorization dummy")
-        vector_env = gym.make_vec(
-            env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **(env_kwargs or {})
-        )
-        venv = VecMonitor(_sb3_adapter(vector_env))
-        venv.seed(seed)
+        venv = VecMonitor(_batched_sb3_vec_env(env_id, n_envs, seed, dict(env_kwargs or {})))
         return venv
     if vectorization not in ("dummy", "subproc"):
         raise ValueError(f"vectorization must be auto, batched, dummy or subproc, got {vectorization!r}")

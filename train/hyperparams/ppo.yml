@@ -25,3 +25,22 @@ Pendulum-v1:
   n_epochs: 10
   learning_rate: 1.0e-3
   clip_range: 0.2
+
+# Residual mode (the default): the zero action is the analog baseline, so the policy starts at it
+# (SB3's 0.01-gain init of the action layer) with a small exploration std (log_std_init -1 -> 0.37,
+# gains x 8**(+-0.37)).
+impedance_envs/GripperGrasp-v0:
+  n_timesteps: 2000000
+  n_envs: 8
+  n_steps: 512
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.99
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  clip_range: 0.2
+  normalize: {norm_obs: true, norm_reward: true}
+  policy_kwargs:
+    log_std_init: -1.0
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh
