@@ -239,10 +239,6 @@ class SpringWall(Environment):
             raise ValueError(f"axis must be 0 or 1 and side +-1, got axis={axis!r}, side={side!r}")
         self.stiffness, self.position, self.axis, self.side, self.damping = stiffness, position, axis, side, damping
 
-    @property
-    def needs_velocity(self) -> bool:
-        return self.damping != 0.0
-
     def force(self, x, y, vx, vy, t):
         s = self.side
         pen = s * ((y if self.axis else x) - self.position)
@@ -289,6 +285,7 @@ class RccSim:
         self._a_force = 1.0 - math.exp(-2 * math.pi * params.force_filter_bandwidth * params.control_period)
         self._inv_period = 1.0 / params.control_period
         self._dt_phys = params.physics_timestep
+        self._inv_dt_phys = 1.0 / params.physics_timestep
         self._n_sub = params.physics_substeps
         self._nominal_xy = (float(self._nominal[0]), float(self._nominal[1]))
         self._bind_views()
@@ -319,6 +316,7 @@ class RccSim:
         self.data.qpos[:] = rcc_model.qpos_from_motors(dtheta[0], dtheta[1], self.params)
         mujoco.mj_forward(self.model, self.data)
         self.environment.reset()
+        self._p_prev = self.endpoint()
         self.time = 0.0
         self.force_filtered_n = 0.0
         self.force_reading = (0.0, 0.0)
@@ -409,24 +407,27 @@ class RccSim:
         self.step_physics()
 
     def step_physics(self) -> None:
-        m, d, env = self.model, self.data, self.environment
-        dt = self._dt_phys
-        xfrc = self._xfrc
+        """``physics_substeps`` MuJoCo steps; the environment force is evaluated at each step's
+        state (endpoint velocity from the change of the endpoint over the last step, which for
+        semi-implicit Euler is J0 v at the current velocity up to O(dt))."""
+        m, d, force = self.model, self.data, self.environment.force
+        dt, inv_dt = self._dt_phys, self._inv_dt_phys
+        xfrc, pe = self._xfrc, self._xpos_e
         nx, ny = self._nominal_xy
-        pe = self._xpos_e
-        need_v = getattr(env, "needs_velocity", True)
-        vx = vy = 0.0
+        x0, y0 = self._p_prev
+        fx = fy = 0.0
         for _ in range(self._n_sub):
             mujoco.mj_step1(m, d)
             px, py, _ = pe.tolist()
-            if need_v:
-                vx, vy = self.endpoint_velocity()
-            fx, fy = env.force(px - nx, py - ny, vx, vy, self.time)
+            x, y = px - nx, py - ny
+            fx, fy = force(x, y, (x - x0) * inv_dt, (y - y0) * inv_dt, self.time)
+            x0, y0 = x, y
             xfrc[0] = fx
             xfrc[1] = fy
-            self.env_force = (fx, fy)
             mujoco.mj_step2(m, d)
             self.time += dt
+        self._p_prev = (x0, y0)
+        self.env_force = (fx, fy)
         q1, _, q4, _ = self._qpos.tolist()
         v1, _, v4, _ = self._qvel.tolist()
         lim = self.MOTOR_LIMIT
@@ -519,8 +520,6 @@ class SinusoidalForce(Environment):
 
     def __init__(self, amplitude: float, frequency: float, axis: int):
         self.amplitude, self.omega, self.axis = amplitude, 2 * math.pi * frequency, axis
-
-    needs_velocity = False
 
     def force(self, x, y, vx, vy, t):
         f = self.amplitude * math.sin(self.omega * t)

@@ -16,6 +16,7 @@ exceeded. ``info["stability_bound"]`` gives the bound used for projection.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 
@@ -77,12 +78,17 @@ class _RccEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         self.gains = C.design_gains(self.params)
         self._renderer = None
+        self._ep_bound_key = None
+        self._s_n = 1.0 / float(self.gains.stiffness[1])  # S_n(0) [m/N]
         self.sim: C.RccSim | None = None
 
     # -- H schedule ----------------------------------------------------------------------------
     def _apply_action(self, action) -> None:
         try:
-            a0, a1, a2 = np.asarray(action, dtype=np.float64).reshape(-1).tolist()
+            if type(action) is np.ndarray and action.shape == (3,):
+                a0, a1, a2 = action.tolist()
+            else:
+                a0, a1, a2 = np.asarray(action, dtype=np.float64).reshape(-1).tolist()
         except ValueError:
             raise ValueError(f"action must have shape (3,), got {np.shape(action)}") from None
         if not (math.isfinite(a0) and math.isfinite(a1) and math.isfinite(a2)):
@@ -101,15 +107,18 @@ class _RccEnv(gym.Env):
 
     def _actual_bound(self, actual_stiffness: tuple[float, float]) -> tuple[float, float]:
         """Stability bounds (H_n, H_t) for the environment of this episode (cached per stiffness)."""
-        key = tuple(actual_stiffness)
+        key = tuple(float(v) for v in actual_stiffness)
         cache = self.__dict__.setdefault("_bound_cache", {})
         if key not in cache:
-            cache[key] = (C.bound_sampled(self.gains, 1, key[1], damping=self._wall_damping(key[1], 1)),
-                          C.bound_sampled(self.gains, 0, key[0], damping=self._wall_damping(key[0], 0)))
+            cache[key] = (_bound(self.params, 1, key[1], self._wall_damping(key[1], 1)),
+                          _bound(self.params, 0, key[0], self._wall_damping(key[0], 0)))
         return cache[key]
 
     def _stability_info(self, actual_stiffness: tuple[float, float]) -> dict:
-        bn, bt = self._actual_bound(actual_stiffness)
+        if self._ep_bound_key != actual_stiffness:
+            self._ep_bound_key = actual_stiffness
+            self._ep_bound = self._actual_bound(actual_stiffness)
+        bn, bt = self._ep_bound
         viol = bool(self.h_n > bn or self.h_t > bt)
         return {"stability_bound": tuple(self._bound), "stability_violation": viol}
 
@@ -277,10 +286,9 @@ class RccContactEnv(_RccEnv):
         vn = float(sim.data.qvel[2]) * sim.gains.jacobian[1]
         ft, fn = sim.force_reading
         F = self.target_force
-        o = np.array([xn / 1e-3, vn / 0.05, fn / 2.0, F / 2.0, (fn - F) / F,
-                      self._command(sim.time) / self.COMMAND_MAX, self.h_n / H_N_MAX, self.h_t / H_T_MAX,
-                      self._a2, self.step_count / self.n_steps, xt / 1e-3, ft / 2.0], dtype=np.float32)
-        return _finite_clip(o)
+        return _finite_clip([xn / 1e-3, vn / 0.05, fn / 2.0, F / 2.0, (fn - F) / F,
+                             self._command(sim.time) / self.COMMAND_MAX, self.h_n / H_N_MAX, self.h_t / H_T_MAX,
+                             self._a2, self.step_count / self.n_steps, xt / 1e-3, ft / 2.0])
 
     def step(self, action):
         self._apply_action(action)
@@ -466,15 +474,14 @@ class RccDeburrEnv(_RccEnv):
         vt, vn = float(sim.data.qvel[0]) * J[0], float(sim.data.qvel[2]) * J[1]
         ft, fn = sim.force_reading
         progress = (pr.base[0] + self.dp.lead_in) / (self.dp.pass_length + 2 * self.dp.lead_in)
-        o = np.array([xt / 1e-3, xn / 1e-3, vt / 0.02, vn / 0.02, ft / 0.2, fn / 0.4, progress,
-                      float(sim.time < pr.stall_until), self.h_n / H_N_MAX, self.h_t / H_T_MAX,
-                      self._a2, sim.force_filtered_n / 0.4], dtype=np.float32)
-        return _finite_clip(o)
+        return _finite_clip([xt / 1e-3, xn / 1e-3, vt / 0.02, vn / 0.02, ft / 0.2, fn / 0.4, progress,
+                             float(sim.time < pr.stall_until), self.h_n / H_N_MAX, self.h_t / H_T_MAX,
+                             self._a2, sim.force_filtered_n / 0.4])
 
     def step(self, action):
         self._apply_action(action)
         sim, pr = self.sim, self.process
-        r_n = (1.0 / self.gains.stiffness[1] + self.h_n) * self.nominal_force  # shapes F_nom, Sec. V
+        r_n = (self._s_n + self.h_n) * self.nominal_force  # shapes F_nom, Sec. V
         for _ in range(self.frame_skip):
             sim.tick(0.0, r_n, self.h_t, self.h_n, self.corner)
             if sim.diverged:
@@ -490,7 +497,8 @@ class RccDeburrEnv(_RccEnv):
         n_cells = self._last_cell - self._first_cell
         surf = 0.0
         if hi > lo and not diverged:
-            surf = -float(np.sum(np.minimum(np.abs(pr.s[lo:hi]) / self.dp.tolerance, 5.0))) / n_cells
+            inv_tol, s_arr = 1.0 / self.dp.tolerance, pr.s
+            surf = -sum(min(abs(v) * inv_tol, 5.0) for v in s_arr[lo:hi].tolist()) / n_cells
         self._final_index = max(self._final_index, new_final)
         new_stalls = pr.stalls - self._stalls_seen
         self._stalls_seen = pr.stalls
@@ -543,12 +551,15 @@ class RccDeburrEnv(_RccEnv):
                      rgba=(0.35, 0.45, 0.6, 1.0))
 
 
-def _finite_clip(o: np.ndarray) -> np.ndarray:
-    """Clip an observation to the box [-10, 10]; non-finite entries (never expected) become 0."""
-    np.clip(o, -10.0, 10.0, out=o)
-    if not np.isfinite(o).all():
-        o[~np.isfinite(o)] = 0.0
-    return o
+@functools.lru_cache(maxsize=4096)
+def _bound(params: RccParams, axis: int, stiffness: float, damping: float) -> float:
+    return C.bound_sampled(C.design_gains(params), axis, stiffness, damping=damping)
+
+
+def _finite_clip(values: list) -> np.ndarray:
+    """float32 observation clipped to the box [-10, 10]; non-finite entries (never expected) -> 0."""
+    return np.array([(v if v < 10.0 else 10.0) if v > -10.0 else -10.0 if v == v else 0.0 for v in values],
+                    dtype=np.float32)
 
 
 def _add_box(scene, pos, size, rgba) -> None:

@@ -1,0 +1,52 @@
+"""Steps per second of RccContact-v0 and RccDeburr-v0 beside gymnasium's InvertedPendulum-v5.
+
+    python -m benchmarks.bench_rcc [--steps 20000]
+
+Each env is made with ``gymnasium.make`` (same wrappers for all), stepped with pre-drawn uniform
+random actions, and reset whenever an episode ends (resets are counted in the time). One process,
+one env at a time; the best of three repeats is reported.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import impedance_envs  # noqa: F401  (registers the ids)
+
+IDS = ["InvertedPendulum-v5", "impedance_envs/RccContact-v0", "impedance_envs/RccDeburr-v0"]
+
+
+def steps_per_second(env_id: str, steps: int, repeats: int = 3) -> float:
+    env = gym.make(env_id)
+    env.action_space.seed(0)
+    actions = [env.action_space.sample() for _ in range(steps)]
+    best = 0.0
+    for _ in range(repeats):
+        env.reset(seed=0)
+        t0 = time.perf_counter()
+        for a in actions:
+            _, _, term, trunc, _ = env.step(a)
+            if term or trunc:
+                env.reset()
+        best = max(best, steps / (time.perf_counter() - t0))
+    env.close()
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=20000, help="steps per repeat")
+    args = ap.parse_args()
+    results = {i: steps_per_second(i, args.steps) for i in IDS}
+    ref = results[IDS[0]]
+    print(f"{'env':34s} {'steps/s':>10s} {'vs InvertedPendulum-v5':>24s}")
+    for i, v in results.items():
+        print(f"{i:34s} {v:10.0f} {v / ref:23.2f}x")
+
+
+if __name__ == "__main__":
+    main()
