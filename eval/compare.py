@@ -43,8 +43,10 @@ BASELINES = {
         "analog": ("impedance_envs.baselines:AnalogBaseline", {}),
         "naive": ("impedance_envs.baselines:NaiveBaseline", {"action_mode": "absolute", "control_reference": True}),
     },
+    # "analog" is the paper's fixed compensator H (Sec. VI-B1) so one command line serves both devices.
     "impedance_envs/Rcc": {"analog": ("impedance_envs.baselines:RccFixedHBaseline", {}),
-                           "fixed_h": ("impedance_envs.baselines:RccFixedHBaseline", {})},
+                           "fixed_h": ("impedance_envs.baselines:RccFixedHBaseline", {}),
+                           "contact_model": ("impedance_envs.baselines:RccContactModelBaseline", {})},
 }
 #: Time-response traces plotted when present in ``info`` (flattened ``privileged.*`` keys), per env family.
 TRACE_KEYS = ("privileged.contact_force", "privileged.finger_position", "privileged.ball_position")

@@ -156,3 +156,25 @@ def test_hyperparams_are_parsed_structurally():
         parse_policy_kwargs({"activation_fn": "__import__('os').system('true')"})
     kwargs, _ = split_hyperparams({"learning_rate": "lin_1e-3"})
     assert kwargs["learning_rate"](0.5) == pytest.approx(5e-4)
+
+
+def test_gripper_batched_run_resumes_from_its_checkpoint(tmp_path):
+    """The batched gripper VectorEnv does not pickle: resume restores model, optimizer, statistics, step and
+    RNG from the checkpoint and re-seeds the envs (documented as not bit-exact)."""
+    import gymnasium as gym
+
+    env_id = "impedance_envs/GripperGrasp-v0"
+    if env_id not in gym.registry:
+        pytest.skip(f"{env_id} is not registered yet")
+    argv = ["--env", env_id, "--algo", "ppo", "--run-dir", str(tmp_path), "--no-progress-bar", "--n-envs", "2",
+            "--vectorization", "batched", "--total-timesteps", "128", "--checkpoint-freq", "64",
+            "--hp", "n_steps=64", "batch_size=64", "n_epochs=1", "policy_kwargs={net_arch: [8]}"]
+    first = train(*parse_args(argv))
+    path = ckpt.latest_checkpoint(tmp_path / "checkpoints")
+    args, given = parse_args(["--resume", str(tmp_path), "--total-timesteps", "128", "--no-progress-bar"])
+    resumed = train(args, given)
+    assert resumed.num_timesteps == first.num_timesteps == 128
+    assert _params_equal(first, resumed)
+    assert _params_equal(algo_class("ppo").load(path / "model.zip", device="cpu"), resumed)
+    args, given = parse_args(["--resume", str(tmp_path), "--total-timesteps", "256", "--no-progress-bar"])
+    assert train(args, given).num_timesteps == 256

@@ -44,3 +44,46 @@ impedance_envs/GripperGrasp-v0:
     log_std_init: -1.0
     net_arch: {pi: [64, 64], vf: [64, 64]}
     activation_fn: tanh
+
+impedance_envs/GripperPosition-v0:
+  n_timesteps: 1000000
+  n_envs: 8
+  n_steps: 400
+  batch_size: 400
+  n_epochs: 10
+  gamma: 0.98
+  learning_rate: 3.0e-4
+  normalize: {norm_obs: true, norm_reward: true}
+  policy_kwargs:
+    log_std_init: -1.0
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh
+
+impedance_envs/GripperTransport-v0:
+  n_timesteps: 1000000
+  n_envs: 8
+  n_steps: 512
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.99
+  learning_rate: 3.0e-4
+  normalize: {norm_obs: true, norm_reward: true}
+  policy_kwargs:
+    log_std_init: -1.0
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh
+
+# RCC envs: absolute actions (the compensator H itself), so the agent starts from scratch.
+impedance_envs/RccContact-v0:
+  n_timesteps: 1000000
+  n_envs: 8
+  n_steps: 300
+  batch_size: 600
+  n_epochs: 10
+  gamma: 0.99
+  learning_rate: 3.0e-4
+  normalize: {norm_obs: true, norm_reward: true}
+  policy_kwargs:
+    log_std_init: -1.0
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh
