@@ -228,6 +228,7 @@ class GripperCore:
         #: a TimeLimit shorter than ``duration`` ends the episode there (so that metrics are still reported)
         self.step_cap: int | None = None
         self._step_fn = kn.step_parallel if parallel else kn.step_serial
+        self._bind()
 
     # --- reset and step ---
     def reset_row(self, i: int, rng: np.random.Generator, options: dict | None) -> None:
@@ -246,12 +247,27 @@ class GripperCore:
                          self.k, self.TASK[i], self.NOISE_EP[i], self.HIST[i], self.OBS[i], self.SCRATCH[i],
                          self.OUT[i])
 
-    def step(self, actions: np.ndarray) -> None:
-        self.ACT[:] = actions
-        self._step_fn(self.X, self.AUX, self.P, self.SS, self.SC, self.BASE, self.APPLIED, self.ACT, self.slots,
+    def step(self, actions: np.ndarray | None = None) -> None:
+        """Advance every row one agent period with ``actions`` (N, n_act) (None: ``ACT`` already filled)."""
+        if actions is not None:
+            self.ACT[:] = actions
+        self._step_fn(*self._args)
+
+    def _bind(self) -> None:
+        # one prebuilt argument tuple: the kernel call is the only per-step work besides reading results
+        self._args = (self.X, self.AUX, self.P, self.SS, self.SC, self.BASE, self.APPLIED, self.ACT, self.slots,
                       self.kinds, self.p0, self.p1, self.k, self.TASK, self.U, self.NOISE_EP, self.NOISE, self.REC_X,
                       self.REC_O, 1 if self.record_every_substep else self.rec_mode, self.HIST, self.OBS, self.REW,
                       self.XBAK, self.SCRATCH, self.OUT, self.DONE)
+
+    def __getstate__(self):
+        d = dict(self.__dict__)
+        d.pop("_args", None)
+        return d
+
+    def __setstate__(self, d):
+        self.__dict__.update(d)
+        self._bind()
 
     # --- helpers for tasks, baselines and tests ---
     def set_baseline(self, i: int, config: np.ndarray, state_init) -> None:
@@ -290,14 +306,12 @@ class GripperCore:
         return m
 
     def privileged(self, i: int) -> dict:
-        o = self.OUT[i]
-        x = self.X[i]
-        return {"contact_force": np.array([o[dyn.O_FL], o[dyn.O_FR]]),
-                "finger_position": np.array([x[0], x[4]]), "ball_position": float(x[8]),
-                "ball_velocity": float(x[9]),
-                "ball": dict(self.episodes[i]["ball_dict"]) if self.episodes[i].get("ball_dict") else None,
-                "gains": dict(zip(GAIN_NAMES, self.APPLIED[i, 2:8].tolist())),
-                "command": self.APPLIED[i, :2].copy(), "time": float(self.AUX[i, dyn.A_TIME])}
+        """True quantities the hardware does not sense (for asymmetric critics and analysis)."""
+        o = self.OUT[i].tolist()
+        x = self.X[i].tolist()
+        ball = self.episodes[i].get("ball_dict")
+        return {"contact_force": (o[dyn.O_FL], o[dyn.O_FR]), "finger_position": (x[0], x[4]),
+                "ball_position": x[8], "ball_velocity": x[9], "ball": dict(ball) if ball else None}
 
 
 _COMMON_KW = dict(physics_step=DEFAULT_PHYSICS_STEP, period=DEFAULT_PERIOD, action_mode="residual",
@@ -335,6 +349,7 @@ class _Common:
         task = self.task_class(params, common["period"], **kwargs)
         core = GripperCore(task, n, duration=duration, parallel=parallel, **common)
         core.record_every_substep = self._record
+        core._bind()
         obs_space = spaces.Box(-np.inf, np.inf, shape=(core.n_obs,), dtype=np.float32)
         act_space = spaces.Box(-1.0, 1.0, shape=(core.n_act,), dtype=np.float32)
         return core, obs_space, act_space
@@ -367,30 +382,23 @@ class GripperEnv(_Common, gym.Env):
         self.core.reset_row(0, self.np_random, options)
         if self._record:
             self._trace = []
-        return self.core.OBS[0].astype(np.float32), self._info(False)
+        return self.core.OBS[0].astype(np.float32), {"privileged": self.core.privileged(0)}
 
     def step(self, action):
         core = self.core
-        a = np.asarray(action, dtype=np.float64).reshape(1, core.n_act)
-        core.step(a)
+        core.ACT[0] = action
+        core.step()
         if self._trace is not None:
             self._trace.append((core.REC_X[0].copy(), core.REC_O[0].copy(), core.U[0, 0].copy(),
                                 core.APPLIED[0].copy()))
-        rew = core.REW[0]
+        rew = core.REW[0].tolist()
         done = bool(core.DONE[0])
         terminated = bool(core.TASK[0, kn.T_DIVERGED] > 0)
-        info = self._info(done)
-        for name, slot in self._names:
-            info[name] = float(rew[slot])
-        reward = float(rew.sum())
-        return core.OBS[0].astype(np.float32), reward, terminated, done and not terminated, info
-
-    def _info(self, done: bool) -> dict:
-        core = self.core
-        info = {"privileged": core.privileged(0)}
+        info = {name: rew[slot] for name, slot in self._names}
+        info["privileged"] = core.privileged(0)
         if done:
             info["metrics"] = core.metrics(0)
-        return info
+        return core.OBS[0].astype(np.float32), sum(rew), terminated, done and not terminated, info
 
     def baseline_action(self) -> np.ndarray:
         """The action that applies the analog baseline for the next period (zeros in residual mode)."""

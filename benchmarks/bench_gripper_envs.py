@@ -1,0 +1,79 @@
+"""Steps per second of the gripper envs with random actions, single and batched, beside gymnasium's
+InvertedPendulum-v5 in the same run (issue 3, section 9).
+
+    python -m benchmarks.bench_gripper_envs [--steps 20000] [--batch 64] [--batch-steps 2000]
+
+Single env: ``gym.make(id)`` (TimeLimit, OrderEnforcing, PassiveEnvChecker wrappers, as users get it),
+actions sampled beforehand so that the sampler is not timed. Batched: ``gym.make_vec(id, num_envs=N,
+vectorization_mode="vector_entry_point")`` (one compiled call per step, threads over envs). Targets: single
+>= 2x InvertedPendulum-v5, 64 batched >= 200,000 env-steps/s on 2 cores.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+
+import gymnasium as gym
+import numba
+import numpy as np
+
+import impedance_envs  # noqa: F401
+
+IDS = ["impedance_envs/GripperGrasp-v0", "impedance_envs/GripperTransport-v0", "impedance_envs/GripperPosition-v0"]
+
+
+def bench_single(env_id: str, steps: int) -> float:
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    actions = [env.action_space.sample() for _ in range(steps)]
+    for a in actions[:200]:  # warm-up (compilation is cached; first calls touch caches)
+        _, _, te, tr, _ = env.step(a)
+        if te or tr:
+            env.reset()
+    env.reset(seed=1)
+    t0 = time.perf_counter()
+    for a in actions:
+        _, _, te, tr, _ = env.step(a)
+        if te or tr:
+            env.reset()
+    return steps / (time.perf_counter() - t0)
+
+
+def bench_batched(env_id: str, n: int, steps: int) -> float:
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+    venv.reset(seed=0)
+    rng = np.random.default_rng(0)
+    shape = venv.action_space.shape
+    actions = rng.uniform(-1, 1, (steps,) + shape).astype(np.float32)
+    for a in actions[:50]:
+        venv.step(a)
+    t0 = time.perf_counter()
+    for a in actions:
+        venv.step(a)
+    return n * steps / (time.perf_counter() - t0)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=20000, help="single-env steps per env")
+    ap.add_argument("--batch", type=int, default=64, help="envs in the batched run")
+    ap.add_argument("--batch-steps", type=int, default=2000, help="batched steps per env id")
+    args = ap.parse_args()
+    import impedance_envs.gripper.envs  # noqa: F401  (sets OMP_WAIT_POLICY before numba starts its threads)
+
+    print(f"numba threads: {numba.get_num_threads()}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}, "
+          f"load average {os.getloadavg()[0]:.1f}")
+    ref = bench_single("InvertedPendulum-v5", args.steps)
+    print(f"{'InvertedPendulum-v5':32s} single {ref:12,.0f} steps/s")
+    for env_id in IDS:
+        s = bench_single(env_id, args.steps)
+        b = bench_batched(env_id, args.batch, args.batch_steps)
+        print(f"{env_id:32s} single {s:12,.0f} steps/s ({s / ref:4.2f}x InvertedPendulum-v5)   "
+              f"batched x{args.batch} {b:12,.0f} env-steps/s")
+
+
+if __name__ == "__main__":
+    main()
