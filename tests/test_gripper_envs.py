@@ -326,17 +326,19 @@ def test_baselines_work_with_evaluate_policy_on_a_single_env():
 
 
 def test_divergence_terminates_with_finite_observation():
-    # a below the allowed range only through params: a tiny effective mass with a at its limit and huge gains
-    env = GripperGraspEnv(action_mode="absolute", physics_step=2.5e-5, period=1e-3)
+    # gear teeth of 1e12 N/m on the 23 g armature: omega*h = 130 at the 20 us step, far beyond RK4's limit
+    env = GripperGraspEnv(params=GripperParams(differentiator_tau=1e-4, gear_stiffness=1e12))
     env.reset(seed=0)
-    obs = None
-    for _ in range(200):
-        obs, r, term, trunc, info = env.step(np.ones(5, np.float32) * np.array([-1, 1, 1, -1, 1], np.float32))
+    for _ in range(100):
+        prev = env.core.X[0].copy()
+        obs, r, term, trunc, info = env.step(np.zeros(5, np.float32))
         assert np.all(np.isfinite(obs)) and np.isfinite(r)
-        if term or trunc:
+        if term:
             break
-    if term:
-        assert info["metrics"]["diverged"] and info["reward_diverged"] == -100.0
+    assert term and not trunc
+    np.testing.assert_array_equal(env.core.X[0], prev)  # the last finite state is kept, not NaN
+    assert info["metrics"]["diverged"] and not info["metrics"]["success"]
+    assert info["reward_diverged"] == -100.0
 
 
 def test_rgb_array_render():

@@ -145,7 +145,7 @@ def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3) -> dict:
         "grip_force_error_relative": err / target,
         "centering_error": cerr,
         "chatter": _holding_chatter(hist),
-        "success": bool(touched and math.isfinite(st) and first <= impact_ratio * target and cerr <= centering),
+        "success": bool(touched and st <= time[tail.start] and first <= impact_ratio * target and cerr <= centering),
     }
 
 
@@ -212,7 +212,7 @@ class GripperGraspEnv(GripperEnv):
     the target (inf if never) [s]; ``grip_force_error`` mean |F - F_target| over the last 20 % of the steps [N]
     (and ``grip_force_error_relative``); ``centering_error`` mean |ball position| over the last 20 % [m];
     ``chatter`` gear-face switches per second over the steps in which both fingers touch the object [1/s];
-    ``diverged``; ``success`` = touched, settled, first impact <= ``success_impact_ratio`` (1.5) x target and
+    ``diverged``; ``success`` = touched, settled before the last 20 % of the episode, first impact <= ``success_impact_ratio`` (1.5) x target and
     centering error <= ``success_centering`` (2 mm) and not diverged.
 
     ## Starting State
