@@ -188,7 +188,8 @@ def held_out_object(env: gym.Env) -> dict | None:
 def add_derived_metrics(rows: dict[str, list], period: float) -> None:
     """Metrics computed from the env's, in place, identically for every policy.
 
-    * ``first_impact_ratio`` = first_impact_force / target_force (the issue's "first impact / target force");
+    * ``first_impact_ratio`` = first_impact_force / target_force (the issue's "first impact / target force")
+      and ``first_impact_error`` = |ratio - 1| (how far the first impact is from the target, relative);
     * for a metric that is infinite in some episode (``settle_time`` when the force never settles),
       ``<m>_capped`` replaces inf by the episode's duration, so failures count instead of being dropped from
       the mean, and ``<m>_finite`` is the fraction of episodes where it is finite.
@@ -198,6 +199,8 @@ def add_derived_metrics(rows: dict[str, list], period: float) -> None:
         m = r["metrics"]
         if m.get("first_impact_force") is not None and m.get("target_force"):
             m["first_impact_ratio"] = m["first_impact_force"] / m["target_force"]
+            # "a first impact close to the target force": 0 is ideal; never touching scores 1, not 0.
+            m["first_impact_error"] = abs(m["first_impact_ratio"] - 1.0)
     names = {k for r in all_rows for k in r["metrics"]}
     for name in sorted(names):
         values = [r["metrics"].get(name) for r in all_rows]
@@ -208,6 +211,45 @@ def add_derived_metrics(rows: dict[str, list], period: float) -> None:
                     continue
                 r["metrics"][name + "_finite"] = float(math.isfinite(v))
                 r["metrics"][name + "_capped"] = v if math.isfinite(v) else r["metrics"]["episode_steps"] * period
+
+
+#: What "beats the baseline" means per env: every ``primary`` metric significantly better (the paired 95 %
+#: interval of agent - reference entirely on the good side) and no ``guard`` metric significantly worse.
+#: (metric, +1 if higher is better else -1).
+CRITERIA = {
+    "impedance_envs/GripperGrasp-v0": {"primary": [("first_impact_error", -1)],
+                                       "guards": [("settle_time_capped", -1), ("grip_force_error", -1)]},
+    "impedance_envs/GripperPosition-v0": {"primary": [("chatter", -1)],
+                                          "guards": [("settle_time_capped", -1), ("final_position_error", -1)]},
+    "impedance_envs/GripperTransport-v0": {"primary": [("grip_force_std", -1)],
+                                           "guards": [("grip_force_error", -1), ("centering_error", -1)]},
+    "impedance_envs/RccContact-v0": {"primary": [("rms_force_error", -1)], "guards": [("settle_time", -1)]},
+    "impedance_envs/RccDeburr-v0": {"primary": [("surface_error_rms", -1)], "guards": [("peak_normal_force", -1)]},
+}
+
+
+def verdicts(env_id: str, paired_results: dict[str, dict]) -> dict[str, dict]:
+    """Per policy compared with the reference: the :data:`CRITERIA` checks and an overall ``beats``."""
+    crit = CRITERIA.get(env_id)
+    if not crit:
+        return {}
+    out = {}
+    for label, diffs in paired_results.items():
+        checks = {}
+        for role in ("primary", "guards"):
+            for metric, sign in crit[role]:
+                d = diffs.get(metric)
+                if d is None or d["mean"] is None:
+                    checks[metric] = {"role": role, "ok": False, "why": "missing"}
+                    continue
+                lo, hi = d["ci95"]
+                better = (lo > 0) if sign > 0 else (hi < 0)
+                worse = (hi < 0) if sign > 0 else (lo > 0)
+                ok = better if role == "primary" else not worse
+                checks[metric] = {"role": role, "ok": bool(ok), "difference": d["mean"], "ci95": d["ci95"],
+                                  "significantly_better": bool(better), "significantly_worse": bool(worse)}
+        out[label] = {"beats_reference": all(c["ok"] for c in checks.values()), "checks": checks}
+    return out
 
 
 # --- statistics --------------------------------------------------------------------------------------
@@ -365,12 +407,14 @@ def compare(args: Args) -> dict:
         "reference": reference,
         "paired_vs_reference": {label: paired(rows[label], rows[reference], metric_names)
                                 for label in labels if label != reference},
+        "verdict_vs_reference": None,
         "metric_names": metric_names,
         "n_episodes": len(objects) * args.episodes,
         "objects": objects if args.objects else used_objects,
         "objects_source": args.objects or f"held-out sampler, seeds {args.seed}..",
         "command": vars(args),
     }
+    results["verdict_vs_reference"] = verdicts(args.env, results["paired_vs_reference"])
     (out / "results.json").write_text(json.dumps(results, indent=1, default=_json_default))
     plot_metrics(results, out / "metrics.png")
     for k, tr in traces.items():
@@ -418,10 +462,20 @@ def print_summary(results: dict) -> None:
                 print(f"{m:>22}: {s['mean']:+.4g} [{s['ci95'][0]:+.4g}, {s['ci95'][1]:+.4g}]  n={s['n']}")
 
 
+def print_verdicts(results: dict) -> None:
+    for label, v in (results.get("verdict_vs_reference") or {}).items():
+        print(f"\n{label} beats {results['reference']}: {v['beats_reference']}")
+        for metric, c in v["checks"].items():
+            if "ci95" in c:
+                print(f"  {c['role']:>7} {metric}: {c['difference']:+.4g} [{c['ci95'][0]:+.4g}, {c['ci95'][1]:+.4g}]"
+                      f" -> {'ok' if c['ok'] else 'FAIL'}")
+
+
 def main(argv: list[str] | None = None) -> None:
     args = Args(**vars(build_parser().parse_args(argv)))
     results = compare(args)
     print_summary(results)
+    print_verdicts(results)
     print(f"\nwrote {Path(args.out) / 'results.json'}")
 
 
