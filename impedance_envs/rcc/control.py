@@ -364,8 +364,14 @@ class RccSim:
     def tick(self, r_t: float, r_n: float, h_t: float, h_n: float, normal_corner: float | None = None) -> None:
         """One control period with command r = (r_t, r_n) [m] and compensator H = diag(h_t, h_n)
         [m/N]; ``normal_corner`` [rad/s] low-passes the normal H path (None: constant H)."""
-        # --- sample: force sensor (one physics step old), resolvers, tachometers
-        f_t, f_n = self.measured_force()
+        # --- sample: force sensor (one physics step old, as measured_force()), resolvers, tachometers
+        R0, R1, R2, R3, R4, R5, _, _, _ = self._xmat_f.tolist()
+        s0, s1, s2 = self._sens.tolist()
+        f_t = R0 * s0 + R1 * s1 + R2 * s2
+        f_n = R3 * s0 + R4 * s1 + R5 * s2
+        if self.quantize:
+            fq = self._f_step
+            f_t, f_n = round(f_t / fq) * fq, round(f_n / fq) * fq
         a = self._a_force
         fr_t, fr_n = self.force_reading
         fr_t += a * (f_t - fr_t)

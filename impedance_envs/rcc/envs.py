@@ -8,10 +8,14 @@ Both environments share the action: a float32 Box in [-1, 1]^3 mapped affinely t
 
 where f_c is the corner of the low-pass on the normal H path, H_n(s) = H_n w_c/(s + w_c) (the
 frequency shaping of Fig. 6). With ``stability="project"`` (default) H is clipped to 90 % of the
-largest constant H that keeps the sampled contact loop stable against the stiffest environment the
-task can present (:func:`impedance_envs.rcc.control.bound_sampled`, minimum over the stiffness range); with ``"report"`` it is not
-clipped and ``info["stability_violation"]`` says whether the bound for the *actual* environment is
-exceeded. ``info["stability_bound"]`` gives the bound used for projection.
+largest constant H that keeps the sampled contact loop stable (:func:`~impedance_envs.rcc.control.
+bound_sampled`) for every environment the task can present: RccContact takes the minimum over its
+stiffness range (damped walls), RccDeburr the normal bound against a stalled wheel on the part
+(``part_stiffness``) and the tangential bound of a soft contact. With ``"report"`` H is not clipped
+and ``info["stability_violation"]`` says whether the bound for the *actual* environment of the
+episode is exceeded. ``info["stability_bound"]`` is the (H_n, H_t) bound used for projection; the H
+applied is in ``info["h_n"]``, ``info["h_t"]`` [m/N]. Constructor input is validated (ValueError
+naming the argument). Time: one step is ``frame_skip`` control periods of 1 ms.
 """
 
 from __future__ import annotations
