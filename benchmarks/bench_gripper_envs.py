@@ -67,12 +67,16 @@ def main() -> None:
     print(f"numba threads: {numba.get_num_threads()}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}, "
           f"load average {os.getloadavg()[0]:.1f}")
     ref = bench_single("InvertedPendulum-v5", args.steps)
-    print(f"{'InvertedPendulum-v5':32s} single {ref:12,.0f} steps/s")
+    print(f"{'InvertedPendulum-v5':36s} single {ref:9,.0f} steps/s")
+    threads = numba.get_num_threads()
     for env_id in IDS:
         s = bench_single(env_id, args.steps)
         b = bench_batched(env_id, args.batch, args.batch_steps)
-        print(f"{env_id:32s} single {s:12,.0f} steps/s ({s / ref:4.2f}x InvertedPendulum-v5)   "
-              f"batched x{args.batch} {b:12,.0f} env-steps/s")
+        numba.set_num_threads(1)
+        b1 = bench_batched(env_id, args.batch, args.batch_steps // 2)
+        numba.set_num_threads(threads)
+        print(f"{env_id:36s} single {s:9,.0f} steps/s ({s / ref:4.2f}x InvertedPendulum-v5)   "
+              f"batched x{args.batch}: {b:9,.0f} env-steps/s ({threads} threads), {b1:9,.0f} (1 thread)")
 
 
 if __name__ == "__main__":

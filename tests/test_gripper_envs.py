@@ -172,6 +172,25 @@ def test_grasp_metrics_match_simulate_with_the_same_schedule():
     assert not m["diverged"]
 
 
+@pytest.mark.parametrize("env_id", GRIPPER_IDS)
+def test_analog_baseline_is_the_same_in_residual_and_absolute_mode(env_id):
+    finals = []
+    for mode in ("residual", "absolute"):
+        env = _make(env_id, action_mode=mode, duration=0.1)
+        obs, _ = env.reset(seed=7)
+        policy = AnalogBaseline(env)
+        while True:
+            obs, r, term, trunc, info = env.step(policy.predict(obs)[0])
+            if term or trunc:
+                break
+        finals.append((obs, info["metrics"]))
+    # absolute actions pass through float32: gains agree to ~1e-7 relative, so do the trajectories
+    np.testing.assert_allclose(finals[0][0], finals[1][0], rtol=2e-3, atol=2e-3)
+    for key, v in finals[0][1].items():
+        if isinstance(v, float) and math.isfinite(v):
+            assert finals[1][1][key] == pytest.approx(v, rel=1e-3, abs=1e-6), key
+
+
 def test_naive_baseline_has_the_larger_first_impact():
     """Brown Fig. 5a vs Fig. 8: a step input without acceleration feedback hits several times harder than the
     50 ms exponential closing with a = -0.11."""

@@ -452,6 +452,8 @@ class GripperVectorEnv(_Common, VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         cap = kwargs.pop("max_episode_steps", None)
+        if kwargs.get("record"):
+            raise ValueError("record=True (per-physics-step recording for plot_episode) is for the single env")
         mode = AutoresetMode(autoreset_mode)
         if mode == AutoresetMode.DISABLED:
             raise ValueError("autoreset_mode DISABLED is not supported; use NEXT_STEP or SAME_STEP")
