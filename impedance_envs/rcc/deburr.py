@@ -83,7 +83,7 @@ class DeburrParams:
     oscillation_frequency_range: tuple[float, float] = (1.0, 3.0)
     fixture_offset_range: tuple[float, float] = (-0.1e-3, 0.1e-3)
     fixture_slope_range: tuple[float, float] = (-math.radians(0.2), math.radians(0.2))
-    stall_force: float = 0.15
+    stall_force: float = 0.10
     """Tangential force above which the spindle stalls [N] (*assumption*: a light air grinder)."""
     restart_time: float = 0.05
     """Time the stalled spindle takes to cut again [s]."""
