@@ -133,8 +133,10 @@ def _flatten_info(info: dict, prefix: str = "") -> dict[str, Any]:
             out.update(_flatten_info(value, f"{prefix}{key}."))
         elif isinstance(value, (int, float, np.floating, np.integer, bool, np.bool_)):
             out[prefix + key] = float(value)
-        elif isinstance(value, np.ndarray) and value.dtype.kind in "fiub" and value.size <= 8:
-            out[prefix + key] = value.astype(float).ravel()
+        elif isinstance(value, (tuple, list, np.ndarray)) and 0 < len(value) <= 8:
+            arr = np.asarray(value)
+            if arr.dtype.kind in "fiub":
+                out[prefix + key] = arr.astype(float).ravel()
     return out
 
 
@@ -322,7 +324,8 @@ def plot_metrics(results: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def plot_time_response(traces: dict[str, dict], period: float, title: str, path: Path) -> None:
+def plot_time_response(traces: dict[str, dict], period: float, title: str, path: Path,
+                       target_force: float | None = None) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -344,7 +347,9 @@ def plot_time_response(traces: dict[str, dict], period: float, title: str, path:
                 for j in range(y.shape[1]):
                     ax.plot(t, y[:, j], color=f"C{i}", lw=1, ls=("-", "--")[j % 2],
                             label=label if j == 0 else None)
-        ax.set_ylabel(key.split(".")[-1], fontsize=8)
+        if target_force is not None and key.endswith("force"):
+            ax.axhline(target_force, color="k", lw=0.8, ls=":", label="target")
+        ax.set_ylabel(key.split(".")[-1] + (" (solid L, dashed R)" if key.endswith("force") else ""), fontsize=8)
         ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=7)
     axes[0, 0].set_title(title, fontsize=9)
@@ -418,7 +423,8 @@ def compare(args: Args) -> dict:
     (out / "results.json").write_text(json.dumps(results, indent=1, default=_json_default))
     plot_metrics(results, out / "metrics.png")
     for k, tr in traces.items():
-        plot_time_response(tr, period, f"{args.env}, object {k}", out / f"time_response_{k}.png")
+        target = rows[labels[0]][k * args.episodes]["metrics"].get("target_force")
+        plot_time_response(tr, period, f"{args.env}, object {k}", out / f"time_response_{k}.png", target)
     return results
 
 
