@@ -4,7 +4,8 @@
 
 Each env is made with ``gymnasium.make`` (same wrappers for all), stepped with pre-drawn uniform
 random actions, and reset whenever an episode ends (resets are counted in the time). One process,
-one env at a time; the best of three repeats is reported.
+one env at a time; the best of three repeats is reported. The RCC envs run at their default
+frame_skip (2 control periods of 1 ms per step) and, for reference, at frame_skip=1.
 """
 
 from __future__ import annotations
@@ -20,8 +21,8 @@ import impedance_envs  # noqa: F401  (registers the ids)
 IDS = ["InvertedPendulum-v5", "impedance_envs/RccContact-v0", "impedance_envs/RccDeburr-v0"]
 
 
-def steps_per_second(env_id: str, steps: int, repeats: int = 3) -> float:
-    env = gym.make(env_id)
+def steps_per_second(env_id: str, steps: int, repeats: int = 3, **kwargs) -> float:
+    env = gym.make(env_id, **kwargs)
     env.action_space.seed(0)
     actions = [env.action_space.sample() for _ in range(steps)]
     best = 0.0
@@ -42,10 +43,12 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=20000, help="steps per repeat")
     args = ap.parse_args()
     results = {i: steps_per_second(i, args.steps) for i in IDS}
+    for i in IDS[1:]:
+        results[f"{i} (frame_skip=1)"] = steps_per_second(i, args.steps, frame_skip=1)
     ref = results[IDS[0]]
-    print(f"{'env':34s} {'steps/s':>10s} {'vs InvertedPendulum-v5':>24s}")
+    print(f"{'env':50s} {'steps/s':>10s} {'vs InvertedPendulum-v5':>24s}")
     for i, v in results.items():
-        print(f"{i:34s} {v:10.0f} {v / ref:23.2f}x")
+        print(f"{i:50s} {v:10.0f} {v / ref:23.2f}x")
 
 
 if __name__ == "__main__":

@@ -203,12 +203,17 @@ class DeburrProcess(Environment):
         self._x0 = float(self.x[0])
         self._n = len(self.s)
         self.removal_rate = 0.0
-        self._k_cut = self.part.specific_energy / self.dp.wheel_speed * self.dp.cut_width
+        dp, part = self.dp, self.part
+        self._k_cut = part.specific_energy / dp.wheel_speed * dp.cut_width
+        self._kappa, self._b, self._stall_force = part.force_ratio, dp.cut_width, dp.stall_force
+        self._xb0, self._vf, self._inv_cell = -dp.lead_in, dp.feed_speed, 1.0 / dp.cell
+        amp, freq, phase = part.oscillation
+        self._amp, self._w, self._phase = amp, 2 * math.pi * freq, phase
+        self._e0, self._e1 = part.fixture
 
     def base_position(self, t: float) -> tuple[float, float]:
-        dp, (amp, freq, phase), (e0, e1) = self.dp, self.part.oscillation, self.part.fixture
-        xb = -dp.lead_in + dp.feed_speed * t
-        return xb, e0 + e1 * xb + amp * math.sin(2 * math.pi * freq * t + phase)
+        xb = self._xb0 + self._vf * t
+        return xb, self._e0 + self._e1 * xb + self._amp * math.sin(self._w * t + self._phase)
 
     @property
     def stalled_now(self) -> bool:
@@ -216,35 +221,39 @@ class DeburrProcess(Environment):
 
     def force(self, x, y, vx, vy, t):
         self._t = t
-        xb, yb = self.base_position(t)
+        xb = self._xb0 + self._vf * t                       # base_position(t), inlined
+        yb = self._e0 + self._e1 * xb + self._amp * math.sin(self._w * t + self._phase)
         xt, yt = xb + x, yb + y
         self.base, self.tool = (xb, yb), (xt, yt)
-        i = int((xt - self._x0) / self.dp.cell)
+        i = int((xt - self._x0) * self._inv_cell)
         self.removal_rate = 0.0
         i_prev, self._i_prev = self._i_prev, i
-        if i < 0 or i >= self._n:
+        n = self._n
+        if i < 0 or i >= n:
             return 0.0, 0.0
+        s = self.s
         if i_prev >= 0 and i > i_prev + 1 and t >= self.stall_until:
             # the tool sprang forward by more than a cell: it swept the cells in between
-            seg = self.s[i_prev + 1:i]
+            seg = s[i_prev + 1:i]
             np.maximum(seg, yt, out=seg)
         # the wheel's cutting front: the material one cell ahead, not yet written by this pass
-        depth = yt - float(self.s[i + 1 if i + 1 < self._n else i])
+        depth = yt - s.item(i + 1 if i + 1 < n else i)
         if depth <= 0.0:
             return 0.0, 0.0
-        v_rel = self.dp.feed_speed + vx
+        v_rel = self._vf + vx
         if t < self.stall_until:
             # stalled wheel: rigid part with friction, nothing removed
             fn = self.dp.part_stiffness * depth
             ft = self.dp.stall_friction * fn * (1.0 if v_rel > 0 else -1.0 if v_rel < 0 else 0.0)
             return -ft, -fn
-        ft = self._k_cut * depth * max(v_rel, 0.0)          # F_t = (u/v_s) b d v
-        if ft > self.dp.stall_force:
+        v_cut = v_rel if v_rel > 0.0 else 0.0
+        ft = self._k_cut * depth * v_cut                    # F_t = (u/v_s) b d v
+        if ft > self._stall_force:
             self.stalls += 1
             self.stall_until = t + self.dp.restart_time
-        self.removal_rate = self.dp.cut_width * depth * max(v_rel, 0.0)
-        self.s[i] = yt                                      # material below the tool is gone
-        return -ft, -self.part.force_ratio * ft             # on the tool: against feed, away from part
+        self.removal_rate = self._b * depth * v_cut
+        s[i] = yt                                           # material below the tool is gone
+        return -ft, -self._kappa * ft                       # on the tool: against feed, away from part
 
     # -- evaluation ----------------------------------------------------------------------------
     def surface_error(self) -> np.ndarray:

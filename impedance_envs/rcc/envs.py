@@ -123,8 +123,7 @@ class _RccEnv(gym.Env):
             self._ep_bound_key = actual_stiffness
             self._ep_bound = self._actual_bound(actual_stiffness)
         bn, bt = self._ep_bound
-        viol = bool(self.h_n > bn or self.h_t > bt)
-        return {"stability_bound": tuple(self._bound), "stability_violation": viol}
+        return {"stability_bound": self._bound, "stability_violation": self.h_n > bn or self.h_t > bt}
 
     # -- rendering -----------------------------------------------------------------------------
     def render(self):
