@@ -191,6 +191,23 @@ def test_analog_baseline_is_the_same_in_residual_and_absolute_mode(env_id):
             assert finals[1][1][key] == pytest.approx(v, rel=1e-3, abs=1e-6), key
 
 
+def test_papers_acceleration_gain_is_at_the_stability_edge_of_the_model():
+    """a = -0.11 leaves 3 % of the finger mass: the analog baseline limit-cycles while holding (gear chatter,
+    grip force beyond +-5 %); a = -0.105 (4.7 % left) holds steadily. Measured: chatter 363 vs 18 /s, grip error
+    13 % vs 1.8 % on the Fig. 5 ball at 10 N."""
+    out = {}
+    for a in (-0.11, -0.105):
+        env = GripperGraspEnv(baseline_acceleration_gain=a)
+        env.reset(seed=0, options={"ball": FIG5_BALL, "target_force": 10.0})
+        while True:
+            *_, term, trunc, info = env.step(np.zeros(5, np.float32))
+            if term or trunc:
+                break
+        out[a] = info["metrics"]
+    assert out[-0.11]["chatter"] > 10 * out[-0.105]["chatter"]
+    assert out[-0.11]["grip_force_error_relative"] > 0.05 > out[-0.105]["grip_force_error_relative"]
+
+
 def test_naive_baseline_has_the_larger_first_impact():
     """Brown Fig. 5a vs Fig. 8: a step input without acceleration feedback hits several times harder than the
     50 ms exponential closing with a = -0.11."""

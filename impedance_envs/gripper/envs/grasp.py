@@ -89,11 +89,13 @@ class GraspTask(Task):
     record_first_impact = True
 
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
+                 baseline_acceleration_gain: float | None = None,
                  success_impact_ratio: float = 1.5, success_centering: float = 2e-3, **ranges):
         self.objects = ObjectDistribution(**ranges)
         self.force_scale = self.objects.ranges["target_force_range"][1]
         stiffness = PAPER_POSITION_GAIN * params.force_per_amp if baseline_stiffness is None else baseline_stiffness
-        self.baseline = dict(stiffness=stiffness, acceleration_gain=acceleration_gain_limit(params), params=params,
+        a = acceleration_gain_limit(params) if baseline_acceleration_gain is None else baseline_acceleration_gain
+        self.baseline = dict(stiffness=stiffness, acceleration_gain=a, params=params,
                              period=period)
         CloseToForce(**self.baseline)  # validates
         self.success_impact_ratio = float(success_impact_ratio)
@@ -235,7 +237,10 @@ class GripperGraspEnv(GripperEnv):
     ``action_mode`` ("residual" | "absolute"), ``control_reference`` (False), ``common_mode_acceleration``
     (False), ``residual_scale`` (8), ``reference_scale`` (5e-3 m), ``privileged_obs`` (False),
     ``reward_weights`` (dict), ``baseline_stiffness`` (servo stiffness of the baseline, default 500 A/m *
-    Km/rg = 2753 N/m), the object ranges ``radius_range``, ``mass_range``, ``stiffness_range``,
+    Km/rg = 2753 N/m), ``baseline_acceleration_gain`` (default -0.11 A s^2/m, scaled to the effective mass;
+    note: in this model a = -0.11, which leaves 3 % of the finger mass, sits at the edge of stability: the
+    baseline limit-cycles at ~60-90 Hz with the currents saturating, visible as chatter and a grip force that
+    never settles within 5 %; a = -0.105 is steady -- room for an agent to improve), the object ranges ``radius_range``, ``mass_range``, ``stiffness_range``,
     ``damping_range``, ``position_range``, ``target_force_range``, ``success_impact_ratio``,
     ``success_centering``, ``render_mode`` ("rgb_array"), ``record`` (True: keep every physics step for
     ``plot_episode``; off by default to keep ``step`` lean).

@@ -69,11 +69,13 @@ class GripperRenderer:
         self.camera.azimuth = 90.0
         self.camera.elevation = -15.0
         self._ball_geom = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_GEOM, "ball")
+        self._ball_body = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_BODY, "ball")
 
     def render(self, left: float, right: float, ball: float | None, radius: float) -> np.ndarray:
         d = self.data
         d.qpos[:] = (left, right, ball if ball is not None else 0.0)
         self.model.geom_size[self._ball_geom, 0] = radius if ball is not None else 1e-6
+        self.model.body_pos[self._ball_body, 2] = radius  # the ball rests on the table (Sec. IV)
         self.model.geom_rgba[self._ball_geom, 3] = 1.0 if ball is not None else 0.0
         self._mj.mj_forward(self.model, d)
         self.renderer.update_scene(d, camera=self.camera)

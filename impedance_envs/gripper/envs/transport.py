@@ -41,6 +41,7 @@ class TransportTask(Task):
     task_obs = ("target_force", "time")
 
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
+                 baseline_acceleration_gain: float | None = None,
                  acceleration_range=(0.0, 20.0), frequency_range=(1.0, 20.0), success_centering: float = 1e-3,
                  success_force_error: float = 0.1, **ranges):
         ranges.setdefault("position_range", (0.0, 0.0))
@@ -57,7 +58,8 @@ class TransportTask(Task):
         e = 0.5 * (critical_velocity_gain(c + 2 * f, params) - critical_velocity_gain(c, params))
         e = min(e, params.max_cm_velocity_gain)
         f = min(f, params.max_cm_position_gain)
-        self.baseline = dict(stiffness=c * params.force_per_amp, acceleration_gain=acceleration_gain_limit(params),
+        a = acceleration_gain_limit(params) if baseline_acceleration_gain is None else baseline_acceleration_gain
+        self.baseline = dict(stiffness=c * params.force_per_amp, acceleration_gain=a,
                              cm_velocity_gain=e, cm_position_gain=f, params=params, period=period)
         CloseToForce(**self.baseline)
         self.success_centering = float(success_centering)
