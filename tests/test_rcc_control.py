@@ -121,3 +121,14 @@ def test_spring_wall_rejects_bad_input():
         C.SpringWall(-1.0, 0.0)
     with pytest.raises(ValueError, match="axis"):
         C.SpringWall(1.0, 0.0, axis=2)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("axis", [0, 1])
+def test_full_stability_sweep_matches_sampled_model(axis):
+    # the sweep of the reproduction script; near mode crossings slow decay reads as unstable (<= 20 %)
+    for E in np.geomspace(1e3, 3e5, 12):
+        sim_b = C.stability_boundary(P, E, axis, h_hi=0.1, iterations=10)
+        exact = C.bound_sampled(GAINS, axis, E)
+        assert sim_b == pytest.approx(exact, rel=0.2)
+        assert C.bound_eq13(GAINS, axis, E) < sim_b

@@ -61,6 +61,8 @@ def test_reward_terms_sum_and_metrics_at_episode_end(cls):
              "peak_normal_force", "rms_normal_force", "time"})
     assert keys <= set(m)
     assert all(np.isfinite(float(v)) for v in m.values())
+    # the loop stays closed to < 10 um under random H (one resolver count moves the endpoint 66 um)
+    assert m["closure_violation"] < 1e-5
 
 
 @pytest.mark.parametrize("cls", [RccContactEnv, RccDeburrEnv])

@@ -213,7 +213,8 @@ class RccContactEnv(_RccEnv):
     the end: settle_time [s] (from which |Fn - F*| <= 5 % F* holds to the end; the duration if
     never), final_force_error (relative), rms_force_error (relative, after first contact),
     force_ripple (peak to peak over the last 20 % of the episode, relative to F*),
-    peak_force [N], separations, diverged, time [s], stiffness [N/m], target_force [N].
+    peak_force [N], separations, diverged, time [s], stiffness [N/m], target_force [N],
+    closure_violation [m] (the 5-bar's ``connect`` equality residual at the end).
 
     ## Arguments
     ``render_mode`` (None | "rgb_array"), ``frame_skip`` (control periods of 1 ms per step, 2),
@@ -348,7 +349,7 @@ class RccContactEnv(_RccEnv):
                 "force_ripple": float(np.ptp(tail) / F),
                 "peak_force": float(f.max()) if len(f) else 0.0, "separations": int(self._separations),
                 "diverged": bool(diverged), "time": float(self.sim.time), "stiffness": float(self.wall.stiffness),
-                "target_force": float(F)}
+                "target_force": float(F), "closure_violation": self.sim.closure_violation()}
 
     def _decorate_scene(self, scene) -> None:
         _add_box(scene, pos=(self.sim._nominal[0], self.sim._nominal[1] + self.wall.position + 0.01 + TOOL_RADIUS, 0.0),
@@ -405,7 +406,8 @@ class RccDeburrEnv(_RccEnv):
     simulation diverges (``info["diverged"] = True``, finite observation). Truncated by the time limit
     (1.5x the pass duration). ``info["metrics"]`` at the end: surface_error_max [mm],
     surface_error_rms [mm], within_tolerance (fraction of the edge), success (max error <= tol, no
-    stall, completed), stalls, peak_normal_force [N], rms_normal_force [N], time [s], completed, diverged.
+    stall, completed), stalls, peak_normal_force [N], rms_normal_force [N], time [s], completed, diverged,
+    closure_violation [m] (the 5-bar's ``connect`` equality residual at the end).
 
     ## Arguments
     ``render_mode``, ``frame_skip`` (2), ``stability`` ("project" | "report"), ``params``,
@@ -538,7 +540,8 @@ class RccDeburrEnv(_RccEnv):
                 "success": bool(completed and not diverged and err.max() <= tol and self.process.stalls == 0),
                 "stalls": int(self.process.stalls), "peak_normal_force": float(fn.max()),
                 "rms_normal_force": float(np.sqrt(np.mean(fn ** 2))), "time": float(self.sim.time),
-                "completed": bool(completed), "diverged": bool(diverged)}
+                "completed": bool(completed), "diverged": bool(diverged),
+                "closure_violation": self.sim.closure_violation()}
 
     def _decorate_scene(self, scene) -> None:
         # the material profile near the tool, drawn in the world frame of the linkage
