@@ -1,7 +1,7 @@
 """Steps per second of the gripper envs with random actions, single and batched, beside gymnasium's
 InvertedPendulum-v5 in the same run (issue 3, section 9).
 
-    python -m benchmarks.bench_gripper_envs [--steps 20000] [--batch 64] [--batch-steps 2000]
+    python -m benchmarks.bench_gripper_envs [--steps 10000] [--batch 64] [--batch-steps 1000] [--repeats 3]
 
 Single env: ``gym.make(id)`` (TimeLimit, OrderEnforcing, PassiveEnvChecker wrappers, as users get it),
 actions sampled beforehand so that the sampler is not timed. Batched: ``gym.make_vec(id, num_envs=N,
@@ -22,6 +22,11 @@ import numpy as np
 import impedance_envs  # noqa: F401
 
 IDS = ["impedance_envs/GripperGrasp-v0", "impedance_envs/GripperTransport-v0", "impedance_envs/GripperPosition-v0"]
+
+
+def best_of(repeats: int, fn, *args) -> float:
+    """Best of several runs (as timeit): other processes on the machine only ever slow a run down."""
+    return max(fn(*args) for _ in range(repeats))
 
 
 def bench_single(env_id: str, steps: int) -> float:
@@ -58,22 +63,24 @@ def bench_batched(env_id: str, n: int, steps: int) -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=20000, help="single-env steps per env")
+    ap.add_argument("--steps", type=int, default=10000, help="single-env steps per env")
     ap.add_argument("--batch", type=int, default=64, help="envs in the batched run")
-    ap.add_argument("--batch-steps", type=int, default=2000, help="batched steps per env id")
+    ap.add_argument("--batch-steps", type=int, default=1000, help="batched steps per env id")
+    ap.add_argument("--repeats", type=int, default=3, help="report the best of this many runs")
     args = ap.parse_args()
     import impedance_envs.gripper.envs  # noqa: F401  (sets OMP_WAIT_POLICY before numba starts its threads)
 
     print(f"numba threads: {numba.get_num_threads()}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}, "
           f"load average {os.getloadavg()[0]:.1f}")
-    ref = bench_single("InvertedPendulum-v5", args.steps)
+    r = args.repeats
+    ref = best_of(r, bench_single, "InvertedPendulum-v5", args.steps)
     print(f"{'InvertedPendulum-v5':36s} single {ref:9,.0f} steps/s")
     threads = numba.get_num_threads()
     for env_id in IDS:
-        s = bench_single(env_id, args.steps)
-        b = bench_batched(env_id, args.batch, args.batch_steps)
+        s = best_of(r, bench_single, env_id, args.steps)
+        b = best_of(r, bench_batched, env_id, args.batch, args.batch_steps)
         numba.set_num_threads(1)
-        b1 = bench_batched(env_id, args.batch, args.batch_steps // 2)
+        b1 = best_of(r, bench_batched, env_id, args.batch, args.batch_steps // 2)
         numba.set_num_threads(threads)
         print(f"{env_id:36s} single {s:9,.0f} steps/s ({s / ref:4.2f}x InvertedPendulum-v5)   "
               f"batched x{args.batch}: {b:9,.0f} env-steps/s ({threads} threads), {b1:9,.0f} (1 thread)")
