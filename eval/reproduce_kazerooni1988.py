@@ -196,7 +196,9 @@ def servo(out: Path, T: Table, quick: bool):
 
 def contact(out: Path, T: Table):
     g = C.design_gains(P)
-    h = (1 / P.fig16_tangential_stiffness - P.tangential_sensitivity, 1 / P.fig16_normal_stiffness - P.normal_sensitivity)
+    # H from the design rule (S + H)^-1 = K of Figs. 16-17 (rigid wall)
+    h = (C.compensator_for_force(g, 0, 1.0, P.fig16_tangential_stiffness),
+         C.compensator_for_force(g, 1, 1.0, P.fig16_normal_stiffness))
     E, X0 = 1.0e4, 0.5 * INCH
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
     for k, (axis, paper) in enumerate(((1, 2.0), (0, 0.16))):
@@ -212,7 +214,8 @@ def contact(out: Path, T: Table):
         T.add(f"Fig. {16 if axis == 1 else 17}: force along {'Xn' if axis else 'Xt'} "
               f"(K{'n' if axis else 't'} = {'4.0' if axis else '0.32'} lb/in)",
               f"{paper} lbf", f"{final:.3f} lbf with E = 1e4 N/m; (6): "
-              f"{X0 / (1 / g.stiffness[axis] + h[axis] + 1 / E) / LBF:.3f}; (10) rigid: {paper:.2f}",
+              f"{C.contact_force_static(g, axis, h[axis], X0, E) / LBF:.3f}; (10) rigid: "
+              f"{C.contact_force_eq10(g, axis, h[axis], X0) / LBF:.2f}",
               "8 % (finite wall)", abs(final / paper - 1) < 0.08, "Sec. VI-B2, eqs. (6), (10)")
         T.add(f"Fig. {16 if axis == 1 else 17}: force along the other axis", "0", f"max {other:.4f} lbf",
               "one sensor count (2.2e-3 lbf)", other <= 2.2e-3 + 1e-9, "Sec. VI-B2")

@@ -62,8 +62,11 @@ def test_endpoint_admittance_s_plus_h_fig15(axis, paper):
 
 
 def _fig16_h():
-    return (1 / P.fig16_tangential_stiffness - P.tangential_sensitivity,
-            1 / P.fig16_normal_stiffness - P.normal_sensitivity)
+    # design rule (S + H)^-1 = K, i.e. F = K x0: H = x0/F - S with x0 = 1 m, F = K * 1 m
+    h = (C.compensator_for_force(GAINS, 0, 1.0, P.fig16_tangential_stiffness),
+         C.compensator_for_force(GAINS, 1, 1.0, P.fig16_normal_stiffness))
+    np.testing.assert_allclose(np.array(h) / IN_PER_LBF, [1 / 0.32 - 0.7, 1 / 4.0 - 0.197], rtol=1e-9)
+    return h
 
 
 @pytest.mark.parametrize("axis,paper_lbf", [(1, 2.0), (0, 0.16)])
@@ -76,7 +79,7 @@ def test_contact_force_uncoupled_figs16_17(axis, paper_lbf):
     F = out["F"]
     q = P.force_resolution
     # (6) with a spring wall: F = X0 / (S + H + 1/E); (10) is its rigid-wall limit, the paper's value
-    expected = X0 / (1 / GAINS.stiffness[axis] + h[axis] + 1 / E)
+    expected = C.contact_force_static(GAINS, axis, h[axis], X0, E)
     assert F[-1, axis] == pytest.approx(expected, rel=0.01, abs=q)
     assert C.contact_force_eq10(GAINS, axis, h[axis], X0) / LBF == pytest.approx(paper_lbf, rel=1e-9)
     assert F[-1, axis] / LBF == pytest.approx(paper_lbf, rel=0.08)

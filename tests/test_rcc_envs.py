@@ -159,7 +159,7 @@ def test_fixed_h_baseline_contact_force_matches_eq6():
         if term or trunc:
             break
     p = env.params
-    expected = (env.COMMAND_MAX - 1.0e-3) / (1 / env.gains.stiffness[1] + p.paper_normal_compensator + 1 / 2.0e4)
+    expected = C.contact_force_static(env.gains, 1, p.paper_normal_compensator, env.COMMAND_MAX - 1.0e-3, 2.0e4)
     # quasi-static: within one sensor count plus 1 % of the settling residue at 0.6 s
     assert info["contact_force"] == pytest.approx(expected, rel=0.01, abs=p.force_resolution)
 

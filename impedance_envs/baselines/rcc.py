@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from impedance_envs.rcc.control import compensator_for_force
 from impedance_envs.rcc.envs import RccContactEnv, h_to_action
 
 
@@ -52,11 +53,12 @@ class RccContactModelBaseline(_ConstantPolicy):
         if not isinstance(self.env, RccContactEnv):
             raise ValueError(f"env must be RccContact, got {type(self.env).__name__}")
         e = self.env
+        self._gains = e.gains
         self._travel = e.COMMAND_MAX - 0.5 * (e.WALL_RANGE[0] + e.WALL_RANGE[1])
-        self._compliance = 1.0 / e.gains.stiffness[1] + 1.0 / math.sqrt(e.STIFFNESS_RANGE[0] * e.STIFFNESS_RANGE[1])
+        self._E = math.sqrt(e.STIFFNESS_RANGE[0] * e.STIFFNESS_RANGE[1])  # geometric mid-range
         self._h_t = e.params.paper_tangential_compensator
 
     def _action(self, obs):
         target = max(float(obs[3]) * 2.0, 1e-3)  # observation 3 is F* / 2 N
-        h_n = max(self._travel / target - self._compliance, 0.0)
+        h_n = max(compensator_for_force(self._gains, 1, self._travel, target, self._E), 0.0)
         return h_to_action(h_n, self._h_t, 200.0)

@@ -135,9 +135,21 @@ def endpoint_admittance(gains: ServoGains, omega, axis: int, h: float, corner=No
     return S + G * compliance_h(h, omega, corner) * force_path(gains, omega)
 
 
+def contact_force_static(gains: ServoGains, axis: int, h: float, x0: float, E: float = math.inf) -> float:
+    """Steady contact force [N] when the command lies x0 [m] beyond a spring wall of stiffness E:
+    (6) at DC (G = 1, S = J^2/kp), F = x0 / (S + H + 1/E); with E -> inf it is (10), F = (S + H)^-1 x0."""
+    return x0 / (1.0 / gains.stiffness[axis] + h + (0.0 if math.isinf(E) else 1.0 / E))
+
+
 def contact_force_eq10(gains: ServoGains, axis: int, h: float, x0: float) -> float:
     """Static contact force against a rigid wall, (10): F = (S + H)^-1 X0 [N] (S, H at DC)."""
-    return x0 / (1.0 / gains.stiffness[axis] + h)
+    return contact_force_static(gains, axis, h, x0)
+
+
+def compensator_for_force(gains: ServoGains, axis: int, x0: float, force: float, E: float = math.inf) -> float:
+    """The constant H [m/N] for which :func:`contact_force_static` gives ``force``: the paper's design
+    rule "choose H so that (S + H)^-1 is the desired stiffness" (Section VI-B1), solved for H."""
+    return x0 / force - 1.0 / gains.stiffness[axis] - (0.0 if math.isinf(E) else 1.0 / E)
 
 
 def _omega_grid(gains: ServoGains, n: int = 4000) -> np.ndarray:
