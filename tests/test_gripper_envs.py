@@ -228,13 +228,16 @@ def test_naive_baseline_has_the_larger_first_impact():
         NaiveBaseline(GripperGraspEnv())
 
 
-def test_physics_step_accuracy_against_lsoda():
-    """The env's 20 us RK4 step on the Fig. 5 closing (env differentiators 100 us, a = -0.11): peak forces within
-    0.1 % and positions within 10 um of LSODA (rtol 1e-9); measured 0.031 % and 2.9 um."""
+@pytest.mark.parametrize("case", ["fig5", "stiff_light_ball"])
+def test_physics_step_accuracy_against_lsoda(case):
+    """The env's 20 us RK4 step (env differentiators 100 us, a = -0.11) against LSODA (rtol 1e-9): peak forces
+    within 0.1 % and positions within 10 um (issue 2 asks 1 % and 50 um of the simulator); measured 0.031 % and
+    2.9 um on the Fig. 5 closing, 0.006 % and 7.2 um on a 1e6 N/m, 50 g ball."""
     p = GripperParams(differentiator_tau=1e-4)
     g = Gains(a=-0.11, b=14.95, c=500.0)
-    ref = simulate_lsoda(0.1, g, Ball(**FIG5_BALL), (0.0, 0.0), p, rtol=1e-9, sample_interval=2e-5)
-    tr = simulate(0.1, g, Ball(**FIG5_BALL), (0.0, 0.0), p, step=2e-5, sample_interval=2e-5)
+    ball = Ball(**FIG5_BALL) if case == "fig5" else Ball(radius=0.005, mass=0.05, stiffness=1e6, damping=0.01)
+    ref = simulate_lsoda(0.1, g, ball, (0.0, 0.0), p, rtol=1e-9, sample_interval=2e-5)
+    tr = simulate(0.1, g, ball, (0.0, 0.0), p, step=2e-5, sample_interval=2e-5)
     n = min(len(tr.time), len(ref.time))
     np.testing.assert_allclose(tr.contact_force.max(axis=0), ref.contact_force.max(axis=0), rtol=1e-3)
     assert np.abs(tr.finger_position[:n] - ref.finger_position[:n]).max() < 1e-5
