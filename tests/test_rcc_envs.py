@@ -241,3 +241,12 @@ def test_render_rgb_array(cls):
     img = env.render()
     assert img.shape == (64, 96, 3) and img.dtype == np.uint8 and img.max() > img.min()
     env.close()
+
+
+def test_every_contact_target_is_reachable_within_the_projected_bound():
+    env = RccContactEnv()
+    for E in RccContactEnv.STIFFNESS_RANGE:
+        for d_w in RccContactEnv.WALL_RANGE:
+            for F in RccContactEnv.TARGET_RANGE:
+                h = C.compensator_for_force(env.gains, 1, RccContactEnv.COMMAND_MAX - d_w, F, E)
+                assert 0.0 <= h <= env._bound[0]
