@@ -40,12 +40,17 @@ PROJECTION_MARGIN = 0.9
 _LOG_CORNER = (math.log10(CORNER_RANGE_HZ[0]), math.log10(CORNER_RANGE_HZ[1]))
 
 
+def _h_of(a0: float, a1: float, a2: float) -> tuple[float, float, float]:
+    """The affine maps of the module docstring for an action already clipped to [-1, 1]."""
+    lo, hi = _LOG_CORNER
+    return (H_N_MAX * 0.5 * (a0 + 1.0), H_T_MAX * 0.5 * (a1 + 1.0),
+            2 * math.pi * 10 ** (lo + 0.5 * (a2 + 1.0) * (hi - lo)))
+
+
 def action_to_h(action: np.ndarray) -> tuple[float, float, float]:
     """(H_n [m/N], H_t [m/N], corner [rad/s]) of an action in [-1, 1]^3 (module docstring)."""
-    a = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0)
-    lo, hi = math.log10(CORNER_RANGE_HZ[0]), math.log10(CORNER_RANGE_HZ[1])
-    f_c = 10 ** (lo + 0.5 * (a[2] + 1.0) * (hi - lo))
-    return H_N_MAX * 0.5 * (a[0] + 1.0), H_T_MAX * 0.5 * (a[1] + 1.0), 2 * math.pi * f_c
+    a0, a1, a2 = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0).tolist()
+    return _h_of(a0, a1, a2)
 
 
 def h_to_action(h_n: float, h_t: float, corner_hz: float) -> np.ndarray:
@@ -98,8 +103,7 @@ class _RccEnv(gym.Env):
         if not (math.isfinite(a0) and math.isfinite(a1) and math.isfinite(a2)):
             a0 = a1 = a2 = 0.0  # a non-finite action is treated as the centre of the box
         a0, a1, a2 = (min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0), min(max(a2, -1.0), 1.0))
-        h_n, h_t = H_N_MAX * 0.5 * (a0 + 1.0), H_T_MAX * 0.5 * (a1 + 1.0)
-        corner = 2 * math.pi * 10 ** (_LOG_CORNER[0] + 0.5 * (a2 + 1.0) * (_LOG_CORNER[1] - _LOG_CORNER[0]))
+        h_n, h_t, corner = _h_of(a0, a1, a2)
         if self.stability == "project":
             h_n = min(h_n, self._bound[0])
             h_t = min(h_t, self._bound[1])
@@ -110,13 +114,10 @@ class _RccEnv(gym.Env):
         return 0.0
 
     def _actual_bound(self, actual_stiffness: tuple[float, float]) -> tuple[float, float]:
-        """Stability bounds (H_n, H_t) for the environment of this episode (cached per stiffness)."""
-        key = tuple(float(v) for v in actual_stiffness)
-        cache = self.__dict__.setdefault("_bound_cache", {})
-        if key not in cache:
-            cache[key] = (_bound(self.params, 1, key[1], self._wall_damping(key[1], 1)),
-                          _bound(self.params, 0, key[0], self._wall_damping(key[0], 0)))
-        return cache[key]
+        """Stability bounds (H_n, H_t) [m/N] for an environment of stiffness (E_t, E_n) [N/m]."""
+        E_t, E_n = (float(v) for v in actual_stiffness)
+        return (_bound(self.params, 1, E_n, self._wall_damping(E_n, 1)),
+                _bound(self.params, 0, E_t, self._wall_damping(E_t, 0)))
 
     def _stability_info(self, actual_stiffness: tuple[float, float]) -> dict:
         if self._ep_bound_key != actual_stiffness:
