@@ -115,6 +115,15 @@ def test_period_must_be_an_integer_multiple_of_the_physics_step(env_id):
     assert env.unwrapped.core.nsub == 100
 
 
+@pytest.mark.parametrize("env_id", GRIPPER_IDS)
+def test_bad_arguments_raise_value_errors_naming_them(env_id):
+    for kw, name in ((dict(colour=1), "colour"), (dict(action_mode="relative"), "action_mode"),
+                     (dict(residual_scale=0.5), "residual_scale"), (dict(duration=-1.0), "duration"),
+                     (dict(reward_weights={"speed": 1.0}), "speed"), (dict(params=3), "params")):
+        with pytest.raises(ValueError, match=name):
+            _make(env_id, **kw)
+
+
 def test_reset_options_fix_object_and_target():
     env = GripperGraspEnv()
     runs = []

@@ -273,10 +273,6 @@ class GripperCore:
         self._bind()
 
     # --- helpers for tasks, baselines and tests ---
-    def set_baseline(self, i: int, config: np.ndarray, state_init) -> None:
-        self.SC[i] = config
-        state_init(self.SS[i])
-
     def encode(self, values: np.ndarray) -> np.ndarray:
         """Absolute-mode action reproducing commands and gains ``values`` (N, 8) (u1, u2, a..f): the inverse
         of the action map (up to float32 rounding and clipping)."""

@@ -28,7 +28,10 @@ class PositionTask(Task):
 
     def __init__(self, params: GripperParams, period: float, baseline_position_gain: float = BASELINE_POSITION_GAIN,
                  start_range=(-FULLY_OPEN, -0.005), target_range=(-FULLY_OPEN, -0.002),
-                 settle_tolerance: float = 1e-4, success_settle_time: float = 0.1, success_chatter: float = 20.0):
+                 settle_tolerance: float = 1e-4, success_settle_time: float = 0.1, success_chatter: float = 20.0,
+                 **unknown):
+        if unknown:
+            raise ValueError(f"unknown argument {sorted(unknown)[0]!r}")
         self.start_range = _check_range("start_range", start_range, positive=False)
         self.target_range = _check_range("target_range", target_range, positive=False)
         for name, r in (("start_range", self.start_range), ("target_range", self.target_range)):
