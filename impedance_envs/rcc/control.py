@@ -39,6 +39,7 @@ import math
 from dataclasses import dataclass
 
 import mujoco
+import numba
 import numpy as np
 
 from impedance_envs.rcc import model as rcc_model
@@ -265,6 +266,47 @@ class SpringWall(Environment):
 # The simulator: MuJoCo linkage + digital controller of Fig. 11
 # ---------------------------------------------------------------------------------------------
 
+@numba.njit(cache=True)
+def _controller_kernel(qpos, qvel, sens, xmat, st, pr, ctrl, r_t, r_n, h_t, h_n, a_corner):  # pragma: no cover
+    """The digital controller of Fig. 11 for one period (the only implementation; RccSim.tick).
+
+    Samples the force sensor (MuJoCo's force sensor of the last step, site frame -> world, quantized
+    to ``pr[0]``, first-order low-pass ``pr[1]``), the normal H-path low-pass (``a_corner``), the
+    resolvers (quantized to ``pr[2]``) and tachometers; forms e = r - H F, maps it to the motors by the
+    diagonal nominal J0 (``pr[3:5]``), and writes the saturated PD torques
+    tau_i = kp_i (e_qi - q_i) + kd_i (dr_qi/dt - dq_i) into ``ctrl``. Returns True when saturated.
+
+    pr = [f_step, a_force, q_step, J11, J22, 1/T, kp1, kp2, kd1, kd2, torque_limit]
+    st = [F_t reading, F_n reading, F_n after the H low-pass, r_q1 previous, r_q2 previous, started]
+    """
+    f_t = xmat[0] * sens[0] + xmat[1] * sens[1] + xmat[2] * sens[2]
+    f_n = xmat[3] * sens[0] + xmat[4] * sens[1] + xmat[5] * sens[2]
+    if pr[0] > 0.0:
+        f_t = round(f_t / pr[0]) * pr[0]
+        f_n = round(f_n / pr[0]) * pr[0]
+    st[0] += pr[1] * (f_t - st[0])
+    st[1] += pr[1] * (f_n - st[1])
+    st[2] += a_corner * (st[1] - st[2])
+    q1, q4 = qpos[0], qpos[2]
+    if pr[2] > 0.0:
+        q1 = round(q1 / pr[2]) * pr[2]
+        q4 = round(q4 / pr[2]) * pr[2]
+    eq1 = (r_t - h_t * st[0]) / pr[3]          # Fig. 11: e = r - H F, through J0^-1
+    eq4 = (r_n - h_n * st[2]) / pr[4]
+    rq1, rq4 = r_t / pr[3], r_n / pr[4]
+    if st[5] == 0.0:
+        st[3], st[4], st[5] = rq1, rq4, 1.0
+    de1 = (rq1 - st[3]) * pr[5]
+    de4 = (rq4 - st[4]) * pr[5]
+    st[3], st[4] = rq1, rq4
+    t1 = pr[6] * (eq1 - q1) + pr[8] * (de1 - qvel[0])
+    t2 = pr[7] * (eq4 - q4) + pr[9] * (de4 - qvel[2])
+    lim = pr[10]
+    ctrl[0] = min(max(t1, -lim), lim)
+    ctrl[1] = min(max(t2, -lim), lim)
+    return abs(t1) > lim or abs(t2) > lim
+
+
 class RccSim:
     """The linkage in MuJoCo with the digital impedance controller of Fig. 11.
 
@@ -300,6 +342,12 @@ class RccSim:
         self._inv_dt_phys = 1.0 / params.physics_timestep
         self._n_sub = params.physics_substeps
         self._nominal_xy = (float(self._nominal[0]), float(self._nominal[1]))
+        # controller constants and state for _controller_kernel (layouts documented there)
+        self._pr = np.array([params.force_resolution if quantize else 0.0, self._a_force,
+                             params.resolver_step if quantize else 0.0, self._jac[0], self._jac[1],
+                             self._inv_period, self._kp[0], self._kp[1], self._kd[0], self._kd[1],
+                             self._tlim], dtype=np.float64)
+        self._st = np.zeros(6)
         self._bind_views()
         self.reset()
 
@@ -330,13 +378,10 @@ class RccSim:
         self.environment.reset()
         self._p_prev = self.endpoint()
         self.time = 0.0
-        self.force_filtered_n = 0.0
-        self.force_reading = (0.0, 0.0)
+        self._st[:] = 0.0
         self._corner_cached = None
         self._a_corner = 1.0
-        self._r_prev = None
         self.env_force = (0.0, 0.0)
-        self.torque = (0.0, 0.0)
         self.saturated = False
         self.max_closure_violation = 0.0
         self.diverged = False
@@ -375,54 +420,33 @@ class RccSim:
     # -- control period ----------------------------------------------------------------------
     def tick(self, r_t: float, r_n: float, h_t: float, h_n: float, normal_corner: float | None = None) -> None:
         """One control period with command r = (r_t, r_n) [m] and compensator H = diag(h_t, h_n)
-        [m/N]; ``normal_corner`` [rad/s] low-passes the normal H path (None: constant H)."""
-        # --- sample: force sensor (one physics step old, as measured_force()), resolvers, tachometers
-        R0, R1, R2, R3, R4, R5, _, _, _ = self._xmat_f.tolist()
-        s0, s1, s2 = self._sens.tolist()
-        f_t = R0 * s0 + R1 * s1 + R2 * s2
-        f_n = R3 * s0 + R4 * s1 + R5 * s2
-        if self.quantize:
-            fq = self._f_step
-            f_t, f_n = round(f_t / fq) * fq, round(f_n / fq) * fq
-        a = self._a_force
-        fr_t, fr_n = self.force_reading
-        fr_t += a * (f_t - fr_t)
-        fr_n += a * (f_n - fr_n)
-        self.force_reading = (fr_t, fr_n)
+        [m/N]; ``normal_corner`` [rad/s] low-passes the normal H path (None: constant H). The
+        controller arithmetic is :func:`_controller_kernel`; then the physics steps."""
         if normal_corner is None:
-            self.force_filtered_n = fr_n
+            a_c = 1.0
         else:
             if normal_corner != self._corner_cached:
                 self._corner_cached = normal_corner
                 self._a_corner = 1.0 - math.exp(-normal_corner * self.params.control_period)
-            self.force_filtered_n += self._a_corner * (fr_n - self.force_filtered_n)
-        q1, _, q4, _ = self._qpos.tolist()
-        dq1, _, dq4, _ = self._qvel.tolist()
-        if self.quantize:
-            st = self._q_step
-            q1, q4 = round(q1 / st) * st, round(q4 / st) * st
-        # --- Fig. 11: e = r - H F, mapped to the motors through the diagonal nominal J0
-        J1, J4 = self._jac
-        eq1 = (r_t - h_t * fr_t) / J1
-        eq4 = (r_n - h_n * self.force_filtered_n) / J4
-        rq1, rq4 = r_t / J1, r_n / J4
-        if self._r_prev is None:
-            self._r_prev = (rq1, rq4)
-        inv_t = self._inv_period
-        de1, de4 = (rq1 - self._r_prev[0]) * inv_t, (rq4 - self._r_prev[1]) * inv_t
-        self._r_prev = (rq1, rq4)
-        # --- inner loop G: PD per motor, torque saturated at the amplifier limit
-        kp, kd = self._kp, self._kd
-        t1 = kp[0] * (eq1 - q1) + kd[0] * (de1 - dq1)
-        t2 = kp[1] * (eq4 - q4) + kd[1] * (de4 - dq4)
-        lim = self._tlim
-        self.saturated = abs(t1) > lim or abs(t2) > lim
-        t1, t2 = min(max(t1, -lim), lim), min(max(t2, -lim), lim)
-        ctrl = self._ctrl
-        ctrl[0] = t1
-        ctrl[1] = t2
-        self.torque = (t1, t2)
+            a_c = self._a_corner
+        self.saturated = _controller_kernel(self._qpos, self._qvel, self._sens, self._xmat_f, self._st,
+                                            self._pr, self._ctrl, r_t, r_n, h_t, h_n, a_c)
         self.step_physics()
+
+    @property
+    def force_reading(self) -> tuple[float, float]:
+        """The low-passed force reading (Ft, Fn) [N] the controller used in the last period."""
+        return float(self._st[0]), float(self._st[1])
+
+    @property
+    def force_filtered_n(self) -> float:
+        """The normal force after the H-path low-pass (the F of e_n = r_n - h_n F) [N]."""
+        return float(self._st[2])
+
+    @property
+    def torque(self) -> tuple[float, float]:
+        """Motor torques of the last period [N m] (after saturation)."""
+        return float(self._ctrl[0]), float(self._ctrl[1])
 
     def step_physics(self) -> None:
         """``physics_substeps`` MuJoCo steps; the environment force is evaluated at each step's
