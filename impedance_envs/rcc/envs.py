@@ -245,7 +245,7 @@ class RccContactEnv(_RccEnv):
         self.observation_space = spaces.Box(-10.0, 10.0, shape=(12,), dtype=np.float32)
         grid = np.geomspace(*self.STIFFNESS_RANGE, 9)
         self._bound = (PROJECTION_MARGIN * min(self._actual_bound((E, E))[0] for E in grid),
-                       PROJECTION_MARGIN * min(self._actual_bound((E, E))[1] for E in grid))
+                       PROJECTION_MARGIN * self._actual_bound((0.0, grid[0]))[1])  # Xt: free space
         self.wall = C.SpringWall(self.STIFFNESS_RANGE[0], self.WALL_RANGE[0], axis=1, side=1)
         self.sim = C.RccSim(self.params, self.wall)
 
@@ -329,7 +329,7 @@ class RccContactEnv(_RccEnv):
         terminated = diverged
         truncated = (not terminated) and self.step_count >= self.n_steps
         info = dict(r, diverged=diverged, contact_force=fn, h_n=self.h_n, h_t=self.h_t,
-                    **self._stability_info((self.wall.stiffness, self.wall.stiffness)))
+                    **self._stability_info((0.0, self.wall.stiffness)))
         if terminated or truncated:
             info["metrics"] = self._metrics(diverged)
         return obs, reward, terminated, truncated, info
