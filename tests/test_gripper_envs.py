@@ -337,6 +337,8 @@ def test_vector_env_reports_metrics_and_reward_terms():
     terms = sum(v for k, v in info.items() if k.startswith("reward_"))
     np.testing.assert_allclose(terms, r, rtol=1e-12)
     assert info["_metrics"].all() and np.isfinite(info["metrics"]["peak_force"]).all()
+    priv = info["privileged"]
+    assert priv["contact_force"].shape == (4, 2) and (priv["ball"]["radius"] >= 0.005).all()
 
 
 def test_sb3_vec_env_adapter_trains_and_evaluates():

@@ -304,6 +304,15 @@ class GripperCore:
             m["success"] = False
         return m
 
+    def privileged_batch(self) -> dict:
+        """:meth:`privileged` for all rows as arrays (ball parameters NaN where there is no ball)."""
+        ball = self.P[:, dyn.P_BALL] > 0
+        params = self.P[:, [dyn.P_R, dyn.P_M3, dyn.P_K3, dyn.P_P3]].copy()
+        params[~ball] = np.nan
+        return {"contact_force": self.OUT[:, [dyn.O_FL, dyn.O_FR]].copy(), "finger_position": self.X[:, [0, 4]].copy(),
+                "ball_position": self.X[:, 8].copy(), "ball_velocity": self.X[:, 9].copy(),
+                "ball": dict(zip(("radius", "mass", "stiffness", "damping"), params.T))}
+
     def privileged(self, i: int) -> dict:
         """True quantities the hardware does not sense (for asymmetric critics and analysis)."""
         o = self.OUT[i].tolist()
@@ -481,7 +490,7 @@ class GripperVectorEnv(_Common, VectorEnv):
         for i in rows:
             self.core.reset_row(i, self._rngs[i], opts or None)
             self._needs_reset[i] = False
-        return self.core.OBS.astype(np.float32), {}
+        return self.core.OBS.astype(np.float32), {"privileged": self.core.privileged_batch()}
 
     def step(self, actions):
         core = self.core
@@ -492,6 +501,7 @@ class GripperVectorEnv(_Common, VectorEnv):
         terminated = core.TASK[:, kn.T_DIVERGED] > 0
         truncated = done & ~terminated
         info: dict[str, Any] = {name: core.REW[:, slot].copy() for name, slot in self._names}
+        info["privileged"] = core.privileged_batch()
         finished = np.flatnonzero(done)
         mode = self.metadata["autoreset_mode"]
         if mode == AutoresetMode.NEXT_STEP and pending.size:

@@ -197,8 +197,8 @@ class GripperGraspEnv(GripperEnv):
     | 19 | time / episode duration | - | - |
     | 20-27 | privileged (``privileged_obs=True``): contact forces L, R (/20 N), ball position (/0.03175 m), ball velocity (/0.5 m/s), radius (/0.025 m), mass (kg), (log10 k - 4)/2, log10(p)/2 | | |
 
-    ``info["privileged"]`` always holds the true contact forces, finger and ball states, ball parameters,
-    applied gains and commands.
+    ``info["privileged"]`` always holds the true contact forces [N], finger positions [m], ball position [m]
+    and velocity [m/s] and the ball parameters (the batched env: the same as arrays over envs).
 
     ## Rewards
     Per step, terms in ``info["reward_*"]`` summing to the reward (weights: ``reward_weights`` dict):
