@@ -199,17 +199,16 @@ class GripperCore:
         self.p1 = np.array(p1)
         self.n_act = len(slots)
 
-        # --- per-env arrays ---
+        # --- per-env arrays: the vectors share one (n, width) array (see kernel.R_*), the rest are 3-D ---
         self.n_obs = kn.N_OBS_COMMON + len(task.task_obs) + (kn.N_PRIVILEGED if privileged_obs else 0)
-        self.X = np.zeros((n, dyn.N_STATE))
-        self.AUX = np.zeros((n, dyn.N_AUX))
-        self.P = np.tile(dyn.pack_params(params, None), (n, 1))
-        self.SS = np.zeros((n, N_CTF_STATE))
-        self.SC = np.zeros((n, N_CTF_CONFIG))
-        self.BASE = np.zeros((n, 8))
-        self.APPLIED = np.zeros((n, 8))
-        self.ACT = np.zeros((n, self.n_act))
-        self.TASK = np.zeros((n, kn.N_T))
+        widths = [dyn.N_STATE, dyn.N_AUX, dyn.N_PARAMS, N_CTF_STATE, N_CTF_CONFIG, 8, 8, self.n_act, kn.N_T,
+                  self.n_obs, kn.N_REWARD, dyn.N_STATE, dyn.N_STATE, dyn.N_OUT]
+        assert len(widths) == kn.N_ROW_BLOCKS
+        self.OFF = np.concatenate([[0], np.cumsum(widths)]).astype(np.int64)
+        self.ROWS = np.zeros((n, int(self.OFF[-1])))
+        self._views()
+        self.P[:] = dyn.pack_params(params, None)
+        self.ACT_CFG = np.array([self.slots, self.kinds, self.p0, self.p1], dtype=np.float64).reshape(4, self.n_act)
         self.U = np.zeros((n, self.nsub, 2))
         nh = -(-self.nsub // self.noise_hold)
         self.noise_rows = nh * self.n_steps + 1
@@ -221,11 +220,6 @@ class GripperCore:
         self.REC_X = np.zeros((n, self.nsub, dyn.N_STATE))
         self.REC_O = np.zeros((n, self.nsub, dyn.N_OUT))
         self.HIST = np.zeros((n, self.n_steps + 1, kn.N_H))
-        self.OBS = np.zeros((n, self.n_obs))
-        self.REW = np.zeros((n, kn.N_REWARD))
-        self.XBAK = np.zeros((n, dyn.N_STATE))
-        self.SCRATCH = np.zeros((n, dyn.N_STATE))
-        self.OUT = np.zeros((n, dyn.N_OUT))
         self.DONE = np.zeros(n, dtype=np.bool_)
         self.episodes: list[dict | None] = [None] * n
         #: a TimeLimit shorter than ``duration`` ends the episode there (so that metrics are still reported)
@@ -256,20 +250,27 @@ class GripperCore:
             self.ACT[:] = actions
         self._step_fn(*self._args)
 
+    _BLOCKS = ("X", "AUX", "P", "SS", "SC", "BASE", "APPLIED", "ACT", "TASK", "OBS", "REW", "XBAK", "SCRATCH", "OUT")
+
+    def _views(self) -> None:
+        """Named (n, width) views of the blocks of ``ROWS`` (``self.X`` etc.)."""
+        for j, name in enumerate(self._BLOCKS):
+            setattr(self, name, self.ROWS[:, self.OFF[j]:self.OFF[j + 1]])
+
     def _bind(self) -> None:
         # one prebuilt argument tuple: the kernel call is the only per-step work besides reading results
-        self._args = (self.X, self.AUX, self.P, self.SS, self.SC, self.BASE, self.APPLIED, self.ACT, self.slots,
-                      self.kinds, self.p0, self.p1, self.k, self.TASK, self.U, self.NOISE_EP, self.NOISE, self.REC_X,
-                      self.REC_O, 1 if self.record_every_substep else self.rec_mode, self.HIST, self.OBS, self.REW,
-                      self.XBAK, self.SCRATCH, self.OUT, self.DONE)
+        self._args = (self.ROWS, self.OFF, self.ACT_CFG, self.k, self.U, self.NOISE_EP, self.NOISE, self.REC_X,
+                      self.REC_O, 1 if self.record_every_substep else self.rec_mode, self.HIST, self.DONE)
 
     def __getstate__(self):
         d = dict(self.__dict__)
-        d.pop("_args", None)
+        for name in ("_args",) + self._BLOCKS:
+            d.pop(name, None)  # views would unpickle as copies
         return d
 
     def __setstate__(self, d):
         self.__dict__.update(d)
+        self._views()
         self._bind()
 
     # --- helpers for tasks, baselines and tests ---

@@ -81,8 +81,8 @@ def apply_action(act, slots, kinds, p0, p1, base, k, out):
         if not (x == x):
             x = 0.0
         x = _clip(x, -1.0, 1.0)
-        s = slots[j]
-        kind = kinds[j]
+        s = int(slots[j])
+        kind = int(kinds[j])
         if kind == KIND_ABS_LOG:
             out[s] = p0[j] * math.exp(0.5 * (x + 1.0) * p1[j])
         elif kind == KIND_ABS_LIN:
@@ -264,22 +264,41 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
     return done
 
 
+#: Per-env vectors live side by side in one (N, width) array ``ROWS`` (fewer kernel arguments: numba unboxes
+#: each argument on every call, ~0.1 us apiece); block j of a row is ``row[off[j]:off[j + 1]]``.
+(R_X, R_AUX, R_P, R_SS, R_SC, R_BASE, R_APPLIED, R_ACT, R_TASK, R_OBS, R_REW, R_XBAK, R_SCRATCH, R_OUT,
+ N_ROW_BLOCKS) = range(15)
+
+
+@nb.njit(cache=True, inline="always")
+def _block(row, off, j):
+    return row[off[j]:off[j + 1]]
+
+
 @nb.njit(cache=True, error_model="numpy")
-def step_serial(X, AUX, P, SS, SC, BASE, APPLIED, ACT, slots, kinds, p0, p1, k, TASK, U, NOISE_EP, NOISE,
-                REC_X, REC_O, rec_mode, HIST, OBS, REW, XBAK, SCRATCH, OUT, DONE):
-    for i in range(X.shape[0]):
-        DONE[i] = _step_one(X[i], AUX[i], P[i], SS[i], SC[i], BASE[i], APPLIED[i], ACT[i], slots, kinds, p0, p1,
-                            k, TASK[i], U[i], NOISE_EP[i], NOISE[i], REC_X[i], REC_O[i], rec_mode, HIST[i],
-                            OBS[i], REW[i], XBAK[i], SCRATCH[i], OUT[i])
+def _step_row(row, off, act_cfg, k, u, noise_ep, noise, rec_x, rec_o, rec_mode, hist):
+    return _step_one(_block(row, off, R_X), _block(row, off, R_AUX), _block(row, off, R_P), _block(row, off, R_SS),
+                     _block(row, off, R_SC), _block(row, off, R_BASE), _block(row, off, R_APPLIED),
+                     _block(row, off, R_ACT), act_cfg[0], act_cfg[1], act_cfg[2], act_cfg[3], k,
+                     _block(row, off, R_TASK), u, noise_ep, noise, rec_x, rec_o, rec_mode, hist,
+                     _block(row, off, R_OBS), _block(row, off, R_REW), _block(row, off, R_XBAK),
+                     _block(row, off, R_SCRATCH), _block(row, off, R_OUT))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def step_serial(ROWS, off, act_cfg, k, U, NOISE_EP, NOISE, REC_X, REC_O, rec_mode, HIST, DONE):
+    """One agent period of every row, in order (the single env: N = 1)."""
+    for i in range(ROWS.shape[0]):
+        DONE[i] = _step_row(ROWS[i], off, act_cfg, k, U[i], NOISE_EP[i], NOISE[i], REC_X[i], REC_O[i], rec_mode,
+                            HIST[i])
 
 
 @nb.njit(cache=True, parallel=True, error_model="numpy")
-def step_parallel(X, AUX, P, SS, SC, BASE, APPLIED, ACT, slots, kinds, p0, p1, k, TASK, U, NOISE_EP, NOISE,
-                  REC_X, REC_O, rec_mode, HIST, OBS, REW, XBAK, SCRATCH, OUT, DONE):
-    for i in nb.prange(X.shape[0]):
-        DONE[i] = _step_one(X[i], AUX[i], P[i], SS[i], SC[i], BASE[i], APPLIED[i], ACT[i], slots, kinds, p0, p1,
-                            k, TASK[i], U[i], NOISE_EP[i], NOISE[i], REC_X[i], REC_O[i], rec_mode, HIST[i],
-                            OBS[i], REW[i], XBAK[i], SCRATCH[i], OUT[i])
+def step_parallel(ROWS, off, act_cfg, k, U, NOISE_EP, NOISE, REC_X, REC_O, rec_mode, HIST, DONE):
+    """:func:`step_serial` with the rows spread over numba's threads (the batched env)."""
+    for i in nb.prange(ROWS.shape[0]):
+        DONE[i] = _step_row(ROWS[i], off, act_cfg, k, U[i], NOISE_EP[i], NOISE[i], REC_X[i], REC_O[i], rec_mode,
+                            HIST[i])
 
 
 @nb.njit(cache=True, error_model="numpy")
