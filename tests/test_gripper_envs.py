@@ -17,7 +17,6 @@ from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import CloseToForce
 from impedance_envs.gripper.envs import (GripperGraspEnv, GripperPositionEnv, GripperSB3VecEnv,
                                          GripperTransportEnv, make_sb3_vec_env)
-from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.envs.base import acceleration_gain_limit
 from impedance_envs.gripper.envs.transport import held_state
 from impedance_envs.gripper.metrics import first_impact

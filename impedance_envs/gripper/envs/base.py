@@ -21,7 +21,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import N_CTF_CONFIG, N_CTF_STATE, PAPER_ACCELERATION_GAIN
 from impedance_envs.gripper.envs import kernel as kn
-from impedance_envs.gripper.params import FULLY_OPEN, TRAVEL, Gains, GripperParams
+from impedance_envs.gripper.params import TRAVEL, Gains, GripperParams
 
 #: Physics step of the envs [s]. RK4's real-axis stability limit is 27.9 us for the 10 us current loop. Measured
 #: at 20 us with the envs' 100 us differentiators against LSODA (rtol 1e-9), 0.1 s runs: Fig. 5 closing with
@@ -39,7 +39,6 @@ MAX_CM_ACCELERATION_GAIN = 0.02
 #: Scales of the observation (so entries are O(1)).
 VELOCITY_SCALE = 0.5  # m/s
 ACCELERATION_SCALE = 100.0  # m/s^2
-GAIN_NAMES = ("a", "b", "c", "d", "e", "f")
 
 
 def steps_per_period(period: float, step: float) -> int:
