@@ -241,6 +241,9 @@ def verdicts(env_id: str, paired_results: dict[str, dict]) -> dict[str, dict]:
         for role in ("primary", "guards"):
             for metric, sign in crit[role]:
                 d = diffs.get(metric)
+                if d is None and metric.endswith("_capped"):  # never infinite here: the metric itself
+                    metric = metric[: -len("_capped")]
+                    d = diffs.get(metric)
                 if d is None or d["mean"] is None:
                     checks[metric] = {"role": role, "ok": False, "why": "missing"}
                     continue
