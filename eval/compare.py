@@ -12,7 +12,7 @@ Every policy meets the same objects: episode ``k`` of every policy is reset with
 from the run's ``config.yaml`` beside it. Everything acts through SB3's ``predict(obs, state, episode_start,
 deterministic=True)``: baselines and agents share one scoring path.
 
-Writes ``<out>/results.json`` -- per policy the mean and 95 % Student-t interval of every
+Writes ``<out>/objects.json`` (the objects used, replayable with ``--objects``), ``<out>/results.json`` -- per policy the mean and 95 % Student-t interval of every
 ``info["metrics"]`` entry, paired differences against the reference policy (first baseline given) on the
 same objects, and the per-episode rows -- plus ``metrics.png`` (per-metric comparison) and
 ``time_response_<k>.png`` (the same object under every policy over time, paper style).
@@ -423,6 +423,8 @@ def compare(args: Args) -> dict:
         "command": vars(args),
     }
     results["verdict_vs_reference"] = verdicts(args.env, results["paired_vs_reference"])
+    if all(o is not None for o in results["objects"]):  # replayable with --objects <out>/objects.json
+        (out / "objects.json").write_text(json.dumps(results["objects"], indent=1, default=_json_default))
     (out / "results.json").write_text(json.dumps(results, indent=1, default=_json_default))
     plot_metrics(results, out / "metrics.png")
     for k, tr in traces.items():
