@@ -267,6 +267,19 @@ class SpringWall(Environment):
 # ---------------------------------------------------------------------------------------------
 
 @numba.njit(cache=True)
+def _sensor_world(sens, xmat, f_step):  # pragma: no cover
+    """Force sensor reading in the world frame (Xt, Xn), quantized to ``f_step`` (0: not quantized).
+    MuJoCo's force sensor gives the force link 2 exerts on the tool in the site frame; quasi-
+    statically that is the force the tool exerts on the environment (F of Fig. 11)."""
+    f_t = xmat[0] * sens[0] + xmat[1] * sens[1] + xmat[2] * sens[2]
+    f_n = xmat[3] * sens[0] + xmat[4] * sens[1] + xmat[5] * sens[2]
+    if f_step > 0.0:
+        f_t = round(f_t / f_step) * f_step
+        f_n = round(f_n / f_step) * f_step
+    return f_t, f_n
+
+
+@numba.njit(cache=True)
 def _controller_kernel(qpos, qvel, sens, xmat, st, pr, ctrl, r_t, r_n, h_t, h_n, a_corner):  # pragma: no cover
     """The digital controller of Fig. 11 for one period (the only implementation; RccSim.tick).
 
@@ -279,11 +292,7 @@ def _controller_kernel(qpos, qvel, sens, xmat, st, pr, ctrl, r_t, r_n, h_t, h_n,
     pr = [f_step, a_force, q_step, J11, J22, 1/T, kp1, kp2, kd1, kd2, torque_limit]
     st = [F_t reading, F_n reading, F_n after the H low-pass, r_q1 previous, r_q2 previous, started]
     """
-    f_t = xmat[0] * sens[0] + xmat[1] * sens[1] + xmat[2] * sens[2]
-    f_n = xmat[3] * sens[0] + xmat[4] * sens[1] + xmat[5] * sens[2]
-    if pr[0] > 0.0:
-        f_t = round(f_t / pr[0]) * pr[0]
-        f_n = round(f_n / pr[0]) * pr[0]
+    f_t, f_n = _sensor_world(sens, xmat, pr[0])
     st[0] += pr[1] * (f_t - st[0])
     st[1] += pr[1] * (f_n - st[1])
     st[2] += a_corner * (st[1] - st[2])
@@ -396,26 +405,10 @@ class RccSim:
         return float(self._vel6[3]), float(self._vel6[4])
 
     def measured_force(self) -> tuple[float, float]:
-        """(Ft, Fn) [N] from the force sensor: force of the tool on the environment, world frame,
-        quantized to the sensor resolution (Section VI: 2.2e-3 lbf)."""
-        R = self._xmat_f.tolist()
-        s0, s1, s2 = self._sens.tolist()
-        # MuJoCo's force sensor reports the force the parent (link 2) exerts on the tool, in the site
-        # frame. Quasi-statically that equals the force the tool exerts on the environment.
-        fx = R[0] * s0 + R[1] * s1 + R[2] * s2
-        fy = R[3] * s0 + R[4] * s1 + R[5] * s2
-        if self.quantize:
-            q = self._f_step
-            fx, fy = round(fx / q) * q, round(fy / q) * q
-        return float(fx), float(fy)
-
-    def motor_angles(self) -> tuple[float, float]:
-        """Resolver readings (deviation from nominal) [rad], quantized to 12 bits."""
-        q1, q4 = float(self.data.qpos[0]), float(self.data.qpos[2])
-        if self.quantize:
-            s = self._q_step
-            q1, q4 = round(q1 / s) * s, round(q4 / s) * s
-        return q1, q4
+        """(Ft, Fn) [N] from the force sensor now: force of the tool on the environment, world frame,
+        quantized to the sensor resolution (Section VI: 2.2e-3 lbf) unless ``quantize`` is off."""
+        f_t, f_n = _sensor_world(self._sens, self._xmat_f, self._pr[0])
+        return float(f_t), float(f_n)
 
     # -- control period ----------------------------------------------------------------------
     def tick(self, r_t: float, r_n: float, h_t: float, h_n: float, normal_corner: float | None = None) -> None:
