@@ -353,11 +353,13 @@ def test_sb3_vec_env_adapter_trains_and_evaluates():
         obs, rew, done, infos = venv.step(np.zeros((4, 5), np.float32))
     assert done.all()
     assert all("terminal_observation" in i and i["TimeLimit.truncated"] and "metrics" in i for i in infos)
+    assert all(i["terminal_observation"].dtype == np.float32 and i["terminal_observation"].shape == (20,)
+               for i in infos)
     assert not np.array_equal(obs, np.array([i["terminal_observation"] for i in infos]))  # auto-reset
     mean, std = evaluate_policy(AnalogBaseline(venv), venv, n_eval_episodes=4)
     assert math.isfinite(mean) and mean < 0
     model = PPO("MlpPolicy", venv, n_steps=16, batch_size=32, n_epochs=1, seed=0, device="cpu")
-    model.learn(64)
+    model.learn(160)  # crosses episode ends: bootstraps from the truncated episodes' terminal observations
 
 
 def test_baselines_work_with_evaluate_policy_on_a_single_env():

@@ -449,8 +449,9 @@ class GripperVectorEnv(_Common, VectorEnv):
 
     ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` builds it. Env ``i``
     reset with ``seed=s`` equals the single env reset with ``seed=s + i``. Autoreset follows
-    ``autoreset_mode`` (default NEXT_STEP, gymnasium's default; SAME_STEP puts the final observation in
-    ``info["final_obs"]`` and ``info["final_info"]``, as the SB3 adapter uses).
+    ``autoreset_mode`` (default NEXT_STEP, gymnasium's default; SAME_STEP returns the reset observation and puts
+    the final one in ``info["final_obs"]`` and the metrics also in ``info["final_info"]``, as the SB3 adapter
+    uses). ``info["metrics"]`` (dict of arrays, NaN where ``info["_metrics"]`` is False) at every episode end.
     """
 
     metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}
@@ -523,9 +524,13 @@ class GripperVectorEnv(_Common, VectorEnv):
             info["_metrics"] = np.isin(np.arange(self.num_envs), finished)
         obs = core.OBS.astype(np.float32)
         if finished.size and mode == AutoresetMode.SAME_STEP:
-            info["final_obs"] = np.array([obs[i] if i in finished else None for i in range(self.num_envs)],
-                                         dtype=object)
+            final_obs = np.full(self.num_envs, None, dtype=object)  # filled one by one: never a 2-D object array
+            for i in finished:
+                final_obs[i] = obs[i].copy()
+            info["final_obs"] = final_obs
             info["_final_obs"] = np.isin(np.arange(self.num_envs), finished)
+            info["final_info"] = {"metrics": info["metrics"], "_metrics": info["_metrics"]}
+            info["_final_info"] = info["_final_obs"]
             for i in finished:
                 core.reset_row(i, self._rngs[i], None)
             obs = core.OBS.astype(np.float32)
