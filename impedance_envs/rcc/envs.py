@@ -408,7 +408,9 @@ class RccDeburrEnv(_RccEnv):
     (1.5x the pass duration). ``info["metrics"]`` at the end: surface_error_max [mm],
     surface_error_rms [mm], within_tolerance (fraction of the edge), success (max error <= tol, no
     stall, completed), stalls, peak_normal_force [N], rms_normal_force [N], time [s], completed, diverged,
-    closure_violation [m] (the 5-bar's ``connect`` equality residual at the end).
+    oscillation_transmission (amplitude of the surface error at the robot oscillation over its
+    amplitude A_r: 1 = copied, 0 = compensated), closure_violation [m] (the 5-bar's ``connect``
+    equality residual at the end).
 
     ## Arguments
     ``render_mode``, ``frame_skip`` (2), ``stability`` ("project" | "report"), ``params``,
@@ -532,6 +534,21 @@ class RccDeburrEnv(_RccEnv):
             info["metrics"] = self._metrics(completed, diverged)
         return obs, float(sum(r.values())), terminated, truncated, info
 
+    def _oscillation_transmission(self) -> float:
+        """|surface error at the robot oscillation| / A_r over the edge (0 without oscillation): how much
+        of the robot's oscillation the cut copies (Section III: compensated when small)."""
+        pr = self.process
+        amp, freq, phase = pr.part.oscillation
+        on = (pr.x >= 0.0) & (pr.x <= self.dp.pass_length)
+        if amp <= 0.0 or not np.any(on):
+            return 0.0
+        x, e = pr.x[on], pr.s[on]
+        t = (x + self.dp.lead_in) / self.dp.feed_speed  # when the base passed x
+        ph = 2 * np.pi * freq * t + phase
+        A = np.column_stack([np.sin(ph), np.cos(ph), np.ones_like(ph)])
+        coef, *_ = np.linalg.lstsq(A, e, rcond=None)
+        return float(np.hypot(coef[0], coef[1]) / amp)
+
     def _metrics(self, completed: bool, diverged: bool) -> dict:
         err = np.abs(self.process.surface_error())
         fn = np.asarray(self._fn, dtype=float) if self._fn else np.zeros(1)
@@ -542,6 +559,7 @@ class RccDeburrEnv(_RccEnv):
                 "stalls": int(self.process.stalls), "peak_normal_force": float(fn.max()),
                 "rms_normal_force": float(np.sqrt(np.mean(fn ** 2))), "time": float(self.sim.time),
                 "completed": bool(completed), "diverged": bool(diverged),
+                "oscillation_transmission": self._oscillation_transmission(),
                 "closure_violation": self.sim.closure_violation()}
 
     def _decorate_scene(self, scene) -> None:
