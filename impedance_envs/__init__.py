@@ -10,7 +10,11 @@ Devices (one subpackage each; the equations live there once):
 Importing the package registers every environment under the ``impedance_envs/`` namespace.
 """
 
-from impedance_envs._registration import register_envs
+from impedance_envs._numba_cache import configure_numba_cache
+
+NUMBA_CACHE_DIR = configure_numba_cache()
+
+from impedance_envs._registration import register_envs  # noqa: E402
 
 __version__ = "0.1.0"
 

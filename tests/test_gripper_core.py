@@ -208,3 +208,29 @@ def test_sampled_control_needs_an_integer_step_ratio_and_holds_the_command():
     assert len(changes) > 10 and np.all(changes % 40 == 0)
     with pytest.raises(ValueError, match="control_sample_rate"):
         simulate(0.01, params=GripperParams(control_sample_rate=3000.0), step=1e-5)
+
+
+def test_kernel_tracks_the_first_impact_like_the_metric():
+    """The bookkeeping's first impact (every step) equals metrics.first_impact on a record of every step."""
+    tr = fig5(-0.11, sample_interval=5e-6)
+    fi = first_impact(tr.time, tr.contact_force)
+    assert tr.aux[dyn.A_FI_STATE] == 2.0 and tr.aux[dyn.A_FI_SIDE] == fi.side
+    assert tr.aux[dyn.A_FI_PEAK] == pytest.approx(fi.peak, rel=1e-12)
+    assert tr.aux[dyn.A_FI_TIME] == pytest.approx(fi.time, abs=1e-12)
+
+
+def test_arm_acceleration_swings_the_free_fingers_quasi_statically():
+    """Sec. IV: arm motion swings the fingers. A body acceleration alpha*sin(wt) is a pseudo-force -M*alpha on
+    each finger; at 1 Hz, far below the servo resonance (66 rad/s at c = 500), the finger follows
+    x = -M*alpha/k / (1 - (w/wn)^2): 2.20 mm for 10 m/s^2. Both fingers move together (common mode)."""
+    p = GripperParams(arm_acceleration=10.0, arm_frequency=1.0)
+    u = (-0.02, 0.02)
+    tr = simulate(2.5, Gains(b=14.95, c=500.0), None, u, p)
+    k = 500.0 * p.force_per_amp
+    wn = math.sqrt(k / p.effective_mass)
+    expected = p.finger_mass * 10.0 / k / (1 - (2 * math.pi / wn) ** 2)
+    late = tr.time > 1.5
+    dev = tr.finger_position[late] - np.array(u)
+    assert dev[:, 0].max() == pytest.approx(expected, rel=0.02)
+    assert dev[:, 0].min() == pytest.approx(-expected, rel=0.02)
+    np.testing.assert_allclose(dev[:, 0], dev[:, 1], atol=1e-6)

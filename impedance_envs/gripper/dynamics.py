@@ -39,7 +39,9 @@ N_STATE = 20
  P_FS, P_VS, P_DET, P_DETP, P_STOPS, P_KSTOP, P_PSTOP, P_XL0, P_XL1, P_XR0, P_XR1, P_DITH_A, P_DITH_W,
  P_BALL, P_R, P_M3, P_K3, P_P3,
  # reciprocals, so that the kernel multiplies instead of dividing
- P_INV_RC, P_INV_TD, P_INV_LA, P_INV_JM, P_INV_M, P_INV_M3, P_LA_OVER_TI, P_M_OVER_TAU, N_PARAMS) = range(44)
+ P_INV_RC, P_INV_TD, P_INV_LA, P_INV_JM, P_INV_M, P_INV_M3, P_LA_OVER_TI, P_M_OVER_TAU,
+ # arm (gripper body) acceleration alpha*sin(w t), an environment input (GripperParams.arm_*)
+ P_ARM_A, P_ARM_W, N_PARAMS) = range(46)
 
 # --- layout of the per-sample readout vector (see :func:`readout`) ---
 (O_FL, O_FR, O_V1, O_V2, O_GEAR1, O_GEAR2, O_ACC1, O_ACC2, O_VEST1, O_AEST1, O_VEST2, O_AEST2, O_CMD1, O_CMD2,
@@ -48,8 +50,11 @@ N_STATE = 20
 # --- layout of the integrator's bookkeeping vector ``aux`` (kept across calls, e.g. by an env) ---
 # 0,1: held current commands (zero-order hold); 2: steps until the next control sample;
 # 3,4: last gear face in contact (+1/-1, 0 = none yet); 5,6: gear-face switch counts;
-# 7,8: peak contact force (left, right) since the counters were zeroed; 9: diverged flag; 10: time [s]
-A_HOLD1, A_HOLD2, A_NEXT, A_FACE1, A_FACE2, A_SW1, A_SW2, A_PK1, A_PK2, A_DIV, A_TIME, N_AUX = range(12)
+# 7,8: peak contact force (left, right) since the counters were zeroed; 9: diverged flag; 10: time [s];
+# 11-14: first impact (Sec. IV's measure, at step resolution): state (0 none yet, 1 in it, 2 over), side
+# (0 left, 1 right), time of touch-down [s], peak force [N]; see metrics.first_impact for the definition
+(A_HOLD1, A_HOLD2, A_NEXT, A_FACE1, A_FACE2, A_SW1, A_SW2, A_PK1, A_PK2, A_DIV, A_TIME, A_FI_STATE, A_FI_SIDE,
+ A_FI_TIME, A_FI_PEAK, N_AUX) = range(16)
 
 #: |state| beyond this (any component) counts as divergence; positions are centimetres, angles a few rad.
 DIVERGENCE_LIMIT = 1e6
@@ -92,6 +97,8 @@ def pack_params(params: GripperParams, ball: Ball | None) -> np.ndarray:
     p[P_INV_M] = 1.0 / params.finger_mass
     p[P_LA_OVER_TI] = params.armature_inductance / params.current_loop_tau
     p[P_M_OVER_TAU] = params.finger_mass / params.friction_stick_tau
+    p[P_ARM_A] = params.arm_acceleration
+    p[P_ARM_W] = 2.0 * math.pi * params.arm_frequency
     set_ball(p, ball)
     return p
 
@@ -127,6 +134,24 @@ def _gear_force(slip: float, slip_rate: float, H: float, kg: float, pg: float) -
         f = (slip + H) * kg + slip_rate * pg
         return f if f < 0.0 else 0.0
     return 0.0
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_forces(x1, v1, x2, v2, xb, vb, has_ball, R, k3, p3):
+    """App. B "rubber ball force": one-sided spring-dampers between each finger and the ball, never pulling.
+    Left (f2) while x1 - xb + R > 0, right (f3) while xb + R - x2 > 0."""
+    f2 = 0.0
+    f3 = 0.0
+    if has_ball > 0.0:
+        pen = x1 - xb + R
+        if pen > 0.0:
+            f2 = pen * k3 + (v1 - vb) * p3
+            f2 = f2 if f2 > 0.0 else 0.0
+        pen = xb + R - x2
+        if pen > 0.0:
+            f3 = pen * k3 + (vb - v2) * p3
+            f3 = f3 if f3 > 0.0 else 0.0
+    return f2, f3
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -198,18 +223,7 @@ def derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx):
     f1l = _gear_force(rg * x[2] - x[0], rg * x[3] - x[1], H, kg, pg)
     f1r = _gear_force(rg * x[6] - x[4], rg * x[7] - x[5], H, kg, pg)
     # ball contacts, one-sided (App. B "rubber ball force"; f2 left, f3 right)
-    f2 = 0.0
-    f3 = 0.0
-    if p[P_BALL] > 0.0:
-        R, k3, p3 = p[P_R], p[P_K3], p[P_P3]
-        pen = x[0] - x[8] + R
-        if pen > 0.0:
-            f2 = pen * k3 + (x[1] - x[9]) * p3
-            f2 = f2 if f2 > 0.0 else 0.0
-        pen = x[8] + R - x[4]
-        if pen > 0.0:
-            f3 = pen * k3 + (x[9] - x[5]) * p3
-            f3 = f3 if f3 > 0.0 else 0.0
+    f2, f3 = _contact_forces(x[0], x[1], x[4], x[5], x[8], x[9], p[P_BALL], p[P_R], p[P_K3], p[P_P3])
     # fingers (App. B dy[1], dy[5]) with the optional Sec. V slide effects
     dx[0] = x[1]
     iM = p[P_INV_M]
@@ -258,6 +272,15 @@ def derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx):
     # ball (App. B dy[8], dy[9])
     dx[8] = x[9]
     dx[9] = (f2 - f3) * p[P_INV_M3]
+    if p[P_ARM_A] != 0.0:
+        # The coordinates move with the gripper body; an arm acceleration alpha(t) of the body is a pseudo-force
+        # -m*alpha on every translating mass (fingers with slides, the held ball). The armatures only rotate
+        # about axes fixed in the body and feel none.
+        alpha = p[P_ARM_A] * math.sin(p[P_ARM_W] * t)
+        dx[1] -= alpha
+        dx[5] -= alpha
+        if p[P_BALL] > 0.0:
+            dx[9] -= alpha
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
@@ -268,18 +291,8 @@ def readout(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx, out):
     rg, H, kg, pg = p[P_RG], p[P_H], p[P_KG], p[P_PG]
     out[O_GEAR1] = _gear_force(rg * x[2] - x[0], rg * x[3] - x[1], H, kg, pg)
     out[O_GEAR2] = _gear_force(rg * x[6] - x[4], rg * x[7] - x[5], H, kg, pg)
-    fl = 0.0
-    fr = 0.0
-    if p[P_BALL] > 0.0:
-        R, k3, p3 = p[P_R], p[P_K3], p[P_P3]
-        pen = x[0] - x[8] + R
-        if pen > 0.0:
-            fl = max(pen * k3 + (x[1] - x[9]) * p3, 0.0)
-        pen = x[8] + R - x[4]
-        if pen > 0.0:
-            fr = max(pen * k3 + (x[9] - x[5]) * p3, 0.0)
-    out[O_FL] = fl
-    out[O_FR] = fr
+    out[O_FL], out[O_FR] = _contact_forces(x[0], x[1], x[4], x[5], x[8], x[9], p[P_BALL], p[P_R], p[P_K3],
+                                           p[P_P3])
     out[O_V1] = _driver_voltage(x[16], x[18], x[3], p[P_IMAX], p[P_VMAX], p[P_RA], p[P_KA], p[P_LA_OVER_TI])
     out[O_V2] = _driver_voltage(x[17], x[19], x[7], p[P_IMAX], p[P_VMAX], p[P_RA], p[P_KA], p[P_LA_OVER_TI])
     out[O_ACC1] = dx[1]
@@ -319,8 +332,8 @@ def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _bookkeeping(x, p, aux):
-    """Per-step counters: gear-face switches (chatter), peak contact forces, divergence."""
+def _bookkeeping(t, x, p, aux):
+    """Per-step counters: gear-face switches (chatter), peak contact forces, first impact, divergence."""
     rg, H = p[P_RG], p[P_H]
     for side in range(2):
         slip = rg * x[2 + 4 * side] - x[4 * side]
@@ -331,17 +344,25 @@ def _bookkeeping(x, p, aux):
                 aux[A_SW1 + side] += 1.0
             aux[A_FACE1 + side] = face
     if p[P_BALL] > 0.0:
-        R, k3, p3 = p[P_R], p[P_K3], p[P_P3]
-        pen = x[0] - x[8] + R
-        if pen > 0.0:
-            fl = pen * k3 + (x[1] - x[9]) * p3
-            if fl > aux[A_PK1]:
-                aux[A_PK1] = fl
-        pen = x[8] + R - x[4]
-        if pen > 0.0:
-            fr = pen * k3 + (x[9] - x[5]) * p3
-            if fr > aux[A_PK2]:
-                aux[A_PK2] = fr
+        fl, fr = _contact_forces(x[0], x[1], x[4], x[5], x[8], x[9], p[P_BALL], p[P_R], p[P_K3], p[P_P3])
+        if fl > aux[A_PK1]:
+            aux[A_PK1] = fl
+        if fr > aux[A_PK2]:
+            aux[A_PK2] = fr
+        state = aux[A_FI_STATE]
+        if state == 0.0:
+            if fl > 0.0 or fr > 0.0:
+                aux[A_FI_STATE] = 1.0
+                aux[A_FI_SIDE] = 0.0 if fl > 0.0 else 1.0
+                aux[A_FI_TIME] = t
+                aux[A_FI_PEAK] = fl if fl > 0.0 else fr
+        elif state == 1.0:
+            f = fl if aux[A_FI_SIDE] == 0.0 else fr
+            if f > 0.0:
+                if f > aux[A_FI_PEAK]:
+                    aux[A_FI_PEAK] = f
+            else:
+                aux[A_FI_STATE] = 2.0
     total = 0.0
     for i in range(x.shape[0]):
         total += abs(x[i])
@@ -391,7 +412,7 @@ def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, re
             j += 1
         _rk4_step(t, x, h, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, slopes, xt)
         t = aux[A_TIME] + (k + 1) * h
-        if _bookkeeping(x, p, aux):
+        if _bookkeeping(t, x, p, aux):
             aux[A_TIME] = t
             return k + 1
     aux[A_TIME] = t
@@ -473,7 +494,7 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
             x[i] = xn[i]
         t += h
         steps += 1
-        if _bookkeeping(x, p, aux):
+        if _bookkeeping(t, x, p, aux):
             break
         if err < bound / 1000.0:
             h = min(2.0 * h, h_max)

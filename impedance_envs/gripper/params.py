@@ -113,6 +113,12 @@ class GripperParams:
     dither_amplitude: float = field(default=0.0, metadata=_doc(
         "-", "amplitude of a sinusoidal dither added to each current command [A] (Sec. V)"))
     dither_frequency: float = field(default=500.0, metadata=_doc("-", "dither frequency [Hz]"))
+    # --- environment input (not a gripper constant): the robot arm carrying the gripper ---
+    arm_acceleration: float = field(default=0.0, metadata=_doc(
+        "-", "amplitude of a sinusoidal sideways acceleration of the gripper body by the arm [m/s^2] (Sec. IV: "
+        "'the fingers of the gripper will swing from side to side under the acceleration influence of the arm "
+        "motion'); enters as the pseudo-force -m*alpha on fingers and ball"))
+    arm_frequency: float = field(default=1.0, metadata=_doc("-", "frequency of the arm acceleration [Hz]"))
     # --- ranges of the programmable gains (Sec. II), used for 8-bit quantization and by the envs ---
     max_position_gain: float = field(default=23000.0 / (0.0446 / 0.0081), metadata=_doc(
         "c_max", "full scale of the position-gain MDAC [A/m]: 23,000 N/m at Km/rg (Sec. II)"))

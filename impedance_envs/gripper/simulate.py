@@ -56,6 +56,8 @@ class Trajectory:
     ball: Ball | None
     diverged: bool = False
     gear_face_switches: np.ndarray = field(default_factory=lambda: np.zeros(2))
+    #: the integrator's bookkeeping vector at the end (layout ``dynamics.A_*``: counters, first impact, ...)
+    aux: np.ndarray = field(default_factory=lambda: np.zeros(dyn.N_AUX))
     steps: int = 0
     rejected_steps: int = 0
 
@@ -275,7 +277,8 @@ def simulate(duration: float, gains: GainSchedule = Gains(), ball: Ball | None =
     t_rec = rec_k[:j] * h
     return Trajectory(time=t_rec, state=rec_x[:j].copy(), outputs=rec_o[:j].copy(),
                       reference=u[np.minimum(rec_k[:j], n_steps - 1)], params=params, ball=ball,
-                      diverged=diverged, gear_face_switches=aux[[dyn.A_SW1, dyn.A_SW2]].copy(), steps=k0)
+                      diverged=diverged, gear_face_switches=aux[[dyn.A_SW1, dyn.A_SW2]].copy(), aux=aux.copy(),
+                      steps=k0)
 
 
 def _steps_per(period: float, h: float, name: str) -> int:
@@ -338,5 +341,5 @@ def _simulate_adaptive(duration, gains_at, ball, reference, params, p, x, aux, h
     idx = np.minimum((rec_t[:j] / u_dt + 1e-9).astype(np.int64), len(u) - 1)
     return Trajectory(time=rec_t[:j].copy(), state=rec_x[:j].copy(), outputs=rec_o[:j].copy(), reference=u[idx],
                       params=params, ball=ball, diverged=diverged,
-                      gear_face_switches=aux[[dyn.A_SW1, dyn.A_SW2]].copy(), steps=steps,
+                      gear_face_switches=aux[[dyn.A_SW1, dyn.A_SW2]].copy(), aux=aux.copy(), steps=steps,
                       rejected_steps=rejected)

@@ -90,11 +90,10 @@ class TransportTask(Task):
         x, (u1, u2) = held_state(params, ball, force, c)
         u1, u2 = (float(v) for v in params.quantize_command(np.array([u1, u2])))
         p = dyn.pack_params(params, ball)
-        # arm acceleration alpha*sin(2 pi f t): its inertial force on each finger slide, M*alpha, enters as a
-        # common current command (the kernel's dither input) of amplitude M*alpha/(Km/rg). The ball's own
-        # inertial force is not modelled (the kernel has no external-force input).
-        p[dyn.P_DITH_A] = params.finger_mass * episode["acceleration"] / params.force_per_amp
-        p[dyn.P_DITH_W] = 2.0 * math.pi * episode["frequency"]
+        # arm acceleration alpha*sin(2 pi f t) of the gripper body: the kernel's arm input, a pseudo-force
+        # -m*alpha on the fingers and the held ball (GripperParams.arm_acceleration / arm_frequency)
+        p[dyn.P_ARM_A] = episode["acceleration"]
+        p[dyn.P_ARM_W] = 2.0 * math.pi * episode["frequency"]
         core.P[i] = p
         core.X[i] = x
         core.SC[i] = cfg
@@ -134,9 +133,9 @@ class GripperTransportEnv(GripperEnv):
     amplitude and frequency: "the fingers of the gripper will swing from side to side under the acceleration
     influence of the arm motion" (Sec. IV). The remedy of Sec. II is soft differential and stiff common-mode
     compliance (gains e, f); the agent schedules a, b, c, e, f to keep the object centred and the grip force
-    steady. Model of the disturbance: the inertial force on each finger slide, M*alpha*sin(...), injected as a
-    common current command (``GripperParams.dither_*`` input of the kernel, amplitude M*alpha/(Km/rg)); the
-    ball's own inertial force is not modelled (no external-force input in the App. B kernel).
+    steady. Model of the disturbance: in the gripper's coordinates the body acceleration is a pseudo-force
+    -m*alpha*sin(...) on each finger slide and on the held ball (the kernel's arm input,
+    ``GripperParams.arm_acceleration`` / ``arm_frequency``); the armatures only rotate and feel none.
 
     ## Action Space
     As :class:`~impedance_envs.gripper.envs.grasp.GripperGraspEnv` (residual around the baseline below or
