@@ -67,7 +67,6 @@ class Task:
     reward_terms: tuple  # names of the kernel's N_REWARD slots (None = unused)
     default_weights: tuple
     task_obs: tuple  # (name, meaning) of the task entries after the common 18
-    record_first_impact = False
 
     def __init__(self, params: GripperParams, period: float, **kwargs):
         self.params = params
@@ -215,7 +214,6 @@ class GripperCore:
         self.NOISE_EP = np.zeros((n, self.noise_rows if has_noise else 1, 2))
         self.NOISE = np.zeros((n, self.nsub, 2))
         self.record_every_substep = False
-        self.rec_mode = 2 if task.record_first_impact else 0
         self.REC_X = np.zeros((n, self.nsub, dyn.N_STATE))
         self.REC_O = np.zeros((n, self.nsub, dyn.N_OUT))
         self.HIST = np.zeros((n, self.n_steps + 1, kn.N_H))
@@ -259,7 +257,7 @@ class GripperCore:
     def _bind(self) -> None:
         # one prebuilt argument tuple: the kernel call is the only per-step work besides reading results
         self._args = (self.ROWS, self.OFF, self.ACT_CFG, self.k, self.U, self.NOISE_EP, self.NOISE, self.REC_X,
-                      self.REC_O, 1 if self.record_every_substep else self.rec_mode, self.HIST, self.DONE)
+                      self.REC_O, 1 if self.record_every_substep else 0, self.HIST, self.DONE)
 
     def __getstate__(self):
         d = dict(self.__dict__)

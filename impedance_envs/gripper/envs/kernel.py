@@ -185,14 +185,14 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
             r = step * nh + i // hold
             noise[i, 0] = noise_ep[r, 0]
             noise[i, 1] = noise_ep[r, 1]
-    # 3. integrate (records every substep only while the first impact is being tracked, or when asked)
+    # 3. integrate (records every substep only when asked: record_every_substep)
     sw0 = aux[dyn.A_SW1] + aux[dyn.A_SW2]
     aux[dyn.A_PK1] = 0.0
     aux[dyn.A_PK2] = 0.0
     for i in range(dyn.N_STATE):
         xbak[i] = x[i]
     t0 = aux[dyn.A_TIME]
-    rec_every = 1 if (rec_mode == 1 or (rec_mode == 2 and task[T_FI_STATE] < 2.0)) else 0
+    rec_every = 1 if rec_mode == 1 else 0
     nz = noise if has_noise else noise[:0]
     taken = dyn.advance(x, h, nsub, u, nz, g, p, int(k[K_HOLD]), aux, rec_every, rec_x, rec_o, 0)
     diverged = taken < nsub or aux[dyn.A_DIV] > 0.0
@@ -202,23 +202,13 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
             x[i] = xbak[i]
         aux[dyn.A_TIME] = t0 + nsub * h
         task[T_DIVERGED] = 1.0
-    # 4. first impact (Sec. IV): first contact of either finger, peak until that finger separates
-    if rec_every > 0 and task[T_FI_STATE] < 2.0 and not diverged:
-        for i in range(nsub):
-            for side in range(2):
-                f = rec_o[i, dyn.O_FL + side]
-                if task[T_FI_STATE] == 0.0:
-                    if f > 0.0:
-                        task[T_FI_STATE] = 1.0
-                        task[T_FI_SIDE] = side
-                        task[T_FI_TIME] = t0 + i * h
-                        task[T_FI_PEAK] = f
-                elif task[T_FI_STATE] == 1.0 and side == int(task[T_FI_SIDE]):
-                    if f > 0.0:
-                        if f > task[T_FI_PEAK]:
-                            task[T_FI_PEAK] = f
-                    else:
-                        task[T_FI_STATE] = 2.0
+    # 4. first impact (Sec. IV): first contact of either finger, peak until that finger separates; tracked at
+    # every physics step by the core's bookkeeping (dynamics.A_FI_*), same definition as metrics.first_impact
+    if not diverged:
+        task[T_FI_STATE] = aux[dyn.A_FI_STATE]
+        task[T_FI_SIDE] = aux[dyn.A_FI_SIDE]
+        task[T_FI_TIME] = aux[dyn.A_FI_TIME]
+        task[T_FI_PEAK] = aux[dyn.A_FI_PEAK]
     # 5. sensors at the end of the period, then the baseline schedule for the next one
     t = aux[dyn.A_TIME]
     n1 = noise[nsub - 1, 0] if has_noise else 0.0
