@@ -29,7 +29,7 @@ import numpy as np  # noqa: E402
 from impedance_envs.baselines.rcc import RccFixedHBaseline  # noqa: E402
 from impedance_envs.rcc import control as C  # noqa: E402
 from impedance_envs.rcc import model as M  # noqa: E402
-from impedance_envs.rcc.envs import RccDeburrEnv, h_to_action  # noqa: E402
+from impedance_envs.rcc.envs import RccDeburrEnv  # noqa: E402
 from impedance_envs.rcc.params import DEFAULT_PARAMS, IN_PER_LBF, INCH, LBF  # noqa: E402
 
 P = DEFAULT_PARAMS

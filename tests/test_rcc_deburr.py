@@ -97,12 +97,12 @@ def test_steady_cut_of_a_plain_part_lands_on_the_line():
 def test_normal_compliance_compensates_robot_oscillation():
     # Section III / Fig. 6: a large normal compliance at the robot oscillation frequency keeps the
     # cut from copying the oscillation (y_tool ~ (K y_b + c y_m) / (K + c), K = 1/(S_n + H_n))
-    from impedance_envs.rcc.envs import h_to_action
     env = RccDeburrEnv()
     out = {}
     for name, h_n in (("stiff", 0.0), ("compliant", 3.9e-3)):
         obs, _ = env.reset(options={"oscillation": (1e-4, 1.0, 0.3)})
-        a = h_to_action(h_n, env.params.paper_tangential_compensator, 200.0)
+        a = env.h_to_action(h_n, env.params.paper_tangential_compensator, 200.0)
+        assert env.action_to_h(a)[0] == pytest.approx(h_n, rel=1e-6)
         while True:
             obs, _, term, trunc, info = env.step(a)
             if term or trunc:

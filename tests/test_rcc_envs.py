@@ -125,7 +125,7 @@ def test_h_beyond_bound_chatters_projected_h_does_not():
     for mode in ("project", "report"):
         env = RccContactEnv(stability=mode)
         env.reset(seed=0, options=opts)
-        a = h_to_action(H_N_MAX, 0.0, 200.0)
+        a = env.h_to_action(H_N_MAX, 0.0, 200.0)  # clipped to a0 = 1: the bound when projecting
         while True:
             _, _, term, trunc, info = env.step(a)
             if term or trunc:
@@ -201,6 +201,13 @@ def test_action_maps_round_trip():
     h_n, h_t, corner = action_to_h(a)
     assert h_n == pytest.approx(1e-3, rel=1e-6) and h_t == pytest.approx(5e-3, rel=1e-6)
     assert corner / (2 * math.pi) == pytest.approx(3.0, rel=1e-5)
+    env = RccContactEnv(duration=0.02)
+    env.reset(seed=0)
+    a = env.h_to_action(1e-3, 5e-3, 3.0)
+    _, _, _, _, info = env.step(a)
+    assert info["h_n"] == pytest.approx(1e-3, rel=1e-6) and info["h_t"] == pytest.approx(5e-3, rel=1e-6)
+    # projection scales the box: a0 = -1 .. 1 spans 0 .. the bound, no flat region
+    assert env.action_to_h(np.array([0.0, 0.0, 0.0]))[0] == pytest.approx(0.5 * env.h_max[0])
 
 
 @pytest.mark.parametrize("kwargs,field", [({"frame_skip": 0}, "frame_skip"), ({"stability": "maybe"}, "stability"),

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from impedance_envs.rcc.control import compensator_for_force
-from impedance_envs.rcc.envs import RccContactEnv, h_to_action
+from impedance_envs.rcc.envs import RccContactEnv
 
 
 class _ConstantPolicy:
@@ -39,7 +39,7 @@ class RccFixedHBaseline(_ConstantPolicy):
     def __init__(self, env):
         super().__init__(env)
         p = self.env.params
-        self._a = h_to_action(p.paper_normal_compensator, p.paper_tangential_compensator, 200.0)
+        self._a = self.env.h_to_action(p.paper_normal_compensator, p.paper_tangential_compensator, 200.0)
 
     def _action(self, obs):
         return self._a.copy()
@@ -61,4 +61,4 @@ class RccContactModelBaseline(_ConstantPolicy):
     def _action(self, obs):
         target = max(float(obs[3]) * 2.0, 1e-3)  # observation 3 is F* / 2 N
         h_n = max(compensator_for_force(self._gains, 1, self._travel, target, self._E), 0.0)
-        return h_to_action(h_n, self._h_t, 200.0)
+        return self.env.h_to_action(h_n, self._h_t, 200.0)

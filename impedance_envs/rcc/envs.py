@@ -3,17 +3,24 @@ Fig. 11 while the MuJoCo linkage and its digital impedance controller run undern
 
 Both environments share the action: a float32 Box in [-1, 1]^3 mapped affinely to
 
-    H_n = H_N_MAX (a0 + 1)/2 [m/N],   H_t = H_T_MAX (a1 + 1)/2 [m/N],
+    H_n = h_max_n (a0 + 1)/2 [m/N],   H_t = h_max_t (a1 + 1)/2 [m/N],
     f_c = 10^(log10(0.5) + (a2 + 1)/2 * (log10(200) - log10(0.5))) [Hz]
 
 where f_c is the corner of the low-pass on the normal H path, H_n(s) = H_n w_c/(s + w_c) (the
-frequency shaping of Fig. 6). With ``stability="project"`` (default) H is clipped to 90 % of the
-largest constant H that keeps the sampled contact loop stable (:func:`~impedance_envs.rcc.control.
-bound_sampled`) for every environment the task can present: RccContact takes the minimum over its
-stiffness range (damped walls), RccDeburr the normal bound against a stalled wheel on the part
-(``part_stiffness``) and the tangential bound of a soft contact. With ``"report"`` H is not clipped
-and ``info["stability_violation"]`` says whether the bound for the *actual* environment of the
-episode is exceeded. ``info["stability_bound"]`` is the (H_n, H_t) bound used for projection; the H
+frequency shaping of Fig. 6). The stability bound (kwarg ``stability``):
+
+* ``"project"`` (default): (h_max_n, h_max_t) is 90 % of the largest constant H that keeps the
+  sampled contact loop stable (:func:`~impedance_envs.rcc.control.bound_sampled`) for every
+  environment the task can present, so the whole action box is admissible (projection by scaling,
+  no flat region). RccContact takes the minimum over its stiffness range (damped walls) along Xn and
+  free space along Xt; RccDeburr the normal bound against a stalled wheel on the part
+  (``part_stiffness``) and the tangential bound of a soft contact.
+* ``"report"``: (h_max_n, h_max_t) = (H_N_MAX, H_T_MAX), beyond the bounds, and
+  ``info["stability_violation"]`` says whether the bound for the *actual* environment of the
+  episode is exceeded.
+
+``env.unwrapped.h_to_action(h_n, h_t, corner_hz)`` and ``action_to_h(action)`` convert with the
+env's own h_max. ``info["stability_bound"]`` is the (H_n, H_t) bound used for projection; the H
 applied is in ``info["h_n"]``, ``info["h_t"]`` [m/N]. Constructor input is validated (ValueError
 naming the argument). Time: one step is ``frame_skip`` control periods of 1 ms.
 """
@@ -40,23 +47,24 @@ PROJECTION_MARGIN = 0.9
 _LOG_CORNER = (math.log10(CORNER_RANGE_HZ[0]), math.log10(CORNER_RANGE_HZ[1]))
 
 
-def _h_of(a0: float, a1: float, a2: float) -> tuple[float, float, float]:
+def _h_of(a0: float, a1: float, a2: float, h_max: tuple[float, float]) -> tuple[float, float, float]:
     """The affine maps of the module docstring for an action already clipped to [-1, 1]."""
     lo, hi = _LOG_CORNER
-    return (H_N_MAX * 0.5 * (a0 + 1.0), H_T_MAX * 0.5 * (a1 + 1.0),
+    return (h_max[0] * 0.5 * (a0 + 1.0), h_max[1] * 0.5 * (a1 + 1.0),
             2 * math.pi * 10 ** (lo + 0.5 * (a2 + 1.0) * (hi - lo)))
 
 
-def action_to_h(action: np.ndarray) -> tuple[float, float, float]:
+def action_to_h(action: np.ndarray, h_max: tuple[float, float] = (H_N_MAX, H_T_MAX)) -> tuple[float, float, float]:
     """(H_n [m/N], H_t [m/N], corner [rad/s]) of an action in [-1, 1]^3 (module docstring)."""
     a0, a1, a2 = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0).tolist()
-    return _h_of(a0, a1, a2)
+    return _h_of(a0, a1, a2, h_max)
 
 
-def h_to_action(h_n: float, h_t: float, corner_hz: float) -> np.ndarray:
+def h_to_action(h_n: float, h_t: float, corner_hz: float,
+                h_max: tuple[float, float] = (H_N_MAX, H_T_MAX)) -> np.ndarray:
     """Inverse of :func:`action_to_h` (corner in Hz), clipped to the action box."""
     lo, hi = math.log10(CORNER_RANGE_HZ[0]), math.log10(CORNER_RANGE_HZ[1])
-    a = [2 * h_n / H_N_MAX - 1, 2 * h_t / H_T_MAX - 1,
+    a = [2 * h_n / h_max[0] - 1, 2 * h_t / h_max[1] - 1,
          2 * (math.log10(min(max(corner_hz, CORNER_RANGE_HZ[0]), CORNER_RANGE_HZ[1])) - lo) / (hi - lo) - 1]
     return np.clip(np.array(a, dtype=np.float32), -1, 1)
 
@@ -103,12 +111,22 @@ class _RccEnv(gym.Env):
         if not (math.isfinite(a0) and math.isfinite(a1) and math.isfinite(a2)):
             a0 = a1 = a2 = 0.0  # a non-finite action is treated as the centre of the box
         a0, a1, a2 = (min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0), min(max(a2, -1.0), 1.0))
-        h_n, h_t, corner = _h_of(a0, a1, a2)
-        if self.stability == "project":
-            h_n = min(h_n, self._bound[0])
-            h_t = min(h_t, self._bound[1])
+        h_n, h_t, corner = _h_of(a0, a1, a2, self.h_max)
         self.h_n, self.h_t, self.corner = h_n, h_t, corner
         self._a2 = a2
+
+    @property
+    def h_max(self) -> tuple[float, float]:
+        """(H_n, H_t) [m/N] at a0 = a1 = +1: the projected bound or (H_N_MAX, H_T_MAX) (module docstring)."""
+        return self._bound if self.stability == "project" else (H_N_MAX, H_T_MAX)
+
+    def h_to_action(self, h_n: float, h_t: float, corner_hz: float) -> np.ndarray:
+        """The action applying H = (h_n, h_t) [m/N] and normal corner [Hz] in this env (clipped)."""
+        return h_to_action(h_n, h_t, corner_hz, self.h_max)
+
+    def action_to_h(self, action) -> tuple[float, float, float]:
+        """(H_n, H_t [m/N], corner [rad/s]) this env applies for ``action``."""
+        return action_to_h(action, self.h_max)
 
     def _wall_damping(self, E: float, axis: int) -> float:
         return 0.0
