@@ -1,4 +1,5 @@
-"""Observation wrappers that help learning, selectable by name from a hyperparameter file.
+"""Wrappers that help learning (observation history, reward shaping), selectable by name from a
+hyperparameter file.
 
 ``wrappers: [{history: {length: 4}}]`` in ``train/hyperparams/<algo>.yml`` wraps every training and
 evaluation env the same way (the wrapper list is saved in the run's config.yaml, and ``eval.compare``
@@ -51,8 +52,35 @@ class ObservationHistory(gym.ObservationWrapper):
         return np.concatenate(list(self._frames)).astype(self.observation_space.dtype, copy=False)
 
 
+class ForceBandBonus(gym.Wrapper):
+    """Training-time shaping for the grasp: ``+weight`` in every step whose mean contact force is within
+    ``band`` (relative) of the target, logged as ``info["reward_band"]``.
+
+    The env's own force term, -|F - F_t|/F_t, is almost as happy with 10 % as with 1 % error, while the issue
+    scores settling (within 5 % from then on); this bonus rewards exactly being inside the band. It reads the
+    true contact force from ``info["privileged"]`` -- reward only, never the observation -- and leaves
+    ``info["metrics"]`` untouched, so evaluation is unaffected.
+    """
+
+    def __init__(self, env: gym.Env, band: float = 0.05, weight: float = 1.0):
+        super().__init__(env)
+        self.band, self.weight = float(band), float(weight)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        episode = getattr(self.env.unwrapped, "episode", None) or {}
+        target = episode.get("target_force")
+        force = info.get("privileged", {}).get("contact_force")
+        bonus = 0.0
+        if target and force is not None:
+            f = float(np.mean(force))
+            bonus = self.weight if abs(f - target) <= self.band * target else 0.0
+        info["reward_band"] = bonus
+        return obs, reward + bonus, terminated, truncated, info
+
+
 #: name in a hyperparameter file -> wrapper class (constructed as ``cls(env, **kwargs)``).
-WRAPPERS = {"history": ObservationHistory}
+WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus}
 
 
 def apply_wrappers(env: gym.Env, specs: list | None) -> gym.Env:
