@@ -16,7 +16,8 @@ The loop is closed at joint B by a MuJoCo ``connect`` equality between link 2 an
 way MuJoCo represents a kinematic loop in a tree of bodies). Its solref time constant is
 ``params.closure_timeconst`` (>= 2 physics steps, MuJoCo's guidance for a stable soft constraint) and
 its solimp impedance 0.9999, so the steady violation under load, (1-d) a0 / (d k), is ~1e-8 m;
-:func:`closure_violation` reads it for logging. Integrator: semi-implicit Euler; the model has no
+:func:`closure_violation` reads it for logging (measured: 7e-7 m at most during the Fig. 18 step,
+below 1e-5 m under random H schedules; one resolver count moves the endpoint 6.6e-5 m). Integrator: semi-implicit Euler; the model has no
 velocity-dependent passive forces for implicit integration to treat, and the controller and the
 environment force are evaluated once per step anyway (see ``control.py``).
 """
