@@ -4,24 +4,62 @@
 
 Writes ``model.zip``, ``model_vecnormalize.pkl``, ``config.yaml`` (what ``agents.policies.load_agent`` and
 ``eval.compare`` read), ``command.txt`` (the exact training command), ``versions.yaml`` and ``timing.txt``.
-The eval report is then written into ``<zoo dir>/report`` by ``eval.compare --out``.
+The eval report is then written into ``<zoo dir>/report`` by ``eval.compare --out``, and
+``python -m agents.ship --readme <zoo dir> --eval-command "..."`` writes the zoo README from it.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import shutil
 from pathlib import Path
 
 import yaml
 
 
+def write_readme(dest: Path, eval_command: str) -> None:
+    """``dest/README.md``: how the agent was trained and evaluated, and its verdict from ``report/results.json``."""
+    results = json.loads((dest / "report" / "results.json").read_text())
+    ref = results["reference"]
+    lines = [f"# {results['env']}: shipped agent", "", "Trained with (`command.txt`):", "", "```",
+             *[l for l in (dest / "command.txt").read_text().splitlines() if not l.startswith("#")], "```", ""]
+    if (dest / "timing.txt").exists():
+        lines += [f"Training time: {(dest / 'timing.txt').read_text().strip()} (2 shared cores).", ""]
+    lines += ["Evaluated with:", "", "```", eval_command, "```", "",
+              f"{results['n_episodes']} episodes ({results['objects_source']}); mean [95 % interval]:", "",
+              "| metric | " + " | ".join(results["policies"]) + f" | agent - {ref} (paired) |",
+              "|---|" + "---|" * (len(results["policies"]) + 1)]
+    agent = next((k for k, v in results["policies"].items() if v["kind"] == "agent"), None)
+    crit = [m for v in (results.get("verdict_vs_reference") or {}).values() for m in v["checks"]][:3]
+    for m in dict.fromkeys(crit + ["first_impact_ratio", "success", "chatter"]):
+        if m not in results["metric_names"]:
+            continue
+        cells = []
+        for p in results["policies"].values():
+            s = p["summary"][m]
+            cells.append("-" if s["mean"] is None else f"{s['mean']:.4g} [{s['ci95'][0]:.4g}, {s['ci95'][1]:.4g}]")
+        d = results["paired_vs_reference"].get(agent, {}).get(m) if agent else None
+        dcell = "-" if not d or d["mean"] is None else f"{d['mean']:+.4g} [{d['ci95'][0]:+.4g}, {d['ci95'][1]:+.4g}]"
+        lines.append(f"| {m} | " + " | ".join(cells) + f" | {dcell} |")
+    for label, v in (results.get("verdict_vs_reference") or {}).items():
+        if results["policies"][label]["kind"] == "agent":
+            lines += ["", f"**Beats {ref}: {'yes' if v['beats_reference'] else 'no'}** (criteria: "
+                      "primary significantly better, guards not significantly worse; `eval.compare.CRITERIA`)."]
+    (dest / "README.md").write_text("\n".join(lines) + "\n")
+
+
 def main(argv: list[str] | None = None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("run", help="run directory written by train.train")
+    p.add_argument("run", nargs="?", help="run directory written by train.train")
     p.add_argument("--model", default="best", help="best or final")
     p.add_argument("--zoo", default=str(Path(__file__).parent / "zoo"))
+    p.add_argument("--readme", default=None, help="zoo dir: write its README.md from report/ (after eval)")
+    p.add_argument("--eval-command", default="", help="the eval.compare command, quoted in the README")
     args = p.parse_args(argv)
+    if args.readme:
+        write_readme(Path(args.readme), args.eval_command)
+        return
     run = Path(args.run)
     config = yaml.safe_load((run / "config.yaml").read_text())
     dest = Path(args.zoo) / config["args"]["env"].split("/")[-1]
