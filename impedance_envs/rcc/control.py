@@ -28,7 +28,16 @@ evaluated in the step before). With D(s) = exp(-s T/2):
     loop with a spring environment E and constant H:  L(s) = H E G_H(s) exp(-s dt) / (1 + E S(s))
 
 Both G's are ~1 at low frequency (G_H only up to the servo corner); wherever the paper writes G next
-to H (eqs. (6)-(14)) this module uses G_H.
+to H (eqs. (6)-(14)) this module uses G_H. The force reading passes a first-order low-pass
+(``params.force_filter_bandwidth``) and, because the sensor sits between endpoint and tool (Fig. 3),
+contains the tool's inertial force m_t a besides the contact force: :func:`force_path` and
+:func:`sampled_loop_matrix` include both. Measured against the simulator (tests/test_rcc_control.py):
+|G|, |S| and |S + G_H H| agree within 2-3 % up to 15 Hz; the phase lags the model by up to 0.1 rad
+at 15 Hz (the sampled loop has about one more period of lag than D(s)).
+
+Stability (Section V). :func:`bound_eq12`, :func:`bound_eq13`, :func:`bound_eq14`, :func:`bound_eq8` are
+the paper's conditions on this model; :func:`bound_sampled` is the exact boundary of the simulated
+sampled loop (eigenvalues of one control period), which the simulated sweeps reproduce.
 
 so the gains follow from the reading of Section VI in ``params.py``: kp_i = J_ii^2 / S_i.
 """
