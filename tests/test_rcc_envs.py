@@ -109,7 +109,7 @@ def test_stability_projection_and_report():
     proj = RccContactEnv(duration=0.02)
     proj.reset(seed=0, options={"stiffness": 1e5})
     _, _, _, _, info = proj.step(np.ones(3, np.float32))
-    grid = np.geomspace(*RccContactEnv.STIFFNESS_RANGE, 9)
+    grid = np.geomspace(*RccContactEnv.STIFFNESS_RANGE, 49)
     bound = min(C.bound_sampled(proj.gains, 1, E, damping=proj._wall_damping(E, 1)) for E in grid)
     assert info["h_n"] == pytest.approx(0.9 * bound) and info["h_n"] < H_N_MAX
     assert not info["stability_violation"]

@@ -97,6 +97,7 @@ class _RccEnv(gym.Env):
         self._renderer = None
         self._ep_bound_key = None
         self._s_n = 1.0 / float(self.gains.stiffness[1])  # S_n(0) [m/N]
+        self._j22 = float(self.gains.jacobian[1])
         self.sim: C.RccSim | None = None
 
     # -- H schedule ----------------------------------------------------------------------------
@@ -261,14 +262,26 @@ class RccContactEnv(_RccEnv):
         self.duration = float(duration)
         self.n_steps = int(round(self.duration / self.dt))
         self.observation_space = spaces.Box(-10.0, 10.0, shape=(12,), dtype=np.float32)
-        grid = np.geomspace(*self.STIFFNESS_RANGE, 9)
-        self._bound = (PROJECTION_MARGIN * min(self._actual_bound((E, E))[0] for E in grid),
-                       PROJECTION_MARGIN * self._actual_bound((0.0, grid[0]))[1])  # Xt: free space
+        _, table = _contact_bound_table(self.params, self.STIFFNESS_RANGE, self.WALL_DAMPING_RATIO)
+        self._bound = (PROJECTION_MARGIN * float(table.min()),
+                       PROJECTION_MARGIN * _bound(self.params, 0, 0.0, 0.0))  # Xt: free space
         self.wall = C.SpringWall(self.STIFFNESS_RANGE[0], self.WALL_RANGE[0], axis=1, side=1)
         self.sim = C.RccSim(self.params, self.wall)
 
     def _wall_damping(self, E: float, axis: int) -> float:
         return 2 * self.WALL_DAMPING_RATIO * math.sqrt(E * self.gains.mass[axis])
+
+    def _actual_bound(self, actual_stiffness: tuple[float, float]) -> tuple[float, float]:
+        """As the base class, with the normal bound read from a table over the stiffness range: the
+        smaller of the two neighbouring grid values (a conservative flag, no bisection per episode)."""
+        E_t, E_n = (float(v) for v in actual_stiffness)
+        grid, bounds = _contact_bound_table(self.params, self.STIFFNESS_RANGE, self.WALL_DAMPING_RATIO)
+        i = int(np.searchsorted(grid, E_n))
+        if 0 < i < len(grid):
+            b_n = min(bounds[i - 1], bounds[i])
+        else:
+            b_n = _bound(self.params, 1, E_n, self._wall_damping(E_n, 1))
+        return b_n, _bound(self.params, 0, E_t, self._wall_damping(E_t, 0))
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
@@ -306,7 +319,7 @@ class RccContactEnv(_RccEnv):
     def _obs(self) -> np.ndarray:
         sim = self.sim
         xt, xn = sim.endpoint()
-        vn = float(sim.data.qvel[2]) * sim.gains.jacobian[1]
+        vn = sim._qvel.item(2) * self._j22
         ft, fn = sim.force_reading
         F = self.target_force
         return _finite_clip([xn / 1e-3, vn / 0.05, fn / 2.0, F / 2.0, (fn - F) / F,
@@ -316,20 +329,25 @@ class RccContactEnv(_RccEnv):
     def step(self, action):
         self._apply_action(action)
         sim = self.sim
+        T = self.params.control_period
         for _ in range(self.frame_skip):
-            r_n = self._command(sim.time + self.params.control_period)
-            sim.tick(0.0, r_n, self.h_t, self.h_n, self.corner)
+            sim.tick(0.0, self._command(sim.time + T), self.h_t, self.h_n, self.corner)
             if sim.diverged:
                 break
         self.step_count += 1
         fn = sim.force_reading[1]
         F = self.target_force
         N = self.n_steps
-        diverged = bool(sim.diverged or not math.isfinite(fn))
-        r = {"reward_force": -min(abs(fn - F) / F, 2.0) / N if not diverged else 0.0,
-             "reward_chatter": -0.5 * min(abs(fn - self._f_prev) / F, 2.0) / N if not diverged else 0.0,
-             "reward_separation": 0.0, "reward_diverged": -10.0 if diverged else 0.0}
-        if not diverged:
+        diverged = sim.diverged or not math.isfinite(fn)
+        r_sep = 0.0
+        if diverged:
+            r_force = r_chat = 0.0
+            r_div = -10.0
+            obs = np.zeros(12, dtype=np.float32)
+        else:
+            r_force = -min(abs(fn - F) / F, 2.0) / N
+            r_chat = -0.5 * min(abs(fn - self._f_prev) / F, 2.0) / N
+            r_div = 0.0
             # contact from the wall's force law (the sensor reading is filtered and includes inertia)
             f_wall = -sim.env_force[1]
             if fn > 0.5 * F and f_wall > 0.0:
@@ -337,20 +355,18 @@ class RccContactEnv(_RccEnv):
             elif self._contact and f_wall <= 0.0:
                 self._separations += 1
                 self._contact = False
-                r["reward_separation"] = -0.2
+                r_sep = -0.2
             self._forces.append(fn)
             self._f_prev = fn
-        obs = self._obs()
-        if diverged:
-            obs = np.zeros_like(obs)
-        reward = float(sum(r.values()))
+            obs = self._obs()
         terminated = diverged
-        truncated = (not terminated) and self.step_count >= self.n_steps
-        info = dict(r, diverged=diverged, contact_force=fn, h_n=self.h_n, h_t=self.h_t,
-                    **self._stability_info((0.0, self.wall.stiffness)))
+        truncated = (not terminated) and self.step_count >= N
+        info = {"reward_force": r_force, "reward_chatter": r_chat, "reward_separation": r_sep,
+                "reward_diverged": r_div, "diverged": diverged, "contact_force": fn, "h_n": self.h_n,
+                "h_t": self.h_t, **self._stability_info((0.0, self.wall.stiffness))}
         if terminated or truncated:
             info["metrics"] = self._metrics(diverged)
-        return obs, reward, terminated, truncated, info
+        return obs, r_force + r_chat + r_sep + r_div, terminated, truncated, info
 
     def _metrics(self, diverged: bool) -> dict:
         F = self.target_force
@@ -427,7 +443,7 @@ class RccDeburrEnv(_RccEnv):
     surface_error_rms [mm], within_tolerance (fraction of the edge), success (max error <= tol, no
     stall, completed), stalls, peak_normal_force [N], rms_normal_force [N], time [s], completed, diverged,
     oscillation_transmission (amplitude of the surface error at the robot oscillation over its
-    amplitude A_r: 1 = copied, 0 = compensated), closure_violation [m] (the 5-bar's ``connect``
+    amplitude A_r, floored at 0.02 mm: 1 = copied, 0 = compensated), closure_violation [m] (the 5-bar's ``connect``
     equality residual at the end).
 
     ## Arguments
@@ -489,8 +505,11 @@ class RccDeburrEnv(_RccEnv):
         self._stalls_seen = 0
         self._fn = []
         self._x0 = float(self.process.x[0])
+        self._n_x = len(self.process.x)
+        self._inv_tol = 1.0 / self.dp.tolerance
         self._first_cell = int(np.searchsorted(self.process.x, 0.0))
         self._last_cell = int(np.searchsorted(self.process.x, self.dp.pass_length, side="right"))
+        self._n_cells = self._last_cell - self._first_cell
         return self._obs(), {"diverged": False}
 
     def _obs(self) -> np.ndarray:
@@ -514,47 +533,53 @@ class RccDeburrEnv(_RccEnv):
                 break
         self.step_count += 1
         fn = sim.force_reading[1]
-        diverged = bool(sim.diverged or not math.isfinite(fn))
+        diverged = sim.diverged or not math.isfinite(fn)
         # cells the wheel has left behind are final
-        final_x = pr.tool[0] - self.FINAL_MARGIN
-        new_final = min(max(int((final_x - self._x0) / self.dp.cell) + 1, 0), len(pr.x))
+        dp = self.dp
+        new_final = int((pr.tool[0] - self.FINAL_MARGIN - self._x0) / dp.cell) + 1
+        new_final = min(max(new_final, 0), self._n_x)
         lo = max(self._final_index, self._first_cell)
         hi = min(max(new_final, lo), self._last_cell)
-        n_cells = self._last_cell - self._first_cell
         surf = 0.0
         if hi > lo and not diverged:
-            inv_tol, s_arr = 1.0 / self.dp.tolerance, pr.s
-            surf = -sum(min(abs(v) * inv_tol, 5.0) for v in s_arr[lo:hi].tolist()) / n_cells
-        self._final_index = max(self._final_index, new_final)
+            inv_tol = self._inv_tol
+            surf = -sum(min(abs(v) * inv_tol, 5.0) for v in pr.s[lo:hi].tolist()) / self._n_cells
+        if new_final > self._final_index:
+            self._final_index = new_final
         new_stalls = pr.stalls - self._stalls_seen
         self._stalls_seen = pr.stalls
-        lim = self.dp.normal_force_limit
-        r = {"reward_surface": surf, "reward_stall": -1.0 * new_stalls,
-             "reward_force": (-min(max(fn - lim, 0.0) / lim, 5.0) / self.n_steps) if not diverged else 0.0,
-             "reward_diverged": -10.0 if diverged else 0.0}
-        if not diverged:
+        lim = dp.normal_force_limit
+        r_stall = -1.0 * new_stalls
+        if diverged:
+            r_force, r_div = 0.0, -10.0
+        else:
+            r_force = -min(max(fn - lim, 0.0) / lim, 5.0) / self.n_steps if fn > lim else 0.0
+            r_div = 0.0
             self._fn.append(fn)
-        completed = pr.base[0] >= self.dp.pass_length + self.dp.lead_in
+        completed = pr.base[0] >= dp.pass_length + dp.lead_in
         terminated = diverged or completed
         truncated = (not terminated) and self.step_count >= self.max_steps
         obs = np.zeros(12, dtype=np.float32) if diverged else self._obs()
-        info = dict(r, diverged=diverged, stalled=bool(sim.time < pr.stall_until), h_n=self.h_n,
-                    h_t=self.h_t, **self._stability_info((1.0e3, self.dp.part_stiffness)))
         if terminated or truncated:
             if completed and not diverged:
                 # cells still under the wheel at the end are final too
                 lo = max(self._final_index, self._first_cell)
                 if self._last_cell > lo:
-                    extra = -float(np.sum(np.minimum(np.abs(pr.s[lo:self._last_cell]) / self.dp.tolerance, 5.0))) / n_cells
-                    r["reward_surface"] += extra
-                    info["reward_surface"] = r["reward_surface"]
+                    surf -= float(np.sum(np.minimum(np.abs(pr.s[lo:self._last_cell]) * self._inv_tol, 5.0))) / self._n_cells
                 self._final_index = self._last_cell
+        info = {"reward_surface": surf, "reward_stall": r_stall, "reward_force": r_force, "reward_diverged": r_div,
+                "diverged": diverged, "stalled": sim.time < pr.stall_until, "h_n": self.h_n, "h_t": self.h_t,
+                **self._stability_info((1.0e3, dp.part_stiffness))}
+        if terminated or truncated:
             info["metrics"] = self._metrics(completed, diverged)
-        return obs, float(sum(r.values())), terminated, truncated, info
+        return obs, surf + r_stall + r_force + r_div, terminated, truncated, info
+
+    OSCILLATION_FLOOR = 0.02e-3  # [m] A_r below this is normalized by it (small A_r: noise dominates)
 
     def _oscillation_transmission(self) -> float:
-        """|surface error at the robot oscillation| / A_r over the edge (0 without oscillation): how much
-        of the robot's oscillation the cut copies (Section III: compensated when small)."""
+        """|surface error at the robot oscillation| / max(A_r, 0.02 mm) over the edge (0 without
+        oscillation): how much of the robot's oscillation the cut copies (Section III: compensated
+        when small)."""
         pr = self.process
         amp, freq, phase = pr.part.oscillation
         on = (pr.x >= 0.0) & (pr.x <= self.dp.pass_length)
@@ -565,7 +590,7 @@ class RccDeburrEnv(_RccEnv):
         ph = 2 * np.pi * freq * t + phase
         A = np.column_stack([np.sin(ph), np.cos(ph), np.ones_like(ph)])
         coef, *_ = np.linalg.lstsq(A, e, rcond=None)
-        return float(np.hypot(coef[0], coef[1]) / amp)
+        return float(np.hypot(coef[0], coef[1]) / max(amp, self.OSCILLATION_FLOOR))
 
     def _metrics(self, completed: bool, diverged: bool) -> dict:
         err = np.abs(self.process.surface_error())
@@ -597,6 +622,15 @@ class RccDeburrEnv(_RccEnv):
 @functools.lru_cache(maxsize=4096)
 def _bound(params: RccParams, axis: int, stiffness: float, damping: float) -> float:
     return C.bound_sampled(C.design_gains(params), axis, stiffness, damping=damping)
+
+
+@functools.lru_cache(maxsize=16)
+def _contact_bound_table(params: RccParams, stiffness_range: tuple[float, float], damping_ratio: float):
+    """Normal stability bound of a damped spring wall on a log grid of its stiffness (RccContact)."""
+    gains = C.design_gains(params)
+    grid = np.geomspace(stiffness_range[0], stiffness_range[1], 49)
+    bounds = [C.bound_sampled(gains, 1, E, damping=2 * damping_ratio * math.sqrt(E * gains.mass[1])) for E in grid]
+    return grid, np.array(bounds)
 
 
 def _finite_clip(values: list) -> np.ndarray:
