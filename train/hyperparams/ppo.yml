@@ -87,3 +87,17 @@ impedance_envs/RccContact-v0:
     log_std_init: -1.0
     net_arch: {pi: [64, 64], vf: [64, 64]}
     activation_fn: tanh
+
+impedance_envs/RccDeburr-v0:
+  n_timesteps: 600000
+  n_envs: 8
+  n_steps: 512
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.99
+  learning_rate: 3.0e-4
+  normalize: {norm_obs: true, norm_reward: true}
+  policy_kwargs:
+    log_std_init: -1.0
+    net_arch: {pi: [64, 64], vf: [64, 64]}
+    activation_fn: tanh
