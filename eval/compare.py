@@ -453,7 +453,7 @@ def build_parser() -> argparse.ArgumentParser:
         if f.default is dataclasses.MISSING:
             parser.add_argument(flag, type=typ, required=True, help=help_, **meta)
         else:
-            parser.add_argument(flag, type=typ, default=f.default, help=f"{help_} (default: {f.default})", **meta)
+            parser.add_argument(flag, type=typ, default=f.default, help=help_ if "default" in help_ else f"{help_} (default: {f.default})", **meta)
     return parser
 
 

@@ -76,7 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
             parser.add_argument(flag, action=argparse.BooleanOptionalAction, help=help_)
         else:
             typ = {"int": int, "int | None": int}.get(f.type, str)
-            parser.add_argument(flag, type=typ, help=f"{help_} (default: {f.default})", **meta)
+            parser.add_argument(flag, type=typ, help=help_ if "default" in help_ else f"{help_} (default: {f.default})", **meta)
     return parser
 
 
