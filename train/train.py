@@ -135,9 +135,13 @@ def package_versions() -> dict[str, Any]:
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True,
                                 cwd=Path(__file__).parent, timeout=10).stdout.strip() or None
+        # uncommitted changes to the library at training time (the envs' code is what a result depends on)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "impedance_envs"], capture_output=True,
+                               text=True, cwd=Path(__file__).parent, timeout=10).stdout.splitlines()
     except (OSError, subprocess.SubprocessError):
-        commit = None
-    return {"sb3_system_info": {k: str(v) for k, v in info.items()}, "packages": pkgs, "git_commit": commit}
+        commit, dirty = None, []
+    return {"sb3_system_info": {k: str(v) for k, v in info.items()}, "packages": pkgs, "git_commit": commit,
+            "git_uncommitted_library_files": [line[3:] for line in dirty]}
 
 
 def write_run_files(run_dir: Path, config: dict[str, Any], argv: list[str] | None) -> None:
