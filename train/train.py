@@ -46,7 +46,7 @@ class Args:
                               choices=("auto", "batched", "dummy", "subproc"))
     hyperparams: str | None = _arg(None, "YAML file (default train/hyperparams/<algo>.yml)")
     hp: list[str] = _arg(None, "hyperparameter overrides key=value (value parsed as YAML), repeatable",
-                         nargs="*")
+                         nargs="*", action="extend")
     run_dir: str | None = _arg(None, "run directory (default runs/<env-slug>_<algo>_s<seed>)")
     resume: str | None = _arg(None, "resume the run in this directory from its LATEST checkpoint")
     checkpoint_freq: int = _arg(10_000, "env steps between checkpoints (taken at rollout boundaries)")
