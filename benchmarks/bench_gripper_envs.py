@@ -20,6 +20,7 @@ import numba
 import numpy as np
 
 import impedance_envs  # noqa: F401
+from benchmarks.common import single_env_steps_per_second
 
 IDS = ["impedance_envs/GripperGrasp-v0", "impedance_envs/GripperTransport-v0", "impedance_envs/GripperPosition-v0"]
 
@@ -30,21 +31,7 @@ def best_of(repeats: int, fn, *args) -> float:
 
 
 def bench_single(env_id: str, steps: int) -> float:
-    env = gym.make(env_id)
-    env.reset(seed=0)
-    env.action_space.seed(0)
-    actions = [env.action_space.sample() for _ in range(steps)]
-    for a in actions[:200]:  # warm-up (compilation is cached; first calls touch caches)
-        _, _, te, tr, _ = env.step(a)
-        if te or tr:
-            env.reset()
-    env.reset(seed=1)
-    t0 = time.perf_counter()
-    for a in actions:
-        _, _, te, tr, _ = env.step(a)
-        if te or tr:
-            env.reset()
-    return steps / (time.perf_counter() - t0)
+    return single_env_steps_per_second(env_id, steps, repeats=1)
 
 
 def bench_batched(env_id: str, n: int, steps: int) -> float:

@@ -11,40 +11,20 @@ frame_skip (2 control periods of 1 ms per step) and, for reference, at frame_ski
 from __future__ import annotations
 
 import argparse
-import time
-
-import gymnasium as gym
-import numpy as np
 
 import impedance_envs  # noqa: F401  (registers the ids)
+from benchmarks.common import single_env_steps_per_second
 
 IDS = ["InvertedPendulum-v5", "impedance_envs/RccContact-v0", "impedance_envs/RccDeburr-v0"]
-
-
-def steps_per_second(env_id: str, steps: int, repeats: int = 3, **kwargs) -> float:
-    env = gym.make(env_id, **kwargs)
-    env.action_space.seed(0)
-    actions = [env.action_space.sample() for _ in range(steps)]
-    best = 0.0
-    for _ in range(repeats):
-        env.reset(seed=0)
-        t0 = time.perf_counter()
-        for a in actions:
-            _, _, term, trunc, _ = env.step(a)
-            if term or trunc:
-                env.reset()
-        best = max(best, steps / (time.perf_counter() - t0))
-    env.close()
-    return best
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=20000, help="steps per repeat")
     args = ap.parse_args()
-    results = {i: steps_per_second(i, args.steps) for i in IDS}
+    results = {i: single_env_steps_per_second(i, args.steps) for i in IDS}
     for i in IDS[1:]:
-        results[f"{i} (frame_skip=1)"] = steps_per_second(i, args.steps, frame_skip=1)
+        results[f"{i} (frame_skip=1)"] = single_env_steps_per_second(i, args.steps, frame_skip=1)
     ref = results[IDS[0]]
     print(f"{'env':50s} {'steps/s':>10s} {'vs InvertedPendulum-v5':>24s}")
     for i, v in results.items():
