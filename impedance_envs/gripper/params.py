@@ -225,8 +225,10 @@ class GripperParams:
         """Round position commands to the DAC grid: 2**command_bits levels over the 3.8 cm travel."""
         if self.command_bits == 0:
             return u
+        from impedance_envs.gripper.quantize import dac_round
+
         lsb = TRAVEL / (2**self.command_bits - 1)
-        return np.round(np.asarray(u) / lsb) * lsb
+        return dac_round(np.asarray(u, dtype=np.float64), lsb) if np.ndim(u) else float(dac_round(float(u), lsb))
 
 
 @_strict_fields
@@ -269,20 +271,15 @@ class Gains:
         ``d`` is not used on the hardware: both pass unchanged. Values are clipped to the MDAC range."""
         if params.gain_bits == 0:
             return self
-        levels = 2**params.gain_bits - 1
+        from impedance_envs.gripper.quantize import mdac_round
 
-        def q(v: float, full_scale: float, signed: bool) -> float:
-            lo = -full_scale if signed else 0.0
-            v = min(max(v, lo), full_scale)
-            step = full_scale / levels
-            return float(round(v / step) * step)
-
+        levels = float(2**params.gain_bits - 1)
         return dataclasses.replace(
             self,
-            b=q(self.b, params.max_velocity_gain, False),
-            c=q(self.c, params.max_position_gain, False),
-            e=q(self.e, params.max_cm_velocity_gain, True),
-            f=q(self.f, params.max_cm_position_gain, True),
+            b=float(mdac_round(self.b, params.max_velocity_gain, levels, False)),
+            c=float(mdac_round(self.c, params.max_position_gain, levels, False)),
+            e=float(mdac_round(self.e, params.max_cm_velocity_gain, levels, True)),
+            f=float(mdac_round(self.f, params.max_cm_position_gain, levels, True)),
         )
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import close_to_force_step
 from impedance_envs.gripper.params import FULLY_OPEN
+from impedance_envs.gripper.quantize import dac_round, mdac_round
 
 TASK_GRASP, TASK_TRANSPORT, TASK_POSITION = 0, 1, 2
 
@@ -61,15 +62,6 @@ def _clip(v, lo, hi):
     return v
 
 
-@nb.njit(cache=True, inline="always")
-def _quantize(v, full_scale, levels, signed):
-    """The MDAC grid of :meth:`impedance_envs.gripper.params.Gains.quantized` (same rule; tested equal)."""
-    lo = -full_scale if signed else 0.0
-    v = _clip(v, lo, full_scale)
-    step = full_scale / levels
-    return np.round(v / step) * step
-
-
 @nb.njit(cache=True, error_model="numpy")
 def apply_action(act, slots, kinds, p0, p1, base, k, out):
     """Commands and gains (u1, u2, a, b, c, d, e, f) for one period: the baseline ``base`` with each action
@@ -104,14 +96,14 @@ def apply_action(act, slots, kinds, p0, p1, base, k, out):
     bits = k[K_GAIN_BITS]
     if bits > 0:
         levels = 2.0 ** bits - 1.0
-        out[SLOT_B] = _quantize(out[SLOT_B], k[K_BMAX], levels, False)
-        out[SLOT_C] = _quantize(out[SLOT_C], k[K_CMAX], levels, False)
-        out[SLOT_E] = _quantize(out[SLOT_E], k[K_EMAX], levels, True)
-        out[SLOT_F] = _quantize(out[SLOT_F], k[K_FMAX], levels, True)
+        out[SLOT_B] = mdac_round(out[SLOT_B], k[K_BMAX], levels, False)
+        out[SLOT_C] = mdac_round(out[SLOT_C], k[K_CMAX], levels, False)
+        out[SLOT_E] = mdac_round(out[SLOT_E], k[K_EMAX], levels, True)
+        out[SLOT_F] = mdac_round(out[SLOT_F], k[K_FMAX], levels, True)
     lsb = k[K_CMD_LSB]
     if lsb > 0.0:
-        out[SLOT_U1] = np.round(out[SLOT_U1] / lsb) * lsb
-        out[SLOT_U2] = np.round(out[SLOT_U2] / lsb) * lsb
+        out[SLOT_U1] = dac_round(out[SLOT_U1], lsb)
+        out[SLOT_U2] = dac_round(out[SLOT_U2], lsb)
 
 
 @nb.njit(cache=True, error_model="numpy")
