@@ -23,8 +23,6 @@ def test_observation_history_stacks_newest_last():
 
 
 def test_force_band_bonus_adds_its_term_and_leaves_metrics_alone():
-    if GRASP not in gym.registry:
-        pytest.skip(f"{GRASP} is not registered yet")
     plain = gym.make(GRASP)
     shaped = apply_wrappers(gym.make(GRASP), [{"force_band_bonus": {"band": 0.5, "weight": 2.0}}])
     assert isinstance(shaped, ForceBandBonus)

@@ -163,7 +163,7 @@ def test_fig8_exponential_inputs_impact_little_more_than_static_grip(traj):
     tr = traj("fig8")
     r = tr.contact_force.max() / F.static_grip(tr)
     # "reduced to little more than the final static gripping force": at most 20 % above (simulated 3 %)
-    assert 1.0 <= r <= 1.2
+    assert r >= 1.0 and r <= 1.2
 
 
 def test_fig9_common_mode_feedback_removes_common_mode_oscillation(traj):
@@ -230,7 +230,7 @@ def test_sec5_acceleration_feedback_resonance_rise_and_noise_limit():
     i = int(np.argmin(np.abs(s.mass_ratio - 0.64)))
     # eq. (28): mass ratio 0.64 <-> omega up by 1/sqrt(0.64) = 1.25 ("about 20 percent"); the RC and driver
     # lags add a few percent: 1.15-1.35
-    assert 1.15 <= s.frequency_ratio[i] <= 1.35
+    assert s.frequency_ratio[i] >= 1.15 and s.frequency_ratio[i] <= 1.35
     # with 90 dB sensor noise (hardware preset) gear chatter at rest sets in below a mass ratio of about 0.5
     # (simulated 0.5-0.55 over seeds 0-4); the paper's measured limit is 0.64: accept 0.45-0.8
     nl = s.noise_limited_ratio()

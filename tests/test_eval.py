@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import math
 
-import gymnasium as gym
 import numpy as np
 import pytest
 from scipy import stats
@@ -85,8 +84,6 @@ GRASP_OBJECTS = [
 
 def test_baselines_on_a_fixed_object_set_are_deterministic(tmp_path):
     env_id = "impedance_envs/GripperGrasp-v0"
-    if env_id not in gym.registry:
-        pytest.skip(f"{env_id} is not registered yet")
     objects = tmp_path / "objects.json"
     objects.write_text(json.dumps(GRASP_OBJECTS))
     res = []

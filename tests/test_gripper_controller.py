@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from impedance_envs.gripper import FULLY_OPEN, Ball, Gains, GripperParams, simulate
+from impedance_envs.gripper import FULLY_OPEN, Ball, simulate
 from impedance_envs.gripper.controller import (
     CloseToForce,
     critical_gains,

@@ -10,6 +10,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
+from conftest import requires_gl
+
 import impedance_envs  # noqa: F401
 from impedance_envs.baselines import AnalogBaseline, NaiveBaseline
 from impedance_envs.gripper import Ball, Gains, GripperParams, simulate
@@ -392,16 +394,12 @@ def test_divergence_terminates_with_finite_observation():
     assert info["reward_diverged"] == -100.0
 
 
+@requires_gl
 def test_rgb_array_render():
     env = GripperGraspEnv(render_mode="rgb_array")
     env.reset(seed=0)
     env.step(np.zeros(5, np.float32))
-    try:
-        frame = env.render()
-    except RuntimeError as exc:
-        if "MUJOCO_GL" in str(exc):
-            pytest.skip(f"no offscreen GL context here: {exc}")
-        raise
+    frame = env.render()
     assert frame.shape == (240, 320, 3) and frame.dtype == np.uint8
     assert frame.std() > 5  # a scene, not a blank image
     env.close()

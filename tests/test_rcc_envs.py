@@ -7,6 +7,8 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
+
+from conftest import requires_gl
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 from stable_baselines3.common.evaluation import evaluate_policy
@@ -223,24 +225,9 @@ def test_bad_constructor_input(kwargs, field):
         RccDeburrEnv(deburr_params=3)
 
 
-def _gl_available() -> tuple[bool, str]:
-    """Probe an offscreen GL context in a subprocess (a failing GLFW/EGL backend may abort)."""
-    import os
-    import subprocess
-    import sys
-    code = "import mujoco; r = mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 16, 16); r.close()"
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
-    if res.returncode != 0:
-        return False, (f"no OpenGL context with MUJOCO_GL={os.environ.get('MUJOCO_GL')!r} "
-                       f"(set MUJOCO_GL=egl or osmesa): {res.stderr.strip()[-200:]}")
-    return True, ""
-
-
+@requires_gl
 @pytest.mark.parametrize("cls", [RccContactEnv, RccDeburrEnv])
 def test_render_rgb_array(cls):
-    ok, reason = _gl_available()
-    if not ok:
-        pytest.skip(reason)
     env = RccContactEnv(render_mode="rgb_array", width=96, height=64) if cls is RccContactEnv else \
         RccDeburrEnv(render_mode="rgb_array", width=96, height=64, deburr_params=SHORT_DEBURR)
     env.reset(seed=0)

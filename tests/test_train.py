@@ -159,13 +159,9 @@ def test_hyperparams_are_parsed_structurally():
 
 
 def test_gripper_batched_run_resumes_from_its_checkpoint(tmp_path):
-    """The batched gripper VectorEnv does not pickle: resume restores model, optimizer, statistics, step and
-    RNG from the checkpoint and re-seeds the envs (documented as not bit-exact)."""
-    import gymnasium as gym
-
+    """A batched gripper run resumes from its checkpoint: model, optimizer, statistics, step and RNG
+    (bit-exact resume is tested with dummy vectorization)."""
     env_id = "impedance_envs/GripperGrasp-v0"
-    if env_id not in gym.registry:
-        pytest.skip(f"{env_id} is not registered yet")
     argv = ["--env", env_id, "--algo", "ppo", "--run-dir", str(tmp_path), "--no-progress-bar", "--n-envs", "2",
             "--vectorization", "batched", "--total-timesteps", "128", "--checkpoint-freq", "64",
             "--hp", "n_steps=64", "batch_size=64", "n_epochs=1", "policy_kwargs={net_arch: [8]}"]

@@ -1,0 +1,27 @@
+"""Shared test fixtures and markers."""
+
+from __future__ import annotations
+
+import functools
+import os
+import subprocess
+import sys
+
+import pytest
+
+
+@functools.lru_cache(maxsize=1)
+def gl_context() -> tuple[bool, str]:
+    """Probe an offscreen OpenGL context for MuJoCo in a subprocess (a failing GLFW/EGL backend may abort)."""
+    code = "import mujoco; r = mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 16, 16); r.close()"
+    env = dict(os.environ)
+    env.setdefault("MUJOCO_GL", "egl")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    if res.returncode != 0:
+        return False, (f"no offscreen OpenGL context with MUJOCO_GL={env['MUJOCO_GL']!r} (install libegl1 or "
+                       f"libosmesa6 and set MUJOCO_GL=egl or osmesa): {res.stderr.strip()[-200:]}")
+    return True, ""
+
+
+#: Rendering tests run where MuJoCo can make an offscreen GL context and are skipped, with the reason, elsewhere.
+requires_gl = pytest.mark.skipif(not gl_context()[0], reason=gl_context()[1] or "GL available")
