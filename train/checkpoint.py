@@ -107,9 +107,7 @@ def save_checkpoint(
     keep: int = 2,
 ) -> Path:
     """Write a checkpoint of ``model`` (with its VecNormalize, replay buffer, env, RNG) and make it LATEST."""
-    from stable_baselines3.common.base_class import BaseAlgorithm  # noqa: F401  (type only)
     from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
-    from stable_baselines3.common.vec_env import VecNormalize
 
     ckpt_root = Path(ckpt_root)
     ckpt_root.mkdir(parents=True, exist_ok=True)

@@ -6,8 +6,9 @@ optionally rounded to the 8-bit MDAC grid (``Gains.quantized``). This module hol
 around it (Sec. V): the critical-damping rule (29), command inputs (step, 50 ms exponential, slow incremental
 open/close), "move finger" with a high velocity gain for the first 50 ms only, and closing on an object with a
 given compliance and grip force. A :class:`Supervisor` is called every ``period`` by
-:func:`~impedance_envs.gripper.simulate` (argument ``supervisor``) and by the gripper environments, with what
-the hardware measures, and returns the commands and gains for the next period.
+:func:`~impedance_envs.gripper.simulate` (argument ``supervisor``) with what the hardware measures, and returns
+the commands and gains for the next period. The close-to-force schedule itself is the compiled
+``close_to_force_step``, which :class:`CloseToForce` and the gripper environments' agent step both call.
 """
 
 from __future__ import annotations

@@ -218,7 +218,7 @@ def derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx):
     ``use_hold`` > 0 replaces the analog current commands by the held values (digital control, Sec. IV).
     Returns nothing; see :func:`readout` for forces, voltages and estimates at a state.
     """
-    M, P, rg, H, kg, pg = p[P_M], p[P_P], p[P_RG], p[P_H], p[P_KG], p[P_PG]
+    P, rg, H, kg, pg = p[P_P], p[P_RG], p[P_H], p[P_KG], p[P_PG]
     # gear forces, left and right (App. B "gear force")
     f1l = _gear_force(rg * x[2] - x[0], rg * x[3] - x[1], H, kg, pg)
     f1r = _gear_force(rg * x[6] - x[4], rg * x[7] - x[5], H, kg, pg)

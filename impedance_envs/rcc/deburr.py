@@ -51,7 +51,7 @@ Parameter ranges and sources
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 #: One inch in metres and one pound-force in newtons (exact definitions); used only to quote the paper.
 INCH = 0.0254

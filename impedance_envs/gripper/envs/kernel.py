@@ -16,7 +16,6 @@ from __future__ import annotations
 import math
 
 import numba as nb
-import numpy as np
 
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import close_to_force_step
