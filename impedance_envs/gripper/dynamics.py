@@ -1,10 +1,29 @@
 """The state equation of Brown's gripper (1985, Appendix B) and its compiled fixed-step integrator.
 
 This module is the one source of the gripper's physics. :func:`derivative` is the listing of Appendix B
-with its typos fixed (``if = ...`` -> ``f = ...``, ``fs`` -> ``f2``, ``1.2e - 4`` -> ``1.2e-4``) and one
-change asked for by the model spec: the listing's ``La*(Ia - Ia_sv)/dt`` device (not an ODE) becomes two
-armature-current states, driven by a current loop of time constant ``current_loop_tau``. Everything else
-(simulate, the envs, the batched envs, the LSODA reference) calls these functions.
+with its typos fixed (``if = ...`` -> ``f = ...``, ``fs`` -> ``f2``, ``1.2e - 4`` -> ``1.2e-4``). Everything
+else (simulate, the envs, the batched envs, the LSODA reference, the linearisation) calls these functions.
+
+Armature current (App. B, "compute left motor current and voltage"). The listing sets the current to the
+clipped driver output, ``Ia = clip(y[16], +-Imax)``, whenever the voltage this needs,
+``V = Ra*Ia + La*(Ia - Ia_sv)/dt + Ka*w``, is within +-Vmax; otherwise it clamps V at +-Vmax and solves the
+armature circuit for the current by implicit Euler, ``Ia = (V + La*Ia_sv/dt - Ka*w)/(Ra + La/dt)``. Its
+``Ia_sv/dt`` makes the listing depend on the integration step; the model here is the listing's dt -> 0 limit,
+written as an ODE with one switching state per motor (``current_model="listing"``, the default):
+
+* Ic = clip(y[16], +-Imax) is the commanded current and dIc/dt = dy[16] where not clipped, else 0.
+* State 18 (19) is the slew deficit e = Ia - Ic. In tracking mode, e == 0 exactly, the current follows the
+  command at the rate dIa/dt = clip(dIc/dt, lo, hi), lo/hi = (-+Vmax - Ra*Ia - Ka*w)/La the rates the voltage
+  limit allows, so de/dt = 0 unless the limit binds (RK4 stage values keep e == 0.0 bit for bit).
+* In slew mode, e != 0, the driver sits at V = Vmax*sign(Ic - Ia) and dIa/dt = (V - Ra*Ia - Ka*w)/La.
+* When e changes sign or reaches 0 within an accepted step (at any RK4 stage), the integrator sets e = 0:
+  the current has caught up with the command (:func:`_rk4_step`).
+
+The driver voltage readout is V = Ra*Ia + Ka*w + La*dIa/dt (App. B V1, V2). In tracking mode the armature
+current is not a state with a pole of its own: the current loop of a real driver is taken as infinitely fast,
+as in the listing. ``current_model="first_order"`` keeps, for studies, a first-order current loop instead:
+V = clip(Ra*Ic + Ka*w + La*(Ic - Ia)/tau_i, +-Vmax), tau_i = ``current_loop_tau`` (a pole near -1/tau_i).
+Read the current with :func:`armature_currents` (or the readout ``O_IA1``/``O_IA2``), never from state 18.
 
 State vector (20), global x: left finger opens toward -x, right toward +x, both 0 when closed::
 
@@ -16,8 +35,8 @@ State vector (20), global x: left finger opens toward -x, right toward +x, both 
     5 v2   right finger velocity             15 common-mode acceleration RC [m/s]
     6 th2  right motor angle                 16 left motor-driver pole (current command) [A]
     7 w2   right motor angular velocity      17 right motor-driver pole [A]
-    8 xb   ball position                     18 left armature current Ia1  [A]
-    9 vb   ball velocity                     19 right armature current Ia2 [A]
+    8 xb   ball position                     18 left slew deficit Ia1 - clip(x16) [A]
+    9 vb   ball velocity                     19 right slew deficit Ia2 - clip(x17) [A]
 
 Inputs per step: position commands u1, u2 and the position-sensor noise n1, n2 (the controller sees
 x + n). Gains g = (a, b, c, d, e, f). Parameters are packed into a float64 vector by :func:`pack_params`.
@@ -33,6 +52,10 @@ import numpy as np
 from impedance_envs.gripper.params import Ball, GripperParams
 
 N_STATE = 20
+#: named state indices of the driver (see the module docstring)
+S_CMD1, S_CMD2, S_SLEW1, S_SLEW2 = 16, 17, 18, 19
+#: values of GripperParams.current_model, as packed into P_CURMODEL
+CURRENT_MODELS = {"first_order": 0.0, "listing": 1.0}
 
 # --- layout of the packed parameter vector ---
 (P_M, P_P, P_RG, P_H, P_KG, P_PG, P_RA, P_LA, P_KA, P_KM, P_JM, P_BM, P_RC, P_TD, P_TI, P_VMAX, P_IMAX,
@@ -41,11 +64,15 @@ N_STATE = 20
  # reciprocals, so that the kernel multiplies instead of dividing
  P_INV_RC, P_INV_TD, P_INV_LA, P_INV_JM, P_INV_M, P_INV_M3, P_LA_OVER_TI, P_M_OVER_TAU,
  # arm (gripper body) acceleration alpha*sin(w t), an environment input (GripperParams.arm_*)
- P_ARM_A, P_ARM_W, N_PARAMS) = range(46)
+ P_ARM_A, P_ARM_W,
+ # current model (CURRENT_MODELS); forced slew direction of each motor (0 = from sign(e); +-1 only used by
+ # the event-located reference, reference.py, which holds the mode over a segment)
+ P_CURMODEL, P_SLEWDIR1, P_SLEWDIR2, N_PARAMS) = range(49)
 
 # --- layout of the per-sample readout vector (see :func:`readout`) ---
+# O_IA*: armature currents; O_VREQ*: the voltage Ra*Ic + Ka*w + La*dIc/dt that tracking the command needs
 (O_FL, O_FR, O_V1, O_V2, O_GEAR1, O_GEAR2, O_ACC1, O_ACC2, O_VEST1, O_AEST1, O_VEST2, O_AEST2, O_CMD1, O_CMD2,
- N_OUT) = range(15)
+ O_IA1, O_IA2, O_VREQ1, O_VREQ2, N_OUT) = range(19)
 
 # --- layout of the integrator's bookkeeping vector ``aux`` (kept across calls, e.g. by an env) ---
 # 0,1: held current commands (zero-order hold); 2: steps until the next control sample;
@@ -99,6 +126,7 @@ def pack_params(params: GripperParams, ball: Ball | None) -> np.ndarray:
     p[P_M_OVER_TAU] = params.finger_mass / params.friction_stick_tau
     p[P_ARM_A] = params.arm_acceleration
     p[P_ARM_W] = 2.0 * math.pi * params.arm_frequency
+    p[P_CURMODEL] = CURRENT_MODELS[params.current_model]
     set_ball(p, ball)
     return p
 
@@ -115,7 +143,8 @@ def set_ball(p: np.ndarray, ball: Ball | None) -> None:
 def initial_state(params: GripperParams, ball: Ball | None,
                   left: float = -0.03175, right: float = 0.03175) -> np.ndarray:
     """Fingers at rest at ``left``/``right`` (default fully open), each motor angle x/rg (gear centred in its
-    backlash), differentiators at their steady state for those positions, currents zero, ball at rest."""
+    backlash), differentiators at their steady state for those positions, currents zero (tracking), ball at
+    rest."""
     x = np.zeros(N_STATE)
     x[0], x[4] = left, right
     x[2], x[6] = left / params.pinion_radius, right / params.pinion_radius
@@ -175,14 +204,59 @@ def _current_commands(x1, x2, r10, r11, r12, r13, r14, r15, u1, u2, n1, n2, irc,
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _driver_voltage(icmd, ia, w, imax, vmax, ra, ka, la_over_ti):
-    """Driver output: the command clipped to +-Imax (App. B), then the voltage that forces the armature
-    current toward it within current_loop_tau, clipped to +-Vmax: V = Ra*Ic + Ka*w + La*(Ic - Ia)/tau_i."""
-    ic = icmd if icmd < imax else imax
-    ic = ic if ic > -imax else -imax
-    v = ra * ic + ka * w + la_over_ti * (ic - ia)
+def _commanded_current(x16, dx16, imax):
+    """App. B ``Ia1 = y[16]`` clipped to +-Imax, and its rate (0 while the clip holds)."""
+    if x16 >= imax:
+        return imax, (dx16 if dx16 < 0.0 else 0.0)
+    if x16 <= -imax:
+        return -imax, (dx16 if dx16 > 0.0 else 0.0)
+    return x16, dx16
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _armature(x16, dx16, e, w, slewdir, model, imax, vmax, ra, ka, la, ila, la_over_ti):
+    """One motor's armature circuit (App. B "compute left motor current and voltage"; module docstring).
+
+    Returns (Ia, dIa/dt, de/dt, V, V_required): the armature current, its rate, the rate of the slew deficit
+    e = Ia - Ic, the driver voltage and the voltage that tracking the command needs."""
+    ic, dic = _commanded_current(x16, dx16, imax)
+    ia = ic + e
+    back = ra * ia + ka * w
+    vreq = ra * ic + ka * w + la * dic
+    if model > 0.0:
+        if e == 0.0 and slewdir == 0.0:
+            # tracking: the current follows the command at the rates the voltage limit allows
+            lo = (-vmax - back) * ila
+            hi = (vmax - back) * ila
+            dia = dic if dic < hi else hi
+            dia = dia if dia > lo else lo
+        else:
+            # slew: the driver at its limit, toward the command
+            if slewdir != 0.0:
+                v = vmax * slewdir
+            else:
+                v = vmax if e < 0.0 else -vmax
+            dia = (v - back) * ila
+        v = back + la * dia
+    else:
+        # first-order current loop of time constant tau_i (study option)
+        v = ra * ic + ka * w - la_over_ti * e
+        v = v if v < vmax else vmax
+        v = v if v > -vmax else -vmax
+        dia = (v - back) * ila
     v = v if v < vmax else vmax
-    return v if v > -vmax else -vmax
+    v = v if v > -vmax else -vmax
+    return ia, dia, dia - dic, v, vreq
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def armature_currents(x, imax):
+    """(Ia1, Ia2) [A] at state ``x``: the clipped command plus the slew deficit (states 16-19)."""
+    i1 = x[S_CMD1] if x[S_CMD1] < imax else imax
+    i1 = i1 if i1 > -imax else -imax
+    i2 = x[S_CMD2] if x[S_CMD2] < imax else imax
+    i2 = i2 if i2 > -imax else -imax
+    return i1 + x[S_SLEW1], i2 + x[S_SLEW2]
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -251,13 +325,13 @@ def derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx):
     itd = p[P_INV_TD]
     dx[16] = (cmd1 - x[16]) * itd
     dx[17] = (cmd2 - x[17]) * itd
-    # motors: driver voltage, armature current state, torque Km*Ia (App. B dy[3], dy[7])
+    # motors: armature current (App. B "compute left motor current and voltage"), torque Km*Ia (dy[3], dy[7])
     iLa, Ra, Ka, Km, iJm, bm = p[P_INV_LA], p[P_RA], p[P_KA], p[P_KM], p[P_INV_JM], p[P_BM]
-    imax, vmax, lti = p[P_IMAX], p[P_VMAX], p[P_LA_OVER_TI]
-    v1 = _driver_voltage(x[16], x[18], x[3], imax, vmax, Ra, Ka, lti)
-    v2 = _driver_voltage(x[17], x[19], x[7], imax, vmax, Ra, Ka, lti)
-    dx[18] = (v1 - Ra * x[18] - Ka * x[3]) * iLa
-    dx[19] = (v2 - Ra * x[19] - Ka * x[7]) * iLa
+    imax, vmax, lti, La, model = p[P_IMAX], p[P_VMAX], p[P_LA_OVER_TI], p[P_LA], p[P_CURMODEL]
+    ia1, _, dx[18], _, _ = _armature(x[16], dx[16], x[18], x[3], p[P_SLEWDIR1], model, imax, vmax, Ra, Ka, La,
+                                     iLa, lti)
+    ia2, _, dx[19], _, _ = _armature(x[17], dx[17], x[19], x[7], p[P_SLEWDIR2], model, imax, vmax, Ra, Ka, La,
+                                     iLa, lti)
     tq1 = 0.0
     tq2 = 0.0
     if p[P_DET] > 0.0:
@@ -266,9 +340,9 @@ def derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx):
         tq1 = -p[P_DET] * math.sin(k * rg * x[2]) * rg
         tq2 = -p[P_DET] * math.sin(k * rg * x[6]) * rg
     dx[2] = x[3]
-    dx[3] = (Km * x[18] - bm * x[3] - f1l * rg + tq1) * iJm
+    dx[3] = (Km * ia1 - bm * x[3] - f1l * rg + tq1) * iJm
     dx[6] = x[7]
-    dx[7] = (Km * x[19] - bm * x[7] - f1r * rg + tq2) * iJm
+    dx[7] = (Km * ia2 - bm * x[7] - f1r * rg + tq2) * iJm
     # ball (App. B dy[8], dy[9])
     dx[8] = x[9]
     dx[9] = (f2 - f3) * p[P_INV_M3]
@@ -285,16 +359,20 @@ def derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx):
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def readout(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx, out):
-    """Auxiliary outputs at state ``x`` (the paper's output equation): contact forces, driver voltages,
-    gear forces, true accelerations and the differentiator estimates. ``dx`` is scratch."""
+    """Auxiliary outputs at state ``x`` (the paper's output equation): contact forces, driver voltages and
+    armature currents, gear forces, true accelerations and the differentiator estimates. ``dx`` is scratch."""
     derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx)
     rg, H, kg, pg = p[P_RG], p[P_H], p[P_KG], p[P_PG]
     out[O_GEAR1] = _gear_force(rg * x[2] - x[0], rg * x[3] - x[1], H, kg, pg)
     out[O_GEAR2] = _gear_force(rg * x[6] - x[4], rg * x[7] - x[5], H, kg, pg)
     out[O_FL], out[O_FR] = _contact_forces(x[0], x[1], x[4], x[5], x[8], x[9], p[P_BALL], p[P_R], p[P_K3],
                                            p[P_P3])
-    out[O_V1] = _driver_voltage(x[16], x[18], x[3], p[P_IMAX], p[P_VMAX], p[P_RA], p[P_KA], p[P_LA_OVER_TI])
-    out[O_V2] = _driver_voltage(x[17], x[19], x[7], p[P_IMAX], p[P_VMAX], p[P_RA], p[P_KA], p[P_LA_OVER_TI])
+    model, imax, vmax, ra, ka, la, ila, lti = (p[P_CURMODEL], p[P_IMAX], p[P_VMAX], p[P_RA], p[P_KA], p[P_LA],
+                                               p[P_INV_LA], p[P_LA_OVER_TI])
+    out[O_IA1], _, _, out[O_V1], out[O_VREQ1] = _armature(x[16], dx[16], x[18], x[3], p[P_SLEWDIR1], model, imax,
+                                                          vmax, ra, ka, la, ila, lti)
+    out[O_IA2], _, _, out[O_V2], out[O_VREQ2] = _armature(x[17], dx[17], x[19], x[7], p[P_SLEWDIR2], model, imax,
+                                                          vmax, ra, ka, la, ila, lti)
     out[O_ACC1] = dx[1]
     out[O_ACC2] = dx[5]
     cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _current_commands(x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC], g[0], g[1], g[2], g[3], g[4], g[5])
@@ -306,29 +384,136 @@ def readout(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx, out):
     out[O_CMD2] = hold2 if use_hold > 0 else cmd2
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
-def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
-    """One classical RK4 step, Brown (1985) App. A eqs. (31)-(35); x updated in place, k (4, 20) the slopes.
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _switched(e0, e, c0, c, imax):
+    """Device switch between a start (e0, c0) and a later value (e, c) of one motor's slew deficit and driver
+    state: 1 the deficit (nonzero at the start) changed sign or reached 0 (catch-up), 2 the command crossed
+    the +-Imax clip while slewing (dIc/dt jumps there, and with it de/dt), 0 neither."""
+    if e0 == 0.0:
+        return 0
+    if e0 * e <= 0.0:
+        return 1
+    if (abs(c0) - imax) * (abs(c) - imax) <= 0.0 and abs(c0) != imax:
+        return 2
+    return 0
 
-    Loops run over the constant N_STATE so that LLVM unrolls and vectorises them."""
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _rk4_raw(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
+    """One classical RK4 step, Brown (1985) App. A eqs. (31)-(35); x updated in place, k rows 0-3 the slopes.
+
+    Returns the first device switch (:func:`_switched`) of the left and right motor seen at any stage or at
+    the end. Loops run over the constant N_STATE so that LLVM unrolls and vectorises them."""
     k1 = k[0]
     k2 = k[1]
     k3 = k[2]
     k4 = k[3]
     hh = 0.5 * h
+    e1 = x[18]
+    e2 = x[19]
+    c1 = x[16]
+    c2 = x[17]
+    imax = p[P_IMAX]
     derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k1)
     for i in range(N_STATE):
         xt[i] = x[i] + hh * k1[i]
+    s1 = _switched(e1, xt[18], c1, xt[16], imax)
+    s2 = _switched(e2, xt[19], c2, xt[17], imax)
     derivative(t + hh, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k2)
     for i in range(N_STATE):
         xt[i] = x[i] + hh * k2[i]
+    s1 = s1 if s1 > 0 else _switched(e1, xt[18], c1, xt[16], imax)
+    s2 = s2 if s2 > 0 else _switched(e2, xt[19], c2, xt[17], imax)
     derivative(t + hh, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k3)
     for i in range(N_STATE):
         xt[i] = x[i] + h * k3[i]
+    s1 = s1 if s1 > 0 else _switched(e1, xt[18], c1, xt[16], imax)
+    s2 = s2 if s2 > 0 else _switched(e2, xt[19], c2, xt[17], imax)
     derivative(t + h, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k4)
     h6 = h / 6.0
     for i in range(N_STATE):
         x[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+    s1 = s1 if s1 > 0 else _switched(e1, x[18], c1, x[16], imax)
+    s2 = s2 if s2 > 0 else _switched(e2, x[19], c2, x[17], imax)
+    return s1, s2
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _switch_time(kind, e0, de, c0, dc, imax, left):
+    """Time to a device switch from the slopes at the start of a piece (linear estimate), capped at left."""
+    s = left
+    if kind == 1 and e0 * de < 0.0:
+        s = -e0 / de
+    elif kind == 2 and dc != 0.0:
+        target = imax if (c0 > 0.0 or (c0 == 0.0 and dc > 0.0)) else -imax
+        if abs(c0) > imax:
+            target = imax if c0 > 0.0 else -imax
+        s = (target - c0) / dc
+    if not s > 0.0:
+        s = 0.0
+    return s if s < left else left
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
+    """One RK4 step of size h (:func:`_rk4_raw`) with the switches of the listing's current device.
+
+    k: (6, N_STATE) scratch (slopes, saved state). Two events make the slew deficit's rate jump: the
+    catch-up (e reaches 0: the armature current caught up with its command and from then on tracks it,
+    module docstring) and the command crossing its +-Imax clip while slewing. A step that contains one is
+    split at its time, estimated from the rates at the start of the piece; at a catch-up e is set to 0. So
+    no RK4 stage sees the other side of a switch (an O(h) error per switch otherwise). Returns True if the
+    step was split."""
+    if p[P_CURMODEL] <= 0.0:
+        _rk4_raw(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+        return False
+    x0 = k[4]
+    imax = p[P_IMAX]
+    tt = t
+    left = h
+    split = False
+    for _ in range(6):
+        for i in range(N_STATE):
+            x0[i] = x[i]
+        w1, w2 = _rk4_raw(tt, x, left, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+        if w1 == 0 and w2 == 0:
+            return split
+        t1 = _switch_time(w1, x0[18], k[0, 18], x0[16], k[0, 16], imax, left) if w1 > 0 else left
+        t2 = _switch_time(w2, x0[19], k[0, 19], x0[17], k[0, 17], imax, left) if w2 > 0 else left
+        s = t1 if t1 < t2 else t2
+        if s >= left * (1.0 - 1e-9):
+            # the switch falls at the end of the piece
+            if w1 == 1:
+                x[18] = 0.0
+            if w2 == 1:
+                x[19] = 0.0
+            return split
+        split = True
+        for i in range(N_STATE):
+            x[i] = x0[i]
+        if s > 0.0:
+            b1, b2 = _rk4_raw(tt, x, s, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+        else:
+            b1 = 0
+            b2 = 0
+        # at the estimated catch-up the deficit left is O(s^2): project it if it crossed or is within 1e-9 of
+        # where it started, else the next piece (a Newton step on the catch-up time) takes it the rest
+        if b1 == 1 or (w1 == 1 and abs(x[18]) <= 1e-9 * abs(x0[18])):
+            x[18] = 0.0
+        if b2 == 1 or (w2 == 1 and abs(x[19]) <= 1e-9 * abs(x0[19])):
+            x[19] = 0.0
+        if s <= 0.0 and (w1 == 2 or w2 == 2):
+            # a clip crossing right at the start of the piece: nothing to split, integrate the rest
+            break
+        tt += s
+        left -= s
+    # pieces exhausted, or a switch at the start of the piece: integrate the rest and project
+    w1, w2 = _rk4_raw(tt, x, left, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+    if w1 == 1:
+        x[18] = 0.0
+    if w2 == 1:
+        x[19] = 0.0
+    return True
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
@@ -383,7 +568,7 @@ def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, re
     before step ``rec_offset``. Returns the number of steps taken (< n_steps if it diverged).
     """
     n = x.shape[0]
-    slopes = np.empty((4, n))
+    slopes = np.empty((6, n))
     xt = np.empty(n)
     scratch = np.empty(n)
     has_noise = noise.shape[0] > 0
@@ -450,7 +635,7 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
     taken, steps rejected, next step size).
     """
     n = x.shape[0]
-    slopes = np.empty((4, n))
+    slopes = np.empty((6, n))
     k3 = slopes[2]
     xt = np.empty(n)
     xn = np.empty(n)
@@ -477,14 +662,19 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
         while True:
             for i in range(n):
                 xn[i] = x[i]
-            _rk4_step(t, xn, h, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, p, slopes, xt)
+            split = _rk4_step(t, xn, h, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, p, slopes, xt)
             err = 0.0
-            for i in range(n):
-                pred = x[i] + h * k3[i]
-                e = abs(pred - xn[i]) / scale[i]
-                if e > err:
-                    err = e
-            err *= alpha * h * h
+            if split:
+                # split at a current catch-up: k3 belongs to the last piece, no predictor to compare;
+                # accept the step without growing h
+                err = bound / 1000.0
+            else:
+                for i in range(n):
+                    pred = x[i] + h * k3[i]
+                    e = abs(pred - xn[i]) / scale[i]
+                    if e > err:
+                        err = e
+                err *= alpha * h * h
             if err > bound and h > h_min:
                 h = max(0.5 * h, h_min)
                 rejected += 1

@@ -23,6 +23,8 @@ import numpy as np
 #: open the fingers are 6.35 cm apart; closed and centered is x = 0 for both (left opens toward -x).
 FULLY_OPEN = 0.03175
 TRAVEL = 0.038
+#: values of GripperParams.current_model (see the field's doc and the dynamics module docstring)
+CURRENT_MODELS = ("listing", "first_order")
 
 
 def _doc(symbol: str, text: str) -> dict:
@@ -77,9 +79,15 @@ class GripperParams:
         "100 us gives errors of about 10 % and a virtually identical response, 10 ms distorts it (Fig. 10)"))
     driver_tau: float = field(default=1.2e-4, metadata=_doc(
         "1.2e-4", "motor-driver pole [s] (about 1500 Hz, Sec. III), App. B dy[16], dy[17]"))
+    current_model: str = field(default="listing", metadata=_doc(
+        "-", "armature-current device: 'listing' (default) is App. B's: the current equals the clipped driver "
+        "output Ia = clip(y[16], +-Imax) while the voltage Ra*Ia + La*dIa/dt + Ka*w this needs is within +-Vmax, "
+        "else V = +-Vmax and the armature circuit slews the current (the listing's La*(Ia - Ia_sv)/dt in the "
+        "limit dt -> 0; dynamics module docstring). 'first_order' replaces it by a current loop of time "
+        "constant current_loop_tau (a study option, not the paper's model)"))
     current_loop_tau: float = field(default=1e-5, metadata=_doc(
-        "tau_i", "time constant with which the driver forces the armature current to its command [s]; "
-        "replaces the listing's La*(Ia - Ia_sv)/dt term so that the armature current is a state"))
+        "tau_i", "time constant of the first-order current loop [s], used only with "
+        "current_model='first_order': V = clip(Ra*Ic + Ka*w + La*(Ic - Ia)/tau_i, +-Vmax)"))
     voltage_limit: float = field(default=50.0, metadata=_doc("Vmax", "driver voltage limit [V], Sec. IV"))
     current_limit: float = field(default=8.0, metadata=_doc("Imax", "driver current limit [A], Sec. IV"))
     # --- Section V hardware effects (off by default) ---
@@ -133,6 +141,10 @@ class GripperParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
+            if f.type in ("str",):
+                if v not in CURRENT_MODELS:
+                    raise ValueError(f"GripperParams.{f.name} must be one of {CURRENT_MODELS}, got {v!r}")
+                continue
             if f.type in ("bool",):
                 if not isinstance(v, (bool, np.bool_)):
                     raise ValueError(f"GripperParams.{f.name} must be a bool, got {v!r}")

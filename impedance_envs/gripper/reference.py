@@ -3,6 +3,14 @@
 Same equations as the compiled integrator -- :func:`impedance_envs.gripper.dynamics.derivative` is the one
 source -- but an independent integrator with error control. Tests and the benchmark use it to measure the
 accuracy of the fixed-step RK4 default. Continuous model only (no sampled control, no sensor noise).
+
+The listing's current device (Brown 1985, App. B; dynamics module docstring) is a hybrid system: each motor
+either tracks its command (slew deficit e = 0) or slews at the voltage limit. The reference integrates it
+as such, with located events instead of the fixed-step integrator's per-step projection: a motor in
+tracking mode has e held at 0 until the voltage the command needs, ``readout`` O_VREQ, reaches +-Vmax (event
+on Vmax - |V_req|); it then slews with the driver voltage held at that sign (``P_SLEWDIR*`` of a copy of the
+packed parameters) until e returns to 0 (event on e), where it tracks again. LSODA is restarted at each
+event, so no step straddles a switch of the driver.
 """
 
 from __future__ import annotations
@@ -13,6 +21,11 @@ from scipy.integrate import solve_ivp
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.params import Ball, Gains, GripperParams
 from impedance_envs.gripper.simulate import Reference, Trajectory, reference_samples
+
+#: Most driver switches (tracking <-> slewing) one reference run may take.
+MAX_SEGMENTS = 100000
+#: How far past a segment start [s] the modes and the signs of the switching functions are judged.
+PROBE = 1e-9
 
 
 def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = None,
@@ -35,31 +48,147 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
 
         def u_at(t):
             return u_const
-    dx = np.empty(dyn.N_STATE)
-
-    def fun(t, x):
-        u = u_at(t)
-        dyn.derivative(t, x, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, p, dx)
-        return dx.copy()
-
     if atol is None:
         rg = params.pinion_radius
         scale = np.array([1e-2, 1.0, 1e-2 / rg, 1.0 / rg] * 2 + [1e-2, 1.0] + [1e-2, 1.0] * 3 + [1.0] * 4)
         atol = rtol * scale
     times = np.arange(0.0, duration + 0.5 * sample_interval, sample_interval)
     times = times[times <= duration]
-    sol = solve_ivp(fun, (0.0, duration), x0, method="LSODA", t_eval=times, rtol=rtol, atol=atol,
-                    max_step=max_step)
-    if not sol.success:
-        raise RuntimeError(f"LSODA failed: {sol.message}")
-    states = sol.y.T.copy()
-    outs = np.empty((len(sol.t), dyn.N_OUT))
+    listing = params.current_model == "listing"
+    vmax = params.voltage_limit
+    # mode per motor: 0 tracking (e held at 0), +-1 slewing with V = +-Vmax
+    modes = [0, 0]
+    dx = np.empty(dyn.N_STATE)
+    out = np.empty(dyn.N_OUT)
     scratch = np.empty(dyn.N_STATE)
-    u_rec = np.empty((len(sol.t), 2))
-    for i, (t, x) in enumerate(zip(sol.t, states)):
+
+    def seg_params():
+        q = p.copy()
+        q[dyn.P_SLEWDIR1], q[dyn.P_SLEWDIR2] = float(modes[0]), float(modes[1])
+        return q
+
+    def make_fun(q):
+        def fun(t, x):
+            u = u_at(t)
+            xx = x.copy()
+            for s in range(2):
+                if listing and modes[s] == 0:
+                    xx[dyn.S_SLEW1 + s] = 0.0
+            dyn.derivative(t, xx, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, dx)
+            r = dx.copy()
+            for s in range(2):
+                if listing and modes[s] == 0:
+                    r[dyn.S_SLEW1 + s] = 0.0
+            return r
+        return fun
+
+    imax = params.current_limit
+
+    def raw_events(q):
+        """Switching functions of the device in the current modes; each changes sign at a switch."""
+        fs = []
+        for s in range(2):
+            if modes[s] == 0:
+                def margin(t, x, s=s):
+                    u = u_at(t)
+                    xx = x.copy()
+                    xx[dyn.S_SLEW1 + s] = 0.0
+                    dyn.readout(t, xx, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, out)
+                    return vmax - abs(out[dyn.O_VREQ1 + s])
+            else:
+                def margin(t, x, s=s):
+                    return x[dyn.S_SLEW1 + s]
+            fs.append(margin)
+
+            # the +-Imax clip of the command makes dIc/dt (and V_req) jump: a segment ends there too
+            def clip(t, x, s=s):
+                return abs(x[dyn.S_CMD1 + s]) - imax
+            fs.append(clip)
+        return fs
+
+    def make_events(q, t_start, x_start):
+        """Terminal events; at the start of a segment (where a switching function may be exactly 0) each
+        reports the sign it takes just after, so that the switch that began the segment is not found again."""
+        f0 = make_fun(q)(t_start, x_start)
+        probe = x_start + PROBE * f0
+        events = []
+        for fn in raw_events(q):
+            s0 = fn(t_start + PROBE, probe)
+            s0 = 1.0 if s0 >= 0 else -1.0
+
+            def ev(t, x, fn=fn, s0=s0):
+                return s0 if t <= t_start + PROBE else fn(t, x)
+            ev.terminal = True
+            events.append(ev)
+        return events
+
+    def track_or_slew(t, x):
+        """Modes at a segment start, judged just after it (two switches may fall within rounding of each
+        other, and the integrator stops at the first): a slewing motor whose deficit is 0 or about to change
+        sign has caught up; a tracking motor whose command needs more than Vmax slews."""
+        q = seg_params()
+        f0 = make_fun(q)(t, x)
+        for s in range(2):
+            i = dyn.S_SLEW1 + s
+            # slewing with V = +Vmax means e < 0: e >= 0 now or just after is a catch-up
+            if modes[s] != 0 and (x[i] * modes[s] >= 0.0 or (x[i] + PROBE * f0[i]) * modes[s] >= 0.0):
+                x[i] = 0.0
+                modes[s] = 0
+        q = seg_params()
+        probe = x + PROBE * make_fun(q)(t, x)
+        for s in range(2):
+            if modes[s] == 0:
+                probe[dyn.S_SLEW1 + s] = 0.0
+                u = u_at(t + PROBE)
+                dyn.readout(t + PROBE, probe, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, out)
+                if abs(out[dyn.O_VREQ1 + s]) > vmax:
+                    modes[s] = 1 if out[dyn.O_VREQ1 + s] > 0 else -1
+
+    t0, x = 0.0, x0.copy()
+    seg_t, seg_x, seg_q = [], [], []
+    nfev = 0
+    for _ in range(MAX_SEGMENTS):
+        if listing:
+            track_or_slew(t0, x)
+        q = seg_params()
+        sel = times[(times >= t0) if t0 == 0.0 else (times > t0)]
+        sol = solve_ivp(make_fun(q), (t0, duration), x, method="LSODA", t_eval=sel, rtol=rtol, atol=atol,
+                        max_step=max_step, events=make_events(q, t0, x) if listing else None)
+        if not sol.success:
+            raise RuntimeError(f"LSODA failed: {sol.message}")
+        nfev += int(sol.nfev)
+        if len(sol.t):
+            seg_t.append(sol.t)
+            seg_x.append(np.asarray(sol.y).T.copy())
+            seg_q.append(np.repeat(q[None], len(sol.t), axis=0))
+        if sol.status != 1:
+            break
+        hit = [i for i in range(4) if len(sol.t_events[i])]
+        t0 = float(sol.t_events[hit[0]][0])
+        x = sol.y_events[hit[0]][0].copy()
+        for i in hit:
+            s = i // 2
+            if i % 2 == 0 and modes[s] != 0:
+                # caught up with the command: track it again
+                x[dyn.S_SLEW1 + s] = 0.0
+                modes[s] = 0
+            elif i % 2 == 0:
+                # the command needs the voltage limit: slew at +-Vmax
+                u = u_at(t0)
+                dyn.readout(t0, x, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, out)
+                modes[s] = 1 if out[dyn.O_VREQ1 + s] > 0 else -1
+        if t0 >= duration:
+            break
+    else:
+        raise RuntimeError(f"LSODA reference: more than {MAX_SEGMENTS} driver switches")
+    t_all = np.concatenate(seg_t)
+    states = np.concatenate(seg_x)
+    q_all = np.concatenate(seg_q)
+    outs = np.empty((len(t_all), dyn.N_OUT))
+    u_rec = np.empty((len(t_all), 2))
+    for i, (t, xs, q) in enumerate(zip(t_all, states, q_all)):
         u = u_at(t)
         u_rec[i] = u
-        dyn.readout(t, x, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, p, scratch, outs[i])
-    traj = Trajectory(time=sol.t.copy(), state=states, outputs=outs, reference=u_rec, params=params, ball=ball,
-                      steps=int(sol.nfev))
-    return traj
+        dyn.readout(t, xs, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, outs[i])
+    return Trajectory(time=t_all, state=states, outputs=outs, reference=u_rec, params=params, ball=ball,
+                      steps=nfev)

@@ -43,7 +43,7 @@ class Trajectory:
     time (n,) s; finger_position (n, 2) m (left, right); finger_velocity (n, 2) m/s; ball_position (n,) m;
     ball_velocity (n,) m/s; contact_force (n, 2) N >= 0 (left finger on ball, right finger on ball);
     motor_current (n, 2) A (armature); motor_voltage (n, 2) V; motor_angle (n, 2) rad; current_command
-    (n, 2) A (driver-pole state); gear_force (n, 2) N; finger_acceleration (n, 2) m/s^2 (true);
+    (n, 2) A (driver-pole state, before the +-Imax clip); gear_force (n, 2) N; finger_acceleration (n, 2) m/s^2 (true);
     velocity_estimate, acceleration_estimate (n, 2): the RC differentiator outputs; reference (n, 2) m;
     state (n, 20). ``diverged`` is True if the run was stopped early (only with ``on_divergence="flag"``).
     """
@@ -87,7 +87,7 @@ class Trajectory:
 
     @property
     def motor_current(self) -> np.ndarray:
-        return self.state[:, [18, 19]]
+        return self.outputs[:, [dyn.O_IA1, dyn.O_IA2]]
 
     @property
     def contact_force(self) -> np.ndarray:
@@ -294,7 +294,8 @@ def measure(x: np.ndarray, noise, t: float, params: GripperParams) -> Measuremen
     (App. B dy[10], dy[12]) and the armature currents."""
     y = np.array([x[0] + noise[0], x[4] + noise[1]])
     vel = (y - x[[10, 12]]) / params.differentiator_tau
-    return Measurement(t=t, position=y, velocity=vel, current=x[[18, 19]].copy())
+    return Measurement(t=t, position=y, velocity=vel,
+                       current=np.array(dyn.armature_currents(x, params.current_limit)))
 
 
 def _simulate_adaptive(duration, gains_at, ball, reference, params, p, x, aux, h0, on_divergence, alpha, bound):

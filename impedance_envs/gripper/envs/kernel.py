@@ -115,8 +115,8 @@ def _observe(x, o, applied, t, n1, n2, k, task, p, obs):
     obs[3] = o[dyn.O_VEST2] / k[K_VSCALE]
     obs[4] = o[dyn.O_AEST1] / k[K_ASCALE]
     obs[5] = o[dyn.O_AEST2] / k[K_ASCALE]
-    obs[6] = x[18] / p[dyn.P_IMAX]
-    obs[7] = x[19] / p[dyn.P_IMAX]
+    obs[6] = o[dyn.O_IA1] / p[dyn.P_IMAX]
+    obs[7] = o[dyn.O_IA2] / p[dyn.P_IMAX]
     obs[8] = o[dyn.O_V1] / p[dyn.P_VMAX]
     obs[9] = o[dyn.O_V2] / p[dyn.P_VMAX]
     obs[10] = applied[SLOT_U1] * ifo
@@ -206,7 +206,8 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
     n2 = noise[nsub - 1, 1] if has_noise else 0.0
     dyn.readout(t, x, applied[SLOT_U1], applied[SLOT_U2], n1, n2, aux[dyn.A_HOLD1], aux[dyn.A_HOLD2],
                 1 if k[K_HOLD] > 0 else 0, g, p, scratch, out)
-    close_to_force_step(ss, sc, t, x[0] + n1, x[4] + n2, out[dyn.O_VEST1], out[dyn.O_VEST2], x[18], x[19], base)
+    close_to_force_step(ss, sc, t, x[0] + n1, x[4] + n2, out[dyn.O_VEST1], out[dyn.O_VEST2], out[dyn.O_IA1],
+                        out[dyn.O_IA2], base)
     # 6. observation, history, reward
     _observe(x, out, applied, t, n1, n2, k, task, p, obs)
     step += 1
@@ -292,7 +293,8 @@ def observe_reset(x, aux, p, ss, sc, base, applied, k, task, noise_ep, hist, obs
         applied[i] = base[i]
     g = applied[2:8]
     dyn.readout(t, x, base[0], base[1], n1, n2, 0.0, 0.0, 0, g, p, scratch, out)
-    close_to_force_step(ss, sc, t, x[0] + n1, x[4] + n2, out[dyn.O_VEST1], out[dyn.O_VEST2], x[18], x[19], base)
+    close_to_force_step(ss, sc, t, x[0] + n1, x[4] + n2, out[dyn.O_VEST1], out[dyn.O_VEST2], out[dyn.O_IA1],
+                        out[dyn.O_IA2], base)
     for i in range(8):
         applied[i] = base[i]
     _observe(x, out, applied, t, n1, n2, k, task, p, obs)

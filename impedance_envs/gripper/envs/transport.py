@@ -28,7 +28,7 @@ def held_state(params: GripperParams, ball: Ball, force: float, c: float) -> tup
     x[2] = (x1 + H + force / kg) / rg
     x[6] = (x2 - H - force / kg) / rg
     i = force / kf
-    x[16], x[17], x[18], x[19] = i, -i, i, -i
+    x[dyn.S_CMD1], x[dyn.S_CMD2] = i, -i  # the armature currents track them: slew deficits 0
     delta = force / (c * kf)
     return x, (x1 + delta, x2 - delta)
 
@@ -97,7 +97,7 @@ class TransportTask(Task):
         core.P[i] = p
         core.X[i] = x
         core.SC[i] = cfg
-        close_to_force_hold(core.SS[i], cfg, 0.0, u1, u2, x[18], x[19])
+        close_to_force_hold(core.SS[i], cfg, 0.0, u1, u2, *dyn.armature_currents(x, params.current_limit))
         core.TASK[i, kn.T_TARGET_FORCE] = force
 
     def metrics(self, hist, task, n):
