@@ -56,6 +56,32 @@ def fmt(x, digits=3):
     return str(x)
 
 
+def stability_margin_figure(path):
+    """Critical acceleration gain of the static grip (linearised, impedance_envs.gripper.linearize) over the
+    GripperGrasp-v0 object stiffness and grip force, with the decay (or growth) time at a = -0.11."""
+    from impedance_envs.gripper.linearize import stability_map
+
+    m = stability_map()
+    plt = F._pyplot()
+    fig, ax = plt.subplots(2, 1, figsize=(6.5, 7), sharex=True)
+    for i, f in enumerate(m.force):
+        ax[0].semilogx(m.stiffness, m.critical_a[i], "o-", label=f"grip {f:g} N")
+        ax[1].semilogx(m.stiffness, m.damping_time[i] * 1e3, "o-", label=f"grip {f:g} N")
+    ax[0].axhline(m.a, color="r", lw=0.8, label="a = -0.11 (paper, env baseline)")
+    ax[0].set_ylabel("critical a [A s^2/m]")
+    ax[1].axhline(0.0, color="k", lw=0.6)
+    ax[1].set_ylabel("decay time at a = -0.11 [ms]\n(< 0: growth time, unstable)")
+    ax[1].set_xlabel("ball contact stiffness [N/m]")
+    for a in ax:
+        a.grid(True, which="both", lw=0.3)
+        a.legend(fontsize=7)
+    fig.suptitle("Stability of the static grip (linearised), GripperGrasp-v0 range\n" + m.notes, fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return m
+
+
 def main() -> None:
     args = parse_args()
     rows.clear()
@@ -212,6 +238,12 @@ def main() -> None:
         (1.0, 0.9, 0.8, 0.7, 0.64, 0.6, 0.55, 0.5, 0.45, 0.4, 0.35, 0.3, 0.25, 0.2, 0.15)
     acc = F.acceleration_study(ratios, progress=tqdm)
     F.plot_acceleration_study(acc, out / "sec5_acceleration.png")
+    smap = stability_margin_figure(out / "stability_map.png")
+    ok = np.isfinite(smap.critical_a)
+    stable = smap.critical_a[ok] < smap.a
+    claim("Sec. II / env", "linearised static grip at a = -0.11, env differentiators (100 us): objects stable / all",
+          "info (edge of stability)", f"{int(stable.sum())}/{int(ok.sum())} (critical a "
+          f"{np.nanmax(smap.critical_a):.4f} to {np.nanmin(smap.critical_a):.4f})", "info", True)
     i64 = int(np.argmin(np.abs(acc.mass_ratio - 0.64)))
     claim("Sec. V (28)", "mass ratio 0.64 raises the resonance ~20 % (1/sqrt(0.64) = 1.25): omega(a)/omega(0)", 1.25,
           float(acc.frequency_ratio[i64]), "1.15-1.35", 1.15 <= acc.frequency_ratio[i64] <= 1.35)

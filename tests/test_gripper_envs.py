@@ -242,8 +242,8 @@ def test_naive_baseline_has_the_larger_first_impact():
 @pytest.mark.parametrize("case", ["fig5", "stiff_light_ball"])
 def test_physics_step_accuracy_against_lsoda(case):
     """The env's 20 us RK4 step (env differentiators 100 us, a = -0.11) against LSODA (rtol 1e-9): peak forces
-    within 0.1 % and positions within 10 um (issue 2 asks 1 % and 50 um of the simulator); measured 0.031 % and
-    2.9 um on the Fig. 5 closing, 0.006 % and 7.2 um on a 1e6 N/m, 50 g ball."""
+    within 0.1 % and positions within 10 um (issue 2 asks 1 % and 50 um of the simulator); measured 0.028 % and
+    3.3 um on the Fig. 5 closing, 0.085 % and 7.2 um on a 1e6 N/m, 50 g ball (App. B current device)."""
     p = GripperParams(differentiator_tau=1e-4)
     g = Gains(a=-0.11, b=14.95, c=500.0)
     ball = Ball(**FIG5_BALL) if case == "fig5" else Ball(radius=0.005, mass=0.05, stiffness=1e6, damping=0.01)

@@ -164,3 +164,57 @@ def ring_down(time: np.ndarray, signal: np.ndarray) -> tuple[float, float]:
     slope = np.polyfit(tp, np.log(peaks), 1)[0]
     return wd, (-1.0 / slope if slope < 0 else math.inf)
 
+
+
+def grip_commands(params: GripperParams, ball: Ball, force: float, c: float) -> tuple[float, float]:
+    """Position commands that squeeze ``ball`` with ``force`` [N] at position gain ``c`` (symmetric static
+    grip, App. B dy[16]: the command sits force/(c Km/rg) inside each finger, which is force/k3 inside the
+    ball's surface)."""
+    kf = params.force_per_amp
+    d = force / ball.stiffness + force / (c * kf)
+    return ball.position - ball.radius + d, ball.position + ball.radius - d
+
+
+@dataclass
+class StabilityMap:
+    stiffness: np.ndarray  #: ball contact stiffness [N/m] (columns)
+    force: np.ndarray  #: grip force [N] (rows)
+    critical_a: np.ndarray  #: (force, stiffness) critical acceleration gain [A s^2/m]; NaN where not a grip
+    damping_time: np.ndarray  #: -1/max Re(lambda) at ``a`` [s] (negative: growth time of an unstable grip)
+    frequency: np.ndarray  #: |Im| of the least-damped eigenvalue at ``a`` [Hz]
+    a: float
+    notes: str = ""
+
+
+def stability_map(stiffness=np.logspace(2, 6, 9), force=(2.0, 5.0, 10.0, 20.0), a: float = -0.11,
+                  params: GripperParams = GripperParams(differentiator_tau=1e-4), c: float = 500.0,
+                  b: float | None = None, ball: Ball = Ball(radius=0.01, mass=0.5, damping=1.0, position=0.0),
+                  max_penetration: float = 0.5) -> StabilityMap:
+    """Critical acceleration gain, and the decay time and ring frequency of the grip at ``a``, over ball
+    stiffness and grip force (the GripperGrasp-v0 ranges; its differentiators, 100 us, and baseline gains
+    c = 500 A/m, b from eq. (29)). Grips that would press the ball deeper than ``max_penetration`` of its
+    radius (the env's cap) are NaN."""
+    from impedance_envs.gripper.params import critical_velocity_gain
+
+    b = critical_velocity_gain(c, params) if b is None else b
+    ks, fs = np.asarray(stiffness, float), np.asarray(force, float)
+    crit = np.full((len(fs), len(ks)), np.nan)
+    tau = np.full_like(crit, np.nan)
+    freq = np.full_like(crit, np.nan)
+    for j, k in enumerate(ks):
+        bk = Ball(radius=ball.radius, mass=ball.mass, stiffness=float(k), damping=ball.damping,
+                  position=ball.position)
+        for i, f in enumerate(fs):
+            if f > max_penetration * k * ball.radius:
+                continue
+            u = grip_commands(params, bk, float(f), c)
+            g = Gains(b=b, c=c)
+            x = static_grip(params, g, bk, u, settle=max(0.3, 40.0 / math.sqrt(k)))
+            lin = linearize(params, g.replace(a=a), bk, u, x)
+            top = lin.least_damped
+            tau[i, j] = -1.0 / top.real
+            freq[i, j] = abs(top.imag) / (2 * math.pi)
+            crit[i, j] = critical_acceleration_gain(params, g, bk, u)
+    return StabilityMap(ks, fs, crit, tau, freq, a,
+                        notes=f"RC = {params.differentiator_tau * 1e6:g} us, c = {c:g} A/m, b = {b:.2f} A s/m, ball "
+                              f"r = {ball.radius * 100:g} cm, {ball.mass:g} kg, {ball.damping:g} N s/m, centred")

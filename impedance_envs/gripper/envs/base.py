@@ -23,9 +23,10 @@ from impedance_envs.gripper.controller import N_CTF_CONFIG, N_CTF_STATE, PAPER_A
 from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.params import TRAVEL, Gains, GripperParams
 
-#: Physics step of the envs [s]. RK4's real-axis stability limit is 27.9 us for the 10 us current loop. Measured
+#: Physics step of the envs [s]. The fastest pole left (App. B current device, 100 us differentiators) is the
+#: gear-mesh mode, -7.3e3 +- 1.39e4j 1/s (impedance_envs/gripper/linearize.py). Measured
 #: at 20 us with the envs' 100 us differentiators against LSODA (rtol 1e-9), 0.1 s runs: Fig. 5 closing with
-#: a = -0.11: peak contact forces 0.031 %, finger positions 2.9 um; stiff light ball (1e6 N/m, 50 g): 0.006 %,
+#: a = -0.11: peak contact forces 0.028 %, finger positions 3.3 um; stiff light ball (1e6 N/m, 50 g): 0.085 %,
 #: 7.2 um; soft heavy damped ball (1e2 N/m, 1 kg, 100 N s/m): 0.007 %, 2.0 um; free move at c_max = 4177 A/m:
 #: 3.6 um (tests/test_gripper_envs.py::test_physics_step_accuracy_against_lsoda). Half the cost of the core's
 #: 10 us default for the same agent period; the batched-throughput target needs it.

@@ -237,9 +237,12 @@ class GripperGraspEnv(GripperEnv):
     (False), ``residual_scale`` (8), ``reference_scale`` (5e-3 m), ``privileged_obs`` (False),
     ``reward_weights`` (dict), ``baseline_stiffness`` (servo stiffness of the baseline, default 500 A/m *
     Km/rg = 2753 N/m), ``baseline_acceleration_gain`` (default -0.11 A s^2/m, scaled to the effective mass;
-    note: in this model a = -0.11, which leaves 3 % of the finger mass, sits at the edge of stability: the
-    baseline limit-cycles at ~60-90 Hz with the currents saturating, visible as chatter and a grip force that
-    never settles within 5 %; a = -0.105 is steady -- room for an agent to improve), the object ranges ``radius_range``, ``mass_range``, ``stiffness_range``,
+    note: a = -0.11 leaves 3 % of the finger mass; linearised at the static grip with the env's 100 us
+    differentiators (eval/reproduce_brown1985.py, stability_map.png) it is unstable on objects stiffer than
+    about 5e3 N/m (critical a -0.107 at 1e4 N/m, -0.064 at 1e5, -0.009 at 1e6; independent of the grip force),
+    where the baseline limit-cycles with the drivers at their limits (chatter, grip error beyond 5 % on the
+    Fig. 5 ball at 10 N), and rings down (time constant ~0.16-0.18 s) on softer ones; a = -0.105 holds the
+    Fig. 5 ball steadily -- room for an agent to improve), the object ranges ``radius_range``, ``mass_range``, ``stiffness_range``,
     ``damping_range``, ``position_range``, ``target_force_range``, ``success_impact_ratio``,
     ``success_centering``, ``render_mode`` ("rgb_array"), ``record`` (True: keep every physics step for
     ``plot_episode``; off by default to keep ``step`` lean).
