@@ -1,5 +1,6 @@
-"""Impedance control of the active RCC (Kazerooni 1988, Sections V-VI): G, S, S + H, contact forces
-(Figs. 12, 14-17) and the stability bounds (8), (11)-(14), simulator against analytic models."""
+"""Impedance control of the active RCC (Kazerooni 1988, Sections V-VI): the simulator (MuJoCo linkage +
+digital controller) against the analytic models of G, S, S + G H, (6) and the sampled-loop stability
+boundary. The paper-vs-simulation claims themselves are in tests/test_rcc_reproduction.py."""
 
 import math
 
@@ -7,16 +8,58 @@ import numpy as np
 import pytest
 
 from impedance_envs.rcc import control as C
-from impedance_envs.rcc.params import DEFAULT_PARAMS, IN_PER_LBF, INCH, LBF
+from impedance_envs.rcc import figures as F
+from impedance_envs.rcc.params import (
+    DEFAULT_PARAMS,
+    ENV_PARAMS,
+    IN_PER_LBF,
+    SH_READINGS,
+    RccParams,
+)
 
 P = DEFAULT_PARAMS
 GAINS = C.design_gains(P)
 W15 = 2 * math.pi * 15.0
 
 
-def test_gains_reproduce_section_vi_sensitivity_at_dc():
-    # kp_i = J_ii^2 / S_i by construction: endpoint stiffness 1/S
-    np.testing.assert_allclose(1 / GAINS.stiffness / IN_PER_LBF, [0.7, 0.197], rtol=1e-12)
+class _ConstantForce(C.Environment):
+    """A force step on the tool: ``force`` [N] along ``axis`` from t = 0."""
+
+    def __init__(self, force: float, axis: int):
+        self.f, self.axis = force, axis
+
+    def force(self, x, y, vx, vy, t):
+        return (0.0, self.f) if self.axis else (self.f, 0.0)
+
+
+@pytest.mark.parametrize("reading", sorted(SH_READINGS))
+@pytest.mark.parametrize("axis", [0, 1])
+def test_dc_sensitivity_from_a_simulated_force_step(reading, axis):
+    # Fig. 14 at DC, measured on the MuJoCo linkage with the digital controller: a 0.2 N step on the
+    # tool, H = 0; the settled endpoint displacement over the force is S(0), which must be the printed
+    # S of the direction the reading assigns. 0.2 N deflects the compliant axis 0.8 mm (1 deg of
+    # motor), where the linkage is linear to < 0.1 %; sensors unquantized so the resolver step does
+    # not enter. 1 % covers the settling left after 1.5 s.
+    p = RccParams(sh_reading=reading)
+    sim = C.RccSim(p, _ConstantForce(0.2, axis), quantize=False)
+    for _ in range(1500):
+        sim.tick(0.0, 0.0, 0.0, 0.0)
+    x = sim.endpoint()
+    assert not sim.diverged
+    s_n, s_t = SH_READINGS[reading][:2]  # in/lbf as printed
+    assert x[axis] / 0.2 / IN_PER_LBF == pytest.approx((s_t, s_n)[axis], rel=0.01)
+    assert abs(x[1 - axis]) < 0.01 * abs(x[axis])  # the other direction does not move
+
+
+def test_kd_is_critical_damping_unless_a_bandwidth_is_asked_for():
+    for kp, kd, j in zip(GAINS.kp, GAINS.kd, GAINS.inertia):
+        assert kd == pytest.approx(2 * math.sqrt(kp * j), rel=1e-12)
+    # the environments' device: kd raised to a 15 Hz bandwidth on its compliant tangential axis
+    ge = C.design_gains(ENV_PARAMS)
+    assert ge.kd[0] > 1.2 * 2 * math.sqrt(ge.kp[0] * ge.inertia[0])
+    Gr, _, _ = C.transfer_functions(ge, [W15], 0)
+    # the kd rule places -3 dB for the continuous PD; the half-period hold delay adds ~3 %
+    assert abs(Gr[0]) == pytest.approx(1 / math.sqrt(2), rel=0.05)
 
 
 @pytest.mark.parametrize("axis", [0, 1])
@@ -29,80 +72,59 @@ def test_g_is_about_one_within_15_hz(axis):
 
 @pytest.mark.parametrize("axis,freq", [(0, 5.0), (0, 15.0), (1, 5.0), (1, 15.0)])
 def test_measured_g_matches_model(axis, freq):
-    Gm = C.measure_response(P, axis, freq, "G", periods=4, settle_periods=1)
+    Gm = F.measure_response(P, axis, freq, "G", periods=4, settle_periods=1)
     Ga, _, _ = C.transfer_functions(GAINS, [2 * math.pi * freq], axis)
     assert abs(Gm) == pytest.approx(abs(Ga[0]), rel=0.02)
     # the continuous model lacks about one period of lag of the sampled loop: < 0.1 rad at 15 Hz
     assert abs(np.angle(Gm / Ga[0])) < 0.12
 
 
-@pytest.mark.parametrize("axis,paper", [(0, 0.7), (1, 0.197)])
-def test_measured_sensitivity_in_band_matches_paper(axis, paper):
-    # Fig. 13-14: the rotating mass at 0.25 Hz, well inside the band of S
-    Sm = C.measure_response(P, axis, 0.25, "S", periods=2, settle_periods=1)
-    assert abs(Sm) / IN_PER_LBF == pytest.approx(paper, rel=0.02)
-
-
-@pytest.mark.parametrize("axis,freq", [(0, 5.0), (1, 10.0)])
+@pytest.mark.parametrize("axis,freq", [(0, 10.0), (1, 5.0)])
 def test_measured_sensitivity_rolloff_matches_model(axis, freq):
-    Sm = C.measure_response(P, axis, freq, "S", periods=4, settle_periods=1)
+    Sm = F.measure_response(P, axis, freq, "S", periods=4, settle_periods=1)
     _, _, Sa = C.transfer_functions(GAINS, [2 * math.pi * freq], axis)
     assert abs(Sm) == pytest.approx(abs(Sa[0]), rel=0.03)
 
 
-@pytest.mark.parametrize("axis,paper", [(0, 0.71), (1, 0.391)])
-def test_endpoint_admittance_s_plus_h_fig15(axis, paper):
+@pytest.mark.parametrize("axis", [0, 1])
+def test_endpoint_admittance_s_plus_h_fig15(axis):
     h = (P.paper_tangential_compensator, P.paper_normal_compensator)
-    Am = C.measure_response(P, axis, 0.5, "S", h=h, periods=3, settle_periods=1)
+    Am = F.measure_response(P, axis, 0.5, "S", h=h, periods=3, settle_periods=1)
     Aa = C.endpoint_admittance(GAINS, [2 * math.pi * 0.5], axis, h[axis])[0]
     assert abs(Am) == pytest.approx(abs(Aa), rel=0.03)
-    # S + H in the band (Section VI-B1, our reading): within 3 % at 0.5 Hz (S already rolls off
-    # slowly in the tangential direction)
-    assert abs(Am) / IN_PER_LBF == pytest.approx(paper, rel=0.03)
+    # in the band it is S + H of the reading (within 3 % at 0.5 Hz: S already rolls off slowly)
+    s = (P.tangential_sensitivity, P.normal_sensitivity)[axis]
+    assert abs(Am) == pytest.approx(s + h[axis], rel=0.03)
 
 
-def _fig16_h():
-    # design rule (S + H)^-1 = K, i.e. F = K x0: H = x0/F - S with x0 = 1 m, F = K * 1 m
-    h = (C.compensator_for_force(GAINS, 0, 1.0, P.fig16_tangential_stiffness),
-         C.compensator_for_force(GAINS, 1, 1.0, P.fig16_normal_stiffness))
-    np.testing.assert_allclose(np.array(h) / IN_PER_LBF, [1 / 0.32 - 0.7, 1 / 4.0 - 0.197], rtol=1e-9)
-    return h
-
-
-@pytest.mark.parametrize("axis,paper_lbf", [(1, 2.0), (0, 0.16)])
-def test_contact_force_uncoupled_figs16_17(axis, paper_lbf):
-    h = _fig16_h()
-    E, X0 = 1.0e4, 0.5 * INCH
-    out = C.contact_run(P, E, h[axis], axis, duration=1.5, other_h=h[1 - axis],
-                        command=lambda t: X0 * min(t / 0.5, 1.0))
+@pytest.mark.parametrize("axis,E", [(1, 1e4), (0, 1e4), (1, 1e5)])
+def test_static_contact_force_matches_eq6(axis, E):
+    # (6) at DC against a spring wall, F = x0 / (S + H + 1/E) with the paper's VI-B1 H: the simulator's
+    # settled force (command 1 mm beyond the wall) within 1 % or one sensor count
+    h = (P.paper_tangential_compensator, P.paper_normal_compensator)
+    x0 = 1.0e-3
+    out = F.contact_run(P, E, h[axis], axis, preload=x0, duration=1.0, other_h=h[1 - axis],
+                        command=lambda t: x0 * min(t / 0.3, 1.0))
     assert not out["diverged"]
-    F = out["F"]
-    q = P.force_resolution
-    # (6) with a spring wall: F = X0 / (S + H + 1/E); (10) is its rigid-wall limit, the paper's value
-    expected = C.contact_force_static(GAINS, axis, h[axis], X0, E)
-    assert F[-1, axis] == pytest.approx(expected, rel=0.01, abs=q)
-    assert C.contact_force_eq10(GAINS, axis, h[axis], X0) / LBF == pytest.approx(paper_lbf, rel=1e-9)
-    assert F[-1, axis] / LBF == pytest.approx(paper_lbf, rel=0.08)
-    # the other direction stays at zero (within one count of the sensor)
-    assert np.max(np.abs(F[:, 1 - axis])) <= q + 1e-12
+    expected = C.contact_force_static(GAINS, axis, h[axis], x0, E)
+    assert out["F"][-1, axis] == pytest.approx(expected, rel=0.01, abs=P.force_resolution)
+    assert np.max(np.abs(out["F"][:, 1 - axis])) <= P.force_resolution + 1e-12
 
 
 @pytest.mark.parametrize("axis,E", [(1, 1e4), (1, 1e5), (0, 1e4), (0, 1e5)])
 def test_simulated_stability_boundary_matches_sampled_model(axis, E):
     h_star = C.bound_sampled(GAINS, axis, E)
-    assert C.contact_is_stable(P, E, 0.9 * h_star, axis)
-    assert not C.contact_is_stable(P, E, 1.1 * h_star, axis)
+    assert F.contact_is_stable(P, E, 0.9 * h_star, axis)
+    assert not F.contact_is_stable(P, E, 1.1 * h_star, axis)
 
 
-@pytest.mark.parametrize("axis", [0, 1])
-def test_eq13_is_sufficient_eq14_is_not_for_stiff_walls(axis):
-    for E in (1e3, 1e4, 1e5, 3e5):
-        h_star = C.bound_sampled(GAINS, axis, E)
-        assert C.bound_eq13(GAINS, axis, E) < h_star  # (13) / (8) in 1 DOF: sufficient
-    # (14) (G ~ 1, in-band S) overestimates the bound against a stiff wall in the tangential
-    # direction, where the loop's sampling lag and the tool's inertial force matter
-    if axis == 0:
-        assert C.bound_eq14(GAINS, 0, 1e5) > 1.5 * C.bound_sampled(GAINS, 0, 1e5)
+def test_sampled_loop_radius_accepts_negative_h():
+    # Fig. 16 under printed_axes needs H_n = 0.25 - 0.7 = -0.45 in/lbf: stable (the H path feeds the
+    # proportional term only, |H_n| < S_n), and the simulator agrees
+    h = F.figs16_17_compensator(P, 1)
+    assert h / IN_PER_LBF == pytest.approx(1 / 4.0 - 0.7, rel=1e-9)
+    assert C.sampled_loop_radius(GAINS, 1, F.STIFF_WALL, h) < 1.0
+    assert C.sampled_loop_radius(GAINS, 1, F.STIFF_WALL, -1.2 * P.normal_sensitivity) > 1.0
 
 
 def test_eq8_equals_smaller_of_the_two_eq13_bounds_for_diagonal_matrices():
@@ -113,17 +135,13 @@ def test_eq8_equals_smaller_of_the_two_eq13_bounds_for_diagonal_matrices():
     assert b8 == pytest.approx(b13, rel=0.05)
 
 
-def test_paper_compensator_is_stable_against_a_stiff_wall():
-    # Section VI-B1: H_n = 0.194 in/lbf sits just below (12), H <= S_n = 0.197 in/lbf
-    assert P.paper_normal_compensator < C.bound_eq12(GAINS, 1)
-    assert C.contact_is_stable(P, 1e5, P.paper_normal_compensator, axis=1)
-
-
 def test_spring_wall_rejects_bad_input():
     with pytest.raises(ValueError, match="stiffness"):
         C.SpringWall(-1.0, 0.0)
     with pytest.raises(ValueError, match="axis"):
         C.SpringWall(1.0, 0.0, axis=2)
+    with pytest.raises(ValueError, match="motor_limit"):
+        C.RccSim(P, motor_limit=2.0)
 
 
 @pytest.mark.slow
@@ -131,7 +149,6 @@ def test_spring_wall_rejects_bad_input():
 def test_full_stability_sweep_matches_sampled_model(axis):
     # the sweep of the reproduction script; near mode crossings slow decay reads as unstable (<= 20 %)
     for E in np.geomspace(1e3, 3e5, 12):
-        sim_b = C.stability_boundary(P, E, axis, h_hi=0.1, iterations=10)
+        sim_b = F.stability_boundary(P, E, axis, h_hi=0.1, iterations=10)
         exact = C.bound_sampled(GAINS, axis, E)
         assert sim_b == pytest.approx(exact, rel=0.2)
-        assert C.bound_eq13(GAINS, axis, E) < sim_b

@@ -64,16 +64,26 @@ def test_j0_m0_off_nominal_match_sign_corrected_a2():
     assert abs(printed[0, 1] - M0[0, 1]) > 1.0 * abs(M0[0, 1])
 
 
-@pytest.mark.parametrize("alpha_deg", [-5.0, -2.0, 2.0, 5.0])
-def test_straight_line_along_xt_when_eq4_holds(alpha_deg):
-    m, d0 = _posed(P, 0.0, 0.0)
-    y0 = _endpoint(m, d0)[1]
-    m, d = _posed(P, math.radians(alpha_deg), 0.0)
-    assert M.closure_violation(m, d) < 1e-12
-    dy = _endpoint(m, d)[1] - y0
-    # (3) vanishes; what is left is 4th order in alpha: < 1e-5 in at 5 deg
-    assert M.straight_line_deviation_eq3(math.radians(alpha_deg), P) == pytest.approx(0.0, abs=1e-18)
-    assert abs(dy) / INCH < 1e-5
+@pytest.mark.parametrize("scale,bound_in", [(1.0, 1e-5), (1.1, None)])
+def test_straight_line_along_xt_measured_on_the_linkage(scale, bound_in):
+    # Section IV, (3)-(4): the MuJoCo endpoint trajectory over +-5 deg of theta1 (21 poses, the loop
+    # closed by the solver). With l5 from (4) it stays on Xt to 1e-5 in, a tenth of the 3.4e-4 in that
+    # (3) predicts at 5 deg for an l5 10 % longer; with that longer l5 the linkage does deviate
+    # by (3)'s amount.
+    p = P.replace(endpoint_length=scale * P.l5)
+    m, d0 = _posed(p, 0.0, 0.0)
+    e0 = _endpoint(m, d0)
+    dev = []
+    for a in np.radians(np.linspace(-5, 5, 21)):
+        m, d = _posed(p, a, 0.0)
+        assert M.closure_violation(m, d) < 1e-12
+        dev.append(_endpoint(m, d)[1] - e0[1])
+    worst = np.max(np.abs(dev)) / INCH
+    if bound_in is not None:
+        assert worst < bound_in
+    else:
+        assert worst == pytest.approx(abs(M.straight_line_deviation_eq3(math.radians(5.0), p)) / INCH, rel=0.02)
+        assert worst > 30 * 1e-5
 
 
 @pytest.mark.parametrize("alpha_deg", [2.0, 5.0])
@@ -140,7 +150,21 @@ def test_step_on_theta1_leaves_theta4_at_180_deg_fig18():
 
 @pytest.mark.parametrize("field,value", [("tool_mass", -1.0), ("control_period", float("nan")),
                                          ("resolver_bits", 2), ("physics_substeps", 0),
-                                         ("endpoint_length", 0.01)])
+                                         ("endpoint_length", 0.01), ("sh_reading", "relabelled"),
+                                         ("sh_reading", None), ("servo_bandwidth", -15.0),
+                                         ("normal_sensitivity", 0.0), ("servo_damping_ratio", 0.0)])
 def test_bad_params_raise_value_error_naming_field(field, value):
     with pytest.raises(ValueError, match=field):
         RccParams(**{field: value})
+
+
+def test_sh_reading_fills_s_and_h_and_replace_refills_them():
+    from impedance_envs.rcc.params import IN_PER_LBF, SH_READINGS
+    for reading, (s_n, s_t, h_n, h_t) in SH_READINGS.items():
+        p = P.replace(sh_reading=reading)
+        got = np.array([p.normal_sensitivity, p.tangential_sensitivity, p.paper_normal_compensator,
+                        p.paper_tangential_compensator]) / IN_PER_LBF
+        np.testing.assert_allclose(got, [s_n, s_t, h_n, h_t], rtol=1e-12)
+    # an explicit value wins over the reading
+    p = RccParams(sh_reading="sum_consistent", normal_sensitivity=1e-3)
+    assert p.normal_sensitivity == 1e-3 and p.paper_normal_compensator == pytest.approx(0.194 * IN_PER_LBF)

@@ -39,7 +39,9 @@ Stability (Section V). :func:`bound_eq12`, :func:`bound_eq13`, :func:`bound_eq14
 the paper's conditions on this model; :func:`bound_sampled` is the exact boundary of the simulated
 sampled loop (eigenvalues of one control period), which the simulated sweeps reproduce.
 
-so the gains follow from the reading of Section VI in ``params.py``: kp_i = J_ii^2 / S_i.
+The gains follow from the reading of Section VI in ``params.py``: kp_i = J_ii^2 / S_i, kd_i from the
+damping ratio. The paper's experiments (Figs. 12-18, the stability sweep) and the claims table built
+from them live in :mod:`impedance_envs.rcc.figures`.
 """
 
 from __future__ import annotations
@@ -53,7 +55,6 @@ import numpy as np
 
 from impedance_envs.rcc import model as rcc_model
 from impedance_envs.rcc.params import DEFAULT_PARAMS, RccParams
-
 
 # ---------------------------------------------------------------------------------------------
 # Gains and transfer functions
@@ -94,8 +95,10 @@ def _bandwidth_kd(inertia: float, kp: float, f_bw: float) -> float:
 
 
 def design_gains(p: RccParams = DEFAULT_PARAMS) -> ServoGains:
-    """Per-motor PD gains: kp_i = J_ii^2 / S_i (Section VI-A values, our reading) and kd_i the larger
-    of critical damping and the value giving the 15 Hz bandwidth (Section II). M0 and J0 are the
+    """Per-motor PD gains: kp_i = J_ii^2 / S_i (Section VI-A values in the reading ``p.sh_reading``)
+    and kd_i = 2 zeta sqrt(kp_i j_i) (``p.servo_damping_ratio``, critical by default), raised to the
+    value giving ``p.servo_bandwidth`` when that option is set. With the defaults the G bandwidth is a
+    result compared with the paper's 15 Hz (:mod:`impedance_envs.rcc.figures`). M0 and J0 are the
     nominal-pose values of (A1)-(A2), which MuJoCo reproduces (tests/test_rcc_mechanism.py)."""
     J0 = rcc_model.jacobian_a1(rcc_model.NOMINAL_THETA, p)
     M0 = rcc_model.mass_matrix_a2(rcc_model.NOMINAL_THETA, p)
@@ -103,7 +106,9 @@ def design_gains(p: RccParams = DEFAULT_PARAMS) -> ServoGains:
     inertia = (float(M0[0, 0]), float(M0[1, 1]))
     s = (p.tangential_sensitivity, p.normal_sensitivity)
     kp = tuple(j * j / si for j, si in zip(jac, s))
-    kd = tuple(max(2 * math.sqrt(k * i), _bandwidth_kd(i, k, p.servo_bandwidth)) for k, i in zip(kp, inertia))
+    kd = tuple(2 * p.servo_damping_ratio * math.sqrt(k * i) for k, i in zip(kp, inertia))
+    if p.servo_bandwidth is not None:
+        kd = tuple(max(d, _bandwidth_kd(i, k, p.servo_bandwidth)) for d, k, i in zip(kd, kp, inertia))
     return ServoGains(kp=kp, kd=kd, inertia=inertia, jacobian=jac, period=p.control_period,
                       force_delay=p.physics_timestep, force_filter=2 * math.pi * p.force_filter_bandwidth,
                       tool_mass=p.tool_mass)
@@ -216,11 +221,17 @@ def sampled_loop_matrix(gains: ServoGains, axis: int, E: float, h: float, dampin
     return np.vstack([x1, v1, s1, y])
 
 
+def sampled_loop_radius(gains: ServoGains, axis: int, E: float, h: float, damping: float = 0.0) -> float:
+    """Spectral radius of :func:`sampled_loop_matrix`: the contact loop with constant H (of either
+    sign) is stable when it is < 1."""
+    return float(np.max(np.abs(np.linalg.eigvals(sampled_loop_matrix(gains, axis, E, h, damping)))))
+
+
 def bound_sampled(gains: ServoGains, axis: int, E: float, h_hi: float = 1.0, tol: float = 1e-3,
                   damping: float = 0.0) -> float:
     """Largest constant H [m/N] for which :func:`sampled_loop_matrix` has spectral radius < 1
     (bisection; assumes a single stable interval [0, H*], which holds for this loop)."""
-    rho = lambda h: float(np.max(np.abs(np.linalg.eigvals(sampled_loop_matrix(gains, axis, E, h, damping)))))
+    rho = lambda h: sampled_loop_radius(gains, axis, E, h, damping)
     if rho(0.0) >= 1.0:
         return 0.0
     lo, hi = 0.0, h_hi
@@ -336,8 +347,14 @@ class RccSim:
     MOTOR_LIMIT = math.radians(25.0)  # beyond this the linkage is far outside Fig. 8: flag divergence
 
     def __init__(self, params: RccParams = DEFAULT_PARAMS, environment: Environment | None = None,
-                 quantize: bool = True):
+                 quantize: bool = True, motor_limit: float | None = None):
+        """``motor_limit`` [rad]: joint deflection flagged as divergence (default MOTOR_LIMIT); the
+        Figs. 16-17 runs deflect the linkage 0.5 in and raise it."""
         self.params = params
+        if motor_limit is not None:
+            if not (math.isfinite(motor_limit) and 0 < motor_limit < math.pi / 2):
+                raise ValueError(f"motor_limit must be in (0, pi/2) rad, got {motor_limit!r}")
+            self.MOTOR_LIMIT = motor_limit
         self.gains = design_gains(params)
         self.model = rcc_model.build_model(params)
         self.data = mujoco.MjData(self.model)
@@ -488,117 +505,3 @@ class RccSim:
         v = rcc_model.closure_violation(self.model, self.data)
         self.max_closure_violation = max(self.max_closure_violation, v)
         return v
-
-
-# ---------------------------------------------------------------------------------------------
-# Experiments shared by the tests and the reproduction script
-# ---------------------------------------------------------------------------------------------
-
-def contact_run(params: RccParams, stiffness: float, h: float, axis: int = 1, preload: float = 2e-4,
-                duration: float = 0.4, other_h: float | None = None, command=None,
-                quantize: bool = True) -> dict:
-    """Press the tool into a :class:`SpringWall` of stiffness E [N/m] along ``axis`` with the
-    command r = ``preload`` [m] beyond the wall (the wall face at the nominal endpoint) and constant
-    H = ``h`` [m/N] along that axis (``other_h`` on the other axis, default the paper's).
-    Returns time series of the measured force and the endpoint."""
-    wall = SpringWall(stiffness, 0.0, axis=axis, side=1)
-    sim = RccSim(params, wall, quantize=quantize)
-    if other_h is None:
-        other_h = params.paper_tangential_compensator if axis == 1 else params.paper_normal_compensator
-    hs = (h, other_h) if axis == 0 else (other_h, h)
-    n = int(round(duration / params.control_period))
-    F = np.zeros((n, 2))
-    X = np.zeros((n, 2))
-    for k in range(n):
-        r = preload if command is None else command(k * params.control_period)
-        rs = (r, 0.0) if axis == 0 else (0.0, r)
-        sim.tick(rs[0], rs[1], hs[0], hs[1])
-        F[k] = sim.measured_force()
-        X[k] = sim.endpoint()
-        if sim.diverged:
-            F[k + 1:] = np.nan
-            X[k + 1:] = np.nan
-            break
-    return {"t": np.arange(1, n + 1) * params.control_period, "F": F, "X": X, "diverged": sim.diverged,
-            "closure_violation": sim.closure_violation(), "sim": sim}
-
-
-def contact_is_stable(params: RccParams, stiffness: float, h: float, axis: int = 1,
-                      preload: float = 2e-4, duration: float = 0.6) -> bool:
-    """Stability of the contact loop in simulation (sensors not quantized, so only the loop itself
-    can oscillate): the command ramps ``preload`` beyond the wall in 50 ms and holds. Stable when the
-    force over the last quarter of the run stays positive (no separation) and its ripple (peak to
-    peak) is either below 0.1 % of the mean or smaller than over the quarter before (decaying)."""
-    ramp = 0.05
-    out = contact_run(params, stiffness, h, axis, preload, duration, quantize=False,
-                      command=lambda t: preload * min(t / ramp, 1.0))
-    if out["diverged"]:
-        return False
-    f = out["F"][:, axis]
-    n = len(f)
-    early, late = f[n // 2: 3 * n // 4], f[3 * n // 4:]
-    mean = float(np.mean(late))
-    if not (mean > 0 and np.min(late) > 0):
-        return False
-    return bool(np.ptp(late) < 1e-3 * mean or np.ptp(late) < 0.8 * np.ptp(early))
-
-
-def stability_boundary(params: RccParams, stiffness: float, axis: int = 1, h_lo: float = 0.0,
-                       h_hi: float = 0.1, iterations: int = 8, duration: float = 0.6) -> float:
-    """Largest stable constant H [m/N] found by geometric bisection between h_lo (stable) and h_hi."""
-    lo = max(h_lo, 1e-7)
-    hi = h_hi
-    if contact_is_stable(params, stiffness, hi, axis, duration=duration):
-        return hi
-    for _ in range(iterations):
-        mid = math.sqrt(lo * hi)
-        if contact_is_stable(params, stiffness, mid, axis, duration=duration):
-            lo = mid
-        else:
-            hi = mid
-    return math.sqrt(lo * hi)
-
-
-class SinusoidalForce(Environment):
-    """The eccentric rotating mass of Fig. 13: a sinusoidal force on the tool along ``axis``."""
-
-    def __init__(self, amplitude: float, frequency: float, axis: int):
-        self.amplitude, self.omega, self.axis = amplitude, 2 * math.pi * frequency, axis
-
-    def force(self, x, y, vx, vy, t):
-        f = self.amplitude * math.sin(self.omega * t)
-        return (0.0, f) if self.axis else (f, 0.0)
-
-
-def measure_response(params: RccParams, axis: int, frequency: float, kind: str = "G",
-                     h: tuple[float, float] = (0.0, 0.0), amplitude: float | None = None,
-                     periods: int = 6, settle_periods: int = 2, quantize: bool = True) -> complex:
-    """Measured frequency response of one direction from the simulator (lock-in over whole periods).
-
-    kind "G": sinusoidal command r (Fig. 12), returns X/r. kind "S": sinusoidal force on the tool
-    from the rotating mass of Fig. 13, returns X / (force on the tool) with the given H (H = 0 gives
-    S, Fig. 14; the paper's H gives the endpoint admittance of Fig. 15)."""
-    if kind not in ("G", "S"):
-        raise ValueError(f"kind must be 'G' or 'S', got {kind!r}")
-    w = 2 * math.pi * frequency
-    if kind == "G":
-        amp = 1e-3 if amplitude is None else amplitude
-        sim = RccSim(params, quantize=quantize)
-    else:
-        amp = 0.25 if amplitude is None else amplitude
-        sim = RccSim(params, SinusoidalForce(amp, frequency, axis), quantize=quantize)
-    T = params.control_period
-    n_settle = int(round(settle_periods / frequency / T))
-    n = int(round(periods / frequency / T))
-    acc = 0j
-    for k in range(n_settle + n):
-        t = k * T
-        r = amp * math.sin(w * t) if kind == "G" else 0.0
-        rs = (r, 0.0) if axis == 0 else (0.0, r)
-        sim.tick(rs[0], rs[1], h[0], h[1])
-        if k >= n_settle:
-            # the state after the tick is at time t + T; the force of step k acted at its start
-            acc += sim.endpoint()[axis] * np.exp(-1j * w * (t + T))
-    x = 2 * acc / n
-    # the input sin(w t) has phasor -j: response = x / (-j amp)
-    return complex(x / (-1j * amp))

@@ -38,7 +38,7 @@ from gymnasium import spaces
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc.model import TOOL_RADIUS
 from impedance_envs.rcc.deburr import DeburrParams, DeburrProcess, part_from_options, random_part
-from impedance_envs.rcc.params import DEFAULT_PARAMS, RccParams
+from impedance_envs.rcc.params import ENV_PARAMS, RccParams
 
 H_N_MAX = 8.0e-3   # [m/N] 1.4 in/lbf: well above the normal stability bound (~4.4e-3)
 H_T_MAX = 2.0e-2   # [m/N] 3.5 in/lbf: covers the Fig. 17 controller (2.43 in/lbf)
@@ -88,7 +88,7 @@ class _RccEnv(gym.Env):
         self.render_mode = render_mode
         self.frame_skip = int(frame_skip)
         self.stability = stability
-        self.params = params if params is not None else DEFAULT_PARAMS
+        self.params = params if params is not None else ENV_PARAMS  # see ENV_PARAMS in params.py
         self.width, self.height = int(width), int(height)
         self.dt = self.frame_skip * self.params.control_period
         self.metadata = dict(self.metadata, render_fps=int(round(1.0 / self.dt)))

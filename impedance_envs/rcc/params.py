@@ -4,28 +4,30 @@ One frozen record, SI units. Every field's docstring gives the paper's symbol, s
 where the value comes from; values the paper does not give are marked *assumption* with the reason.
 Inches and pounds appear only where the paper is quoted, through the constants below.
 
-Reading of Section VI (stated once, used everywhere)
-----------------------------------------------------
-Section VI prints S = 0.7 (normal) and 0.197 (tangential) in/lbf, H = 0.01 (normal) and 0.194
-(tangential) in/lbf, and S + H = 0.39 (normal) and 0.7 (tangential) in/lbf. These cannot all hold:
-0.7 + 0.01 != 0.39. We read the S + H sentence as printed and swap the direction labels of the S and
-H sentences:
+Reading of Section VI (a parameter, ``RccParams.sh_reading``)
+-------------------------------------------------------------
+Section VI prints S = 0.7 (normal) and 0.197 (tangential) in/lbf (VI-A), H = 0.01 (normal) and 0.194
+(tangential) in/lbf, and S + H = 0.39 (normal) and 0.7 (tangential) in/lbf (VI-B1). These cannot all
+hold: 0.7 + 0.01 != 0.39. Two readings change the fewest direction labels:
 
-========== ================== ================== ==================== =================
-direction  S [in/lbf]         H [in/lbf]         S + H [in/lbf]       K = 1/(S+H)
-========== ================== ================== ==================== =================
-normal     0.197              0.194              0.391                2.56 lbf/in
-tangential 0.7                0.01               0.71                 1.41 lbf/in
-========== ================== ================== ==================== =================
+================ ============================== ============================== =========================
+reading          normal S / H [in/lbf]          tangential S / H [in/lbf]      what it changes
+================ ============================== ============================== =========================
+printed_axes     0.7 / 0.01   (S + H = 0.71)    0.197 / 0.194 (S + H = 0.391)  S + H sentence transposed
+sum_consistent   0.197 / 0.194 (S + H = 0.391)  0.7 / 0.01   (S + H = 0.71)    S and H sentences swapped
+================ ============================== ============================== =========================
 
-Reasons: (i) it is the only pairing that reproduces the printed S + H in both directions; (ii) 0.194
-just below 0.197 is H chosen at the rigid-wall bound (12), H <= S, in the same direction; (iii) it
-makes the normal direction the stiffer one, which Section III asks for; (iv) the Figs. 16-17
-controller (Kn = 4.0, Kt = 0.32 lbf/in) then needs H_n = 1/4.0 - 0.197 = 0.053 and
-H_t = 1/0.32 - 0.7 = 2.43 in/lbf, both positive. The other consistent pairing (S as printed) would
-need H_n = 0.25 - 0.7 < 0 for Fig. 16, and a negative constant H is unstable against a stiff wall
-(closed-loop damping b(1 + H E) < 0 once H < -1/E). Noted against our reading: with equal joint gains
-the ratio S_n/S_t = (J22/J11)^2 = 3.6 would match 0.7/0.197 = 3.55 as printed; we use per-motor gains.
+The choice is made by counting the printed numbers each reading keeps, measured on the simulated device
+(:func:`impedance_envs.rcc.figures.sh_reading_scorecard`, tested in tests/test_rcc_reproduction.py).
+Of ten printed numbers (S_n, S_t, H_n, H_t, (S + H)_n, (S + H)_t, the 15 Hz G bandwidth on each axis
+with critically damped joint loops, and the Figs. 16/17 stiffnesses Kn = 4.0, Kt = 0.32 lbf/in
+realised by a constant H stable against a stiff wall), ``printed_axes`` keeps 6 and
+``sum_consistent`` keeps 4. ``printed_axes`` is the default. It also gives equal joint gains
+(kp = J11^2/S_t = 0.471 and J22^2/S_n = 0.476 N m/rad: the same loop on two identical motors, as
+Section VI describes), where ``sum_consistent`` needs a 12.8x difference. Against it: its normal
+direction (S + H = 0.71 in/lbf) is more compliant than its tangential one (0.391), the reverse of what
+Section IV asks for, and Fig. 16's Kn = 4.0 lbf/in then needs a negative H_n = 0.25 - 0.7 = -0.45 in/lbf
+(stable in this loop: the H path feeds the proportional term only, and |H_n| < S_n).
 
 Motor model: a linear torque constant from the continuous-stall point (5 lbf-in at 2.25 A,
 0.251 N m/A); the commanded current is limited by the 7.5 A amplifier, which caps the torque at
@@ -52,6 +54,15 @@ LBF_IN = LBF * INCH  # torque lbf*in -> N*m
 def watt_l5(l1: float, l2: float, l3: float) -> float:
     """Endpoint distance l5 from Watt's straight-line condition, eq. (4): l5 - l2 = l1 l5 / l3."""
     return l2 * l3 / (l3 - l1)
+
+
+#: The two readings of Section VI (module docstring): (S_n, S_t, H_n, H_t) [in/lbf] as quoted.
+SH_READINGS: dict[str, tuple[float, float, float, float]] = {
+    "printed_axes": (0.7, 0.197, 0.01, 0.194),
+    "sum_consistent": (0.197, 0.7, 0.194, 0.01),
+}
+_SH_FIELDS = ("normal_sensitivity", "tangential_sensitivity", "paper_normal_compensator",
+              "paper_tangential_compensator")
 
 
 @dataclass(frozen=True)
@@ -95,14 +106,22 @@ class RccParams:
     """Force sensor resolution [N] (Section VI: 2.2e-3 lbf)."""
 
     # --- inner position loop G and sensitivity S, Sections V-VI -------------------------------------
-    normal_sensitivity: float = 0.197 * IN_PER_LBF
-    """S_n [m/N]: DC endpoint compliance of the position loop along Xn (Section VI-A, our reading).
-    Sets motor 2's proportional gain kp2 = J22^2 / S_n."""
-    tangential_sensitivity: float = 0.7 * IN_PER_LBF
-    """S_t [m/N]: DC endpoint compliance along Xt (Section VI-A, our reading); kp1 = J11^2 / S_t."""
-    servo_bandwidth: float = 15.0
-    """Target -3 dB bandwidth of G per motor [Hz] (Abstract, Section II: 15 Hz). Derivative gain:
-    the larger of critical damping and the value placing |G| at -3 dB at this frequency."""
+    sh_reading: str = "printed_axes"
+    """Which reading of Section VI's S and H sentences fills the four fields below when they are None:
+    ``"printed_axes"`` (default) or ``"sum_consistent"`` (module docstring, :data:`SH_READINGS`)."""
+    normal_sensitivity: float | None = None
+    """S_n [m/N]: DC endpoint compliance of the position loop along Xn (Section VI-A; None -> the
+    ``sh_reading`` value). Sets motor 2's proportional gain kp2 = J22^2 / S_n."""
+    tangential_sensitivity: float | None = None
+    """S_t [m/N]: DC endpoint compliance along Xt (Section VI-A; None -> the ``sh_reading`` value);
+    kp1 = J11^2 / S_t."""
+    servo_damping_ratio: float = 1.0
+    """Damping ratio of each joint PD loop, kd_i = 2 zeta sqrt(kp_i j_i) (*assumption*: the paper gives
+    no damping; critical damping is the usual choice for a position loop without overshoot). The G
+    bandwidth then follows from S and the linkage inertia and is compared with the paper's 15 Hz."""
+    servo_bandwidth: float | None = None
+    """Optional -3 dB bandwidth target of G [Hz]: when set, kd_i is raised (never lowered) to place
+    |G| at -3 dB there. None (default): the paper's 15 Hz is a result, not an input."""
     force_filter_bandwidth: float = 100.0
     """Corner of the first-order low-pass on the force reading [Hz] (charge amplifier and anti-alias
     filter). *Assumption*: not given. The sensor sits between endpoint and tool (Fig. 3), so it also
@@ -118,18 +137,29 @@ class RccParams:
     """solref time constant of the `connect` equality closing the 5-bar [s] (>= 2 physics steps)."""
 
     # --- the paper's compensator, Section VI-B ------------------------------------------------------
-    paper_normal_compensator: float = 0.194 * IN_PER_LBF
-    """H_n [m/N] of Section VI-B1 (our reading: 0.194 in/lbf)."""
-    paper_tangential_compensator: float = 0.01 * IN_PER_LBF
-    """H_t [m/N] of Section VI-B1 (our reading: 0.01 in/lbf)."""
+    paper_normal_compensator: float | None = None
+    """H_n [m/N] of Section VI-B1 (None -> the ``sh_reading`` value)."""
+    paper_tangential_compensator: float | None = None
+    """H_t [m/N] of Section VI-B1 (None -> the ``sh_reading`` value)."""
     fig16_normal_stiffness: float = 4.0 * LBF_PER_IN
     """Kn [N/m] of the Figs. 16-17 controller (Section VI-B2: 4.0 lb/in)."""
     fig16_tangential_stiffness: float = 0.32 * LBF_PER_IN
     """Kt [N/m] of the Figs. 16-17 controller (Section VI-B2: 0.32 lb/in)."""
 
     def __post_init__(self) -> None:
+        if not isinstance(self.sh_reading, str) or self.sh_reading not in SH_READINGS:
+            raise ValueError(f"RccParams.sh_reading must be one of {sorted(SH_READINGS)}, got {self.sh_reading!r}")
+        for name, value in zip(_SH_FIELDS, SH_READINGS[self.sh_reading]):
+            if getattr(self, name) is None:
+                object.__setattr__(self, name, value * IN_PER_LBF)
+        if self.servo_bandwidth is not None and not (isinstance(self.servo_bandwidth, (int, float))
+                                                     and math.isfinite(self.servo_bandwidth)
+                                                     and self.servo_bandwidth > 0):
+            raise ValueError(f"RccParams.servo_bandwidth must be None or a finite positive number, "
+                             f"got {self.servo_bandwidth!r}")
         positive = [f.name for f in dataclasses.fields(self)
-                    if f.name not in ("endpoint_length", "resolver_bits", "physics_substeps")]
+                    if f.name not in ("endpoint_length", "resolver_bits", "physics_substeps", "sh_reading",
+                                      "servo_bandwidth")]
         for name in positive:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -172,8 +202,21 @@ class RccParams:
         """One resolver count [rad]."""
         return 2.0 * math.pi / (1 << self.resolver_bits)
 
-    def replace(self, **changes) -> "RccParams":
+    def replace(self, **changes) -> RccParams:
+        """A copy with ``changes``. Changing ``sh_reading`` refills the S and H fields from the new
+        reading unless they are given too (``dataclasses.replace`` would carry the old values over)."""
+        if "sh_reading" in changes:
+            for name in _SH_FIELDS:
+                changes.setdefault(name, None)
         return dataclasses.replace(self, **changes)
 
 
 DEFAULT_PARAMS = RccParams()
+
+ENV_PARAMS = RccParams(sh_reading="sum_consistent", servo_bandwidth=15.0)
+"""Default parameters of ``RccContact-v0`` and ``RccDeburr-v0``: the ``sum_consistent`` reading with kd
+raised to a 15 Hz bandwidth, the device the environments' task ranges were sized for and their agents
+trained on. With :data:`DEFAULT_PARAMS` (``printed_axes``, S_n = 0.7 in/lbf = 4.0e-3 m/N) RccContact's
+1.0-1.6 N targets are out of reach of its 4 mm command against a wall 0.5-1.5 mm away (at H = 0,
+F <= 3.5e-3 m / 4.0e-3 m/N = 0.875 N); the environments keep these parameters until their ranges
+are re-sized for that reading. Pass ``params=`` to use another device."""
