@@ -65,8 +65,11 @@ def write_table(out: Path, p, rows, scorecards, include_slow: bool) -> None:
     lines = [f"Reading of Section VI's S/H sentences: `{p.sh_reading}` (impedance_envs/rcc/params.py).", "",
              "| id | claim | paper | simulation | tolerance (why) | verdict | kind | source |",
              "|---|---|---|---|---|---|---|---|"]
+    def cell(text: str) -> str:
+        return text.replace("|", "\\|")
+
     for cid, r in rows:
-        lines.append(f"| {cid} | {r.claim} | {r.paper} | {r.simulated} | {r.tolerance} | "
+        lines.append(f"| {cid} | {cell(r.claim)} | {cell(r.paper)} | {cell(r.simulated)} | {cell(r.tolerance)} | "
                      f"{'pass' if r.verdict else 'FAIL'} | {r.kind} | {r.source} |")
     rep = [r for _, r in rows if r.kind == F.REPRODUCED]
     lines += ["", f"Reproduced claims passing: {sum(r.verdict for r in rep)} of {len(rep)}"

@@ -1,7 +1,8 @@
 """Baselines for the active RCC environments (Kazerooni 1988) as SB3-style policies.
 
-* :class:`RccFixedHBaseline` -- the paper's fixed compensator of Section VI-B1, H_n = 0.194 in/lbf,
-  H_t = 0.01 in/lbf (our reading, ``impedance_envs/rcc/params.py``), constant (no low-pass).
+* :class:`RccFixedHBaseline` -- the paper's fixed compensator of Section VI-B1 of the env's device
+  (``env.params``; by default ``params.ENV_PARAMS``, the sum_consistent reading: H_n = 0.194,
+  H_t = 0.01 in/lbf), constant (no low-pass).
 * :class:`RccContactModelBaseline` -- RccContact only: the constant H_n that (10) with a spring wall,
   F = (r - d_w) / (S_n + H_n + 1/E), gives for the observed target force at mid-range wall distance
   and stiffness; the paper's design rule "choose H so that (S + H)^-1 is the desired stiffness".

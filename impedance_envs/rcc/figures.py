@@ -263,6 +263,11 @@ class ClaimRow:
     """``"reproduced"`` or ``"design input"`` (module docstring)."""
     source: str
 
+    def __post_init__(self) -> None:
+        if self.kind not in (REPRODUCED, DESIGN_INPUT):
+            raise ValueError(f"ClaimRow.kind must be {REPRODUCED!r} or {DESIGN_INPUT!r}, got {self.kind!r}")
+        object.__setattr__(self, "verdict", bool(self.verdict))  # numpy bools -> bool (JSON)
+
     def as_dict(self) -> dict:
         return asdict(self)
 
@@ -405,6 +410,19 @@ def claim_edge_force(p: RccParams = DEFAULT_PARAMS, axis: int = 1) -> ClaimRow:
                     "Sec. VI-B2, eqs. (6), (10)")
 
 
+def claim_fig16_normal_loop(p: RccParams = DEFAULT_PARAMS) -> ClaimRow:
+    """Fig. 16's normal design alone: as :func:`claim_edge_force` on Xn, but with the tangential H of
+    Section VI-B1 instead of the Figs. 16-17 one (which fails on its own, row fig17_force)."""
+    out = edge_run(p, 1, other_h=p.paper_tangential_compensator)
+    ok = (not out["diverged"]) and abs(out["final"] / LBF / 2.0 - 1) < 0.10 and out["ripple"] / LBF < 0.2
+    sim = "diverged" if out["diverged"] else (f"{out['final'] / LBF:.3f} lbf, ripple {out['ripple'] / LBF:.3f} lbf "
+                                              f"p-p, Xt force max {out['other_max'] / LBF:.4f} lbf")
+    return ClaimRow("Fig. 16 variant: force along Xn after the 0.5 in move with H_n = 1/Kn - S_n and the "
+                    f"tangential H of Sec. VI-B1 ({p.paper_tangential_compensator / IN_PER_LBF:.3g} in/lbf)",
+                    "2.0 lbf", sim, "10 % on the mean, ripple < 10 % (as fig16_force)", bool(ok), REPRODUCED,
+                    "Sec. VI-B2, eqs. (6), (10)")
+
+
 def claim_edge_other_axis(p: RccParams = DEFAULT_PARAMS, axis: int = 1) -> ClaimRow:
     out = edge_run(p, axis)
     q = p.force_resolution / LBF
@@ -443,9 +461,11 @@ def claim_eq13_sufficient(p: RccParams = DEFAULT_PARAMS, axis: int = 1) -> Claim
 def claim_eq14_sufficient(p: RccParams = DEFAULT_PARAMS, axis: int = 1) -> ClaimRow:
     r = _bound_ratios(p, axis, C.bound_eq14)
     worst = int(np.argmax(r))
+    over = [E for E, x in zip(SWEEP_E, r) if x >= 1.0]
+    where = f"; > 1 from E = {over[0]:.2g} N/m" if over else ""
     return ClaimRow(f"(14) guarantees stability (below the exact sampled-loop boundary), {AXES[axis]}",
                     "H must satisfy (14) (G ~ 1 in band)", f"(14)/exact = {min(r):.2f}..{max(r):.2f}; worst at "
-                    f"E = {SWEEP_E[worst]:.0e} N/m", "(14)/exact < 1 at every E (the paper uses (14) as the "
+                    f"E = {SWEEP_E[worst]:.0e} N/m{where}", "(14)/exact < 1 at every E (the paper uses (14) as the "
                     "design condition)", max(r) < 1.0, REPRODUCED, "Sec. VI-B1 (14)")
 
 
@@ -518,12 +538,13 @@ CLAIMS: tuple[Claim, ...] = (
     *_per_axis("g_bandwidth", claim_g_bandwidth), *_per_axis("s_in_band", claim_s_in_band),
     *_per_axis("s_plus_h", claim_s_plus_h),
     Claim("fig16_force", claim_edge_force, 1), Claim("fig16_other_axis", claim_edge_other_axis, 1),
+    Claim("fig16_normal_loop", claim_fig16_normal_loop),
     Claim("fig17_force", claim_edge_force, 0), Claim("fig17_other_axis", claim_edge_other_axis, 0),
     Claim("fig18_uncoupled", claim_fig18),
     *_per_axis("eq13_sufficient", claim_eq13_sufficient), *_per_axis("eq14_sufficient", claim_eq14_sufficient),
     *_per_axis("paper_h_stiff_wall", claim_paper_h_stiff_wall),
     *_per_axis("eq14_vs_simulated", claim_eq14_vs_simulated, slow=True),
-    Claim("deburr_pass", claim_deburr_pass, slow=True),
+    Claim("deburr_pass", claim_deburr_pass),
 )
 CLAIMS_BY_ID = {c.id: c for c in CLAIMS}
 
@@ -550,9 +571,9 @@ def sh_reading_scorecard(reading: str) -> dict[str, bool]:
     for axis, a in ((1, "n"), (0, "t")):
         out[f"S_{a}"] = claim_s_in_band(p, axis).verdict
         h = (p.paper_tangential_compensator, p.paper_normal_compensator)[axis] / IN_PER_LBF
-        out[f"H_{a}"] = abs(h - _printed(axis, 1)) < 1e-9
+        out[f"H_{a}"] = bool(abs(h - _printed(axis, 1)) < 1e-9)
         out[f"(S+H)_{a}"] = claim_s_plus_h(p, axis).verdict
         out[f"15 Hz G bandwidth, {a}"] = claim_g_bandwidth(p, axis).verdict
         h16 = figs16_17_compensator(p, axis)
-        out[f"K{a} (Fig. {16 if axis else 17})"] = C.sampled_loop_radius(g, axis, STIFF_WALL, h16) < 1.0
+        out[f"K{a} (Fig. {16 if axis else 17})"] = bool(C.sampled_loop_radius(g, axis, STIFF_WALL, h16) < 1.0)
     return out

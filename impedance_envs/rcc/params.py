@@ -27,7 +27,14 @@ realised by a constant H stable against a stiff wall), ``printed_axes`` keeps 6 
 Section VI describes), where ``sum_consistent`` needs a 12.8x difference. Against it: its normal
 direction (S + H = 0.71 in/lbf) is more compliant than its tangential one (0.391), the reverse of what
 Section IV asks for, and Fig. 16's Kn = 4.0 lbf/in then needs a negative H_n = 0.25 - 0.7 = -0.45 in/lbf
-(stable in this loop: the H path feeds the proportional term only, and |H_n| < S_n).
+(stable in this loop: the H path feeds the proportional term only, and |H_n| < S_n). The claims table
+(``python -m eval.reproduce_kazerooni1988``) counts the other way: ``sum_consistent`` passes more of
+its simulated rows (Fig. 16 as run, the paper's H_t against a stiff wall, (14) on the normal axis).
+Under ``printed_axes`` Fig. 17's Kt = 0.32 lbf/in needs H_t = 2.93 in/lbf, beyond the tangential
+loop's stability limit, which also spoils Fig. 16 run with the same controller, and H_t = 0.194 in/lbf
+is unstable against a 1e5 N/m wall. The default follows the count of printed numbers;
+``sh_reading="sum_consistent"`` gives the other device. The environments keep the
+``sum_consistent`` device they were sized for (:data:`ENV_PARAMS`).
 
 Motor model: a linear torque constant from the continuous-stall point (5 lbf-in at 2.25 A,
 0.251 N m/A); the commanded current is limited by the 7.5 A amplifier, which caps the torque at
