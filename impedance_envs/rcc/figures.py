@@ -1,7 +1,7 @@
 """The experiments of Kazerooni (1988) Section VI on the simulated device, and the claims table built
 from them.
 
-Experiments (shared by the tests, the reproduction script and the environments' docs):
+Experiments (shared by the tests and the reproduction script):
 
 * :func:`measure_response` -- G and S by sinusoidal command / rotating mass (Figs. 12-15);
 * :func:`g_bandwidth` -- the -3 dB frequency of the simulated G, found by bisection on frequency;
@@ -366,12 +366,13 @@ def claim_g_bandwidth(p: RccParams = DEFAULT_PARAMS, axis: int = 1) -> ClaimRow:
                     abs(bw / 15.0 - 1) <= BANDWIDTH_TOL, REPRODUCED, "Abstract, Sec. II, Fig. 12")
 
 
-def _printed(p_reading_axis: int, which: int) -> float:
-    """Section VI's printed value [in/lbf] for an axis (0 = t, 1 = n): which 0 = S, 1 = H, 2 = S + H."""
+def _printed(axis: int, which: int) -> float:
+    """Section VI's printed value [in/lbf] for an axis (0 = t, 1 = n): which 0 = S, 1 = H, 2 = S + H
+    (S + H as printed: 0.39 normal, 0.7 tangential)."""
     printed = SH_READINGS["printed_axes"]  # the S and H sentences as printed
-    s = (printed[1], printed[0])[p_reading_axis]
-    h = (printed[3], printed[2])[p_reading_axis]
-    return (s, h, (0.7, 0.39)[p_reading_axis])[which]
+    s = (printed[1], printed[0])[axis]
+    h = (printed[3], printed[2])[axis]
+    return (s, h, (0.7, 0.39)[axis])[which]
 
 
 def claim_s_in_band(p: RccParams = DEFAULT_PARAMS, axis: int = 1) -> ClaimRow:
