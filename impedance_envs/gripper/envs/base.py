@@ -140,7 +140,8 @@ class GripperCore:
         k[kn.K_PRIV] = 1.0 if privileged_obs else 0.0
         k[kn.K_POS_SCALE] = 0.01
         k[kn.K_CENTER_SCALE] = 0.01 if task.task_id == kn.TASK_GRASP else 0.001
-        weights = dict(zip([t for t in task.reward_terms if t], task.default_weights))
+        # slot by slot: reward_terms and default_weights both have N_REWARD entries (None = unused slot)
+        weights = {t: w for t, w in zip(task.reward_terms, task.default_weights) if t}
         if reward_weights:
             unknown = set(reward_weights) - set(weights)
             if unknown:

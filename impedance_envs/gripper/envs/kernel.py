@@ -215,6 +215,11 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
     fr = out[dyn.O_FR]
     switches = aux[dyn.A_SW1] + aux[dyn.A_SW2] - sw0
     peak = max(aux[dyn.A_PK1], aux[dyn.A_PK2])
+    if diverged:
+        # the period is discarded (the state is the last finite one): its peak and switches, counted on the
+        # non-physical substeps before the blow-up was flagged, are replaced by those of that state
+        switches = 0.0
+        peak = max(fl, fr)
     hr = hist[step]
     hr[H_TIME] = t
     hr[H_FL] = fl
