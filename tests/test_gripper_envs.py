@@ -335,8 +335,15 @@ def test_vector_env_reports_metrics_and_reward_terms():
     for _ in range(10):
         _, r, term, trunc, info = venv.step(np.zeros((4, 5), np.float32))
     assert trunc.all()
-    terms = sum(v for k, v in info.items() if k.startswith("reward_"))
-    np.testing.assert_allclose(terms, r, rtol=1e-12)
+    # each term of row i is the single env's (seed i), whose terms tests/test_reward_formulas.py checks
+    singles = [_make("impedance_envs/GripperGrasp-v0", duration=0.01) for _ in range(4)]
+    for i, env in enumerate(singles):
+        env.reset(seed=i)
+        for _ in range(10):
+            _, ri, _, _, info_i = env.step(np.zeros(5, np.float32))
+        assert r[i] == pytest.approx(ri, rel=1e-12)
+        for key in ("reward_force", "reward_impact", "reward_centering", "reward_chatter", "reward_diverged"):
+            assert info[key][i] == pytest.approx(info_i[key], rel=1e-12, abs=1e-15), key
     assert info["_metrics"].all() and np.isfinite(info["metrics"]["peak_force"]).all()
     priv = info["privileged"]
     assert priv["contact_force"].shape == (4, 2) and (priv["ball"]["radius"] >= 0.005).all()
@@ -376,22 +383,6 @@ def test_baselines_work_with_evaluate_policy_on_a_single_env():
     assert math.isfinite(mean_n) and math.isfinite(mean_a)
     batched = AnalogBaseline(env).predict(np.zeros((3, 21), np.float32))[0]
     assert batched.shape == (3, 7)
-
-
-def test_divergence_terminates_with_finite_observation():
-    # gear teeth of 1e12 N/m on the 23 g armature: omega*h = 130 at the 20 us step, far beyond RK4's limit
-    env = GripperGraspEnv(params=GripperParams(differentiator_tau=1e-4, gear_stiffness=1e12))
-    env.reset(seed=0)
-    for _ in range(100):
-        prev = env.core.X[0].copy()
-        obs, r, term, trunc, info = env.step(np.zeros(5, np.float32))
-        assert np.all(np.isfinite(obs)) and np.isfinite(r)
-        if term:
-            break
-    assert term and not trunc
-    np.testing.assert_array_equal(env.core.X[0], prev)  # the last finite state is kept, not NaN
-    assert info["metrics"]["diverged"] and not info["metrics"]["success"]
-    assert info["reward_diverged"] == -100.0
 
 
 @requires_gl

@@ -43,15 +43,13 @@ def test_checkers_pass(cls):
 
 
 @pytest.mark.parametrize("cls", [RccContactEnv, RccDeburrEnv])
-def test_reward_terms_sum_and_metrics_at_episode_end(cls):
+def test_observations_in_the_box_and_metrics_at_episode_end(cls):
+    # the reward terms are checked against the docstrings' formulas in tests/test_reward_formulas.py
     env = _short(cls)
     env.reset(seed=1)
     rng = np.random.default_rng(0)
     for _ in range(2000):
         obs, reward, term, trunc, info = env.step(rng.uniform(-1, 1, 3).astype(np.float32))
-        terms = [v for k, v in info.items() if k.startswith("reward_")]
-        assert len(terms) >= 3
-        assert reward == pytest.approx(sum(terms), abs=1e-12)
         assert obs.dtype == np.float32 and np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
         if term or trunc:
             break
@@ -146,7 +144,8 @@ def test_diverging_simulation_is_flagged_with_finite_observation():
     # a blow-up consistent with the loop closure: motor 1 at 1000 rad/s leaves the workspace in a step
     env.sim.data.qvel[:] = 1e3 * driving_map(env.sim.model, env.sim.data)[:, 0]
     obs, reward, term, trunc, info = env.step(np.zeros(3, np.float32))
-    assert term and info["diverged"] and np.all(np.isfinite(obs)) and math.isfinite(reward)
+    assert term and info["diverged"] and np.all(np.isfinite(obs))
+    assert reward == info["reward_diverged"] == -10.0  # the documented penalty, the other terms 0
     assert info["metrics"]["diverged"]
 
 

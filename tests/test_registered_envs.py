@@ -120,18 +120,14 @@ def test_fuzzed_actions_give_finite_observations_and_rewards(env_id):
             obs, _ = env.reset()
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
-def test_reward_terms_sum_to_reward(env_id):
-    env = _make(env_id)
-    env.reset(seed=2)
-    env.action_space.seed(2)
-    for _ in range(50):
-        _, r, term, trunc, info = env.step(env.action_space.sample())
-        terms = {k: v for k, v in info.items() if k.startswith("reward_")}
-        assert terms, "no reward_* terms in info"
-        assert sum(terms.values()) == pytest.approx(r, rel=1e-9, abs=1e-12)
-        if term or trunc:
-            env.reset()
+def test_every_registered_env_has_its_reward_formula_checked():
+    """Each id's reward terms are recomputed from its docstring's formulas, divergence included, in
+    tests/test_reward_formulas.py (a sum of the env's own terms could not catch a wrong term)."""
+    import test_reward_formulas as formulas
+
+    assert set(formulas.CHECKED_ENVS) == set(ENV_IDS)
+    for env_id, names in formulas.CHECKED_ENVS.items():
+        assert names and all(callable(getattr(formulas, n, None)) for n in names), env_id
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

@@ -219,7 +219,8 @@ class RccContactEnv(_RccEnv):
     ``info``): ``reward_force = -min(|Fn - F*| / F*, 2) / N`` (N steps per episode),
     ``reward_chatter = -0.5 min(|dFn| / F*, 2) / N`` (force change over the step),
     ``reward_separation = -0.2`` per loss of contact after the force first exceeded F*/2,
-    ``reward_diverged = -10`` once if the simulation diverges.
+    ``reward_diverged = -10`` once if the simulation diverges (on that step the other terms are 0:
+    a blown-up simulation has no force reading).
 
     ## Starting State
     Linkage at the nominal pose of Fig. 8 at rest. Per episode: E log-uniform in

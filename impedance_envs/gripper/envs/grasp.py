@@ -204,7 +204,9 @@ class GripperGraspEnv(GripperEnv):
     ``force`` = -w*|F - F_target|/F_target with F the mean of the two contact forces at the end of the step
     (w 1); ``impact`` = -w*max(0, peak force in the step - F_target)/F_target (w 1); ``centering`` =
     -w*|ball position|/1 cm (w 0.1); ``chatter`` = -w*gear-face switches in the step (w 0.01);
-    ``diverged`` = -w once if the simulation diverges (w 100).
+    ``diverged`` = -w once if the simulation diverges (w 100). The period that diverges is discarded (state
+    and observation are the last finite ones): its terms are evaluated at that state, with its contact force
+    as the peak and no switches, and the episode terminates.
 
     ## Metrics (``info["metrics"]`` at the end of every episode)
     ``first_impact_force`` peak of the first contact of either finger until it separates (Sec. IV's measure,

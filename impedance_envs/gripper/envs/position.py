@@ -130,7 +130,8 @@ class GripperPositionEnv(GripperEnv):
 
     ## Rewards
     ``position`` = -w*(|x1 - target1| + |x2 - target2|)/1 cm (w 1); ``chatter`` = -w*gear-face switches in the
-    step (w 0.01); ``diverged`` (w 100). They sum to the reward.
+    step (w 0.01); ``diverged`` = -w once if the simulation diverges (w 100; that period is discarded as in
+    GripperGrasp-v0). They sum to the reward.
 
     ## Metrics
     ``target_left``, ``target_right`` [m]; ``settle_time`` first time after which both fingers stay within

@@ -147,7 +147,8 @@ class GripperTransportEnv(GripperEnv):
     ## Rewards
     ``force`` = -w*|F - F_target|/F_target (w 1); ``overshoot`` = -w*max(0, peak force in the step -
     F_target)/F_target (w 1); ``centering`` = -w*|ball position|/1 mm (w 0.1); ``chatter`` = -w*gear-face
-    switches in the step (w 0.01); ``diverged`` (w 100). They sum to the reward.
+    switches in the step (w 0.01); ``diverged`` = -w once if the simulation diverges (w 100; that period is
+    discarded as in GripperGrasp-v0). They sum to the reward.
 
     ## Metrics
     ``target_force``; ``grip_force_error`` mean |F - F_target| over the episode [N] (and ``_relative``);
