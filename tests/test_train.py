@@ -1,12 +1,15 @@
-"""train/: smoke runs of each algorithm, kill -9 and resume, exact continuation, refused checkpoints.
+"""train/: smoke runs of each algorithm; resume from a mid-run checkpoint (dummy and batched vectorization,
+PPO and SAC) and after kill -9, each continued run compared bit for bit with an uninterrupted one; refused
+checkpoints.
 
-Everything runs on Pendulum-v1 with tiny step counts and small networks, so it tests the machinery, not
-learning. The gripper ids get the same treatment through ``--env`` (see tests/test_eval.py for the baselines).
+Everything runs on Pendulum-v1 (and the batched GripperGrasp-v0) with tiny step counts and small networks, so
+it tests the machinery, not learning (see tests/test_eval.py for the baselines).
 """
 
 from __future__ import annotations
 
 import os
+import pickle
 import shutil
 import signal
 import subprocess
@@ -14,6 +17,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 import yaml
@@ -59,21 +63,100 @@ def test_smoke_training_writes_a_reproducible_run(tmp_path, algo):
     assert any((tmp_path / "tb").rglob("events.out.tfevents*"))
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
-def test_resume_continues_bit_identically(tmp_path, algo):
-    """Resuming from the first checkpoint gives the same parameters as never having stopped."""
-    full = _run(algo, tmp_path / "a", "--total-timesteps", "256", "--checkpoint-freq", "128",
-                "--keep-checkpoints", "5", "--hp", "normalize=true")
-    first = sorted((tmp_path / "a" / "checkpoints").glob("step_*"))[0]
-    assert ckpt.verify_checkpoint(first, _identity(tmp_path / "a"))["step"] < 256
-    (tmp_path / "b" / "checkpoints").mkdir(parents=True)
-    shutil.copy(tmp_path / "a" / "config.yaml", tmp_path / "b" / "config.yaml")
-    shutil.copytree(first, tmp_path / "b" / "checkpoints" / first.name)
-    (tmp_path / "b" / "checkpoints" / ckpt.LATEST).write_text(first.name)
+# --- exact resume: a run resumed from a MID-RUN checkpoint equals the uninterrupted run bit for bit ---------
+
+#: short episodes, so that episode ends and resets (the envs' RNG) fall both before and after the checkpoint
+SHORT_EPISODES = {"Pendulum-v1": "env_kwargs={max_episode_steps: 50}",
+                  "impedance_envs/GripperGrasp-v0": "env_kwargs={duration: 0.05}"}
+
+
+def _argv(env_id, algo, vectorization, run_dir, total, *extra):
+    return ["--env", env_id, "--algo", algo, "--run-dir", str(run_dir), "--no-progress-bar", "--vectorization",
+            vectorization, "--total-timesteps", str(total), *extra, *TINY[algo], "normalize=true",
+            SHORT_EPISODES[env_id]]
+
+
+def _assert_equal_tree(a, b, where: str) -> None:
+    """Nested dicts / lists of tensors, arrays and scalars, equal bit for bit."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), where
+        for k in a:
+            _assert_equal_tree(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, (list, tuple)):
+        assert isinstance(b, (list, tuple)) and len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            _assert_equal_tree(x, y, f"{where}[{i}]")
+    elif isinstance(a, torch.Tensor):
+        assert torch.equal(a, b), where
+    elif isinstance(a, np.ndarray):
+        assert np.array_equal(a, b), where
+    else:
+        assert a == b, where
+
+
+def _env_rng_states(model) -> list:
+    """The bit-generator states of every training env (batched: the VectorEnv's per-row generators; dummy:
+    each env's ``np_random``)."""
+    env = model.get_env()
+    while hasattr(env, "venv"):
+        env = env.venv
+    if hasattr(env, "_rngs"):  # the batched gripper env
+        return [g.bit_generator.state for g in env._rngs]
+    return [e.unwrapped.np_random.bit_generator.state for e in env.envs]
+
+
+def _assert_same_training_state(a, b, run_a: Path, run_b: Path) -> None:
+    assert a.num_timesteps == b.num_timesteps
+    # parameters and optimizer state (SB3's get_parameters: the policy and every optimizer's state_dict)
+    _assert_equal_tree(a.get_parameters(), b.get_parameters(), "parameters")
+    # VecNormalize statistics and return accumulator
+    va, vb = a.get_vec_normalize_env(), b.get_vec_normalize_env()
+    for name in ("obs_rms", "ret_rms"):
+        ra, rb = getattr(va, name), getattr(vb, name)
+        _assert_equal_tree([ra.mean, ra.var, ra.count], [rb.mean, rb.var, rb.count], name)
+    _assert_equal_tree(va.returns, vb.returns, "vecnormalize.returns")
+    # the envs: where they are (last observation) and their RNGs
+    _assert_equal_tree(a._last_obs, b._last_obs, "last_obs")
+    _assert_equal_tree(_env_rng_states(a), _env_rng_states(b), "env rng")
+    if hasattr(a, "replay_buffer"):
+        for name in ("observations", "actions", "rewards", "next_observations", "dones", "pos", "full"):
+            _assert_equal_tree(getattr(a.replay_buffer, name), getattr(b.replay_buffer, name), f"buffer.{name}")
+    # python / numpy / torch RNG states saved with each run's final checkpoint
+    states = []
+    for run in (run_a, run_b):
+        with open(ckpt.latest_checkpoint(run / "checkpoints") / "state.pkl", "rb") as f:
+            states.append(pickle.load(f)["rng"])
+    _assert_equal_tree(states[0], states[1], "rng")
+
+
+def _resume_copy(src_run: Path, checkpoint: Path, dst_run: Path) -> None:
+    """``dst_run``: the config of ``src_run`` and only ``checkpoint`` (as if the run had died right after it)."""
+    (dst_run / "checkpoints").mkdir(parents=True)
+    shutil.copy(src_run / "config.yaml", dst_run / "config.yaml")
+    shutil.copytree(checkpoint, dst_run / "checkpoints" / checkpoint.name)
+    (dst_run / "checkpoints" / ckpt.LATEST).write_text(checkpoint.name)
+
+
+@pytest.mark.parametrize("algo,vectorization,env_id", [
+    ("ppo", "dummy", "Pendulum-v1"), ("sac", "dummy", "Pendulum-v1"),
+    ("ppo", "batched", "impedance_envs/GripperGrasp-v0"),
+    # ~15 s on the shared machine (one batched-kernel call per SAC step): run with -m slow
+    pytest.param("sac", "batched", "impedance_envs/GripperGrasp-v0", marks=pytest.mark.slow)])
+def test_resume_from_a_mid_run_checkpoint_is_bit_exact(tmp_path, algo, vectorization, env_id):
+    """Resumed at step 128 of 256 and trained on, the run ends exactly where the uninterrupted one does:
+    parameters, optimizer state, VecNormalize statistics, env state and RNGs, replay buffer."""
+    full = train(*parse_args(_argv(env_id, algo, vectorization, tmp_path / "a", 256, "--checkpoint-freq", "128",
+                                   "--keep-checkpoints", "5")))
+    mid = min((tmp_path / "a" / "checkpoints").glob("step_*"))
+    assert ckpt.verify_checkpoint(mid, _identity(tmp_path / "a"))["step"] == 128
+    assert (mid / "env_state.pkl").exists()  # the envs themselves are checkpointed (batched too)
+    at_mid = algo_class(algo).load(mid / "model.zip", device="cpu")
+    _resume_copy(tmp_path / "a", mid, tmp_path / "b")
     args, given = parse_args(["--resume", str(tmp_path / "b"), "--no-progress-bar"])
     resumed = train(args, given)
     assert resumed.num_timesteps == full.num_timesteps == 256
-    assert _params_equal(full, resumed)
+    assert not _params_equal(at_mid, resumed)  # it did train after the resume
+    _assert_same_training_state(full, resumed, tmp_path / "a", tmp_path / "b")
 
 
 def _identity(run_dir: Path):
@@ -82,10 +165,11 @@ def _identity(run_dir: Path):
     return identity_of(yaml.safe_load((run_dir / "config.yaml").read_text()))
 
 
-def test_sigkill_then_resume_restores_the_checkpoint(tmp_path):
-    run_dir = tmp_path / "run"
-    cmd = [sys.executable, "-m", "train.train", "--env", "Pendulum-v1", "--algo", "ppo", "--run-dir", str(run_dir),
-           "--total-timesteps", "100000000", "--checkpoint-freq", "128", "--no-progress-bar", *TINY["ppo"]]
+def test_sigkill_mid_run_then_resume_ends_where_an_uninterrupted_run_does(tmp_path):
+    total = 1024  # the kill lands right after the first checkpoint (step 128), well before the end (asserted)
+    run_dir = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "train.train",
+           *_argv("Pendulum-v1", "ppo", "dummy", run_dir, total, "--checkpoint-freq", "128")]
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     proc = subprocess.Popen(cmd, cwd=REPO, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
@@ -93,26 +177,21 @@ def test_sigkill_then_resume_restores_the_checkpoint(tmp_path):
         while not (run_dir / "checkpoints" / ckpt.LATEST).exists():
             assert proc.poll() is None, proc.stderr.read().decode()[-2000:]
             assert time.monotonic() < deadline, "no checkpoint was written"
-            time.sleep(0.05)
-        time.sleep(0.3)  # let it get somewhere past the checkpoint
+            time.sleep(0.02)
     finally:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
     assert proc.returncode == -signal.SIGKILL
+    assert not (run_dir / "final.zip").exists()
+    step = ckpt.verify_checkpoint(ckpt.latest_checkpoint(run_dir / "checkpoints"), _identity(run_dir))["step"]
+    assert 128 <= step < total  # killed after a checkpoint and before the end
 
-    path = ckpt.latest_checkpoint(run_dir / "checkpoints")
-    step = ckpt.verify_checkpoint(path, _identity(run_dir))["step"]
-    saved = algo_class("ppo").load(path / "model.zip", device="cpu")
-    # Resume to exactly the checkpoint's step: the rebuilt model must be the checkpoint's.
-    args, given = parse_args(["--resume", str(run_dir), "--total-timesteps", str(step), "--no-progress-bar"])
+    args, given = parse_args(["--resume", str(run_dir), "--no-progress-bar"])
     resumed = train(args, given)
-    assert resumed.num_timesteps == step
-    assert _params_equal(saved, resumed)
-    opt_a, opt_b = saved.policy.optimizer.state_dict(), resumed.policy.optimizer.state_dict()
-    assert all(torch.equal(opt_a["state"][k]["exp_avg"], opt_b["state"][k]["exp_avg"]) for k in opt_a["state"])
-    # ... and it trains on from there.
-    args, given = parse_args(["--resume", str(run_dir), "--total-timesteps", str(step + 128), "--no-progress-bar"])
-    assert train(args, given).num_timesteps == step + 128
+    full = train(*parse_args(_argv("Pendulum-v1", "ppo", "dummy", tmp_path / "full", total,
+                                   "--checkpoint-freq", "128")))
+    assert resumed.num_timesteps == full.num_timesteps == total
+    _assert_same_training_state(full, resumed, tmp_path / "full", run_dir)
 
 
 def test_corrupt_or_foreign_checkpoint_is_refused(tmp_path):
@@ -156,21 +235,3 @@ def test_hyperparams_are_parsed_structurally():
         parse_policy_kwargs({"activation_fn": "__import__('os').system('true')"})
     kwargs, _ = split_hyperparams({"learning_rate": "lin_1e-3"})
     assert kwargs["learning_rate"](0.5) == pytest.approx(5e-4)
-
-
-def test_gripper_batched_run_resumes_from_its_checkpoint(tmp_path):
-    """A batched gripper run resumes from its checkpoint: model, optimizer, statistics, step and RNG
-    (bit-exact resume is tested with dummy vectorization)."""
-    env_id = "impedance_envs/GripperGrasp-v0"
-    argv = ["--env", env_id, "--algo", "ppo", "--run-dir", str(tmp_path), "--no-progress-bar", "--n-envs", "2",
-            "--vectorization", "batched", "--total-timesteps", "128", "--checkpoint-freq", "64",
-            "--hp", "n_steps=64", "batch_size=64", "n_epochs=1", "policy_kwargs={net_arch: [8]}"]
-    first = train(*parse_args(argv))
-    path = ckpt.latest_checkpoint(tmp_path / "checkpoints")
-    args, given = parse_args(["--resume", str(tmp_path), "--total-timesteps", "128", "--no-progress-bar"])
-    resumed = train(args, given)
-    assert resumed.num_timesteps == first.num_timesteps == 128
-    assert _params_equal(first, resumed)
-    assert _params_equal(algo_class("ppo").load(path / "model.zip", device="cpu"), resumed)
-    args, given = parse_args(["--resume", str(tmp_path), "--total-timesteps", "256", "--no-progress-bar"])
-    assert train(args, given).num_timesteps == 256

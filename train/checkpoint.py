@@ -9,7 +9,8 @@ Layout of a run directory (``runs/<name>/``)::
         model.zip            SB3 zip: parameters, optimizers, step counter, last observation
         vecnormalize.pkl     observation / reward running statistics (+ their return accumulator)
         replay_buffer.pkl    SAC / TD3 only
-        env_state.pkl        the (unnormalized) VecEnv itself, pickled, if it can be
+        env_state.pkl        the (unnormalized) VecEnv itself with its wrappers (VecMonitor), pickled, if it
+                             can be: the envs' states and RNGs, so a resume continues the same episodes
         state.pkl            python / numpy / torch RNG states, callback state
         MANIFEST.json        step, env, algo, config + hash, sha256 of every file above
 
@@ -99,6 +100,35 @@ def set_rng_state(state: dict[str, Any]) -> None:
     torch.set_rng_state(state["torch"])
 
 
+def _env_tree(venv) -> tuple:
+    """``venv`` as a picklable tree: each SB3 ``VecEnvWrapper`` (e.g. the ``VecMonitor`` over a batched env)
+    as (class, its state without the inner env and without ``class_attributes``, the inner tree), the innermost
+    VecEnv as itself. ``VecEnvWrapper.class_attributes`` holds ``inspect.getmembers`` of the class, which
+    includes the ABC's ``_abc_impl`` that no pickler can serialize, so a wrapped env would not pickle as is."""
+    from stable_baselines3.common.vec_env import VecEnvWrapper
+
+    if isinstance(venv, VecEnvWrapper):
+        state = {k: v for k, v in venv.__dict__.items() if k not in ("venv", "class_attributes")}
+        return ("wrapper", type(venv), state, _env_tree(venv.venv))
+    return ("env", venv)
+
+
+def _env_from_tree(tree: tuple):
+    """Inverse of :func:`_env_tree`."""
+    import inspect
+
+    if not isinstance(tree, tuple):  # written before the tree: the VecEnv itself
+        return tree
+    if tree[0] == "env":
+        return tree[1]
+    _, cls, state, inner = tree
+    venv = cls.__new__(cls)
+    venv.__dict__.update(state)
+    venv.venv = _env_from_tree(inner)
+    venv.class_attributes = dict(inspect.getmembers(cls))
+    return venv
+
+
 def save_checkpoint(
     ckpt_root: str | Path,
     model,
@@ -134,9 +164,9 @@ def save_checkpoint(
         import cloudpickle
 
         buf = io.BytesIO()
-        cloudpickle.dump(raw_env, buf)
+        cloudpickle.dump(_env_tree(raw_env), buf)
         _write_bytes(tmp / "env_state.pkl", buf.getvalue())
-    except Exception as exc:  # batched / compiled envs may not pickle: resume then re-seeds the envs
+    except Exception as exc:  # an env that does not pickle: resume then re-seeds the envs (not bit-exact)
         state["env_state_error"] = f"{type(exc).__name__}: {exc}"
     _write_bytes(tmp / "state.pkl", pickle.dumps(state))
 
@@ -239,7 +269,7 @@ def load_checkpoint(path: str | Path, identity: dict[str, Any], algo_cls, make_e
         import cloudpickle
 
         with open(path / "env_state.pkl", "rb") as f:
-            venv = cloudpickle.load(f)
+            venv = _env_from_tree(cloudpickle.load(f))
     else:
         venv = make_env()
     env = venv
