@@ -1,6 +1,9 @@
-"""agents/: wrappers change what they say and nothing else; a saved agent loads as a policy; the sweep runs."""
+"""agents/: wrappers change what they say and nothing else; a saved or shipped agent acts as the trained model;
+the sweep stores its trials in the database and a rerun continues the study."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -43,29 +46,97 @@ def test_force_band_bonus_adds_its_term_and_leaves_metrics_alone():
     assert i0["metrics"] == i1["metrics"]
 
 
-def test_saved_agent_loads_with_its_env_and_frozen_statistics(tmp_path):
-    argv = ["--env", "Pendulum-v1", "--algo", "ppo", "--run-dir", str(tmp_path), "--total-timesteps", "64",
-            "--no-progress-bar", "--hp", "n_steps=64", "batch_size=64", "n_epochs=1", "n_envs=1",
+@pytest.mark.parametrize("where", ["run", "shipped"])
+def test_loaded_agent_acts_as_the_trained_model(tmp_path, where):
+    """The loaded agent (run dir, or shipped with agents.ship) gives the in-memory model's deterministic
+    actions on the same observations, through the trained VecNormalize statistics, which stay frozen."""
+    from agents import ship
+
+    argv = ["--env", "Pendulum-v1", "--algo", "ppo", "--run-dir", str(tmp_path / "run"), "--total-timesteps", "128",
+            "--no-progress-bar", "--hp", "n_steps=64", "batch_size=64", "n_epochs=1", "n_envs=2", "normalize=true",
             "policy_kwargs={net_arch: [8]}", "wrappers=[{history: {length: 2}}]"]
-    train(*parse_args(argv))
-    agent = load_agent(tmp_path / "final.zip")
+    model = train(*parse_args(argv))
+    trained_norm = model.get_vec_normalize_env()
+    if where == "shipped":
+        ship.main([str(tmp_path / "run"), "--model", "final", "--zoo", str(tmp_path / "zoo")])
+        path = tmp_path / "zoo" / "Pendulum-v1" / "model.zip"
+    else:
+        path = tmp_path / "run" / "final.zip"
+    agent = load_agent(path)
+    for name in ("mean", "var"):
+        assert np.array_equal(getattr(agent.vecnorm.obs_rms, name), getattr(trained_norm.obs_rms, name))
+    assert agent.vecnorm.obs_rms.count == trained_norm.obs_rms.count
+
     env = agent.make_env()
-    assert env.observation_space.shape == (6,)
-    mean_before = agent.vecnorm.obs_rms.mean.copy()
+    assert env.observation_space.shape == (6,)  # the run's history wrapper came with it
     obs, _ = env.reset(seed=0)
-    a1, _ = agent.predict(obs)
-    a2, _ = agent.predict(obs)
-    assert np.array_equal(a1, a2) and np.array_equal(agent.vecnorm.obs_rms.mean, mean_before)
+    observations = []
+    for _ in range(40):
+        observations.append(obs)
+        action, _ = agent.predict(obs)
+        obs, _, term, trunc, _ = env.step(action)
+        if term or trunc:
+            obs, _ = env.reset()
+    observations = np.array(observations, dtype=np.float32)
+    loaded, _ = agent.predict(observations, deterministic=True)
+    expected, _ = model.predict(trained_norm.normalize_obs(observations), deterministic=True)
+    np.testing.assert_array_equal(loaded, expected)
+    # one at a time too (against the model one at a time: a batch of 40 and of 1 round differently in BLAS)
+    one_by_one = np.array([agent.predict(o)[0] for o in observations])
+    expected_one = np.array([model.predict(trained_norm.normalize_obs(o), deterministic=True)[0]
+                             for o in observations])
+    np.testing.assert_array_equal(one_by_one, expected_one)
+    # the statistics matter (a loader that dropped them would act differently) and did not move
+    raw, _ = model.predict(observations, deterministic=True)
+    assert not np.array_equal(raw, expected)
+    assert np.array_equal(agent.vecnorm.obs_rms.mean, trained_norm.obs_rms.mean)
 
 
-def test_sweep_runs_trials_into_a_database(tmp_path):
-    optuna = pytest.importorskip("optuna")
-    from train.sweep import main
+def _trial_hp(study_params: dict, space: dict) -> dict:
+    """The hyperparameter values a search trial's params stand for (categoricals are stored as indices)."""
+    return {k: space[k]["choices"][v] if "choices" in space[k] else v for k, v in study_params.items()}
+
+
+def test_sweep_stores_trials_in_the_database_and_a_rerun_continues_the_study(tmp_path):
+    """Needs the ``sweep`` extra (optuna), which .ci/run installs."""
+    optuna = pytest.importorskip("optuna", reason='train.sweep needs optuna: pip install -e ".[sweep]"')
+    import yaml
+
+    from train.sweep import SEARCH_SPACE, main, score
 
     storage = f"sqlite:///{tmp_path / 'sweep.db'}"
-    main(["--env", "Pendulum-v1", "--algo", "ppo", "--seeds", "0", "1", "--total-timesteps", "64", "--storage",
-          storage, "--study", "t", "--sweep-dir", str(tmp_path / "trials"), "--eval-episodes", "1", "--train-args",
-          "--n-envs", "1", "--hp", "n_steps=64", "batch_size=64", "n_epochs=1", "policy_kwargs={net_arch: [8]}"])
-    study = optuna.load_study(study_name="t", storage=storage)
-    assert sorted(t.params["seed"] for t in study.trials) == [0, 1]
-    assert all((tmp_path / "trials" / f"trial_{t.number:04d}" / "final.zip").exists() for t in study.trials)
+    common = ["--env", "Pendulum-v1", "--algo", "ppo", "--total-timesteps", "64", "--storage", storage,
+              "--eval-episodes", "1", "--eval-seed", "7", "--train-args",
+              "--n-envs", "1", "--hp", "n_steps=64", "batch_size=64", "n_epochs=1", "policy_kwargs={net_arch: [8]}"]
+    space = yaml.safe_load(SEARCH_SPACE.read_text())["ppo"]
+    search = ["--study", "search", "--sweep-dir", str(tmp_path / "trials")]
+    main([*search, "--n-trials", "2", *common])
+    study = optuna.load_study(study_name="search", storage=storage)  # read back from the database file
+    trials = study.get_trials(states=[optuna.trial.TrialState.COMPLETE])
+    assert [t.number for t in trials] == [0, 1] and set(trials[0].params) == set(space)
+    for t in trials:
+        run_dir = tmp_path / "trials" / f"trial_{t.number:04d}"
+        assert t.user_attrs["run_dir"] == str(run_dir)
+        # the trial trained with the hyperparameters it reports (the suggestion overrides --train-args)
+        hp = yaml.safe_load((run_dir / "config.yaml").read_text())["hyperparams"]
+        for key, value in _trial_hp(t.params, space).items():
+            assert hp[key] == pytest.approx(value) if isinstance(value, float) else hp[key] == value, key
+        # its value is the score of its final model (deterministic policy, frozen statistics, same seed)
+        assert t.value == score(run_dir, 1, 7)
+    assert trials[0].params != trials[1].params
+    best = max(trials, key=lambda t: t.value)
+    assert study.best_trial.number == best.number and study.best_params == best.params
+
+    # the same command again (another worker, or after a crash) continues the study: trial 2, its own dir
+    main([*search, "--n-trials", "1", *common])
+    study = optuna.load_study(study_name="search", storage=storage)
+    assert [t.number for t in study.get_trials(states=[optuna.trial.TrialState.COMPLETE])] == [0, 1, 2]
+    assert (tmp_path / "trials" / "trial_0002" / "final.zip").exists()
+
+    # --seeds: a grid over seeds with the YAML's hyperparameters
+    main(["--study", "seeds", "--sweep-dir", str(tmp_path / "seeds"), "--seeds", "0", "1", *common])
+    seeds = optuna.load_study(study_name="seeds", storage=storage).trials
+    assert sorted(t.params["seed"] for t in seeds) == [0, 1]
+    for t in seeds:
+        config = yaml.safe_load((Path(t.user_attrs["run_dir"]) / "config.yaml").read_text())
+        assert config["args"]["seed"] == t.params["seed"]
