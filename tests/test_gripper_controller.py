@@ -52,12 +52,27 @@ def test_move_finger_drops_the_velocity_gain_after_50ms():
 @pytest.mark.parametrize("grip", [5.0, 20.0])
 def test_close_to_force_reaches_the_grip_force_and_centres(grip):
     """Sec. V: "the gripper is closed on the object and the applied force is increased to the specified
-    amount". Fig. 5 ball, 1 cm off-centre: after 0.6 s both finger forces are within 5 % of the target and the
-    ball is within 0.5 mm of the centre; the first impact is below the step-input impact of Fig. 5a (36.8 N)."""
+    amount" (the paper gives no increment size or termination). The routine's integral loop drives the force
+    it measures (Km/rg times the low-passed armature currents, Sec. II: the current's deviation from zero is
+    proportional to the reactive force) to the target, so what it guarantees is the mean grip force, not an
+    instantaneous sample: with a = -0.11 the static grip on the Fig. 5 ball keeps a sustained ripple (std
+    0.63 N at 5 N, 0.1-0.4 N at 20 N; a = 0 rings down to < 1e-3 N), see the README's stability notes.
+    Fig. 5 ball, 1 cm off-centre: the mean finger force over 0.5-0.6 s is within 2 % of the target (measured
+    within 0.3 % over every 0.1 s window from 0.3 s to 1.1 s; the margin covers the 1 kHz sampling of the
+    ripple in the force estimate), the ball is within 0.5 mm of the centre, and the first impact is below
+    the step-input impact of Fig. 5a (36.8 N)."""
     tr = simulate(0.6, ball=FIG5_BALL, supervisor=CloseToForce(grip_force=grip))
-    np.testing.assert_allclose(tr.contact_force[-1], grip, rtol=0.05)
-    assert abs(tr.ball_position[-1]) < 5e-4
+    window = tr.time >= 0.5
+    np.testing.assert_allclose(tr.contact_force[window].mean(axis=0), grip, rtol=0.02)
+    assert abs(tr.ball_position[window].mean()) < 5e-4
     assert first_impact(tr.time, tr.contact_force).peak < 36.8
+
+
+def test_close_to_force_without_acceleration_feedback_settles_on_the_target():
+    """With a = 0 the grip has no ripple: the force loop's integral action leaves no steady error, so the
+    instantaneous force at 0.6 s is on the target to within 1 % (measured 5.000 +- 0.03 N from 0.5 s on)."""
+    tr = simulate(0.6, ball=FIG5_BALL, supervisor=CloseToForce(grip_force=5.0, acceleration_gain=0.0))
+    np.testing.assert_allclose(tr.contact_force[-1], 5.0, rtol=0.01)
 
 
 def test_close_to_force_rejects_bad_settings():

@@ -226,6 +226,12 @@ class CloseToForce(Supervisor):
     (Sec. II) optionally stiffen that. The high velocity gain is kept while a finger moves and for
     ``high_velocity_time`` after ("move finger", Sec. V), then lowered to avoid gear chatter.
 
+    The paper describes the routine in one sentence ("The gripper is closed on the object and the applied
+    force is increased to the specified amount") and gives no increment size or end condition; here the
+    width is an integrator (``force_rate``) that runs for as long as the supervisor does, so it guarantees
+    the mean of the measured force. Where the static grip rings or limit-cycles (acceleration feedback near
+    its stability limit, :mod:`impedance_envs.gripper.linearize`) the instantaneous force ripples about it.
+
     The schedule itself is the compiled :func:`close_to_force_step` on the vectors :meth:`config` and
     ``state`` (layouts ``C_*``, ``S_*``), which the gripper environments run for a whole batch; this class
     is its :class:`Supervisor` front end for :func:`~impedance_envs.gripper.simulate`.

@@ -29,7 +29,7 @@ PAPER_C = 500.0
 PAPER_B = 14.95
 #: Fig. 5b / 6 / 7: "0.11 A-s^2/m" of positive acceleration feedback, i.e. a = -0.11 with App. B's signs.
 PAPER_A = -0.11
-#: Length of each single-run figure [s] (the Fig. 5 runs of issue 2's reference figures).
+#: Length of each single-run figure [s] (long enough for the Fig. 5 grip to settle).
 FIGURE_DURATION = 0.25
 #: Fig. 4: "the gear backlash was set to 1 mm". Read as the listing's H (the Sec. IV table calls H itself
 #: "Pinion gear backlash", 5.08e-5 m), i.e. a dead band of +-1 mm, 2 mm of free play in all.
@@ -201,13 +201,22 @@ class Sweep:
         return self.with_ / self.without
 
 
-def first_impact_peak(gains: Gains, ball: Ball, duration: float, params: GripperParams = GripperParams()) -> float:
-    """Peak force of the first finger-ball contact (Sec. IV's measure, :func:`metrics.first_impact`)."""
-    traj = simulate(duration, gains, ball, (0.0, 0.0), params, step=SWEEP_STEP, sample_interval=SWEEP_STEP)
+def first_contact(gains: Gains, ball: Ball, duration: float, params: GripperParams = GripperParams(),
+                  initial: tuple[float, float] | None = None) -> tuple[float, float]:
+    """(peak force [N] of the first finger-ball contact, Sec. IV's measure :func:`metrics.first_impact`;
+    touch-down speed [m/s]: the speed of that finger at its first sample in contact)."""
+    traj = simulate(duration, gains, ball, (0.0, 0.0), params, step=SWEEP_STEP, sample_interval=SWEEP_STEP,
+                    initial=initial)
     fi = first_impact(traj.time, traj.contact_force)
     if fi is None:
         raise ValueError(f"no contact within duration {duration} s (gains {gains})")
-    return fi.peak
+    i0 = int(np.searchsorted(traj.time, fi.time))
+    return fi.peak, float(abs(traj.finger_velocity[i0, fi.side]))
+
+
+def first_impact_peak(gains: Gains, ball: Ball, duration: float, params: GripperParams = GripperParams()) -> float:
+    """Peak force of the first finger-ball contact (Sec. IV's measure, :func:`metrics.first_impact`)."""
+    return first_contact(gains, ball, duration, params)[0]
 
 
 def impact_ratio(gains: Gains, ball: Ball, duration: float, a: float = PAPER_A,
@@ -259,6 +268,83 @@ def sweep_position_gain(values=(10, 20, 50, 100, 200, 500, 1000, 2000, 5000), pr
     return _sweep("fig7", "Fig. 7: peak impact force ratio vs position gain (critically damped)",
                   "position gain c [A/m]", np.asarray(values, dtype=float), make, progress,
                   "b = k1 sqrt(c) - k2 (eq. 29) in both runs; ball 1e4 N/m, 1 N s/m")
+
+
+#: Fig. 7 robustness: the free finger rattles in the gear backlash on its way in, so the first-impact ratio at
+#: low gain depends on the rattle's phase at touch-down. Start positions perturbed by up to this [m] ...
+START_SPREAD = 2e-4
+#: ... in this many random samples (fixed seed), besides the nominal fully open start.
+START_SAMPLES = 6
+START_SEED = 0
+
+
+@dataclass
+class RobustSweep:
+    """Fig. 7 over perturbed start positions: column 0 of each array is the nominal start (fully open), the
+    others start ``offsets`` [m] (left, right; positive = closer to the centre) inside it."""
+
+    key: str
+    title: str
+    xlabel: str
+    x: np.ndarray
+    offsets: np.ndarray  #: (n_samples, 2) start offsets [m], row 0 = (0, 0)
+    without: np.ndarray  #: (len(x), n_samples) first-impact peak [N], a = 0
+    with_: np.ndarray  #: same with a = PAPER_A
+    touchdown_without: np.ndarray  #: finger speed at first contact [m/s], a = 0
+    touchdown_with: np.ndarray  #: same with a = PAPER_A
+    notes: str = ""
+
+    @property
+    def ratio(self) -> np.ndarray:
+        return self.with_ / self.without
+
+    @property
+    def mean_ratio(self) -> np.ndarray:
+        return self.ratio.mean(axis=1)
+
+    @property
+    def spread(self) -> np.ndarray:
+        """Standard deviation of the ratio over the start samples."""
+        return self.ratio.std(axis=1)
+
+    @property
+    def touchdown_ratio(self) -> np.ndarray:
+        """Mean touch-down speed with / without acceleration feedback."""
+        return self.touchdown_with.mean(axis=1) / self.touchdown_without.mean(axis=1)
+
+    def best(self) -> int:
+        """Index of the gain with the smallest mean ratio."""
+        return int(np.argmin(self.mean_ratio))
+
+
+def start_offsets(n: int = START_SAMPLES, spread: float = START_SPREAD, seed: int = START_SEED) -> np.ndarray:
+    """(n + 1, 2) start offsets [m]: (0, 0), then n uniform in [-spread, spread] per finger (``seed``)."""
+    rng = np.random.default_rng(seed)
+    return np.vstack([np.zeros((1, 2)), rng.uniform(-spread, spread, size=(n, 2))])
+
+
+def sweep_position_gain_robust(values=(10, 20, 30, 50, 70, 100, 150, 200, 300, 500, 700, 1000, 2000, 3000, 5000),
+                               offsets: np.ndarray | None = None, progress=None) -> RobustSweep:
+    """Fig. 7 (as :func:`sweep_position_gain`) at each start of :func:`start_offsets`: first-impact peaks and
+    touch-down speeds with and without acceleration feedback, paired on the same start."""
+    params = GripperParams()
+    offs = start_offsets() if offsets is None else np.asarray(offsets, dtype=float)
+    xs = np.asarray(values, dtype=float)
+    shape = (len(xs), len(offs))
+    w, a, vw, va = np.empty(shape), np.empty(shape), np.empty(shape), np.empty(shape)
+    it = progress(list(range(len(xs))), desc="fig7 starts") if progress else range(len(xs))
+    for i in it:
+        c = float(xs[i])
+        g = Gains(b=critical_velocity_gain(c, params), c=c)
+        dur = _closing_time(c, params)
+        for j, (o1, o2) in enumerate(offs):
+            start = (-FULLY_OPEN + o1, FULLY_OPEN - o2)
+            w[i, j], vw[i, j] = first_contact(g, PAPER_BALL, dur, params, start)
+            a[i, j], va[i, j] = first_contact(g.replace(a=PAPER_A), PAPER_BALL, dur, params, start)
+    return RobustSweep("fig7", "Fig. 7: peak impact force ratio vs position gain, over start perturbations",
+                       "position gain c [A/m]", xs, offs, w, a, vw, va,
+                       f"b from eq. (29) in both runs; ball 1e4 N/m, 1 N s/m; nominal start + {len(offs) - 1} "
+                       f"starts within +-{START_SPREAD * 1e3:g} mm (seed {START_SEED})")
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -515,6 +601,32 @@ def plot_sweep(sweep: Sweep, path) -> None:
     ax.set_ylim(0.0, 1.1)
     ax.grid(True, which="both", lw=0.3)
     ax.set_title(sweep.title + "\n" + sweep.notes, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_robust_sweep(sweep: RobustSweep, path) -> None:
+    """Fig. 7 with its robustness: mean ratio with the min-max band over the starts and the nominal start;
+    below, the touch-down speeds with and without acceleration feedback (means over the starts)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(2, 1, figsize=(6.5, 7), sharex=True)
+    r = sweep.ratio
+    ax[0].fill_between(sweep.x, r.min(axis=1), r.max(axis=1), color="C0", alpha=0.25, label="min-max over starts")
+    ax[0].semilogx(sweep.x, sweep.mean_ratio, "o-", color="C0", label="mean over starts")
+    ax[0].semilogx(sweep.x, r[:, 0], "x:", color="k", lw=0.8, label="nominal start")
+    ax[0].axvspan(50, 200, color="g", alpha=0.1, label="paper: best 50-200 A/m")
+    ax[0].set_ylabel("first-impact peak ratio (a = -0.11 / a = 0)")
+    ax[0].set_ylim(0.0, 1.1)
+    ax[0].legend(fontsize=7)
+    ax[1].semilogx(sweep.x, sweep.touchdown_without.mean(axis=1), "o-", label="a = 0")
+    ax[1].semilogx(sweep.x, sweep.touchdown_with.mean(axis=1), "s-", label=f"a = {PAPER_A}")
+    ax[1].set_ylabel("touch-down speed [m/s]")
+    ax[1].set_xlabel(sweep.xlabel)
+    ax[1].legend(fontsize=7)
+    for a in ax:
+        a.grid(True, which="both", lw=0.3)
+    fig.suptitle(sweep.title + "\n" + sweep.notes, fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
