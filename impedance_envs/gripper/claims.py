@@ -18,6 +18,7 @@ paper); design-input rows are shown but not counted as reproductions.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -223,10 +224,8 @@ def claim_fig4b_current_ripple() -> ClaimRow:
 # Fig. 5
 # ----------------------------------------------------------------------------------------------------------
 
-FIG5_XFAIL = ("first impact 36.8 N -> 24.8 N (cut 33 %) against the paper's 50 -> 20 N (60 %): the peak "
-              "without acceleration feedback is 26 % low and the cut about half; the model's ball contact (linear "
-              "spring-damper, App. B) and touch-down speed set both, and no parameter the paper gives moves "
-              "them there")
+FIG5_XFAIL = ("the model's first impact is 36.8 N -> 24.8 N (cut 33 %), the paper's 50 -> 20 N (60 %): the peak "
+              "without acceleration feedback is 26 % low and the cut about half the paper's; not traced to a cause")
 
 
 def claim_fig5a_several() -> ClaimRow:
@@ -328,19 +327,30 @@ def claim_fig6b_rises() -> ClaimRow:
                     "Sec. IV, Fig. 6b")
 
 
+@functools.cache
+def fig6b_touchdown_ratio() -> float:
+    """Touch-down speed with / without acceleration feedback on the most damped ball of Fig. 6b."""
+    s = sweep_6b()
+    g = F.Gains(b=F.PAPER_B, c=F.PAPER_C)
+    ball = dataclasses.replace(F.PAPER_BALL, damping=float(s.x[-1]))
+    v0 = F.first_contact(g, ball, 0.08)[1]
+    return F.first_contact(g.replace(a=F.PAPER_A), ball, 0.08)[1] / v0
+
+
 def claim_fig6b_ineffective() -> ClaimRow:
     s, _ = _fig6b()
     r = float(s.ratio[-1])
     return ClaimRow("'totally ineffective' at very large damping (ratio at 1e4 N s/m)",
                     "'At very large damping values the acceleration feedback becomes totally ineffective'",
-                    f"{r:.3f}", ">= 0.95: 'totally' (the ratio is converged to 1e-3 in the step, figures.SWEEP_STEP)",
+                    f"{r:.3f} (touch-down speed ratio {fig6b_touchdown_ratio():.3f})",
+                    ">= 0.95: 'totally' (the ratio is converged to 1e-3 in the step, figures.SWEEP_STEP)",
                     r >= 0.95, REPRODUCED, "Sec. IV, Fig. 6b")
 
 
-FIG7_XFAIL = ("below 300 A/m the ratio is jagged in c (mean over starts 0.62, 0.43, 0.59, 0.55, 0.44, 0.62 at "
-              "c = 20, 30, 50, 70, 100, 150) with the touch-down speed ratio (0.74-1.03), while the spread over "
-              "start perturbations is <= 0.05: the smallest mean ratio falls at 30 A/m and the 10 A/m end keeps "
-              "most of the benefit (0.55); the paper's smooth 50-200 A/m optimum is not reproduced")
+FIG7_XFAIL = ("below 300 A/m the mean ratio is jagged in c, rising and falling with the touch-down speed ratio, "
+              "while its spread over the start perturbations stays small (table: std per gain): the smallest mean "
+              "ratio falls at 30 A/m and the 10 A/m end keeps most of the benefit; the paper's 50-200 A/m optimum "
+              "and its low-gain loss are not reproduced")
 
 
 def _fig7_text(s: F.RobustSweep, i: int) -> str:
@@ -517,9 +527,11 @@ def claim_sec5_noiseless_limit() -> ClaimRow:
     s = acceleration()
     il, nl = s.ideal_limit_ratio(), s.noise_limited_ratio()
     red = 1 - il
+    bound = ">= " if il == s.mass_ratio.min() else ""  # every ratio of the grid decays: a lower bound
     return ClaimRow("noiseless model: mass reduction at the stability limit (step response still decays)",
                     "'The simulation predicted a somewhat higher mass reduction (about 55 percent)'",
-                    f"{100 * red:.0f} % (noise-limited: {100 * (1 - nl):.0f} %)",
+                    f"{bound}{100 * red:.0f} % (grid down to a ratio of {s.mass_ratio.min():g}; noise-limited: "
+                    f"{100 * (1 - nl):.0f} %)",
                     "45-65 %: 'about 55', +-10 % (two grid steps), and above the noise-limited reduction",
                     0.45 <= red <= 0.65 and red > 1 - nl, REPRODUCED, "Sec. V")
 
@@ -595,8 +607,9 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("fig6b_flat", claim_fig6b_flat),
     Claim("fig6b_rises", claim_fig6b_rises),
     Claim("fig6b_ineffective", claim_fig6b_ineffective,
-          xfail="at 1e4 N s/m the model keeps a 12 % cut (ratio 0.88, converged in the step size): the feedback "
-                "loses most, not all, of its effect; cause not identified"),
+          xfail="at 1e4 N s/m the first peak is the ball damping times the touch-down speed, set before the "
+                "drivers respond, so the ratio equals the touch-down speed ratio: a = -0.11 with Fig. 5's b slows "
+                "the approach by 12 %, which the paper's 'totally ineffective' leaves out"),
     Claim("fig7_best", claim_fig7_best, slow=True, xfail=FIG7_XFAIL),
     Claim("fig7_high_gain", claim_fig7_high_gain, slow=True),
     Claim("fig7_low_gain", claim_fig7_low_gain, slow=True, xfail=FIG7_XFAIL),
@@ -617,7 +630,8 @@ CLAIMS: tuple[Claim, ...] = (
           xfail="with 90 dB noise the model stays chatter-free down to a mass ratio of 0.5, below the paper's "
                 "measured 0.64 (the paper's s/n is a bound, '> 90 dB'; chatter is our stability criterion)"),
     Claim("sec5_noiseless_limit", claim_sec5_noiseless_limit,
-          xfail="the noiseless model stays stable to an 85 % mass reduction, the paper's simulation to about 55 %"),
+          xfail="the noiseless model's step response still decays at the grid's largest mass reduction (85 %); "
+                "the paper's simulation went unstable at about 55 %"),
     Claim("sec5_settling", claim_sec5_settling),
     Claim("stiffness_range", claim_stiffness_range),
     Claim("static_stiffness", claim_static_stiffness),
