@@ -6,7 +6,8 @@ carries its tolerance and the reason for it (the paper's precision or the model'
 non-reproductions are strict xfails with the reason from the claim, so a row that starts failing fails the
 suite and a known failure that starts passing is reported (XPASS(strict) fails too). The experiments are
 cached per process (``claims`` module), so the rows share one computation; the Fig. 7 rows (a sweep over
-15 gains x 7 start positions) are under ``-m slow``.
+15 gains x 7 start positions) are under ``-m slow``. A strict xfail only notices a row that starts to pass;
+the model's own Fig. 5 numbers (first impacts 36.8 N and 24.7 N) are pinned in ``tests/test_gripper_core.py``.
 """
 
 from __future__ import annotations
@@ -91,14 +92,16 @@ def test_sampling_1khz_loses_the_benefit_and_ripple_falls_with_rate():
 
 
 def test_first_contact_touchdown_speed_is_the_finger_speed_at_contact():
-    # Fig. 5a's gains closing from fully open: the right finger meets the ball's surface (2 cm from the centre)
-    # after 1.175 cm of a critically damped approach, slower than the 1.28 m/s of Fig. 7's stiffest gains;
-    # the peak is Fig. 5a's first impact (same run; the sweep records every 5 us step: within 1 %)
+    # Fig. 5a's gains closing from fully open, recorded every 5 us step (figures.SWEEP_STEP), against the Fig. 5a
+    # page run (same step, coarser record): the same first-impact peak and the same finger speed at the first
+    # sample in contact, within 1 % (one record interval of the page run moves the contact by < 1 %)
     g = F.Gains(b=F.PAPER_B, c=F.PAPER_C)
     peak, v = F.first_contact(g, F.PAPER_BALL, 0.08)
-    fa = first_impact(K.traj("fig5a").time, K.traj("fig5a").contact_force)
+    tr = K.traj("fig5a")
+    fa = first_impact(tr.time, tr.contact_force)
     assert peak == pytest.approx(fa.peak, rel=0.01)
-    assert 0.1 < v < 1.28
+    i0 = int(np.searchsorted(tr.time, fa.time))
+    assert v == pytest.approx(abs(tr.finger_velocity[i0, fa.side]), rel=0.01)
 
 
 def test_start_offsets_are_seeded_and_bounded():
