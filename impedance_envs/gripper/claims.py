@@ -78,7 +78,7 @@ RUNS = F.paper_runs()
 #: Fine grids of the sweeps (the same in the table and the tests).
 FIG6A_STIFFNESS = tuple(np.logspace(2, 6, 17))
 FIG6B_DAMPING = tuple(np.logspace(-2, 4, 13))
-FIG7_GAINS = (10, 20, 30, 50, 70, 100, 150, 200, 300, 500, 700, 1000, 2000, 3000, 5000)
+FIG7_GAINS = F.FIG7_GAINS
 SEC5_RATIOS = (1.0, 0.9, 0.8, 0.7, 0.64, 0.6, 0.55, 0.5, 0.45, 0.4, 0.35, 0.3, 0.25, 0.2, 0.15)
 #: Sec. V "high-position feedback gains": the gain of the settling row (the paper gives none).
 SETTLING_GAIN = 2000.0

@@ -1,6 +1,7 @@
 """Figures of Brown (1985), Secs. IV-V: the runs' settings, the parameter sweeps, the measures read off them,
-and paper-style plot pages. ``eval/reproduce_brown1985.py`` and ``tests/test_brown1985_reproduction.py`` both
-use these functions, so a number in the table and the number a test asserts come from the same code.
+and paper-style plot pages. The claim rows of :mod:`impedance_envs.gripper.claims` are read off these runs;
+``eval/reproduce_brown1985.py`` writes them and ``tests/test_brown1985_reproduction.py`` asserts them, so a
+number in the table and the number a test asserts come from the same code.
 
 Every run goes through :func:`impedance_envs.gripper.simulate` (the one copy of the physics). Settings are
 the paper's where it gives them; where it is silent the choice is stated in the run's ``notes``.
@@ -201,11 +202,12 @@ class Sweep:
         return self.with_ / self.without
 
 
-def first_contact(gains: Gains, ball: Ball, duration: float, params: GripperParams = GripperParams(),
+def first_contact(gains: Gains, ball: Ball, duration: float, params: GripperParams | None = None,
                   initial: tuple[float, float] | None = None) -> tuple[float, float]:
     """(peak force [N] of the first finger-ball contact, Sec. IV's measure :func:`metrics.first_impact`;
-    touch-down speed [m/s]: the speed of that finger at its first sample in contact)."""
-    traj = simulate(duration, gains, ball, (0.0, 0.0), params, step=SWEEP_STEP, sample_interval=SWEEP_STEP,
+    touch-down speed [m/s]: the speed of that finger at its first sample in contact). ``params`` default:
+    App. B's (``GripperParams()``); ``initial``: start positions, default fully open."""
+    traj = simulate(duration, gains, ball, (0.0, 0.0), GripperParams() if params is None else params, step=SWEEP_STEP, sample_interval=SWEEP_STEP,
                     initial=initial)
     fi = first_impact(traj.time, traj.contact_force)
     if fi is None:
@@ -256,18 +258,6 @@ def sweep_ball_damping(values=np.logspace(-2, 4, 7), progress=None) -> Sweep:
         return Gains(b=PAPER_B, c=PAPER_C), dataclasses.replace(PAPER_BALL, damping=float(p)), 0.08
     return _sweep("fig6b", "Fig. 6b: peak impact force ratio vs ball damping", "ball damping [N s/m]",
                   values, make, progress, "ball stiffness 1e4 N/m, c = 500 A/m, b = 14.95 A s/m")
-
-
-def sweep_position_gain(values=(10, 20, 50, 100, 200, 500, 1000, 2000, 5000), progress=None) -> Sweep:
-    """Fig. 7: position gain 10-5000 A/m, b from eq. (29) (critical damping without acceleration feedback,
-    used also with it, as Fig. 5's b = 14.95), ball 1e4 N/m, 1 N s/m."""
-    params = GripperParams()
-
-    def make(c):
-        return Gains(b=critical_velocity_gain(c, params), c=c), PAPER_BALL, _closing_time(c, params)
-    return _sweep("fig7", "Fig. 7: peak impact force ratio vs position gain (critically damped)",
-                  "position gain c [A/m]", np.asarray(values, dtype=float), make, progress,
-                  "b = k1 sqrt(c) - k2 (eq. 29) in both runs; ball 1e4 N/m, 1 N s/m")
 
 
 #: Fig. 7 robustness: the free finger rattles in the gear backlash on its way in, so the first-impact ratio at
@@ -323,10 +313,14 @@ def start_offsets(n: int = START_SAMPLES, spread: float = START_SPREAD, seed: in
     return np.vstack([np.zeros((1, 2)), rng.uniform(-spread, spread, size=(n, 2))])
 
 
-def sweep_position_gain_robust(values=(10, 20, 30, 50, 70, 100, 150, 200, 300, 500, 700, 1000, 2000, 3000, 5000),
-                               offsets: np.ndarray | None = None, progress=None) -> RobustSweep:
-    """Fig. 7 (as :func:`sweep_position_gain`) at each start of :func:`start_offsets`: first-impact peaks and
-    touch-down speeds with and without acceleration feedback, paired on the same start."""
+#: Fig. 7's gains [A/m]: the paper's 10-5000, finer where its optimum (50-200) lies.
+FIG7_GAINS = (10, 20, 30, 50, 70, 100, 150, 200, 300, 500, 700, 1000, 2000, 3000, 5000)
+
+
+def sweep_position_gain_robust(values=FIG7_GAINS, offsets: np.ndarray | None = None, progress=None) -> RobustSweep:
+    """Fig. 7: position gain 10-5000 A/m, b from eq. (29) (critical damping without acceleration feedback, used
+    also with it, as Fig. 5's b = 14.95), ball 1e4 N/m, 1 N s/m; at each start of :func:`start_offsets`, the
+    first-impact peaks and touch-down speeds with and without acceleration feedback, paired on the same start."""
     params = GripperParams()
     offs = start_offsets() if offsets is None else np.asarray(offsets, dtype=float)
     xs = np.asarray(values, dtype=float)
