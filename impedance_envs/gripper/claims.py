@@ -7,7 +7,7 @@ xfails, with the reason given here in :attr:`Claim.xfail`). The experiments are 
 :mod:`impedance_envs.gripper.figures`; each is computed once per process (``functools.lru_cache``) and
 shared by the rows that read it.
 
-Row fields (the same as the RCC's rows, ``impedance_envs.rcc.figures.ClaimRow``): the claim, the paper's
+Row fields (:class:`impedance_envs.claims.ClaimRow`, shared with the RCC's table): the claim, the paper's
 value (its words and section), the simulated value, the tolerance with where it comes from (the paper's own
 precision -- a value read off a printed figure, a number printed to one significant figure, a word such as
 "several" -- or the model's sensitivity; each row says which), the verdict, and the kind:
@@ -21,39 +21,15 @@ from __future__ import annotations
 import dataclasses
 import functools
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
+from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, ClaimRow
 from impedance_envs.gripper import figures as F
 from impedance_envs.gripper.metrics import first_impact, settle_time
 from impedance_envs.gripper.params import TRAVEL, GripperParams, critical_velocity_gain
 
-REPRODUCED = "reproduced"
-DESIGN_INPUT = "design input"
-
-
-@dataclass(frozen=True)
-class ClaimRow:
-    """One row of the paper-vs-simulation table."""
-
-    claim: str
-    paper: str
-    simulated: str
-    tolerance: str
-    """The tolerance and why it is that size."""
-    verdict: bool
-    kind: str
-    """``"reproduced"`` or ``"design input"`` (module docstring)."""
-    source: str
-
-    def __post_init__(self) -> None:
-        if self.kind not in (REPRODUCED, DESIGN_INPUT):
-            raise ValueError(f"ClaimRow.kind must be {REPRODUCED!r} or {DESIGN_INPUT!r}, got {self.kind!r}")
-        object.__setattr__(self, "verdict", bool(self.verdict))  # numpy bools -> bool (JSON)
-
-    def as_dict(self) -> dict:
-        return asdict(self)
 
 
 @dataclass(frozen=True)

@@ -23,11 +23,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
+from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, ClaimRow
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc import model as M
 from impedance_envs.rcc.params import (
@@ -40,7 +41,6 @@ from impedance_envs.rcc.params import (
 )
 
 AXES = ("tangential (Xt)", "normal (Xn)")
-REPRODUCED, DESIGN_INPUT = "reproduced", "design input"
 #: Stiffness of the "hard environment" / "stiff wall" of Sections VI-B1, VI-B2 [N/m] (*assumption*: the
 #: paper gives none; 571 lbf/in, the part edge seen through tool and fixture). 1/E is 0.7 % of the
 #: Fig. 16 compliance 0.25 in/lbf. Stiffer walls need a smaller physics step (semi-implicit Euler at
@@ -248,29 +248,6 @@ def edge_run(params: RccParams, axis: int, travel: float = 0.5 * INCH, stiffness
 # ---------------------------------------------------------------------------------------------
 # Claim rows
 # ---------------------------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class ClaimRow:
-    """One row of the paper-vs-simulation table."""
-
-    claim: str
-    paper: str
-    simulated: str
-    tolerance: str
-    """The tolerance and why it is that size."""
-    verdict: bool
-    kind: str
-    """``"reproduced"`` or ``"design input"`` (module docstring)."""
-    source: str
-
-    def __post_init__(self) -> None:
-        if self.kind not in (REPRODUCED, DESIGN_INPUT):
-            raise ValueError(f"ClaimRow.kind must be {REPRODUCED!r} or {DESIGN_INPUT!r}, got {self.kind!r}")
-        object.__setattr__(self, "verdict", bool(self.verdict))  # numpy bools -> bool (JSON)
-
-    def as_dict(self) -> dict:
-        return asdict(self)
-
 
 def _posed(p: RccParams, d1: float, d4: float):
     m = M.build_model(p)
