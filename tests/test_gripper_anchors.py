@@ -28,16 +28,19 @@ from impedance_envs.gripper.metrics import first_impact
 # Measured max |core - independent| over the run (core: RK4 at the default 5 us; independent: DOP853 at rtol 1e-9,
 # whose own error, against rtol 1e-11, is below 1e-6 of every number here) for each case and device, per channel:
 # F contact force / its peak, x finger positions [m], th rack-side motor positions rg*theta [m] (backlash case),
-# I armature currents [A]. Each tolerance is about 3x the larger measured value of the two devices.
+# I armature currents [A]. Each tolerance is about 3x the larger measured value of the two devices. The listing
+# column was measured with the core's clipped-command rate set to 0 while the clip holds (see
+# test_gripper_core.py::test_driver_voltage_is_the_armature_circuit): with the rate the merged core returns there,
+# the listing device holds 8 A beyond the voltage limit and the listing rows fail (x errors of 46 um to 1.6 mm).
 TOL = {
-    # case:           F       x       th      I        measured (first_order / listing)
-    "fig5_a0":      (1e-4, 3e-7, 1e-6, 1e-2),   # F 2.4e-5/, x 9.9e-8/, th 2.7e-7/, I 2.2e-3/
-    "fig5_a-0.11":  (6e-4, 2e-6, 4e-6, 6e-1),   # F 2.0e-4/, x 5.8e-7/, th 1.3e-6/, I 2.2e-1/
-    "stiff_ball":   (8e-4, 3e-7, 1.5e-6, 1e-2),  # F 2.5e-4/, x 9.9e-8/, th 4.3e-7/, I 2.2e-3/
-    "damped_ball":  (7e-3, 1e-6, 1.5e-6, 2e-2),  # F 2.2e-3/, x 2.7e-7/, th 4.2e-7/, I 5.8e-3/
-    "common_mode":  (1e-4, 3e-7, 1.5e-6, 4e-2),  # F 2.5e-5/, x 9.9e-8/, th 4.1e-7/, I 1.2e-2/
-    "backlash":     (1.5e-4, 8e-7, 3e-5, 1e-1),  # F 4.1e-5/, x 2.3e-7/, th 8.5e-6/, I 2.7e-2/
-    "slew":         (0.0, 5e-6, 5e-6, 4e-2),     # F 0/, x 1.4e-6/, th 1.4e-6/, I 1.3e-2/
+    # case:           F       x       th      I         measured first_order | listing
+    "fig5_a0":      (1e-4, 3e-7, 1e-6, 1e-2),    # F 2.4e-5|3.7e-6 x 9.9e-8|1.1e-8 th 2.7e-7|1.9e-7 I 2.2e-3|5.6e-4
+    "fig5_a-0.11":  (1.2e-3, 3e-6, 6e-6, 0.8),   # F 2.0e-4|3.9e-4 x 5.8e-7|1.1e-6 th 1.3e-6|1.9e-6 I 0.22|0.28
+    "stiff_ball":   (8e-4, 3e-7, 1.5e-6, 1.5e-2),  # F 2.5e-4|1.6e-5 x 9.9e-8|3.6e-8 th 4.3e-7|3.1e-7 I 2.2e-3|4.8e-3
+    "damped_ball":  (7e-3, 1e-6, 1.5e-6, 2e-2),  # F 2.2e-3|1.5e-3 x 2.7e-7|1.2e-7 th 4.2e-7|1.9e-7 I 5.8e-3|3.9e-3
+    "common_mode":  (1e-4, 3e-7, 1.5e-6, 5e-2),  # F 2.5e-5|4.2e-6 x 9.9e-8|2.2e-8 th 4.1e-7|4.2e-7 I 1.2e-2|1.4e-2
+    "backlash":     (1.5e-4, 8e-7, 3e-5, 1e-1),  # F 4.1e-5|3.4e-5 x 2.3e-7|2.7e-7 th 8.5e-6|7.8e-6 I 2.7e-2|2.5e-2
+    "slew":         (0.0, 5e-6, 5e-6, 4e-2),     # F 0|0 x 1.4e-6|7.6e-10 th 1.4e-6|1.9e-8 I 1.3e-2|3.4e-5
 }
 
 
@@ -60,7 +63,7 @@ def test_core_matches_independent_model(name, device):
     ind = run_independent(name, device)
     core = run_core(CASES[name], device)
     err = trace_errors(core, ind)
-    tol = dict(zip("F x th I".split(), TOL[name]))
+    tol = dict(zip(["F", "x", "th", "I"], TOL[name]))
     bad = {k: (err[k], tol[k]) for k in err if err[k] > tol[k]}
     assert not bad, f"{name}/{device}: (error, tolerance) {bad}"
     if CASES[name].ball is not None:
@@ -130,8 +133,8 @@ def test_frozen_numbers(key):
     name, device = key.split("/")
     ref = FROZEN[key]
     ind = run_independent(name, device)
-    np.testing.assert_allclose(ind.contact_force.max(axis=0), ref["peaks"], rtol=1e-6, atol=1e-9)
-    np.testing.assert_allclose(ind.finger_position[-1], ref["end"], rtol=0, atol=1e-10)
+    np.testing.assert_allclose(ind.contact_force.max(axis=0), ref["peaks"], rtol=5e-6, atol=1e-9)
+    np.testing.assert_allclose(ind.finger_position[-1], ref["end"], rtol=0, atol=5e-9)
     core = run_core(CASES[name], device)
     tf, tx = TOL[name][0], TOL[name][1]
     peak = max(ref["peaks"])

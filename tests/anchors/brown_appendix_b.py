@@ -132,10 +132,10 @@ class Model:
         H = self.H
         if s > H:
             f1 = (s - H) * self.kg + sdot * self.pg
-            return f1 if f1 > 0.0 else 0.0
+            return max(0.0, f1)
         if s < -H:
             f1 = (s + H) * self.kg + sdot * self.pg
-            return f1 if f1 < 0.0 else 0.0
+            return min(0.0, f1)
         return 0.0
 
     def ball_forces(self, y):
@@ -145,11 +145,11 @@ class Model:
         pen = y[0] - y[8] + self.R
         if pen > 0.0:
             f2 = pen * self.k3 + (y[1] - y[9]) * self.p3
-            f2 = f2 if f2 > 0.0 else 0.0
+            f2 = max(0.0, f2)
         pen = y[8] + self.R - y[4]
         if pen > 0.0:
             f3 = pen * self.k3 + (y[9] - y[5]) * self.p3
-            f3 = f3 if f3 > 0.0 else 0.0
+            f3 = max(0.0, f3)
         return f2, f3
 
     def electronics(self, y):
@@ -334,6 +334,6 @@ class Model:
 
 def simulate_independent(duration, gains, ball, reference, params, device, sample_interval=2e-5, **kw):
     """Run the independent model, sampled every ``sample_interval`` from 0 to ``duration``."""
-    n = int(round(duration / sample_interval))
+    n = round(duration / sample_interval)
     times = np.minimum(np.arange(n + 1) * sample_interval, duration)
     return Model(params, gains, ball, reference, device).run(duration, times, **kw)

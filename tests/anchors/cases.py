@@ -61,7 +61,7 @@ def run_core(case: Case, device: str, **kw):
     return simulate(case.duration, case.gains, case.ball, case.reference, core_params(case.params, device), **kw)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def run_independent(name: str, device: str, rtol: float = 1e-9):
     """The independent model on a case (cached: it does not depend on the core)."""
     c = CASES[name]

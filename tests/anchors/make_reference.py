@@ -13,7 +13,7 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from anchors.cases import CASES, DEVICES, run_independent  # noqa: E402
+from anchors.cases import CASES, DEVICES, run_independent
 
 
 def main() -> None:
