@@ -64,7 +64,10 @@ def test_default_rk4_agrees_with_lsoda(a):
 def test_adaptive_step_of_appendix_a_agrees_with_fixed_step():
     fixed = fig5(-0.11)
     adaptive = fig5(-0.11, integrator="adaptive")
-    assert adaptive.steps > 0 and adaptive.rejected_steps >= 0
+    # eq. (36) at work: steps both halved (rejected) and doubled, so the accepted steps are not one size
+    assert adaptive.rejected_steps > 0
+    steps = np.diff(adaptive.time[:-1])
+    assert steps.min() < 0.5 * steps.max()
     assert np.all(np.diff(adaptive.time) <= 2e-5 + 1e-12)
     np.testing.assert_allclose(adaptive.contact_force.max(axis=0), fixed.contact_force.max(axis=0), rtol=5e-3)
     np.testing.assert_allclose(adaptive.finger_position[-1], fixed.finger_position[-1], atol=5e-6)
@@ -111,9 +114,65 @@ def test_trajectory_fields_shapes_and_signs():
     for name, shape in [("finger_position", (n, 2)), ("contact_force", (n, 2)), ("motor_current", (n, 2)),
                         ("motor_voltage", (n, 2)), ("ball_position", (n,))]:
         assert getattr(tr, name).shape == shape, name
-    assert tr.contact_force.min() >= 0.0
-    assert np.abs(tr.motor_voltage).max() <= 50.0 + 1e-9
-    assert np.abs(tr.current_command.clip(-8, 8)).max() <= 8.0
+    # the contact force is App. B's law recomputed from the recorded states (one-sided spring-damper)
+    b, x, v = FIG5_BALL, tr.finger_position, tr.finger_velocity
+    pen = np.stack([x[:, 0] - tr.ball_position + b.radius, tr.ball_position + b.radius - x[:, 1]], axis=1)
+    rate = np.stack([v[:, 0] - tr.ball_velocity, tr.ball_velocity - v[:, 1]], axis=1)
+    law = np.where(pen > 0, np.maximum(b.stiffness * pen + b.damping * rate, 0.0), 0.0)
+    np.testing.assert_allclose(tr.contact_force, law, rtol=1e-12, atol=1e-12)
+    assert (law > 0).any(axis=0).all()
+
+
+def _circuit_residual(tr):
+    """Per recorded step: the voltage the armature circuit needs, Ra*Ia + Ka*w + La*dIa/dt, with dIa/dt the
+    step's difference quotient and Ia, w the step's trapezoid means, and its difference from the step's mean
+    reported voltage (the integral of La dIa/dt = V - Ra*Ia - Ka*w over the step, divided by h). Trapezoid
+    error O(h^2) on smooth pieces; a step across a kink of Ia (clip, switch of the current device) is off by
+    up to half the jump of La*dIa/dt."""
+    p = tr.params
+    ia = tr.motor_current
+    w = tr.state[:, [3, 7]]
+    h = np.diff(tr.time)[:, None]
+    mid = lambda a: 0.5 * (a[1:] + a[:-1])  # noqa: E731
+    needed = p.armature_resistance * mid(ia) + p.emf_constant * mid(w) + p.armature_inductance * np.diff(ia, axis=0) / h
+    return needed, needed - mid(tr.motor_voltage)
+
+
+@pytest.mark.parametrize("case", ["fig5a", "fig4a_step"])
+def test_driver_voltage_is_the_armature_circuit(case):
+    """The driver voltage is what the armature circuit needs, V = Ra*Ia + Ka*w + La*dIa/dt (App. B V1, V2),
+    recomputed here from the recorded current and motor speed; it never exceeds +-Vmax = 50 V; and while the
+    voltage is off its limit the armature current is the driver output clipped to +-Imax (the listing's
+    ``Ia1 = y[16]`` with the clip). Fig. 5a (ball) and the Fig. 4a full-travel step, which drives the current
+    into its 8 A clip and then, as the back-EMF Ka*w grows, makes Ra*Imax + Ka*w exceed 50 V (at w = 23 rad/s):
+    from then on the voltage is held at the limit and the current falls (Sec. IV: "the current goes to nearly
+    -8 amps but then decreases ... due to the induced back EMF"). Every 5 us step recorded. Measured with the
+    clipped command's rate taken as 0 while the clip holds: residual 99th percentile 4e-5 V (Fig. 5a) and
+    3e-4 V (Fig. 4a), above 0.2 V on 0.004 % of the Fig. 5a steps (across kinks of Ia, at most 0.68 V); asserted
+    at 0.2 V on 99 % of the steps and |V| <= 50.2 V on 99 %. (The core as merged returns the command's rate
+    while the command is beyond the clip and moving back: 2.7 % and 95 % of the steps are off by more than
+    0.2 V, and the needed voltage reaches 52.9 V and 60.2 V while the current is held at 8 A.)"""
+    if case == "fig5a":
+        tr = fig5(0.0, sample_interval=5e-6)
+    else:
+        tr = simulate(0.03, Gains(c=4000.0), None, (0.0, 0.0), GripperParams(), sample_interval=5e-6)
+    p = tr.params
+    needed, residual = _circuit_residual(tr)
+    needed, residual = needed[:-1], residual[:-1]  # the final record is read out after the run
+    assert np.mean(np.abs(residual) < 0.2) > 0.99, np.percentile(np.abs(residual), [50, 99, 100])
+    assert np.mean(np.abs(needed) < p.voltage_limit + 0.2) > 0.99, np.abs(needed).max()
+    if case == "fig5a":
+        # off the voltage limit the current is the clipped driver state (the listing device, the default)
+        assert p.current_model == "listing"
+        free = np.abs(tr.motor_voltage[:-1]) < p.voltage_limit - 0.5
+        ic = np.clip(tr.current_command[:-1], -p.current_limit, p.current_limit)
+        assert free.mean() > 0.5
+        np.testing.assert_allclose(tr.motor_current[:-1][free], ic[free], rtol=0, atol=1e-6)
+    else:
+        # held at -50 V while the back-EMF grows, the right current falls from its 8 A clip
+        late = (tr.time > 0.01) & (tr.time < 0.02)
+        np.testing.assert_allclose(tr.motor_voltage[late, 1], -p.voltage_limit, atol=1e-9)
+        assert np.abs(tr.motor_current[late, 1]).max() < 7.8
 
 
 def test_driver_limits_saturate_on_a_large_step():
@@ -184,6 +243,57 @@ def test_sensor_noise_is_seeded_and_sized_by_snr():
     c = simulate(0.02, g, None, (0.0, 0.0), p, seed=4)
     np.testing.assert_array_equal(a.state, b.state)
     assert not np.array_equal(a.state, c.state)
+
+
+def _measured_noise(tr):
+    """x_measured - x from a record: the velocity differentiator sees y = x + n, and its output is
+    (y - x10)/RC (App. B dy[10]), so n = x10 + RC*velocity_estimate - x. The final record is read without
+    noise and is dropped."""
+    rc = tr.params.differentiator_tau
+    y = tr.state[:, [10, 12]] + rc * tr.velocity_estimate
+    return (y - tr.finger_position)[:-1]
+
+
+@pytest.mark.parametrize("snr_db", [50.0, 90.0])
+def test_sensor_noise_measured_in_a_run_has_the_snr_level(snr_db):
+    """Sec. V: s/n 50 dB at first, 90 dB after the sensor fix, the signal being the RMS of a full-travel
+    sinusoid, 0.038/(2*sqrt 2) m: 42.5 um and 0.425 um RMS. Measured from a 0.2 s run as x_measured - x: each
+    sample held for 100 us (the sensor's rise time), so 2 x 2000 independent samples and a 1.1 % standard error
+    of the RMS; asserted at 5 %. The two fingers' noises are independent."""
+    p = GripperParams(sensor_snr_db=snr_db)
+    expected = 0.038 / (2 * math.sqrt(2)) * 10 ** (-snr_db / 20)
+    tr = simulate(0.2, Gains(b=5.0, c=500.0), None, (0.0, 0.0), p, seed=11)
+    n = _measured_noise(tr)
+    assert np.sqrt(np.mean(n**2)) == pytest.approx(expected, rel=0.05)
+    assert abs(np.mean(n)) < 5 * expected / math.sqrt(4000)
+    assert abs(np.corrcoef(n[:, 0], n[:, 1])[0, 1]) < 0.1
+    # held: records 20 us apart repeat within each 100 us sample (4 of 5 differences are 0)
+    same = np.isclose(np.diff(n[:, 0]), 0.0, rtol=0, atol=1e-6 * expected)
+    assert same.mean() == pytest.approx(0.8, abs=0.02)
+
+
+def test_env_sensor_noise_has_the_snr_level():
+    """GripperPosition-v0 runs with Sec. V's 90 dB sensor: its observed finger positions minus the true ones
+    (``info["privileged"]``) have an RMS of 0.425 um, within 5 % over 2 x 2000 steps (one independent sample per
+    1 ms step; standard error 1.1 %)."""
+    import gymnasium as gym
+
+    from impedance_envs._registration import NAMESPACE
+
+    env = gym.make(f"{NAMESPACE}/GripperPosition-v0")
+    assert env.unwrapped.params.sensor_snr_db == 90.0
+    expected = 0.038 / (2 * math.sqrt(2)) * 10 ** (-90.0 / 20)
+    noise = []
+    obs, info = env.reset(seed=5)
+    action = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
+    while len(noise) < 2000:
+        obs, _, term, trunc, info = env.step(action)
+        noise.append(np.asarray(obs[:2], dtype=np.float64) * 0.03175 - np.asarray(info["privileged"]["finger_position"]))
+        if term or trunc:
+            obs, info = env.reset()
+    env.close()
+    n = np.array(noise)
+    assert np.sqrt(np.mean(n**2)) == pytest.approx(expected, rel=0.05)
 
 
 def test_quantization_grids():
