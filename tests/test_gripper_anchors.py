@@ -295,13 +295,24 @@ def test_ball_damper_alone_dissipates_the_locked_ring_down():
 
 # --- 4. the mutation run ---------------------------------------------------------------------------------------
 @pytest.mark.slow
-def test_every_two_percent_mutant_of_a_mass_stiffness_or_gain_is_killed():
-    """tests/mutation/run_mutations.py: plant each 2 % change in the core, run the anchors, expect failures."""
-    from mutation.run_mutations import REQUIRED, run
+def test_every_two_percent_mutant_of_a_mass_stiffness_or_gain_is_killed(tmp_path):
+    """tests/mutation/run_mutations.py: plant each 2 % change in the core, run the anchors, expect failures
+    (its own process: it runs pytest once per mutant)."""
+    import json
+    import os
+    import subprocess
+    import sys
 
-    table = run()
+    script = os.path.join(os.path.dirname(__file__), "mutation", "run_mutations.py")
+    out = tmp_path / "mutants.json"
+    res = subprocess.run([sys.executable, script, "--json", str(out)], capture_output=True, text=True,
+                         timeout=3600)
+    table = json.loads(out.read_text())
+    from mutation.run_mutations import REQUIRED
+
     survivors = [m for m in REQUIRED if not table[m]]
-    assert not survivors, survivors
+    assert not survivors, res.stdout[-3000:]
+    assert res.returncode == 0, res.stdout[-3000:]
 
 
 def test_case_table_is_consistent():
