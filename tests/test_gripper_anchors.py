@@ -70,6 +70,25 @@ def test_core_matches_independent_model(name, device):
         assert ind.contact_force.max() > 10.0  # the case does reach the contact regime it is meant to test
 
 
+def test_listing_hybrid_is_the_limit_of_the_literal_listing():
+    """The independent model's event-driven listing device is the dt -> 0 limit of the listing as printed
+    (``Ia_sv`` from the previous step, implicit Euler beyond +-Vmax, fixed-step RK4): on the Fig. 4a step (the
+    current slews to its 8 A clip, tracks it, then the back-EMF forces the voltage limit again), the literal
+    listing converges to it at first order in dt. Measured over 5 ms: 3.5e-8 m / 0.026 A at dt = 2 us,
+    1.8e-8 m / 0.013 A at 1 us."""
+    from anchors.brown_appendix_b import Model
+
+    c = CASES["slew"]
+    hybrid = Model(c.params, c.gains, c.ball, c.reference, "listing").run(5e-3, np.arange(51) * 1e-4)
+    errs = []
+    for dt in (2e-6, 1e-6):
+        _, x, i = Model(c.params, c.gains, c.ball, c.reference, "listing").run_literal(5e-3, dt, round(1e-4 / dt))
+        errs.append((np.abs(x - hybrid.finger_position).max(), np.abs(i - hybrid.current).max()))
+    (x2, i2), (x1, i1) = errs
+    assert x1 < 3e-8 and i1 < 0.02
+    assert 1.6 < x2 / x1 < 2.5 and 1.6 < i2 / i1 < 2.5  # first order
+
+
 def test_backlash_case_rattles_in_the_band():
     """The backlash anchor is meant to exercise the band: during the approach the finger leaves the driving
     face (|rg*theta - x| < H) and comes back, on both models, at the same times to a sample."""

@@ -327,6 +327,71 @@ class Model:
         return Result(time=sample_times, state=out_y, contact_force=out_o[:, 0:2], gear_force=out_o[:, 2:4],
                       current=out_o[:, 4:6], voltage=out_o[:, 6:8], events=events)
 
+    # --- the listing's device taken literally, on a fixed step ----------------------------------------------
+    def run_literal(self, duration, dt, sample_every):
+        """The listing as printed: fixed-step RK4 (App. A (31)-(35)) of size ``dt`` with the current of each
+        stage from ``Ia = clip(y16)``, ``V = Ra*Ia + La*(Ia - Ia_sv)/dt + Ka*w`` and, beyond +-Vmax, the implicit
+        Euler current; ``Ia_sv`` is the current at the end of the previous step. Its dt -> 0 limit is the
+        hybrid of :meth:`run`. Returns (times, finger positions, currents) every ``sample_every`` steps."""
+        if self.device != "listing":
+            raise ValueError("run_literal is the listing device")
+        La, Ra, Ka, Vmax = self.La, self.Ra, self.Ka, self.Vmax
+        sv = [0.0, 0.0]
+
+        def current(y, side):
+            w = y[3 + 4 * side]
+            ia = self.clipped(y[16 + side])
+            v = Ra * ia + La * (ia - sv[side]) / dt + Ka * w
+            if abs(v) > Vmax:
+                v = math.copysign(Vmax, v)
+                ia = (v + La * sv[side] / dt - Ka * w) / (Ra + La / dt)
+            return ia
+
+        def f(y):
+            y = list(y)
+            y[IA1], y[IA2] = current(y, 0), current(y, 1)
+            dy = self._rhs_given_current(y)
+            return np.array(dy)
+
+        y = np.array(self.initial_state(), dtype=float)
+        n = round(duration / dt)
+        ts, xs, cs = [], [], []
+        for k in range(n + 1):
+            if k % sample_every == 0:
+                ts.append(k * dt)
+                xs.append((y[0], y[4]))
+                cs.append((current(list(y), 0), current(list(y), 1)))
+            if k == n:
+                break
+            k1 = f(y)
+            k2 = f(y + 0.5 * dt * k1)
+            k3 = f(y + 0.5 * dt * k2)
+            k4 = f(y + dt * k3)
+            y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+            sv = [current(list(y), 0), current(list(y), 1)]
+        return np.array(ts), np.array(xs), np.array(cs)
+
+    def _rhs_given_current(self, y):
+        """rhs with the armature currents given in y[18], y[19] (used by :meth:`run_literal`)."""
+        dy = [0.0] * N
+        rg = self.rg
+        drv = self.electronics(y)
+        f2, f3 = self.ball_forces(y)
+        f1 = self.gear(rg * y[2] - y[0], rg * y[3] - y[1])
+        dy[0] = y[1]
+        dy[1] = (-self.P * y[1] + f1 - f2) / self.M
+        dy[2] = y[3]
+        dy[3] = (self.Km * y[IA1] - self.p * y[3] - f1 * rg) / self.m
+        f1 = self.gear(rg * y[6] - y[4], rg * y[7] - y[5])
+        dy[4] = y[5]
+        dy[5] = (-self.P * y[5] + f1 + f3) / self.M
+        dy[6] = y[7]
+        dy[7] = (self.Km * y[IA2] - self.p * y[7] - f1 * rg) / self.m
+        dy[8] = y[9]
+        dy[9] = (f2 - f3) / self.m3
+        dy[10:18] = drv
+        return dy
+
     def _flat_outputs(self, y):
         (f2, f3), (g1, g2), (i1, i2), (v1, v2) = self.outputs(y)
         return (f2, f3, g1, g2, i1, i2, v1, v2)
