@@ -241,6 +241,55 @@ def test_first_impact_impulse_equals_the_ball_momentum_change():
     assert impulse == pytest.approx(dp, rel=3e-5)
 
 
+def _characteristic_roots(p: GripperParams, a: float, b: float, c: float) -> np.ndarray:
+    """Roots of one finger mode's loop (Sec. II (17) with App. B's electronics, a rigid gear):
+    (m s^2 + Pm s)(1 + tau_d s)(1 + RC s)^2 + Kf*(c (1 + RC s)^2 + b s (1 + RC s) + a s^2) = 0, with
+    m = M + m_arm/rg^2, Pm = P + p/rg^2, Kf = Km/rg, the driver pole tau_d and the two RC poles of the
+    differentiators (velocity s/(1 + RC s), acceleration s^2/(1 + RC s)^2)."""
+    P = np.polynomial.polynomial
+    kf = p.torque_constant / p.pinion_radius
+    m = p.finger_mass + p.armature_inertia / p.pinion_radius**2
+    pm = p.finger_damping + p.armature_damping / p.pinion_radius**2
+    rc2 = P.polymul([1, p.differentiator_tau], [1, p.differentiator_tau])
+    mech = P.polymul(P.polymul([0, pm, m], [1, p.driver_tau]), rc2)
+    ctrl = kf * P.polyadd(P.polyadd(c * rc2, b * P.polymul([0, 1], [1, p.differentiator_tau])), [0, 0, a])
+    return P.polyroots(P.polyadd(mech, ctrl))
+
+
+def _dominant_mode(z: np.ndarray, t: np.ndarray, t0: float = 0.004, every: int = 10) -> complex:
+    """sigma + j*omega of a free damped oscillation from its samples: least squares on the two-term recurrence
+    z[k+2] = a1 z[k+1] + a2 z[k] (exact for one complex pole pair) on every ``every``-th sample after ``t0``."""
+    sel = np.flatnonzero(t >= t0)[::every]
+    zz = z[sel]
+    a1, a2 = np.linalg.lstsq(np.stack([zz[1:-1], zz[:-2]], axis=1), zz[2:], rcond=None)[0]
+    lam = np.roots([1.0, -a1, -a2]).astype(complex)
+    s = np.log(lam) / (t[sel[1]] - t[sel[0]])
+    return complex(s[np.argmax(s.imag)])
+
+
+def test_free_finger_modes_are_the_roots_of_the_linear_loop():
+    """All six gains at once, no ball, small steps (0.5 mm, 0.3 mm: currents below 0.6 A, voltages below 7 V, so
+    the device never limits). In the listing's global x the loop splits into a differential mode x1 - x2 with
+    gains (a, b, c) and a common mode x1 + x2 with (a + 2d, b + 2e, c + 2f) (App. B dy[16], dy[17]). Each decays
+    at the dominant root of its characteristic polynomial (:func:`_characteristic_roots`; backlash 0 so that
+    the gear is a stiff spring, whose 13,000 rad/s resonance the rigid-gear polynomial leaves out).
+    Measured after the fast poles have died out (t > 4 ms): 4.0e-5 (differential) and 1.3e-4 (common) of
+    |root|; asserted at 5e-4. With a 2 % change in the core (tests/mutation): a 8e-3, b 4e-3, c 1e-2, d 5e-3,
+    e 2e-3, f 3e-3, finger mass 2.6e-2, armature inertia 9e-4 of |root|."""
+    p = GripperParams(backlash=0.0)
+    g = Gains(a=-0.05, b=2.0, c=500.0, d=-0.01, e=0.5, f=100.0)
+    tr = simulate(0.12, g, None, (0.0, 0.0), p, initial=(-0.0005, 0.0003))
+    assert np.abs(tr.motor_current).max() < 1.0 and np.abs(tr.motor_voltage).max() < 10.0
+    x1, x2 = tr.finger_position.T
+    for z, (a, b, c) in ((x1 - x2, (g.a, g.b, g.c)), (x1 + x2, (g.a + 2 * g.d, g.b + 2 * g.e, g.c + 2 * g.f))):
+        roots = _characteristic_roots(p, a, b, c)
+        expected = roots[np.argmin(np.abs(roots.real))]
+        expected = complex(expected.real, abs(expected.imag))
+        assert expected.imag > 3 * -expected.real > 0  # an underdamped mode, several cycles in the record
+        measured = _dominant_mode(z, tr.time)
+        assert abs(measured - expected) < 5e-4 * abs(expected), (measured, expected)
+
+
 def _ring_down_energy(tr, p: GripperParams, ball: Ball):
     """Mechanical energy and the power of each damper along a record, from the states and the true constants."""
     S = tr.state
