@@ -16,6 +16,8 @@ change of any mass, stiffness or feedback gain must fail at least one test.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import os
 import sys
@@ -56,8 +58,9 @@ class _Outcomes:
 
 def _run_tests(tests) -> _Outcomes:
     rec = _Outcomes()
-    pytest.main(["-q", "-p", "no:cacheprovider", "-p", "no:xdist", "--tb=no", "--no-header", "-m", "not slow",
-                 "-W", "ignore", *tests], plugins=[rec])
+    with contextlib.redirect_stdout(io.StringIO()):  # pytest's own report: the table below says it all
+        pytest.main(["-q", "-p", "no:cacheprovider", "-p", "no:xdist", "--tb=no", "--no-header", "-m", "not slow",
+                     "-W", "ignore", *tests], plugins=[rec])
     return rec
 
 
