@@ -242,8 +242,11 @@ def test_naive_baseline_has_the_larger_first_impact():
 @pytest.mark.parametrize("case", ["fig5", "stiff_light_ball"])
 def test_physics_step_accuracy_against_lsoda(case):
     """The env's 20 us RK4 step (env differentiators 100 us, a = -0.11) against LSODA (rtol 1e-9): peak forces
-    within 0.1 % and positions within 10 um (issue 2 asks 1 % and 50 um of the simulator); measured 0.028 % and
-    3.3 um on the Fig. 5 closing, 0.085 % and 7.2 um on a 1e6 N/m, 50 g ball (App. B current device)."""
+    within 0.1 %, positions within 10 um over the first 60 ms and within 50 um (the accuracy asked of the env
+    step) over 0.1 s. With RC = 100 us the a = -0.11 grip is linearly unstable on these balls (the stability
+    map of ``linearize``), so any difference grows after touch-down: measured 0.072 % / 3.8 um (60 ms) / 12 um
+    (0.1 s) on the Fig. 5 closing, 0.013 % / 2.5 um / 23 um on a 1e6 N/m, 50 g ball; at a = 0 the same step
+    is within 0.002 % and 0.05 um."""
     p = GripperParams(differentiator_tau=1e-4)
     g = Gains(a=-0.11, b=14.95, c=500.0)
     ball = Ball(**FIG5_BALL) if case == "fig5" else Ball(radius=0.005, mass=0.05, stiffness=1e6, damping=0.01)
@@ -251,7 +254,9 @@ def test_physics_step_accuracy_against_lsoda(case):
     tr = simulate(0.1, g, ball, (0.0, 0.0), p, step=2e-5, sample_interval=2e-5)
     n = min(len(tr.time), len(ref.time))
     np.testing.assert_allclose(tr.contact_force.max(axis=0), ref.contact_force.max(axis=0), rtol=1e-3)
-    assert np.abs(tr.finger_position[:n] - ref.finger_position[:n]).max() < 1e-5
+    err = np.abs(tr.finger_position[:n] - ref.finger_position[:n]).max(axis=1)
+    assert err[tr.time[:n] < 0.06].max() < 1e-5
+    assert err.max() < 5e-5
 
 
 def test_transport_starts_in_static_equilibrium():

@@ -207,9 +207,9 @@ def _current_commands(x1, x2, r10, r11, r12, r13, r14, r15, u1, u2, n1, n2, irc,
 def _commanded_current(x16, dx16, imax):
     """App. B ``Ia1 = y[16]`` clipped to +-Imax, and its rate (0 while the clip holds)."""
     if x16 >= imax:
-        return imax, (dx16 if dx16 < 0.0 else 0.0)
+        return imax, 0.0
     if x16 <= -imax:
-        return -imax, (dx16 if dx16 > 0.0 else 0.0)
+        return -imax, 0.0
     return x16, dx16
 
 
@@ -385,17 +385,19 @@ def readout(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx, out):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _switched(e0, e, c0, c, imax):
+def _switched(e0, e, c0, c, imax, model):
     """Device switch between a start (e0, c0) and a later value (e, c) of one motor's slew deficit and driver
-    state: 1 the deficit (nonzero at the start) changed sign or reached 0 (catch-up), 2 the command crossed
-    the +-Imax clip while slewing (dIc/dt jumps there, and with it de/dt), 0 neither."""
+    state: 1 the deficit (nonzero at the start) changed sign or reached 0 (catch-up; listing device only),
+    2 the command crossed the +-Imax clip while the deficit is nonzero (dIc/dt jumps there, and with it de/dt;
+    with the first-order loop, whose deficit is never held at 0, at every crossing), 0 neither."""
+    clip = (abs(c0) - imax) * (abs(c) - imax) <= 0.0 and abs(c0) != imax
+    if model <= 0.0:
+        return 2 if clip else 0
     if e0 == 0.0:
         return 0
     if e0 * e <= 0.0:
         return 1
-    if (abs(c0) - imax) * (abs(c) - imax) <= 0.0 and abs(c0) != imax:
-        return 2
-    return 0
+    return 2 if clip else 0
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
@@ -414,27 +416,28 @@ def _rk4_raw(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
     c1 = x[16]
     c2 = x[17]
     imax = p[P_IMAX]
+    model = p[P_CURMODEL]
     derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k1)
     for i in range(N_STATE):
         xt[i] = x[i] + hh * k1[i]
-    s1 = _switched(e1, xt[18], c1, xt[16], imax)
-    s2 = _switched(e2, xt[19], c2, xt[17], imax)
+    s1 = _switched(e1, xt[18], c1, xt[16], imax, model)
+    s2 = _switched(e2, xt[19], c2, xt[17], imax, model)
     derivative(t + hh, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k2)
     for i in range(N_STATE):
         xt[i] = x[i] + hh * k2[i]
-    s1 = s1 if s1 > 0 else _switched(e1, xt[18], c1, xt[16], imax)
-    s2 = s2 if s2 > 0 else _switched(e2, xt[19], c2, xt[17], imax)
+    s1 = s1 if s1 > 0 else _switched(e1, xt[18], c1, xt[16], imax, model)
+    s2 = s2 if s2 > 0 else _switched(e2, xt[19], c2, xt[17], imax, model)
     derivative(t + hh, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k3)
     for i in range(N_STATE):
         xt[i] = x[i] + h * k3[i]
-    s1 = s1 if s1 > 0 else _switched(e1, xt[18], c1, xt[16], imax)
-    s2 = s2 if s2 > 0 else _switched(e2, xt[19], c2, xt[17], imax)
+    s1 = s1 if s1 > 0 else _switched(e1, xt[18], c1, xt[16], imax, model)
+    s2 = s2 if s2 > 0 else _switched(e2, xt[19], c2, xt[17], imax, model)
     derivative(t + h, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k4)
     h6 = h / 6.0
     for i in range(N_STATE):
         x[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    s1 = s1 if s1 > 0 else _switched(e1, x[18], c1, x[16], imax)
-    s2 = s2 if s2 > 0 else _switched(e2, x[19], c2, x[17], imax)
+    s1 = s1 if s1 > 0 else _switched(e1, x[18], c1, x[16], imax, model)
+    s2 = s2 if s2 > 0 else _switched(e2, x[19], c2, x[17], imax, model)
     return s1, s2
 
 
@@ -460,13 +463,11 @@ def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
 
     k: (6, N_STATE) scratch (slopes, saved state). Two events make the slew deficit's rate jump: the
     catch-up (e reaches 0: the armature current caught up with its command and from then on tracks it,
-    module docstring) and the command crossing its +-Imax clip while slewing. A step that contains one is
+    module docstring) and the command crossing its +-Imax clip while slewing (with the first-order loop, whose
+    deficit is never held at 0: at every crossing). A step that contains one is
     split at its time, estimated from the rates at the start of the piece; at a catch-up e is set to 0. So
     no RK4 stage sees the other side of a switch (an O(h) error per switch otherwise). Returns True if the
     step was split."""
-    if p[P_CURMODEL] <= 0.0:
-        _rk4_raw(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
-        return False
     x0 = k[4]
     imax = p[P_IMAX]
     tt = t
