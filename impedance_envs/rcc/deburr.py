@@ -1,136 +1,329 @@
-"""Deburring an edge with the active RCC (Kazerooni 1988, Section III, Figs. 5-6).
+"""Deburring an edge with the active RCC (Kazerooni 1988, Section III, Figs. 5-6): a grinding process
+with handbook specific energies, a wheel of finite radius, a compliant wheel-part contact and an
+air-motor spindle whose speed is a state.
 
-Geometry (part frame, metres). The edge runs along Xt. The part lies on the +Xn side of the tool;
-the commanded line (the finished 45 deg chamfer face, dashed in Fig. 5) is Xn = 0. The material
-boundary is ``s(x)``: material occupies Xn >= s(x). Before the pass
+Geometry (part frame, metres). The edge runs along Xt over ``[0, pass_length]``; there is no material
+before or after the part. The commanded line (the finished 45 deg chamfer face, dashed in Fig. 5) is
+Xn = 0 and the material lies on its +Xn side. The task is a light edge break of leg c (default
+0.25 mm, a "0.25 x 45 deg" callout): the raw square corner's apex lies at Xn = y_a = -c / sqrt(2)
+(0.177 mm before the line). Cut at the level y >= y_a, the corner's cross-section (normal Xn,
+across the chamfer face) has width 2 (y - y_a), so removing it down to the line takes c^2/2
+(0.031 mm^2). A burr is a fin of width w_b (``burr_width``, 0.1 mm) on the apex, protruding h(x) beyond
+it: a half-sine of height 0-0.25 mm over 0.5-3 mm with gaps of 1-5 mm (*assumption*: "random
+lengths and spacing"), up to 0.025 mm^2 more. The profile state is the cut level ``s(x)`` (material
+at Xn >= s; s0 = y_a - h(x)). The removed cross-section from s to y is W(y) - W(s) with
 
-    s0(x) = -(d0 + burr(x)) * ramp(x),   d0 = c / (2 sqrt 2),   b = sqrt(2) c
-
-where c is the chamfer leg (default 1 mm, the issue's target chamfer): the corner triangle of area
-c^2/2 removed over the chamfer face of width b is a layer of volume-equivalent depth d0 (0.354 mm).
-Burrs are half-sine bumps of thickness 0-0.25 mm (issue), length 0.5-3 mm and gaps 1-5 mm
-(*assumption*: "random lengths and spacing"); ``ramp`` is a 1 mm entry ramp.
+    W(y) = w_b clip(y - (y_a - h), 0, h) + max(y - y_a, 0)^2                                  (1)
 
 The robot carries the end effector along the edge (Section III): base position in the part frame
 
-    x_b(t) = x_start + v_f t,    y_b(t) = e_0 + e_1 x_b + A_r sin(2 pi f_r t + phi)
+    x_b(t) = -lead_in + v_f t,    y_b(t) = e_0 + e_1 x_b + A_r sin(2 pi f_r t + phi)          (2)
 
 with fixturing error (offset e_0, slope e_1) and robot oscillation (amplitude A_r, frequency f_r: the
-omega_r of Section III); the tool is at (x_b + Xt, y_b + Xn), Xt, Xn the endpoint deflections.
+omega_r of Section III). The tool point (the wheel's front) is at (x_b + Xt, y_b + Xn); the wheel
+is a disk of radius R behind it, envelope y_w(x) = y_tool - R + sqrt(R^2 - (x - x_tool)^2).
 
-Cutting (Section III: "the force necessary to cut in the tangential direction at a constant traverse
-speed is approximately proportional to the volume of metal to be removed"). With the depth of cut
-d = y_tool - s(x_tool) > 0 and the traverse speed relative to the part v = v_f + dXt/dt:
+Cutting. Section III: "the force necessary to cut in the tangential direction at a constant traverse
+speed is approximately proportional to the volume of metal to be removed" per unit time. The
+grinding law (:func:`grinding_forces`, the one implementation) is the definition of the specific
+grinding energy u = P / Q with the spindle power P = F_t v_s (S. Malkin and C. Guo, *Grinding
+Technology*, 2nd ed., 2008, ch. 6) and the grinding force ratio kappa:
 
-    removal rate        Q = b d max(v, 0)                       [m^3/s]   (d read one cell ahead:
-                                                                           the wheel's cutting front)
-    tangential force    F_t = (u / v_s) Q                         (specific cutting energy u, wheel speed v_s)
-    normal force        F_n = kappa F_t                           (force ratio kappa)
-    material update     s(x_tool) <- max(s(x_tool), y_tool)
+    F_t = u Q / v_s,    F_n = kappa F_t,    v_s = omega R                                     (3)
 
-The spindle stalls when F_t exceeds ``stall_force``; for ``restart_time`` the wheel does not cut: the
-part then pushes back as a rigid surface of stiffness ``part_stiffness`` with Coulomb friction.
+The wheel meets the part through a contact of stiffness k_c (``contact_stiffness``): with e the
+interference left after the cut, F_n = k_c e, and the material inside the envelope pulled back by
+e is removed, at the rate (3) allows. Each physics step solves (implicitly, by bisection) for e in
 
-Parameter ranges and sources
+    sum_cells dx [W(y_w - e) - W(s)]^+ = Q dt,    Q = F_n v_s / (kappa u),    F_n = k_c e    (4)
+
+and sets s <- max(s, y_w - e). The removal rate thus includes the normal feed: plunging at v_n over a
+contact length L removes Q = v_n L w and costs F_n = kappa u Q / v_s; a slow wheel (small v_s) or a
+hard part removes little and the contact turns into the spring k_c. Steady traverse at speed v and
+depth a gives the handbook law F_n = kappa u v A(a) / v_s, the cut pulled back by F_n / k_c.
+
+Spindle (air motor). Vane air motors have a nearly linear torque-speed line from the stall torque T_s
+at rest to zero at the free speed omega_f. With the load torque F_t R and rotor inertia J,
+
+    J d(omega)/dt = T_s (1 - omega / omega_f) - F_t R,   omega >= 0                            (5)
+
+(semi-implicit Euler). The spindle stalls (omega = 0) when F_t R exceeds T_s; a stalled wheel removes
+nothing and rubs: F_t = F_n / kappa on the spring k_c. It restarts once the load falls below T_s.
+
+Parameter values and sources
 ----------------------------
-* burr thickness 0-0.25 mm, chamfer ~1 mm, tolerance 0.07 mm: the issue.
-* force ratio kappa in [1.8, 2.2]: grinding normal/tangential force ratios are typically ~2
-  (S. Malkin, *Grinding Technology*, 1989, ch. 5). *Assumption* for this tool.
-* wheel speed v_s = 15 m/s: a 6 mm mounted point at ~48,000 rpm, typical of light pneumatic grinders.
-* specific energy u in [0.15, 0.25] J/mm^3 (the "unknown material hardness"). *Scaled*: handbook grinding
-  energies are 7-70 J/mm^3 (Kalpakjian & Schmid, *Manufacturing Engineering and Technology*, table of
-  specific energies in grinding: aluminium 7-27, low-carbon steel 14-68). At those values the forces of
-  a 1 mm chamfer at 10 mm/s (~5-50 N) are far beyond what this device can hold within its 0.3 in
-  workspace (~1-2 N at the paper's stiffnesses, Section VI). The forces depend on the product u v_f,
-  so the scaled range is the handbook range at a 30-450x slower feed. The paper gives no process data.
-* feed v_f = 10 mm/s, oscillation A_r in [0, 0.1] mm at f_r in [1, 3] Hz, fixturing offset within
+* Part material: low-carbon (mild) steel. Handbook specific energies for grinding: 14-68 J/mm^3 for
+  low-carbon steel (aluminium 7-27, cast iron 12-60, titanium 16-55; S. Kalpakjian and S. R. Schmid,
+  *Manufacturing Engineering and Technology*, table "Approximate specific-energy requirements in
+  surface grinding"); Malkin & Guo give about 13.8 J/mm^3 as the chip-formation energy of steels, the
+  floor of the range. The handbook spread covers coarse to fine grinding conditions; for one wheel,
+  speed and feed we take the part-to-part uncertainty (the "unknown material hardness") as u uniform
+  in [20, 40] J/mm^3 (30 +- 33 %, inside the handbook range, no scaling).
+* Force ratio kappa = F_n / F_t in [1.8, 2.2]: grinding force ratios are typically about 2 (Malkin &
+  Guo, ch. 6). *Assumption* for this wheel.
+* Spindle: a light straight air pencil grinder, 60,000 rpm free speed, 0.13 hp (100 W) maximum power,
+  which a linear line reaches at half the free speed: T_s = 4 P_max / omega_f = 0.064 N m. Typical
+  catalogue values of 1/8-1/4 in collet pencil grinders (0.1-0.3 hp, 40,000-65,000 rpm free speed),
+  not a particular model. Rotor inertia J = 2e-7 kg m^2 (*assumption*: a steel vane rotor of about
+  10 mm diameter, 20 mm length with a 6 mm mounted point; spin-up time constant J omega_f / T_s = 20 ms).
+* Wheel: a 6 mm vitrified mounted point, R = 3 mm, v_s = 18.8 m/s at free speed.
+* Contact stiffness k_c = 1e5 N/m (*assumption*: the 3 mm shank of the mounted point at 20 mm overhang
+  bends at 3 E I / L^3 = 3e5 N/m, in series with the collet, the spindle bearings and the wheel-part
+  contact). The stability projection of the env uses it as the stiffness of the part (a stalled wheel).
+* At these values the nominal edge break (c = 0.25 mm, mid-range u and kappa, no burr) at 10 mm/s
+  takes F_n = 1.0 N, F_t = 0.5 N and 9.4 W of spindle power; the largest burr adds 0.8 N. These sit in
+  the device's force range: at F_t = 0.5 N the tangential servo compliance S_t alone (0.7 in/lbf,
+  ``params.py``) lets the tool lag 2 mm, motor 1's +-5 deg of Section IV. Stalling the spindle needs
+  F_t = T_s / R = 21 N, far beyond what the device can press (the tool can gouge, it cannot stall a
+  100 W grinder).
+* Feed v_f = 10 mm/s, oscillation A_r in [0, 0.1] mm at f_r in [1, 3] Hz, fixturing offset within
   +-0.1 mm and slope within +-0.2 deg: *assumptions* placing omega_r below and the burr frequencies
   (v_f / burr length, 3-20 Hz) inside the 15 Hz band, as Fig. 6 requires.
+* Tolerance 0.07 mm on the face normal (+-0.1 mm on the chamfer leg, a common edge-break callout).
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 from impedance_envs.rcc.control import Environment
 
+RPM = 2 * math.pi / 60.0
+MAX_PROFILE_CELLS = 1_000_000
+
+
+@numba.njit(cache=True)
+def grinding_forces(specific_energy: float, removal_rate: float, wheel_speed: float,
+                    force_ratio: float) -> tuple[float, float]:
+    """(F_t, F_n) [N] of removing ``removal_rate`` Q [m^3/s] at the wheel surface speed v_s [m/s]:
+    eq. (3) of the module docstring, F_t = u Q / v_s (u = P / Q, P = F_t v_s; Malkin & Guo ch. 6),
+    F_n = kappa F_t. The only implementation of the cutting-force law (process, env and tests)."""
+    ft = specific_energy * removal_rate / wheel_speed
+    return ft, force_ratio * ft
+
+
+@numba.njit(cache=True)
+def _cum_area(y: float, apex: float, fin_top: float, fin_w: float) -> float:
+    """W(y) of eq. (1): cross-section [m^2] of the material below the level y (fin, then corner)."""
+    a = 0.0
+    if y > fin_top:
+        a += fin_w * (min(y, apex) - fin_top)
+    if y > apex:
+        a += (y - apex) * (y - apex)
+    return a
+
+
+@numba.njit(cache=True)
+def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_per_q):  # pragma: no cover
+    """One physics step of eq. (4): returns (F_n [N], removed volume [m^3]) and updates ``s``.
+    ``fn_per_q`` = kappa u / v_s [N s/m^3] (inf: stalled wheel, no removal)."""
+    n = s.shape[0]
+    i0 = max(int(math.ceil((xt - radius) / cell)), 0)
+    i1 = min(int(math.floor((xt + radius) / cell)), n - 1)
+    if i1 < i0:
+        return 0.0, 0.0
+    m = i1 - i0 + 1
+    env = np.empty(m)
+    dmax = 0.0
+    r2 = radius * radius
+    for k in range(m):
+        dx = (i0 + k) * cell - xt
+        q = r2 - dx * dx
+        y = yt - radius + math.sqrt(q) if q > 0.0 else -math.inf
+        env[k] = y
+        d = y - s[i0 + k]
+        if d > dmax:
+            dmax = d
+    if dmax <= 0.0:
+        return 0.0, 0.0
+    if not math.isfinite(fn_per_q):
+        return k_c * dmax, 0.0  # stalled: the spring k_c, nothing removed
+    c_rhs = k_c * dt / fn_per_q  # Q dt per metre of interference
+    lo, hi = 0.0, dmax
+    for _ in range(48):
+        e = 0.5 * (lo + hi)
+        vol = 0.0
+        for k in range(m):
+            y = env[k] - e
+            j = i0 + k
+            if y > s[j]:
+                vol += _cum_area(y, apex, fin_top[j], fin_w) - _cum_area(s[j], apex, fin_top[j], fin_w)
+        if vol * cell > c_rhs * e:
+            lo = e
+        else:
+            hi = e
+    e = hi
+    vol = 0.0
+    for k in range(m):
+        y = env[k] - e
+        j = i0 + k
+        if y > s[j]:
+            vol += _cum_area(y, apex, fin_top[j], fin_w) - _cum_area(s[j], apex, fin_top[j], fin_w)
+            s[j] = y
+    return k_c * e, vol * cell
+
+
+def _check_positive(owner: str, name: str, v) -> None:
+    if not (isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
+        raise ValueError(f"{owner}.{name} must be a finite positive number, got {v!r}")
+
 
 @dataclass(frozen=True)
 class DeburrParams:
-    """Process and task parameters (SI); see the module docstring for sources."""
+    """Process and task parameters (SI); values and sources in the module docstring."""
 
-    chamfer: float = 1.0e-3
-    """c [m]: chamfer leg of the finished edge (issue: ~1 mm)."""
-    pass_length: float = 0.02
-    """Length of the edge machined in one pass [m]."""
-    lead_in: float = 1.0e-3
-    """Tool starts this far before the part [m]; the stock ramps in over the same length."""
+    chamfer: float = 0.25e-3
+    """c [m]: leg of the edge break (the finished 45 deg chamfer)."""
+    pass_length: float = 0.016
+    """Length of the part's edge machined in one pass [m]."""
+    lead_in: float = 3.0e-3
+    """The tool starts this far before the part and the pass ends this far after it [m] (>= R)."""
     feed_speed: float = 0.010
     """v_f [m/s]: robot traverse speed along the edge."""
-    wheel_speed: float = 15.0
-    """v_s [m/s]: grinding wheel surface speed."""
-    specific_energy_range: tuple[float, float] = (0.15e9, 0.25e9)
-    """u [J/m^3]: range of the specific cutting energy (scaled, module docstring)."""
+    wheel_radius: float = 3.0e-3
+    """R [m]: radius of the mounted point (6 mm diameter), the contact envelope."""
+    free_speed: float = 60000.0 * RPM
+    """omega_f [rad/s]: spindle free speed (60,000 rpm, catalogue class of air pencil grinders)."""
+    spindle_stall_torque: float = 4 * 100.0 / (60000.0 * RPM)
+    """T_s [N m]: air-motor stall torque, 4 P_max / omega_f for P_max = 100 W (0.064 N m)."""
+    spindle_inertia: float = 2.0e-7
+    """J [kg m^2]: rotor and mounted point (*assumption*, module docstring)."""
+    contact_stiffness: float = 1.0e5
+    """k_c [N/m]: wheel-part contact (tool shank, collet, bearings; *assumption*)."""
+    specific_energy_range: tuple[float, float] = (20.0e9, 40.0e9)
+    """u [J/m^3]: mild steel, inside the handbook 14-68 J/mm^3 (module docstring)."""
     force_ratio_range: tuple[float, float] = (1.8, 2.2)
-    """kappa: normal / tangential cutting force."""
-    burr_thickness_range: tuple[float, float] = (0.0, 0.25e-3)
+    """kappa: normal / tangential grinding force."""
+    burr_height_range: tuple[float, float] = (0.0, 0.25e-3)
+    """Protrusion of a burr beyond the apex along Xn [m]."""
+    burr_width: float = 0.1e-3
+    """w_b [m]: width of the burr fin across the chamfer face (*assumption*)."""
     burr_length_range: tuple[float, float] = (0.5e-3, 3.0e-3)
     burr_gap_range: tuple[float, float] = (1.0e-3, 5.0e-3)
     oscillation_amplitude_range: tuple[float, float] = (0.0, 0.1e-3)
     oscillation_frequency_range: tuple[float, float] = (1.0, 3.0)
     fixture_offset_range: tuple[float, float] = (-0.1e-3, 0.1e-3)
     fixture_slope_range: tuple[float, float] = (-math.radians(0.2), math.radians(0.2))
-    stall_force: float = 0.10
-    """Tangential force above which the spindle stalls [N] (*assumption*: a light air grinder)."""
-    restart_time: float = 0.05
-    """Time the stalled spindle takes to cut again [s]."""
-    part_stiffness: float = 3.0e4
-    """Contact stiffness of the part against a stalled wheel [N/m]."""
-    stall_friction: float = 0.3
-    """Coulomb friction coefficient of a stalled wheel on the part."""
     tolerance: float = 0.07e-3
-    """Final surface tolerance about the commanded line [m] (issue: 0.07 mm)."""
-    normal_force_limit: float = 1.0
-    """Normal force above which the reward is penalized [N] (*assumption*)."""
+    """Surface tolerance about the commanded line [m] (+-0.1 mm on the chamfer leg)."""
+    normal_force_limit: float = 3.0
+    """Normal force above which the reward is penalized [N]: the top of the device's cutting range
+    (F_t = 1.5 N would let the tool lag 6 mm on S_t, beyond the 0.3 in workspace)."""
     cell: float = 2.0e-5
     """Resolution of the material profile along Xt [m]."""
 
+    # ranges whose bounds must be >= 0 (False) or > 0 (True); the fixture ranges are signed
+    _POSITIVE_RANGES = {"specific_energy_range": True, "force_ratio_range": True, "burr_height_range": False,
+                        "burr_length_range": True, "burr_gap_range": False, "oscillation_amplitude_range": False,
+                        "oscillation_frequency_range": True}
+
     def __post_init__(self) -> None:
-        for name in ("chamfer", "pass_length", "lead_in", "feed_speed", "wheel_speed", "stall_force",
-                     "restart_time", "part_stiffness", "tolerance", "normal_force_limit", "cell"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"DeburrParams.{name} must be finite and positive, got {v!r}")
-        for name in ("specific_energy_range", "force_ratio_range", "burr_thickness_range",
-                     "burr_length_range", "burr_gap_range", "oscillation_amplitude_range",
-                     "oscillation_frequency_range", "fixture_offset_range", "fixture_slope_range"):
-            lo, hi = getattr(self, name)
+        for name in ("chamfer", "pass_length", "lead_in", "feed_speed", "wheel_radius", "free_speed",
+                     "spindle_stall_torque", "spindle_inertia", "contact_stiffness", "burr_width", "tolerance",
+                     "normal_force_limit", "cell"):
+            _check_positive("DeburrParams", name, getattr(self, name))
+        for name in (*self._POSITIVE_RANGES, "fixture_offset_range", "fixture_slope_range"):
+            r = getattr(self, name)
+            try:
+                lo, hi = (float(v) for v in r)
+            except (TypeError, ValueError):
+                raise ValueError(f"DeburrParams.{name} must be a (low, high) pair of numbers, got {r!r}") from None
             if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-                raise ValueError(f"DeburrParams.{name} must be a finite (low, high) pair, got {(lo, hi)!r}")
+                raise ValueError(f"DeburrParams.{name} must be a finite (low, high) pair with low <= high, got {r!r}")
+            strict = self._POSITIVE_RANGES.get(name)
+            if strict is not None and (lo <= 0 if strict else lo < 0):
+                raise ValueError(f"DeburrParams.{name} must have {'positive' if strict else 'non-negative'} "
+                                 f"bounds, got {r!r}")
+        if self.lead_in < self.wheel_radius:
+            raise ValueError(f"DeburrParams.lead_in must be >= wheel_radius ({self.wheel_radius!r}) so the wheel "
+                             f"starts clear of the part, got {self.lead_in!r}")
+        if not self.cell <= 0.1 * self.wheel_radius:
+            raise ValueError(f"DeburrParams.cell must resolve the wheel (<= wheel_radius / 10), got {self.cell!r}")
+        if self.pass_length / self.cell > MAX_PROFILE_CELLS:
+            raise ValueError(f"DeburrParams.cell gives more than {MAX_PROFILE_CELLS} profile cells over "
+                             f"pass_length, got cell={self.cell!r}")
+        if self.burr_length_range[0] < self.cell:
+            raise ValueError("DeburrParams.burr_length_range must have bounds >= cell (a burr spans a cell), "
+                             f"got {self.burr_length_range!r}")
+        if self.fixture_slope_range[0] <= -0.1 or self.fixture_slope_range[1] >= 0.1:
+            raise ValueError(f"DeburrParams.fixture_slope_range must lie within +-0.1 rad, got "
+                             f"{self.fixture_slope_range!r}")
 
     @property
-    def stock_depth(self) -> float:
-        """d0 [m]: volume-equivalent depth of the chamfer triangle."""
-        return self.chamfer / (2 * math.sqrt(2))
+    def apex_depth(self) -> float:
+        """c / sqrt(2) [m]: distance of the raw corner's apex from the commanded line."""
+        return self.chamfer / math.sqrt(2)
 
     @property
-    def cut_width(self) -> float:
-        """b [m]: width of the chamfer face."""
-        return math.sqrt(2) * self.chamfer
+    def stock_area(self) -> float:
+        """c^2 / 2 [m^2]: cross-section of the edge break (no burr)."""
+        return 0.5 * self.chamfer ** 2
+
+    @property
+    def free_wheel_speed(self) -> float:
+        """v_s = omega_f R [m/s] at free speed."""
+        return self.free_speed * self.wheel_radius
+
+    def nominal_normal_force(self, specific_energy: float | None = None, force_ratio: float | None = None) -> float:
+        """F_n [N] of cutting the edge break (no burr) at the feed speed and free wheel speed, eq. (3);
+        mid-range u and kappa unless given."""
+        mid = lambda r: 0.5 * (r[0] + r[1])
+        u = mid(self.specific_energy_range) if specific_energy is None else specific_energy
+        kappa = mid(self.force_ratio_range) if force_ratio is None else force_ratio
+        return grinding_forces(u, self.feed_speed * self.stock_area, self.free_wheel_speed, kappa)[1]
+
+
+def _finite_tuple(value, n: int, name: str) -> tuple:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be {n} finite numbers, got {value!r}") from None
+    if arr.shape != (n,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be {n} finite numbers, got {value!r}")
+    return tuple(float(v) for v in arr)
 
 
 @dataclass
 class Part:
-    """One workpiece: burrs (start, length, thickness) [m] and the process constants of this part."""
+    """One workpiece: burrs (start, length, height) [m] and the process constants of this part.
+    Validated on construction (ValueError naming the field)."""
 
     burrs: np.ndarray
     specific_energy: float
     force_ratio: float
     oscillation: tuple[float, float, float]   # amplitude [m], frequency [Hz], phase [rad]
     fixture: tuple[float, float]              # offset [m], slope [rad]
+
+    def __post_init__(self) -> None:
+        try:
+            b = np.asarray(self.burrs, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"burrs must be rows (start, length, height), got {self.burrs!r}") from None
+        if b.size == 0:
+            b = np.zeros((0, 3))
+        if b.ndim == 1 and b.shape == (3,):
+            b = b.reshape(1, 3)
+        if b.ndim != 2 or b.shape[1] != 3:
+            raise ValueError(f"burrs must have shape (n, 3) (start, length, height), got shape {b.shape}")
+        if not np.all(np.isfinite(b)) or np.any(b[:, 1:] < 0):
+            raise ValueError("burrs must be finite rows (start, length >= 0, height >= 0)")
+        self.burrs = b
+        for name in ("specific_energy", "force_ratio"):
+            v = getattr(self, name)
+            if not (isinstance(v, numbers.Real) and math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a finite positive number, got {v!r}")
+            setattr(self, name, float(v))
+        self.oscillation = _finite_tuple(self.oscillation, 3, "oscillation")
+        if self.oscillation[0] < 0 or self.oscillation[1] < 0:
+            raise ValueError(f"oscillation amplitude and frequency must be >= 0, got {self.oscillation!r}")
+        self.fixture = _finite_tuple(self.fixture, 2, "fixture")
+        if abs(self.fixture[1]) >= 0.1:
+            raise ValueError(f"fixture slope must lie within +-0.1 rad, got {self.fixture!r}")
 
     def as_options(self) -> dict:
         """The reset options that reproduce this part exactly."""
@@ -140,11 +333,13 @@ class Part:
 
 
 def random_part(rng: np.random.Generator, dp: DeburrParams) -> Part:
+    """A part drawn from the ranges of ``dp``. Burrs advance by at least ``burr_length_range[0]``
+    (>= one cell, DeburrParams), so the loop ends."""
     burrs = []
     x = rng.uniform(0.0, dp.burr_gap_range[1])
     while x < dp.pass_length:
         length = rng.uniform(*dp.burr_length_range)
-        burrs.append((x, length, rng.uniform(*dp.burr_thickness_range)))
+        burrs.append((x, length, rng.uniform(*dp.burr_height_range)))
         x += length + rng.uniform(*dp.burr_gap_range)
     return Part(burrs=np.array(burrs, dtype=float).reshape(-1, 3),
                 specific_energy=float(rng.uniform(*dp.specific_energy_range)),
@@ -155,112 +350,127 @@ def random_part(rng: np.random.Generator, dp: DeburrParams) -> Part:
                 fixture=(float(rng.uniform(*dp.fixture_offset_range)), float(rng.uniform(*dp.fixture_slope_range))))
 
 
+PART_OPTION_KEYS = ("burrs", "specific_energy", "force_ratio", "oscillation", "fixture")
+
+
 def part_from_options(options: dict, dp: DeburrParams) -> Part:
-    """A part from reset options; missing keys take the middle of their range (no burrs)."""
+    """A part from reset options; missing keys take the middle of their range (no burrs, no robot
+    error). Bad values raise ValueError naming ``options[key]``."""
+    unknown = set(options) - set(PART_OPTION_KEYS)
+    if unknown:
+        raise ValueError(f"unknown reset options: {sorted(unknown)}")
     mid = lambda r: 0.5 * (r[0] + r[1])
-    burrs = np.asarray(options.get("burrs", np.zeros((0, 3))), dtype=float).reshape(-1, 3)
-    if not np.all(np.isfinite(burrs)) or np.any(burrs[:, 1:] < 0):
-        raise ValueError("options['burrs'] must be finite rows (start, length >= 0, thickness >= 0)")
-    part = Part(burrs=burrs,
-                specific_energy=float(options.get("specific_energy", mid(dp.specific_energy_range))),
-                force_ratio=float(options.get("force_ratio", mid(dp.force_ratio_range))),
-                oscillation=tuple(float(v) for v in options.get("oscillation", (0.0, 1.0, 0.0))),
-                fixture=tuple(float(v) for v in options.get("fixture", (0.0, 0.0))))
-    if not (part.specific_energy > 0 and part.force_ratio >= 0):
-        raise ValueError("options['specific_energy'] must be > 0 and options['force_ratio'] >= 0")
-    return part
+    values = {"burrs": np.zeros((0, 3)), "specific_energy": mid(dp.specific_energy_range),
+              "force_ratio": mid(dp.force_ratio_range), "oscillation": (0.0, 1.0, 0.0), "fixture": (0.0, 0.0)}
+    values.update(options)
+    return Part(**values)
 
 
 def initial_surface(x: np.ndarray, part: Part, dp: DeburrParams) -> np.ndarray:
-    """s0(x) [m] (module docstring): stock plus burrs, entry ramp over the lead-in."""
-    burr = np.zeros_like(x)
-    for start, length, thick in part.burrs:
+    """s0(x) [m]: the apex y_a minus the burr height h(x) (half-sine bumps), module docstring."""
+    return -dp.apex_depth - burr_height(x, part)
+
+
+def burr_height(x: np.ndarray, part: Part) -> np.ndarray:
+    """h(x) [m]: the burrs' protrusion beyond the apex (the highest where burrs overlap)."""
+    h = np.zeros_like(x, dtype=float)
+    for start, length, height in part.burrs:
         inside = (x >= start) & (x <= start + length)
         if length > 0:
-            burr[inside] = np.maximum(burr[inside], thick * np.sin(math.pi * (x[inside] - start) / length))
-    ramp = np.clip(x / dp.lead_in + 1.0, 0.0, 1.0)  # 0 at x = -lead_in, 1 from x = 0
-    return -(dp.stock_depth + burr) * ramp
+            h[inside] = np.maximum(h[inside], height * np.sin(math.pi * (x[inside] - start) / length))
+    return h
 
 
 class DeburrProcess(Environment):
-    """The part as the environment of :class:`~impedance_envs.rcc.control.RccSim` (module docstring)."""
+    """The part and the spindle as the environment of :class:`~impedance_envs.rcc.control.RccSim`
+    (module docstring). ``dt`` [s] is the physics step at which :meth:`force` is called."""
 
-    def __init__(self, dp: DeburrParams, part: Part):
+    def __init__(self, dp: DeburrParams, part: Part, dt: float = 1.0e-3):
+        _check_positive("DeburrProcess", "dt", dt)
         self.dp = dp
         self.part = part
-        self.x = np.arange(-dp.lead_in, dp.pass_length + dp.lead_in, dp.cell)
-        self.s0 = initial_surface(self.x, part, dp)
+        self.dt = float(dt)
+        n = int(round(dp.pass_length / dp.cell)) + 1
+        self.x = np.arange(n) * dp.cell
+        self.fin_top = initial_surface(self.x, part, dp)
+        self.s0 = self.fin_top.copy()
         self.reset()
 
     def reset(self) -> None:
-        self.s = self.s0.copy()
-        self.stall_until = -1.0
-        self.stalls = 0
-        self.tool = (0.0, 0.0)
-        self.base = (0.0, 0.0)
-        self._i_prev = -1
-        self._t = 0.0
-        self._x0 = float(self.x[0])
-        self._n = len(self.s)
-        self.removal_rate = 0.0
         dp, part = self.dp, self.part
-        self._k_cut = part.specific_energy / dp.wheel_speed * dp.cut_width
-        self._kappa, self._b, self._stall_force = part.force_ratio, dp.cut_width, dp.stall_force
-        self._xb0, self._vf, self._inv_cell = -dp.lead_in, dp.feed_speed, 1.0 / dp.cell
+        self.s = self.s0.copy()
+        self.omega = dp.free_speed
+        self.stalls = 0
+        self.stalled = False
+        self.faulted = False  # a non-finite state reached the process (flagged as divergence by the env)
+        self.tool = (-dp.lead_in, 0.0)
+        self.base = (-dp.lead_in, 0.0)
+        self.tool_x_max = -dp.lead_in
+        self.removal_rate = 0.0
+        self.forces = (0.0, 0.0)
+        self._apex = -dp.apex_depth
+        self._kappa, self._u = part.force_ratio, part.specific_energy
+        self._xb0, self._vf = -dp.lead_in, dp.feed_speed
         amp, freq, phase = part.oscillation
         self._amp, self._w, self._phase = amp, 2 * math.pi * freq, phase
         self._e0, self._e1 = part.fixture
+        self._R, self._kc, self._cell, self._wb = dp.wheel_radius, dp.contact_stiffness, dp.cell, dp.burr_width
+        self._Ts, self._wf, self._J = dp.spindle_stall_torque, dp.free_speed, dp.spindle_inertia
 
     def base_position(self, t: float) -> tuple[float, float]:
+        """Eq. (2) [m]."""
         xb = self._xb0 + self._vf * t
         return xb, self._e0 + self._e1 * xb + self._amp * math.sin(self._w * t + self._phase)
 
     @property
-    def stalled_now(self) -> bool:
-        return self._t < self.stall_until
+    def spindle_speed_ratio(self) -> float:
+        """omega / omega_f."""
+        return self.omega / self._wf
 
     def force(self, x, y, vx, vy, t):
-        self._t = t
-        xb = self._xb0 + self._vf * t                       # base_position(t), inlined
-        yb = self._e0 + self._e1 * xb + self._amp * math.sin(self._w * t + self._phase)
+        xb, yb = self.base_position(t)
         xt, yt = xb + x, yb + y
         self.base, self.tool = (xb, yb), (xt, yt)
-        i = int((xt - self._x0) * self._inv_cell)
         self.removal_rate = 0.0
-        i_prev, self._i_prev = self._i_prev, i
-        n = self._n
-        if i < 0 or i >= n:
+        if not (math.isfinite(xt) and math.isfinite(yt)):
+            self.faulted = True
+            self.forces = (0.0, 0.0)
             return 0.0, 0.0
-        s = self.s
-        if i_prev >= 0 and i > i_prev + 1 and t >= self.stall_until:
-            # the tool sprang forward by more than a cell: it swept the cells in between
-            seg = s[i_prev + 1:i]
-            np.maximum(seg, yt, out=seg)
-        # the wheel's cutting front: the material one cell ahead, not yet written by this pass
-        depth = yt - s.item(i + 1 if i + 1 < n else i)
-        if depth <= 0.0:
+        if xt > self.tool_x_max:
+            self.tool_x_max = xt
+        omega = self.omega
+        if omega > 0.0:
+            # force per unit removal rate: eq. (3) at Q = 1 m^3/s (the law is linear in Q)
+            fn_per_q = grinding_forces(self._u, 1.0, omega * self._R, self._kappa)[1]
+        else:
+            fn_per_q = math.inf
+        fn, vol = _contact_kernel(self.s, self.fin_top, self._apex, self._wb, self._cell, xt, yt, self._R,
+                                  self._kc, self.dt, fn_per_q)
+        ft = fn / self._kappa
+        self.removal_rate = vol / self.dt
+        # eq. (5), semi-implicit in the motor's speed term
+        Ts, J, dt = self._Ts, self._J, self.dt
+        w_new = (omega + dt / J * (Ts - ft * self._R)) / (1.0 + dt * Ts / (J * self._wf))
+        if w_new <= 0.0:
+            w_new = 0.0
+            if not self.stalled:
+                self.stalls += 1
+            self.stalled = True
+        else:
+            self.stalled = False
+        self.omega = w_new
+        if not (math.isfinite(fn) and math.isfinite(w_new)):
+            self.faulted = True
+            self.forces = (0.0, 0.0)
             return 0.0, 0.0
-        v_rel = self._vf + vx
-        if t < self.stall_until:
-            # stalled wheel: rigid part with friction, nothing removed
-            fn = self.dp.part_stiffness * depth
-            ft = self.dp.stall_friction * fn * (1.0 if v_rel > 0 else -1.0 if v_rel < 0 else 0.0)
-            return -ft, -fn
-        v_cut = v_rel if v_rel > 0.0 else 0.0
-        ft = self._k_cut * depth * v_cut                    # F_t = (u/v_s) b d v
-        if ft > self._stall_force:
-            self.stalls += 1
-            self.stall_until = t + self.dp.restart_time
-        self.removal_rate = self._b * depth * v_cut
-        s[i] = yt                                           # material below the tool is gone
-        return -ft, -self._kappa * ft                       # on the tool: against feed, away from part
+        self.forces = (ft, fn)
+        return -ft, -fn                      # on the tool: against the feed, away from the part
 
     # -- evaluation ----------------------------------------------------------------------------
     def surface_error(self) -> np.ndarray:
-        """Final surface minus the commanded line over the machined length [m] (>0: over-cut)."""
-        on_part = (self.x >= 0.0) & (self.x <= self.dp.pass_length)
-        return self.s[on_part]
+        """Final cut level minus the commanded line along the edge [m] (>0: over-cut, <0: material left)."""
+        return self.s.copy()
 
     def nominal_normal_force(self) -> float:
-        """Normal force of cutting the stock d0 at the feed speed with this part's u and kappa [N]."""
-        return self.part.force_ratio * self._k_cut * self.dp.stock_depth * self.dp.feed_speed
+        """F_n [N] of cutting this part's edge break (no burr) at the feed speed, eq. (3)."""
+        return self.dp.nominal_normal_force(self.part.specific_energy, self.part.force_ratio)

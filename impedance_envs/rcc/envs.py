@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import functools
 import math
+import numbers
 import os
 
 import gymnasium as gym
@@ -394,14 +395,17 @@ class RccContactEnv(_RccEnv):
 class RccDeburrEnv(_RccEnv):
     """## Description
     One deburring pass along an edge (Kazerooni 1988, Section III, Figs. 5-6). The robot carries the
-    active RCC along the edge at 10 mm/s with low-frequency oscillation and a fixturing error; the
-    tool must cut a 1 mm chamfer through burrs of unknown size on a part of unknown hardness, ending
-    within 0.07 mm of the commanded line, without stalling the spindle and with bounded normal
-    force. The cutting model (force proportional to the removal rate, force ratio, stall) is in
-    :mod:`impedance_envs.rcc.deburr`. The agent schedules H: large normal compliance at the robot
-    oscillation frequencies, small at the burr frequencies (the low-pass corner), compliance in the
-    tangential direction to slow down on large burrs. The normal command shapes the nominal cutting
-    force: r_n = (S_n + H_n) F_nom, F_nom the normal force of the stock d0 at mid-range hardness.
+    active RCC along a 16 mm edge of a mild-steel part at 10 mm/s with low-frequency oscillation and a
+    fixturing error; the air pencil grinder (6 mm mounted point, 60,000 rpm, 100 W) must remove the
+    burrs and break the edge to a 0.25 mm x 45 deg chamfer, ending within 0.07 mm of the commanded line.
+    The process (:mod:`impedance_envs.rcc.deburr`): handbook specific grinding energy u in
+    [20, 40] J/mm^3 (unknown per part), F_t = u Q / v_s and F_n = kappa F_t, a wheel-part contact of
+    stiffness 1e5 N/m so that plunging costs force, and the spindle speed as a state on the air motor's
+    torque-speed line (it stalls only if the load torque exceeds the stall torque). The nominal cut
+    takes F_n = 1.0 N. The agent schedules H: large normal compliance at the robot oscillation
+    frequencies, small at the burr frequencies (the low-pass corner), tangential compliance to slow
+    down on large burrs. The normal command shapes the nominal cutting force:
+    r_n = (S_n + H_n) F_nom, F_nom the normal force of the edge break at mid-range u and kappa.
 
     ## Action Space
     ``Box(-1, 1, (3,), float32)``: H_n, H_t and the corner of the normal H low-pass (module docstring).
@@ -415,49 +419,57 @@ class RccDeburrEnv(_RccEnv):
     | 1   | endpoint deflection Xn                       | -10 | 10  | mm             |
     | 2   | endpoint velocity dXt/dt                     | -10 | 10  | 0.02 m/s       |
     | 3   | endpoint velocity dXn/dt                     | -10 | 10  | 0.02 m/s       |
-    | 4   | measured tangential force Ft                 | -10 | 10  | 0.2 N          |
-    | 5   | measured normal force Fn                     | -10 | 10  | 0.4 N          |
-    | 6   | progress along the pass                      | 0   | 1   | 1              |
-    | 7   | spindle stalled (0/1)                        | 0   | 1   | 1              |
+    | 4   | measured tangential force Ft                 | -10 | 10  | 0.5 N          |
+    | 5   | measured normal force Fn                     | -10 | 10  | 1 N            |
+    | 6   | progress of the base along the pass          | 0   | 1.5 | 1              |
+    | 7   | spindle speed / free speed                   | 0   | 1   | 1              |
     | 8   | applied H_n / H_N_MAX                        | 0   | 1   | 1              |
     | 9   | applied H_t / H_T_MAX                        | 0   | 1   | 1              |
     | 10  | previous action a2 (corner)                  | -1  | 1   | 1              |
-    | 11  | low-passed normal force on the H path        | -10 | 10  | 0.4 N          |
+    | 11  | low-passed normal force on the H path        | -10 | 10  | 1 N            |
 
     ## Rewards
     ``reward = reward_surface + reward_stall + reward_force + reward_diverged`` (each in ``info``):
-    ``reward_surface = -sum(min(|s| / tol, 5)) / n_cells`` over the profile cells the tool left
+    ``reward_surface = -sum(min(|s| / tol, 5)) / n_cells`` over the profile cells the wheel has left
     behind in this step (the episode sum is minus the mean normalized surface error);
-    ``reward_stall = -1`` per stall; ``reward_force = -min(max(Fn - F_lim, 0) / F_lim, 5) / N``;
-    ``reward_diverged = -10`` once if the simulation diverges.
+    ``reward_stall = -1`` per spindle stall; ``reward_force = -min(max(Fn - F_lim, 0) / F_lim, 5) / N``
+    (F_lim = 3 N); ``reward_diverged = -10`` once if the simulation diverges.
 
     ## Starting State
-    Linkage at the nominal pose at rest, the tool 1 mm before the part. Per episode a random part:
-    burrs (thickness 0-0.25 mm, length 0.5-3 mm, gaps 1-5 mm), specific energy, force ratio, robot
-    oscillation (0-0.1 mm at 1-3 Hz), fixturing offset (+-0.1 mm) and slope (+-0.2 deg).
+    Linkage at the nominal pose at rest, the wheel's front 3 mm (one wheel radius) before the part,
+    spindle at free speed. Per episode a random part: burrs (fins 0.1 mm wide, 0-0.25 mm high,
+    0.5-3 mm long, gaps 1-5 mm), specific energy, force ratio, robot oscillation (0-0.1 mm at 1-3 Hz),
+    fixturing offset (+-0.1 mm) and slope (+-0.2 deg).
 
     ## Episode End
-    Terminated when the pass is complete (the base has passed the part's end plus 1 mm) or the
-    simulation diverges (``info["diverged"] = True``, finite observation). Truncated by the time limit
-    (1.5x the pass duration). ``info["metrics"]`` at the end: surface_error_max [mm],
-    surface_error_rms [mm], within_tolerance (fraction of the edge), success (max error <= tol, no
-    stall, completed), stalls, peak_normal_force [N], rms_normal_force [N], time [s], completed, diverged,
+    Terminated when the pass is complete (the wheel's front has passed the part's end by 3 mm, so it
+    has left the part) or the simulation diverges (``info["diverged"] = True``, finite observation:
+    any non-finite value in the linkage, the force reading or the process counts). Truncated by the
+    time limit (1.5x the base's pass duration, 3.3 s). ``info["metrics"]`` at the end:
+    surface_error_max [mm], surface_error_rms [mm], within_tolerance (fraction of the edge with
+    |s| <= tol), success (see below), stalls, peak_normal_force [N], rms_normal_force [N],
+    min_spindle_speed (fraction of free speed), time [s], completed, diverged,
     oscillation_transmission (amplitude of the surface error at the robot oscillation over its
-    amplitude A_r, floored at 0.02 mm: 1 = copied, 0 = compensated), closure_violation [m] (the 5-bar's ``connect``
-    equality residual at the end).
+    amplitude A_r, floored at 0.02 mm: 1 = copied, 0 = compensated), closure_violation [m] (the 5-bar's
+    ``connect`` equality residual at the end).
+
+    ``success``: the pass completed without divergence or stall and at least 95 % of the edge lies
+    within the tolerance (|s| <= 0.07 mm; ``SUCCESS_FRACTION``).
 
     ## Arguments
     ``render_mode``, ``frame_skip`` (2), ``stability`` ("project" | "report"), ``params``,
     ``deburr_params`` (:class:`DeburrParams`), ``width``, ``height``. ``reset(options=...)`` fixes the
-    part: ``part_seed`` (int) or the explicit keys of :meth:`Part.as_options` (``burrs`` as rows
-    (start, length, thickness) [m], ``specific_energy`` [J/m^3], ``force_ratio``, ``oscillation``
-    (amplitude [m], frequency [Hz], phase), ``fixture`` (offset [m], slope [rad])).
+    part: ``part_seed`` (a non-negative int) or the explicit keys of :meth:`Part.as_options` (``burrs``
+    as rows (start, length, height) [m], ``specific_energy`` [J/m^3], ``force_ratio``, ``oscillation``
+    (amplitude [m], frequency [Hz], phase), ``fixture`` (offset [m], slope [rad])); bad values raise
+    ValueError naming the key.
 
     ## Version History
     * v0: initial version.
     """
 
-    FINAL_MARGIN = 0.3e-3  # profile cells this far behind the tool are final (wheel has passed)
+    SUCCESS_FRACTION = 0.95
+    FINAL_MARGIN = 0.1e-3  # [m] cells this far behind the wheel's rear edge are final
 
     def __init__(self, render_mode=None, frame_skip: int = 2, stability: str = "project",
                  params: RccParams | None = None, deburr_params: DeburrParams | None = None,
@@ -470,13 +482,11 @@ class RccDeburrEnv(_RccEnv):
         self.n_steps = int(math.ceil(self.pass_time / self.dt))
         self.max_steps = int(math.ceil(1.5 * self.n_steps))
         self.observation_space = spaces.Box(-10.0, 10.0, shape=(12,), dtype=np.float32)
-        self._bound = (PROJECTION_MARGIN * C.bound_sampled(self.gains, 1, self.dp.part_stiffness),
+        self._bound = (PROJECTION_MARGIN * C.bound_sampled(self.gains, 1, self.dp.contact_stiffness),
                        PROJECTION_MARGIN * C.bound_sampled(self.gains, 0, 1.0e3))
-        mid = lambda r: 0.5 * (r[0] + r[1])
-        self.nominal_force = (mid(self.dp.force_ratio_range) * mid(self.dp.specific_energy_range)
-                              / self.dp.wheel_speed * self.dp.cut_width * self.dp.stock_depth
-                              * self.dp.feed_speed)
-        self.process = DeburrProcess(self.dp, random_part(np.random.default_rng(0), self.dp))
+        self.nominal_force = self.dp.nominal_normal_force()
+        self.process = DeburrProcess(self.dp, random_part(np.random.default_rng(0), self.dp),
+                                     dt=self.params.physics_timestep)
         self.sim = C.RccSim(self.params, self.process)
 
     def reset(self, *, seed=None, options=None):
@@ -486,15 +496,14 @@ class RccDeburrEnv(_RccEnv):
             seed_p = options.pop("part_seed")
             if options:
                 raise ValueError(f"part_seed excludes other options, got {sorted(options)}")
+            if not (isinstance(seed_p, numbers.Integral) and not isinstance(seed_p, bool) and seed_p >= 0):
+                raise ValueError(f"options['part_seed'] must be a non-negative int, got {seed_p!r}")
             part = random_part(np.random.default_rng(int(seed_p)), self.dp)
         elif options:
-            unknown = set(options) - {"burrs", "specific_energy", "force_ratio", "oscillation", "fixture"}
-            if unknown:
-                raise ValueError(f"unknown reset options: {sorted(unknown)}")
             part = part_from_options(options, self.dp)
         else:
             part = random_part(self.np_random, self.dp)
-        self.process = DeburrProcess(self.dp, part)
+        self.process = DeburrProcess(self.dp, part, dt=self.params.physics_timestep)
         self.sim.environment = self.process
         self.sim.reset()
         self.step_count = 0
@@ -504,12 +513,9 @@ class RccDeburrEnv(_RccEnv):
         self._final_index = 0
         self._stalls_seen = 0
         self._fn = []
-        self._x0 = float(self.process.x[0])
+        self._w_min = 1.0
         self._n_x = len(self.process.x)
         self._inv_tol = 1.0 / self.dp.tolerance
-        self._first_cell = int(np.searchsorted(self.process.x, 0.0))
-        self._last_cell = int(np.searchsorted(self.process.x, self.dp.pass_length, side="right"))
-        self._n_cells = self._last_cell - self._first_cell
         return self._obs(), {"diverged": False}
 
     def _obs(self) -> np.ndarray:
@@ -519,32 +525,48 @@ class RccDeburrEnv(_RccEnv):
         vt, vn = float(sim.data.qvel[0]) * J[0], float(sim.data.qvel[2]) * J[1]
         ft, fn = sim.force_reading
         progress = (pr.base[0] + self.dp.lead_in) / (self.dp.pass_length + 2 * self.dp.lead_in)
-        return _finite_clip([xt / 1e-3, xn / 1e-3, vt / 0.02, vn / 0.02, ft / 0.2, fn / 0.4, progress,
-                             float(sim.time < pr.stall_until), self.h_n / H_N_MAX, self.h_t / H_T_MAX,
-                             self._a2, sim.force_filtered_n / 0.4])
+        return _finite_clip([xt / 1e-3, xn / 1e-3, vt / 0.02, vn / 0.02, ft / 0.5, fn / 1.0, progress,
+                             pr.spindle_speed_ratio, self.h_n / H_N_MAX, self.h_t / H_T_MAX,
+                             self._a2, sim.force_filtered_n / 1.0])
+
+    PROGRAM_RAMP = 0.5e-3  # [m] of the wheel front's travel on the part over which r_n ramps in
+
+    def _program(self) -> float:
+        """The robot program's scale of the normal command (0..1), from the wheel front's position
+        (base plus the measured deflection Xt): 0 before the part, so the tool meets the part's end
+        face at the line instead of preloaded 2 mm into it; ramps to 1 over the first 0.5 mm of the
+        edge; 0 again once the front has passed the part's end (no roll-over of the exit corner)."""
+        x = self.process.tool[0]
+        if x >= self.dp.pass_length:
+            return 0.0
+        return min(max(x / self.PROGRAM_RAMP, 0.0), 1.0)
+
+    def _state_finite(self) -> bool:
+        """Every physics quantity the step reads is finite (else the step is flagged as divergence)."""
+        sim, pr = self.sim, self.process
+        ft, fn = sim.force_reading
+        return (not pr.faulted and math.isfinite(ft) and math.isfinite(fn) and math.isfinite(sim.force_filtered_n)
+                and math.isfinite(pr.omega) and bool(np.all(np.isfinite(sim.data.qpos)))
+                and bool(np.all(np.isfinite(sim.data.qvel))))
 
     def step(self, action):
         self._apply_action(action)
         sim, pr = self.sim, self.process
-        r_n = (self._s_n + self.h_n) * self.nominal_force  # shapes F_nom, Sec. V
+        r_n = self._program() * (self._s_n + self.h_n) * self.nominal_force  # shapes F_nom, Sec. V
         for _ in range(self.frame_skip):
             sim.tick(0.0, r_n, self.h_t, self.h_n, self.corner)
-            if sim.diverged:
+            if sim.diverged or pr.faulted:
                 break
         self.step_count += 1
         fn = sim.force_reading[1]
-        diverged = sim.diverged or not math.isfinite(fn)
-        # cells the wheel has left behind are final
+        diverged = sim.diverged or not self._state_finite()
         dp = self.dp
-        new_final = int((pr.tool[0] - self.FINAL_MARGIN - self._x0) / dp.cell) + 1
+        # cells behind the wheel's rear edge (at its furthest) are final
+        new_final = int(math.floor((pr.tool_x_max - dp.wheel_radius - self.FINAL_MARGIN) / dp.cell)) + 1
         new_final = min(max(new_final, 0), self._n_x)
-        lo = max(self._final_index, self._first_cell)
-        hi = min(max(new_final, lo), self._last_cell)
         surf = 0.0
-        if hi > lo and not diverged:
-            inv_tol = self._inv_tol
-            surf = -sum(min(abs(v) * inv_tol, 5.0) for v in pr.s[lo:hi].tolist()) / self._n_cells
-        if new_final > self._final_index:
+        if new_final > self._final_index and not diverged:
+            surf = -float(np.sum(np.minimum(np.abs(pr.s[self._final_index:new_final]) * self._inv_tol, 5.0))) / self._n_x
             self._final_index = new_final
         new_stalls = pr.stalls - self._stalls_seen
         self._stalls_seen = pr.stalls
@@ -556,20 +578,18 @@ class RccDeburrEnv(_RccEnv):
             r_force = -min(max(fn - lim, 0.0) / lim, 5.0) / self.n_steps if fn > lim else 0.0
             r_div = 0.0
             self._fn.append(fn)
-        completed = pr.base[0] >= dp.pass_length + dp.lead_in
+            self._w_min = min(self._w_min, pr.spindle_speed_ratio)
+        completed = (not diverged) and pr.tool_x_max >= dp.pass_length + dp.lead_in
         terminated = diverged or completed
         truncated = (not terminated) and self.step_count >= self.max_steps
         obs = np.zeros(12, dtype=np.float32) if diverged else self._obs()
-        if terminated or truncated:
-            if completed and not diverged:
-                # cells still under the wheel at the end are final too
-                lo = max(self._final_index, self._first_cell)
-                if self._last_cell > lo:
-                    surf -= float(np.sum(np.minimum(np.abs(pr.s[lo:self._last_cell]) * self._inv_tol, 5.0))) / self._n_cells
-                self._final_index = self._last_cell
+        if completed and self._final_index < self._n_x:
+            # the wheel has left the part: every remaining cell is final
+            surf -= float(np.sum(np.minimum(np.abs(pr.s[self._final_index:]) * self._inv_tol, 5.0))) / self._n_x
+            self._final_index = self._n_x
         info = {"reward_surface": surf, "reward_stall": r_stall, "reward_force": r_force, "reward_diverged": r_div,
-                "diverged": diverged, "stalled": sim.time < pr.stall_until, "h_n": self.h_n, "h_t": self.h_t,
-                **self._stability_info((1.0e3, dp.part_stiffness))}
+                "diverged": diverged, "stalled": pr.stalled, "h_n": self.h_n, "h_t": self.h_t,
+                **self._stability_info((1.0e3, dp.contact_stiffness))}
         if terminated or truncated:
             info["metrics"] = self._metrics(completed, diverged)
         return obs, surf + r_stall + r_force + r_div, terminated, truncated, info
@@ -582,10 +602,9 @@ class RccDeburrEnv(_RccEnv):
         when small)."""
         pr = self.process
         amp, freq, phase = pr.part.oscillation
-        on = (pr.x >= 0.0) & (pr.x <= self.dp.pass_length)
-        if amp <= 0.0 or not np.any(on):
+        if amp <= 0.0 or len(pr.x) < 4:
             return 0.0
-        x, e = pr.x[on], pr.s[on]
+        x, e = pr.x, pr.s
         t = (x + self.dp.lead_in) / self.dp.feed_speed  # when the base passed x
         ph = 2 * np.pi * freq * t + phase
         A = np.column_stack([np.sin(ph), np.cos(ph), np.ones_like(ph)])
@@ -593,17 +612,22 @@ class RccDeburrEnv(_RccEnv):
         return float(np.hypot(coef[0], coef[1]) / max(amp, self.OSCILLATION_FLOOR))
 
     def _metrics(self, completed: bool, diverged: bool) -> dict:
-        err = np.abs(self.process.surface_error())
+        pr, tol = self.process, self.dp.tolerance
+        err = np.abs(pr.surface_error())
+        if not np.all(np.isfinite(err)):
+            err = np.full_like(err, np.inf)
         fn = np.asarray(self._fn, dtype=float) if self._fn else np.zeros(1)
-        tol = self.dp.tolerance
-        return {"surface_error_max": float(err.max()) * 1e3, "surface_error_rms": float(np.sqrt(np.mean(err ** 2))) * 1e3,
-                "within_tolerance": float(np.mean(err <= tol)),
-                "success": bool(completed and not diverged and err.max() <= tol and self.process.stalls == 0),
-                "stalls": int(self.process.stalls), "peak_normal_force": float(fn.max()),
-                "rms_normal_force": float(np.sqrt(np.mean(fn ** 2))), "time": float(self.sim.time),
-                "completed": bool(completed), "diverged": bool(diverged),
-                "oscillation_transmission": self._oscillation_transmission(),
-                "closure_violation": self.sim.closure_violation()}
+        within = float(np.mean(err <= tol))
+        big = 1e3 * float(np.max(np.abs(pr.s0)))  # a non-finite profile reports the raw stock
+        return {"surface_error_max": float(err.max()) * 1e3 if np.isfinite(err.max()) else big,
+                "surface_error_rms": float(np.sqrt(np.mean(err ** 2))) * 1e3 if np.isfinite(err.max()) else big,
+                "within_tolerance": within,
+                "success": bool(completed and not diverged and pr.stalls == 0 and within >= self.SUCCESS_FRACTION),
+                "stalls": int(pr.stalls), "peak_normal_force": float(fn.max()),
+                "rms_normal_force": float(np.sqrt(np.mean(fn ** 2))), "min_spindle_speed": float(self._w_min),
+                "time": float(self.sim.time), "completed": bool(completed), "diverged": bool(diverged),
+                "oscillation_transmission": self._oscillation_transmission() if not diverged else 0.0,
+                "closure_violation": self.sim.closure_violation() if not diverged else 0.0}
 
     def _decorate_scene(self, scene) -> None:
         # the material profile near the tool, drawn in the world frame of the linkage
@@ -611,7 +635,9 @@ class RccDeburrEnv(_RccEnv):
         bx, by = pr.base
         i0 = int(np.searchsorted(pr.x, bx - 0.02))
         i1 = int(np.searchsorted(pr.x, bx + 0.02))
-        idx = np.linspace(i0, max(i1 - 1, i0), 60).astype(int)
+        if i1 <= i0:
+            return
+        idx = np.linspace(i0, i1 - 1, 60).astype(int)
         for i in idx:
             x = nom[0] + pr.x[i] - bx
             y = nom[1] + pr.s[i] - by
