@@ -1,5 +1,6 @@
-"""The deburring process of impedance_envs.rcc.deburr: force law (Section III: tangential force
-proportional to the removal rate), material removal, stall, and a steady cut through the env."""
+"""The deburring process of impedance_envs.rcc.deburr: the grinding law at handbook energies, the
+implicit contact (plunging costs force), the air-motor spindle (torque-speed line, stall), input
+validation, and a steady cut through the env."""
 
 import math
 
@@ -7,106 +8,179 @@ import numpy as np
 import pytest
 
 from impedance_envs.baselines import RccFixedHBaseline
-from impedance_envs.rcc.deburr import DeburrParams, DeburrProcess, Part, initial_surface, part_from_options
+from impedance_envs.rcc.deburr import (DeburrParams, DeburrProcess, Part, grinding_forces, initial_surface,
+                                       part_from_options)
 from impedance_envs.rcc.envs import RccDeburrEnv
 
 DP = DeburrParams()
+DT = 1.0e-3
 
 
-def _flat(u=0.2e9, kappa=2.0) -> DeburrProcess:
-    return DeburrProcess(DP, Part(burrs=np.zeros((0, 3)), specific_energy=u, force_ratio=kappa,
-                                  oscillation=(0.0, 1.0, 0.0), fixture=(0.0, 0.0)))
+def _part(burrs=(), u=30e9, kappa=2.0) -> Part:
+    return Part(burrs=np.array(burrs, dtype=float).reshape(-1, 3), specific_energy=u, force_ratio=kappa,
+                oscillation=(0.0, 1.0, 0.0), fixture=(0.0, 0.0))
 
 
-def test_initial_surface_stock_and_burr():
+def _drive(pr: DeburrProcess, path, t0: float, n: int):
+    """Call the process force law n physics steps along a tool path (x_tool(t), y_tool(t)) in the
+    part frame; returns the forces on the tool and the spindle speeds."""
+    out = []
+    for k in range(n):
+        t = t0 + k * DT
+        xb, yb = pr.base_position(t)
+        xt, yt = path(t)
+        out.append((*pr.force(xt - xb, yt - yb, 0.0, 0.0, t), pr.omega, pr.removal_rate))
+    return np.array(out)
+
+
+def _steady_cut(pr: DeburrProcess, y: float = 0.0, x_end: float = 10e-3):
+    """Traverse at the feed speed at the level y until the wheel front reaches x_end."""
+    t_end = (x_end + DP.lead_in) / DP.feed_speed
+    return _drive(pr, lambda t: (-DP.lead_in + DP.feed_speed * t, y), 0.0, int(round(t_end / DT)))
+
+
+def test_initial_surface_apex_and_burr():
     part = part_from_options({"burrs": [[5e-3, 2e-3, 0.2e-3]]}, DP)
-    x = np.array([-DP.lead_in, 1e-3, 6e-3])
-    s0 = initial_surface(x, part, DP)
-    d0 = DP.chamfer / (2 * math.sqrt(2))  # 1 mm chamfer -> 0.354 mm volume-equivalent depth
-    np.testing.assert_allclose(s0, [0.0, -d0, -(d0 + 0.2e-3)], atol=1e-12)
+    x = np.array([1e-3, 6e-3])
+    a = DP.chamfer / math.sqrt(2)  # apex of the 0.25 mm edge break: 0.177 mm before the line
+    np.testing.assert_allclose(initial_surface(x, part, DP), [-a, -(a + 0.2e-3)], atol=1e-12)
+    assert DP.stock_area == pytest.approx(0.5 * 0.25e-3 ** 2)  # 0.031 mm^2
 
 
-@pytest.mark.parametrize("depth,vx", [(0.1e-3, 0.0), (0.3e-3, -2e-3), (0.2e-3, 3e-3)])
-def test_cutting_force_proportional_to_removal_rate(depth, vx):
-    u, kappa = 0.2e9, 2.0
-    pr = _flat(u, kappa)
-    t = 1.0  # base at x = -lead_in + v_f t = 9 mm, on the flat stock
-    xb, yb = pr.base_position(t)
-    i = int((xb - pr.x[0]) / DP.cell)
-    y = float(pr.s[i + 1]) + depth - yb  # endpoint deflection putting the tool `depth` into the stock
-    ft, fn = pr.force(0.0, y, vx, 0.0, t)
-    v = DP.feed_speed + vx
-    Q = DP.cut_width * depth * v
-    assert pr.removal_rate == pytest.approx(Q, rel=1e-9)
-    assert -ft == pytest.approx(u / DP.wheel_speed * Q, rel=1e-9)   # F_t = (u / v_s) Q
-    assert -fn == pytest.approx(kappa * -ft, rel=1e-12)            # F_n = kappa F_t
-    assert float(pr.s[i]) == pytest.approx(yb + y)                  # material below the tool removed
+def test_grinding_law_is_the_specific_energy_definition():
+    # u = P / Q with P = F_t v_s (Malkin & Guo): 30 J/mm^3 removing 0.3 mm^3/s at 18.85 m/s
+    ft, fn = grinding_forces(30e9, 0.3e-9, 18.85, 2.0)
+    assert ft * 18.85 == pytest.approx(30e9 * 0.3e-9) and fn == pytest.approx(2 * ft)
 
 
-def test_no_force_above_the_surface_and_no_cut_backwards():
-    pr = _flat()
-    xb, yb = pr.base_position(1.0)
-    i = int((xb - pr.x[0]) / DP.cell)
-    assert pr.force(0.0, float(pr.s[i + 1]) - yb - 1e-5, 0.0, 0.0, 1.0) == (0.0, 0.0)
-    ft, fn = pr.force(0.0, float(pr.s[i + 1]) - yb + 1e-4, -2 * DP.feed_speed, 0.0, 1.001)
-    assert ft == 0.0 and fn == 0.0  # moving backwards relative to the part removes nothing
+@pytest.mark.parametrize("height", [0.0, 0.125e-3, 0.25e-3])
+def test_steady_cut_force_at_handbook_energy_in_device_range(height):
+    # a long burr of constant-ish height: the cut at the line settles where F_n = kappa u v A / v_s
+    # with the cut pulled back by e = F_n / k_c (eq. 4) and v_s = omega R from the spindle state
+    u, kappa = 30e9, 2.0
+    pr = DeburrProcess(DP, _part([[-0.2, 0.4, height]] if height else [], u, kappa), dt=DT)
+    out = _steady_cut(pr)
+    ft, fn, omega = -out[-1, 0], -out[-1, 1], out[-1, 2]
+    assert out[-50:, 1].std() < 2e-3 * fn  # steady
+    x_tool = pr.tool[0]
+    h_burr = height * math.sin(math.pi * (x_tool + 0.2) / 0.4)
+    e = fn / DP.contact_stiffness
+    area = (DP.chamfer / math.sqrt(2) - e) ** 2 + DP.burr_width * h_burr
+    expected = grinding_forces(u, DP.feed_speed * area, omega * DP.wheel_radius, kappa)[1]
+    assert fn == pytest.approx(expected, rel=0.01)
+    assert ft == pytest.approx(fn / kappa, rel=1e-9)
+    # handbook energy, no scaling: the nominal burr (0.125 mm) needs 1-3 N, the plain edge about 1 N
+    if height == 0.125e-3:
+        assert 1.0 < fn < 3.0
+    assert 0.8 < fn < 3.0
+    # the cut surface sits e behind the wheel front
+    i = int(round((x_tool - 2e-3) / DP.cell))
+    assert pr.s[i] == pytest.approx(-e, abs=2e-6)
 
 
-def test_stall_above_tangential_limit_then_rigid_until_restart():
-    pr = _flat(u=1e10)  # very hard: the first cut exceeds the stall force
-    xb, yb = pr.base_position(1.0)
-    i = int((xb - pr.x[0]) / DP.cell)
-    y = float(pr.s[i + 1]) + 0.3e-3 - yb
-    ft, _ = pr.force(0.0, y, 0.0, 0.0, 1.0)
-    assert -ft > DP.stall_force and pr.stalls == 1
-    s_before = pr.s.copy()
-    ft2, fn2 = pr.force(0.0, y + 1e-5, 0.0, 0.0, 1.0 + 0.5 * DP.restart_time)
-    assert pr.stalls == 1 and np.array_equal(pr.s, s_before)  # stalled wheel cuts nothing
-    depth = yb + y + 1e-5 - float(pr.s[i + 1])
-    assert -fn2 == pytest.approx(DP.part_stiffness * depth, rel=1e-6)
-    assert abs(ft2) == pytest.approx(DP.stall_friction * -fn2, rel=1e-9)
+def test_plunge_costs_force_and_hard_contact_is_the_contact_stiffness():
+    pr = DeburrProcess(DP, _part(), dt=DT)
+    _steady_cut(pr, x_end=8e-3)
+    x_stop = pr.tool[0]
+    f_before = pr.forces[1]  # (F_t, F_n) magnitudes
+    # stop along the edge and plunge at 1 mm/s for 0.1 s: zero relative tangential speed
+    t0 = (x_stop + DP.lead_in) / DP.feed_speed
+    out = _drive(pr, lambda t: (x_stop, 1e-3 * (t - t0)), t0, 100)
+    fn = -out[:, 1]
+    assert np.all(fn[20:] > 0.5)  # a 1 mm/s plunge costs more than half a newton throughout
+    # the law holds at every step: F_n = kappa u Q / v_s with Q the removal rate of the step and v_s
+    # from the spindle speed the step started with
+    q, omega = out[20:, 3], out[19:-1, 2]
+    fn_law = np.array([grinding_forces(30e9, qi, wi * DP.wheel_radius, 2.0)[1] for qi, wi in zip(q, omega)])
+    np.testing.assert_allclose(fn[20:], fn_law, rtol=1e-6)
+    # the gouge it leaves: the material under the wheel front is 0.1 mm (minus e) past the line
+    i = int(round(x_stop / DP.cell))
+    assert pr.s[i] == pytest.approx(0.099e-3 - fn[-1] / DP.contact_stiffness, abs=2e-6)
+    assert f_before > 0.5
+    # a part too hard to cut is the contact spring k_c (the apex still yields a few nm: its
+    # cross-section is quadratic in the depth, eq. (1))
+    hard = DeburrProcess(DP, _part(u=1e20), dt=DT)
+    _, fn_h = hard.force(5e-3 + DP.lead_in, -DP.chamfer / math.sqrt(2) + 10e-6, 0.0, 0.0, 0.0)
+    assert -fn_h == pytest.approx(DP.contact_stiffness * 10e-6, rel=1e-3)
 
 
-def test_bad_deburr_params_raise_naming_field():
-    with pytest.raises(ValueError, match="feed_speed"):
-        DeburrParams(feed_speed=0.0)
-    with pytest.raises(ValueError, match="burr_thickness_range"):
-        DeburrParams(burr_thickness_range=(1.0, 0.0))
-    with pytest.raises(ValueError, match="burrs"):
-        part_from_options({"burrs": [[0.0, -1.0, 0.0]]}, DP)
+def test_spindle_follows_torque_speed_line_and_stalls_when_load_exceeds_stall_torque():
+    pr = DeburrProcess(DP, _part(), dt=DT)
+    out = _steady_cut(pr)
+    ft, omega = -out[-1, 0], out[-1, 2]
+    # J dw/dt = T_s (1 - w / w_f) - F_t R at steady state: w = w_f (1 - F_t R / T_s)
+    line = DP.free_speed * (1 - ft * DP.wheel_radius / DP.spindle_stall_torque)
+    assert omega == pytest.approx(line, rel=1e-3)
+    assert 0.95 < omega / DP.free_speed < 0.99 and pr.stalls == 0
+    # a deep gouge into a part that does not yield: load torque F_t R above T_s -> stall
+    hard = DeburrProcess(DP, _part(u=1e20, kappa=2.0), dt=DT)
+    apex = -DP.chamfer / math.sqrt(2)
+    need = DP.spindle_stall_torque / DP.wheel_radius * 2.0 / DP.contact_stiffness  # interference at T_s
+    seq = _drive(hard, lambda t: (5e-3, apex + 1.5 * need), 0.0, 300)
+    assert hard.stalls == 1 and hard.stalled and seq[-1, 2] == 0.0
+    s_stalled = hard.s.copy()
+    seq = _drive(hard, lambda t: (5e-3, apex + 1.5 * need), 0.3, 20)
+    assert np.array_equal(hard.s, s_stalled) and np.all(seq[:, 3] == 0.0)  # a stalled wheel removes nothing
+    assert -seq[-1, 1] == pytest.approx(DP.contact_stiffness * (apex + 1.5 * need - s_stalled[250]), rel=1e-9)
+    # below the stall torque (interference at half of it) the spindle restarts onto the line
+    seq = _drive(hard, lambda t: (5e-3, apex + 0.5 * need), 0.32, 300)
+    assert not hard.stalled and seq[-1, 2] == pytest.approx(0.5 * DP.free_speed, rel=1e-3)
+    assert hard.stalls == 1
 
 
-def test_steady_cut_of_a_plain_part_lands_on_the_line():
-    # nominal hardness, no burrs, no robot error: r_n = (S_n + H_n) F_nom should put the tool on the
-    # commanded line once the cut is steady
+@pytest.mark.parametrize("field,kwargs", [
+    ("feed_speed", {"feed_speed": 0.0}),
+    ("burr_height_range", {"burr_height_range": (1.0, 0.0)}),
+    ("specific_energy_range", {"specific_energy_range": (0.0, 1e9)}),
+    ("force_ratio_range", {"force_ratio_range": (-1.0, 2.0)}),
+    ("burr_height_range", {"burr_height_range": (-1e-3, 0.0)}),
+    ("burr_length_range", {"burr_length_range": (0.0, 1e-3)}),
+    ("burr_gap_range", {"burr_gap_range": (-1e-3, 1e-3)}),
+    ("oscillation_amplitude_range", {"oscillation_amplitude_range": (-1e-4, 0.0)}),
+    ("oscillation_frequency_range", {"oscillation_frequency_range": (0.0, 1.0)}),
+    ("cell", {"cell": 1e-12}),            # was a 745 GiB MemoryError
+    ("cell", {"cell": 1e-3}),             # coarser than the wheel
+    ("burr_length_range", {"burr_length_range": (0, 0), "burr_gap_range": (0, 0)}),  # was a hang
+    ("lead_in", {"lead_in": 1e-3}),
+    ("fixture_slope_range", {"fixture_slope_range": (0.0, math.inf)}),
+    ("specific_energy_range", {"specific_energy_range": (1e9,)}),
+    ("stall", {"spindle_stall_torque": -1.0}),
+])
+def test_bad_deburr_params_raise_naming_field(field, kwargs):
+    with pytest.raises(ValueError, match=field):
+        DeburrParams(**kwargs)
+
+
+@pytest.mark.parametrize("key,value", [
+    ("burrs", [[0.0, -1.0, 0.0]]), ("burrs", [[0.0, 1.0]]), ("burrs", [[0.0, 1.0, math.nan]]),
+    ("fixture", (math.nan, 0.0)), ("fixture", (0.0,)), ("fixture", (0.0, 0.0, 0.0)),
+    ("oscillation", (math.nan, 1.0, 0.0)), ("oscillation", (1e-3, math.inf, 0.0)), ("oscillation", (1e-3, 1.0)),
+    ("force_ratio", math.inf), ("force_ratio", 0.0), ("specific_energy", -1.0), ("specific_energy", "hard"),
+])
+def test_bad_part_options_raise_naming_key(key, value):
+    with pytest.raises(ValueError, match=key):
+        part_from_options({key: value}, DP)
+
+
+def test_steady_cut_of_a_plain_part_lands_near_the_line():
+    # nominal hardness, no burrs, no robot error, the paper's fixed H: the program's preload r_n = 2 mm
+    # sets F_n = r_n / (S_n + H_n) (eq. (10): the cut is far stiffer than the device), 0.90 N, which
+    # cuts a mid-range part to within a few hundredths of a millimetre of the line
     env = RccDeburrEnv(deburr_params=DeburrParams(pass_length=8e-3))
     obs, _ = env.reset(options={"burrs": np.zeros((0, 3))})  # a plain part, mid-range process
     pol = RccFixedHBaseline(env)
+    f_steady = []
     while True:
         obs, _, term, trunc, info = env.step(pol.predict(obs)[0])
+        if 3e-3 < env.process.tool[0] < 6e-3:
+            f_steady.append(env.process.forces[1])
         if term or trunc:
             break
-    assert info["metrics"]["completed"] and info["metrics"]["stalls"] == 0
+    m = info["metrics"]
+    assert m["completed"] and m["stalls"] == 0 and not m["diverged"]
     x, s = env.process.x, env.process.s
-    steady = (x > 3e-3) & (x < 7e-3)
-    assert np.median(np.abs(s[steady])) < 0.3 * env.dp.tolerance
-    # the stock was removed: the raw edge was 0.354 mm above the line
-    assert np.all(np.abs(s[steady]) < env.dp.tolerance)
-
-
-def test_normal_compliance_compensates_robot_oscillation():
-    # Section III / Fig. 6: a large normal compliance at the robot oscillation frequency keeps the
-    # cut from copying the oscillation (y_tool ~ (K y_b + c y_m) / (K + c), K = 1/(S_n + H_n))
-    env = RccDeburrEnv()
-    out = {}
-    for name, h_n in (("stiff", 0.0), ("compliant", 3.9e-3)):
-        obs, _ = env.reset(options={"oscillation": (1e-4, 1.0, 0.3)})
-        a = env.h_to_action(h_n, env.params.paper_tangential_compensator, 200.0)
-        assert env.action_to_h(a)[0] == pytest.approx(h_n, rel=1e-6)
-        while True:
-            obs, _, term, trunc, info = env.step(a)
-            if term or trunc:
-                break
-        out[name] = info["metrics"]["oscillation_transmission"]
-    assert 0.5 < out["stiff"] < 0.9
-    assert out["compliant"] < 0.75 * out["stiff"]
+    steady = (x > 3e-3) & (x < 6e-3)
+    assert np.all(np.abs(s[steady]) < 0.3 * env.dp.tolerance)
+    assert m["success"] and m["within_tolerance"] == 1.0
+    expected = env.dp.normal_preload / (env._s_n + env.params.paper_normal_compensator)
+    assert np.median(f_steady) == pytest.approx(expected, rel=0.03)

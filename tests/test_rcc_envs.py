@@ -244,3 +244,52 @@ def test_every_contact_target_is_reachable_within_the_projected_bound():
             for F in RccContactEnv.TARGET_RANGE:
                 h = C.compensator_for_force(env.gains, 1, RccContactEnv.COMMAND_MAX - d_w, F, E)
                 assert 0.0 <= h <= env._bound[0]
+
+
+@pytest.mark.parametrize("options,key", [
+    ({"fixture": (math.nan, 0.0)}, "fixture"), ({"fixture": (0.0, 0.0, 1.0)}, "fixture"),
+    ({"oscillation": (math.nan, 1.0, 0.0)}, "oscillation"), ({"oscillation": (1e-3, math.inf, 0.0)}, "oscillation"),
+    ({"oscillation": (1e-3, 1.0)}, "oscillation"), ({"force_ratio": math.inf}, "force_ratio"),
+    ({"specific_energy": math.nan}, "specific_energy"), ({"burrs": [[1e-3, 1e-3]]}, "burrs"),
+    ({"burrs": np.zeros((2, 4))}, "burrs"), ({"part_seed": 1.5}, "part_seed"), ({"part_seed": "7"}, "part_seed"),
+    ({"part_seed": -1}, "part_seed"), ({"part_seed": True}, "part_seed"), ({"hardness": 1.0}, "unknown"),
+])
+def test_deburr_bad_reset_options_raise_naming_the_key(options, key):
+    env = RccDeburrEnv(deburr_params=SHORT_DEBURR)
+    with pytest.raises(ValueError, match=key):
+        env.reset(seed=0, options=options)
+
+
+def test_deburr_degenerate_burr_ranges_raise_instead_of_hanging():
+    # the part generator advanced by length + gap = 0 per burr and never returned
+    with pytest.raises(ValueError, match="burr_length_range"):
+        gym.make("impedance_envs/RccDeburr-v0",
+                 deburr_params=DeburrParams(burr_length_range=(0, 0), burr_gap_range=(0, 0)))
+
+
+@pytest.mark.parametrize("attr", ["_e0", "_amp", "_u"])
+def test_deburr_nan_in_the_physics_is_flagged_as_divergence(attr):
+    # a NaN that got past validation (set on the process directly): the step is flagged, the episode
+    # ends, reward and metrics stay finite
+    env = RccDeburrEnv(deburr_params=SHORT_DEBURR)
+    env.reset(seed=0, options={"part_seed": 3})
+    for _ in range(300):  # into the cut, where every attribute is read
+        env.step(np.zeros(3, np.float32))
+    setattr(env.process, attr, math.nan)
+    obs, reward, term, trunc, info = env.step(np.zeros(3, np.float32))
+    assert info["diverged"] and term and math.isfinite(reward) and np.all(np.isfinite(obs))
+    assert info["reward_diverged"] == -10.0
+    assert info["metrics"]["diverged"] and all(np.isfinite(float(v)) for v in info["metrics"].values())
+
+
+def test_deburr_zero_action_pass_has_finite_rewards():
+    env = RccDeburrEnv()
+    env.reset(seed=0)
+    total = 0.0
+    while True:
+        _, r, term, trunc, info = env.step(np.zeros(3, np.float32))
+        assert math.isfinite(r) and not info["diverged"]
+        total += r
+        if term or trunc:
+            break
+    assert info["metrics"]["completed"] and math.isfinite(total)

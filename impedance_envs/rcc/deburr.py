@@ -209,6 +209,9 @@ class DeburrParams:
     oscillation_frequency_range: tuple[float, float] = (1.0, 3.0)
     fixture_offset_range: tuple[float, float] = (-0.1e-3, 0.1e-3)
     fixture_slope_range: tuple[float, float] = (-math.radians(0.2), math.radians(0.2))
+    normal_preload: float = 2.0e-3
+    """r_n [m]: the robot program's normal command past the finished line (the X_0 of eq. (10)); the
+    compliance S_n + H_n then sets the cutting force, about r_n / (S_n + H_n)."""
     tolerance: float = 0.07e-3
     """Surface tolerance about the commanded line [m] (+-0.1 mm on the chamfer leg)."""
     normal_force_limit: float = 3.0
@@ -224,7 +227,7 @@ class DeburrParams:
 
     def __post_init__(self) -> None:
         for name in ("chamfer", "pass_length", "lead_in", "feed_speed", "wheel_radius", "free_speed",
-                     "spindle_stall_torque", "spindle_inertia", "contact_stiffness", "burr_width", "tolerance",
+                     "spindle_stall_torque", "spindle_inertia", "contact_stiffness", "burr_width", "normal_preload", "tolerance",
                      "normal_force_limit", "cell"):
             _check_positive("DeburrParams", name, getattr(self, name))
         for name in (*self._POSITIVE_RANGES, "fixture_offset_range", "fixture_slope_range"):
@@ -444,6 +447,10 @@ class DeburrProcess(Environment):
             fn_per_q = grinding_forces(self._u, 1.0, omega * self._R, self._kappa)[1]
         else:
             fn_per_q = math.inf
+        if not fn_per_q > 0.0:  # NaN (or a non-positive law): never treated as a stalled wheel
+            self.faulted = True
+            self.forces = (0.0, 0.0)
+            return 0.0, 0.0
         fn, vol = _contact_kernel(self.s, self.fin_top, self._apex, self._wb, self._cell, xt, yt, self._R,
                                   self._kc, self.dt, fn_per_q)
         ft = fn / self._kappa

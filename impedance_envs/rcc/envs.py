@@ -13,8 +13,8 @@ frequency shaping of Fig. 6). The stability bound (kwarg ``stability``):
   sampled contact loop stable (:func:`~impedance_envs.rcc.control.bound_sampled`) for every
   environment the task can present, so the whole action box is admissible (projection by scaling,
   no flat region). RccContact takes the minimum over its stiffness range (damped walls) along Xn and
-  free space along Xt; RccDeburr the normal bound against a stalled wheel on the part
-  (``part_stiffness``) and the tangential bound of a soft contact.
+  free space along Xt; RccDeburr the normal bound against a stalled wheel on the part (the
+  wheel-part ``contact_stiffness``, 1e5 N/m) and the tangential bound of a soft contact.
 * ``"report"``: (h_max_n, h_max_t) = (H_N_MAX, H_T_MAX), beyond the bounds, and
   ``info["stability_violation"]`` says whether the bound for the *actual* environment of the
   episode is exceeded.
@@ -401,11 +401,17 @@ class RccDeburrEnv(_RccEnv):
     The process (:mod:`impedance_envs.rcc.deburr`): handbook specific grinding energy u in
     [20, 40] J/mm^3 (unknown per part), F_t = u Q / v_s and F_n = kappa F_t, a wheel-part contact of
     stiffness 1e5 N/m so that plunging costs force, and the spindle speed as a state on the air motor's
-    torque-speed line (it stalls only if the load torque exceeds the stall torque). The nominal cut
-    takes F_n = 1.0 N. The agent schedules H: large normal compliance at the robot oscillation
-    frequencies, small at the burr frequencies (the low-pass corner), tangential compliance to slow
-    down on large burrs. The normal command shapes the nominal cutting force:
-    r_n = (S_n + H_n) F_nom, F_nom the normal force of the edge break at mid-range u and kappa.
+    torque-speed line (it stalls only if the load torque exceeds the stall torque, F_t > 21 N, which
+    the device cannot press). The plain edge of a mid-range part takes F_n = 1.0 N at 10 mm/s.
+
+    The robot program presses the tool a fixed ``normal_preload`` r_n = 2 mm past the line (ramped in
+    over the first 0.5 mm of the edge and out over the last 0.5 mm, from the wheel front's position),
+    so the compensator sets the cutting force, F_n ~ r_n / (S_n + H_n) (eq. (10): the cut is far
+    stiffer than the device). The agent schedules H: the normal compliance (force level and thus depth
+    for the part's unknown hardness; compliant at the robot oscillation frequencies, stiff at the burr
+    frequencies through the low-pass corner) and the tangential compliance (slow down on large burrs).
+    With the paper's fixed H, F_n = 0.90 N. ``python -m eval.deburr_h_search`` compares constant H
+    values (README).
 
     ## Action Space
     ``Box(-1, 1, (3,), float32)``: H_n, H_t and the corner of the normal H low-pass (module docstring).
@@ -419,14 +425,17 @@ class RccDeburrEnv(_RccEnv):
     | 1   | endpoint deflection Xn                       | -10 | 10  | mm             |
     | 2   | endpoint velocity dXt/dt                     | -10 | 10  | 0.02 m/s       |
     | 3   | endpoint velocity dXn/dt                     | -10 | 10  | 0.02 m/s       |
-    | 4   | measured tangential force Ft                 | -10 | 10  | 0.5 N          |
-    | 5   | measured normal force Fn                     | -10 | 10  | 1 N            |
+    | 4   | measured tangential force Ft                 | -10 | 10  | F_nom / 2      |
+    | 5   | measured normal force Fn                     | -10 | 10  | F_nom          |
     | 6   | progress of the base along the pass          | 0   | 1.5 | 1              |
     | 7   | spindle speed / free speed                   | 0   | 1   | 1              |
     | 8   | applied H_n / H_N_MAX                        | 0   | 1   | 1              |
     | 9   | applied H_t / H_T_MAX                        | 0   | 1   | 1              |
     | 10  | previous action a2 (corner)                  | -1  | 1   | 1              |
-    | 11  | low-passed normal force on the H path        | -10 | 10  | 1 N            |
+    | 11  | low-passed normal force on the H path        | -10 | 10  | F_nom          |
+
+    F_nom = 1.0 N (``env.nominal_force``): the normal force of the plain edge break of a mid-range
+    part at the feed speed, from the process's grinding law.
 
     ## Rewards
     ``reward = reward_surface + reward_stall + reward_force + reward_diverged`` (each in ``info``):
@@ -484,7 +493,9 @@ class RccDeburrEnv(_RccEnv):
         self.observation_space = spaces.Box(-10.0, 10.0, shape=(12,), dtype=np.float32)
         self._bound = (PROJECTION_MARGIN * C.bound_sampled(self.gains, 1, self.dp.contact_stiffness),
                        PROJECTION_MARGIN * C.bound_sampled(self.gains, 0, 1.0e3))
-        self.nominal_force = self.dp.nominal_normal_force()
+        self.nominal_force = self.dp.nominal_normal_force()  # F_nom [N]: the plain edge, mid-range u and kappa
+        self._inv_f_nom = 1.0 / self.nominal_force
+        self.command_depth = self.dp.normal_preload
         self.process = DeburrProcess(self.dp, random_part(np.random.default_rng(0), self.dp),
                                      dt=self.params.physics_timestep)
         self.sim = C.RccSim(self.params, self.process)
@@ -525,11 +536,13 @@ class RccDeburrEnv(_RccEnv):
         vt, vn = float(sim.data.qvel[0]) * J[0], float(sim.data.qvel[2]) * J[1]
         ft, fn = sim.force_reading
         progress = (pr.base[0] + self.dp.lead_in) / (self.dp.pass_length + 2 * self.dp.lead_in)
-        return _finite_clip([xt / 1e-3, xn / 1e-3, vt / 0.02, vn / 0.02, ft / 0.5, fn / 1.0, progress,
+        f = self._inv_f_nom
+        return _finite_clip([xt / 1e-3, xn / 1e-3, vt / 0.02, vn / 0.02, 2.0 * ft * f, fn * f, progress,
                              pr.spindle_speed_ratio, self.h_n / H_N_MAX, self.h_t / H_T_MAX,
-                             self._a2, sim.force_filtered_n / 1.0])
+                             self._a2, sim.force_filtered_n * f])
 
     PROGRAM_RAMP = 0.5e-3  # [m] of the wheel front's travel on the part over which r_n ramps in
+    EXIT_RAMP = 0.5e-3     # [m] before the part's end over which r_n ramps out
 
     def _program(self) -> float:
         """The robot program's scale of the normal command (0..1), from the wheel front's position
@@ -537,9 +550,11 @@ class RccDeburrEnv(_RccEnv):
         face at the line instead of preloaded 2 mm into it; ramps to 1 over the first 0.5 mm of the
         edge; 0 again once the front has passed the part's end (no roll-over of the exit corner)."""
         x = self.process.tool[0]
-        if x >= self.dp.pass_length:
+        L = self.dp.pass_length
+        if x >= L:
             return 0.0
-        return min(max(x / self.PROGRAM_RAMP, 0.0), 1.0)
+        rho_out = min((L - x) / self.EXIT_RAMP, 1.0) if self.EXIT_RAMP > 0 else 1.0
+        return min(max(x / self.PROGRAM_RAMP, 0.0), 1.0, rho_out)
 
     def _state_finite(self) -> bool:
         """Every physics quantity the step reads is finite (else the step is flagged as divergence)."""
@@ -552,7 +567,7 @@ class RccDeburrEnv(_RccEnv):
     def step(self, action):
         self._apply_action(action)
         sim, pr = self.sim, self.process
-        r_n = self._program() * (self._s_n + self.h_n) * self.nominal_force  # shapes F_nom, Sec. V
+        r_n = self._program() * self.command_depth  # the robot program's preload (Section III)
         for _ in range(self.frame_skip):
             sim.tick(0.0, r_n, self.h_t, self.h_n, self.corner)
             if sim.diverged or pr.faulted:
