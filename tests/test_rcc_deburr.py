@@ -184,3 +184,32 @@ def test_steady_cut_of_a_plain_part_lands_near_the_line():
     assert m["success"] and m["within_tolerance"] == 1.0
     expected = env.dp.normal_preload / (env._s_n + env.params.paper_normal_compensator)
     assert np.median(f_steady) == pytest.approx(expected, rel=0.03)
+
+
+def test_compliant_cut_does_not_copy_the_robot_oscillation():
+    # Section III: a compliant end effector compensates the robot's oscillation. The device (S_n + H_n
+    # ~ 2e-3 m/N) is far softer than the cut (~2e4 N/m), so the tool follows the part: a 0.1 mm,
+    # 1 Hz oscillation of the base leaves well under 10 % of itself on the edge (a rigid tool: 100 %)
+    env = RccDeburrEnv()
+    env.reset(options={"oscillation": (1e-4, 1.0, 0.3)})
+    pol = RccFixedHBaseline(env)
+    while True:
+        _, _, term, trunc, info = env.step(pol.predict(np.zeros(12, np.float32))[0])
+        if term or trunc:
+            break
+    assert info["metrics"]["oscillation_transmission"] < 0.1
+    assert info["metrics"]["success"]
+
+
+@pytest.mark.slow
+def test_best_constant_h_meets_the_tolerance_more_often_than_the_papers_fixed_h():
+    # eval/deburr_h_search.py on its 32 training parts (part seeds 1000-1031): the best grid point,
+    # H_n = 0.35 of the projected bound (8.65e-4 m/N), H_t = 0, succeeds on all 32; the paper's fixed
+    # H (1.108e-3 m/N: 10 % less force) leaves three hard parts (u = 36-39 J/mm^3) short of the line
+    from eval.deburr_h_search import fixed_h_action, play
+    env = RccDeburrEnv()
+    seeds = range(1000, 1032)
+    best = env.h_to_action(0.35 * env.h_max[0], 0.0, 200.0)
+    n_best = sum(play(env, best, s)["success"] for s in seeds)
+    n_fixed = sum(play(env, fixed_h_action(env), s)["success"] for s in seeds)
+    assert n_best >= 31 and n_fixed <= 30 and n_best > n_fixed

@@ -276,7 +276,7 @@ def test_deburr_nan_in_the_physics_is_flagged_as_divergence(attr):
     for _ in range(300):  # into the cut, where every attribute is read
         env.step(np.zeros(3, np.float32))
     setattr(env.process, attr, math.nan)
-    obs, reward, term, trunc, info = env.step(np.zeros(3, np.float32))
+    obs, reward, term, _, info = env.step(np.zeros(3, np.float32))
     assert info["diverged"] and term and math.isfinite(reward) and np.all(np.isfinite(obs))
     assert info["reward_diverged"] == -10.0
     assert info["metrics"]["diverged"] and all(np.isfinite(float(v)) for v in info["metrics"].values())

@@ -87,6 +87,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numba
 import numpy as np
@@ -221,7 +222,7 @@ class DeburrParams:
     """Resolution of the material profile along Xt [m]."""
 
     # ranges whose bounds must be >= 0 (False) or > 0 (True); the fixture ranges are signed
-    _POSITIVE_RANGES = {"specific_energy_range": True, "force_ratio_range": True, "burr_height_range": False,
+    _POSITIVE_RANGES: ClassVar[dict[str, bool]] = {"specific_energy_range": True, "force_ratio_range": True, "burr_height_range": False,
                         "burr_length_range": True, "burr_gap_range": False, "oscillation_amplitude_range": False,
                         "oscillation_frequency_range": True}
 
@@ -318,7 +319,7 @@ class Part:
         self.burrs = b
         for name in ("specific_energy", "force_ratio"):
             v = getattr(self, name)
-            if not (isinstance(v, numbers.Real) and math.isfinite(v) and v > 0):
+            if not (isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a finite positive number, got {v!r}")
             setattr(self, name, float(v))
         self.oscillation = _finite_tuple(self.oscillation, 3, "oscillation")
