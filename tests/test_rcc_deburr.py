@@ -145,6 +145,9 @@ def test_spindle_follows_torque_speed_line_and_stalls_when_load_exceeds_stall_to
     ("fixture_slope_range", {"fixture_slope_range": (0.0, math.inf)}),
     ("specific_energy_range", {"specific_energy_range": (1e9,)}),
     ("stall", {"spindle_stall_torque": -1.0}),
+    ("force_ratio_range", {"force_ratio_range": (1e-300, 1e-300)}),  # F_t = 1e300 F_n
+    ("chamfer", {"chamfer": 1e-300}), ("chamfer", {"chamfer": 1e300}),
+    ("burr_height_range", {"burr_height_range": (0.0, 1e300)}),
 ])
 def test_bad_deburr_params_raise_naming_field(field, kwargs):
     with pytest.raises(ValueError, match=field):
@@ -155,7 +158,7 @@ def test_bad_deburr_params_raise_naming_field(field, kwargs):
     ("burrs", [[0.0, -1.0, 0.0]]), ("burrs", [[0.0, 1.0]]), ("burrs", [[0.0, 1.0, math.nan]]),
     ("fixture", (math.nan, 0.0)), ("fixture", (0.0,)), ("fixture", (0.0, 0.0, 0.0)),
     ("oscillation", (math.nan, 1.0, 0.0)), ("oscillation", (1e-3, math.inf, 0.0)), ("oscillation", (1e-3, 1.0)),
-    ("force_ratio", math.inf), ("force_ratio", 0.0), ("specific_energy", -1.0), ("specific_energy", "hard"),
+    ("force_ratio", math.inf), ("force_ratio", 0.0), ("force_ratio", 1e-300), ("specific_energy", -1.0), ("specific_energy", "hard"),
 ])
 def test_bad_part_options_raise_naming_key(key, value):
     with pytest.raises(ValueError, match=key):

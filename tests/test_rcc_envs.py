@@ -260,6 +260,11 @@ def test_deburr_bad_reset_options_raise_naming_the_key(options, key):
         env.reset(seed=0, options=options)
 
 
+def test_deburr_contact_too_stiff_for_the_sampled_loop_raises():
+    with pytest.raises(ValueError, match="contact_stiffness"):
+        RccDeburrEnv(deburr_params=DeburrParams(contact_stiffness=1e7))
+
+
 def test_deburr_degenerate_burr_ranges_raise_instead_of_hanging():
     # the part generator advanced by length + gap = 0 per burr and never returned
     with pytest.raises(ValueError, match="burr_length_range"):

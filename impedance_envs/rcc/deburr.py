@@ -95,6 +95,7 @@ import numpy as np
 from impedance_envs.rcc.control import Environment
 
 RPM = 2 * math.pi / 60.0
+FORCE_RATIO_LIMITS = (0.1, 100.0)  # kappa = F_n / F_t accepted (grinding: about 1.5-5)
 MAX_PROFILE_CELLS = 1_000_000
 
 
@@ -243,6 +244,16 @@ class DeburrParams:
             if strict is not None and (lo <= 0 if strict else lo < 0):
                 raise ValueError(f"DeburrParams.{name} must have {'positive' if strict else 'non-negative'} "
                                  f"bounds, got {r!r}")
+        lo, hi = self.force_ratio_range
+        if not (FORCE_RATIO_LIMITS[0] <= lo and hi <= FORCE_RATIO_LIMITS[1]):
+            raise ValueError(f"DeburrParams.force_ratio_range must lie within {FORCE_RATIO_LIMITS} (F_t at most "
+                             f"10 F_n), got {self.force_ratio_range!r}")
+        if not 1e-6 <= self.chamfer <= self.wheel_radius:
+            raise ValueError(f"DeburrParams.chamfer must lie in [1e-6, wheel_radius] m (an edge break the wheel "
+                             f"can cut), got {self.chamfer!r}")
+        if self.burr_height_range[1] > self.wheel_radius:
+            raise ValueError(f"DeburrParams.burr_height_range must stay below wheel_radius, got "
+                             f"{self.burr_height_range!r}")
         if self.lead_in < self.wheel_radius:
             raise ValueError(f"DeburrParams.lead_in must be >= wheel_radius ({self.wheel_radius!r}) so the wheel "
                              f"starts clear of the part, got {self.lead_in!r}")
@@ -322,6 +333,8 @@ class Part:
             if not (isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
                 raise ValueError(f"{name} must be a finite positive number, got {v!r}")
             setattr(self, name, float(v))
+        if not FORCE_RATIO_LIMITS[0] <= self.force_ratio <= FORCE_RATIO_LIMITS[1]:
+            raise ValueError(f"force_ratio must lie within {FORCE_RATIO_LIMITS}, got {self.force_ratio!r}")
         self.oscillation = _finite_tuple(self.oscillation, 3, "oscillation")
         if self.oscillation[0] < 0 or self.oscillation[1] < 0:
             raise ValueError(f"oscillation amplitude and frequency must be >= 0, got {self.oscillation!r}")
@@ -467,7 +480,7 @@ class DeburrProcess(Environment):
         else:
             self.stalled = False
         self.omega = w_new
-        if not (math.isfinite(fn) and math.isfinite(w_new)):
+        if not (math.isfinite(fn) and math.isfinite(ft) and math.isfinite(w_new)):
             self.faulted = True
             self.forces = (0.0, 0.0)
             return 0.0, 0.0

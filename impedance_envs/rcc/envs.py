@@ -493,6 +493,9 @@ class RccDeburrEnv(_RccEnv):
         self.observation_space = spaces.Box(-10.0, 10.0, shape=(12,), dtype=np.float32)
         self._bound = (PROJECTION_MARGIN * C.bound_sampled(self.gains, 1, self.dp.contact_stiffness),
                        PROJECTION_MARGIN * C.bound_sampled(self.gains, 0, 1.0e3))
+        if not self._bound[0] > 0.0:
+            raise ValueError("deburr_params.contact_stiffness is too stiff for the sampled loop even at H = 0 "
+                             f"(got {self.dp.contact_stiffness!r} N/m; the default 1e5 N/m allows H_n up to 2.5e-3 m/N)")
         self.nominal_force = self.dp.nominal_normal_force()  # F_nom [N]: the plain edge, mid-range u and kappa
         self._inv_f_nom = 1.0 / self.nominal_force
         self.command_depth = self.dp.normal_preload
@@ -630,16 +633,16 @@ class RccDeburrEnv(_RccEnv):
         pr, tol = self.process, self.dp.tolerance
         err = np.abs(pr.surface_error())
         if not np.all(np.isfinite(err)):
-            err = np.full_like(err, np.inf)
+            err = np.abs(pr.s0)  # a non-finite profile (never expected) reports the raw stock
         fn = np.asarray(self._fn, dtype=float) if self._fn else np.zeros(1)
         within = float(np.mean(err <= tol))
-        big = 1e3 * float(np.max(np.abs(pr.s0)))  # a non-finite profile reports the raw stock
-        return {"surface_error_max": float(err.max()) * 1e3 if np.isfinite(err.max()) else big,
-                "surface_error_rms": float(np.sqrt(np.mean(err ** 2))) * 1e3 if np.isfinite(err.max()) else big,
+        e_max = float(err.max())
+        e_rms = e_max * float(np.sqrt(np.mean((err / e_max) ** 2))) if e_max > 0 else 0.0  # no overflow
+        return {"surface_error_max": e_max * 1e3, "surface_error_rms": e_rms * 1e3,
                 "within_tolerance": within,
                 "success": bool(completed and not diverged and pr.stalls == 0 and within >= self.SUCCESS_FRACTION),
                 "stalls": int(pr.stalls), "peak_normal_force": float(fn.max()),
-                "rms_normal_force": float(np.sqrt(np.mean(fn ** 2))), "min_spindle_speed": float(self._w_min),
+                "rms_normal_force": _rms(fn), "min_spindle_speed": float(self._w_min),
                 "time": float(self.sim.time), "completed": bool(completed), "diverged": bool(diverged),
                 "oscillation_transmission": self._oscillation_transmission() if not diverged else 0.0,
                 "closure_violation": self.sim.closure_violation() if not diverged else 0.0}
@@ -672,6 +675,12 @@ def _contact_bound_table(params: RccParams, stiffness_range: tuple[float, float]
     grid = np.geomspace(stiffness_range[0], stiffness_range[1], 49)
     bounds = [C.bound_sampled(gains, 1, E, damping=2 * damping_ratio * math.sqrt(E * gains.mass[1])) for E in grid]
     return grid, np.array(bounds)
+
+
+def _rms(v: np.ndarray) -> float:
+    """Root mean square without overflow for huge finite entries."""
+    m = float(np.max(np.abs(v)))
+    return m * float(np.sqrt(np.mean((v / m) ** 2))) if m > 0 else 0.0
 
 
 def _finite_clip(values: list) -> np.ndarray:
