@@ -130,18 +130,26 @@ def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_p
     if i1 < i0:
         return 0.0, 0.0
     m = i1 - i0 + 1
+    idx = np.empty(m, dtype=np.int64)  # the cells the envelope overlaps, compacted
     env = np.empty(m)
+    n_ov = 0
     dmax = 0.0
     r2 = radius * radius
     for k in range(m):
-        dx = (i0 + k) * cell - xt
+        j = i0 + k
+        dx = j * cell - xt
         q = r2 - dx * dx
-        y = yt - radius + math.sqrt(q) if q > 0.0 else -math.inf
-        env[k] = y
-        d = y - s[i0 + k]
-        if d > dmax:
-            dmax = d
-    if dmax <= 0.0:
+        if q <= 0.0:
+            continue
+        y = yt - radius + math.sqrt(q)
+        d = y - s[j]
+        if d > 0.0:
+            idx[n_ov] = j
+            env[n_ov] = y
+            n_ov += 1
+            if d > dmax:
+                dmax = d
+    if n_ov == 0:
         return 0.0, 0.0
     if not math.isfinite(fn_per_q):
         return k_c * dmax, 0.0  # stalled: the spring k_c, nothing removed
@@ -150,9 +158,9 @@ def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_p
     for _ in range(48):
         e = 0.5 * (lo + hi)
         vol = 0.0
-        for k in range(m):
+        for k in range(n_ov):
             y = env[k] - e
-            j = i0 + k
+            j = idx[k]
             if y > s[j]:
                 vol += _cum_area(y, apex, fin_top[j], fin_w) - _cum_area(s[j], apex, fin_top[j], fin_w)
         if vol * cell > c_rhs * e:
@@ -161,9 +169,9 @@ def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_p
             hi = e
     e = hi
     vol = 0.0
-    for k in range(m):
+    for k in range(n_ov):
         y = env[k] - e
-        j = i0 + k
+        j = idx[k]
         if y > s[j]:
             vol += _cum_area(y, apex, fin_top[j], fin_w) - _cum_area(s[j], apex, fin_top[j], fin_w)
             s[j] = y
