@@ -463,7 +463,10 @@ class RccDeburrEnv(_RccEnv):
     ``connect`` equality residual at the end).
 
     ``success``: the pass completed without divergence or stall and at least 95 % of the edge lies
-    within the tolerance (|s| <= 0.07 mm; ``SUCCESS_FRACTION``).
+    within the tolerance (|s| <= 0.07 mm; ``SUCCESS_FRACTION``). Measured (``eval.deburr_h_search``,
+    96 held-out parts, seeds 2000-2095): the paper's fixed H 83 %, the best constant H of a grid on 32
+    training parts (H_n = 8.65e-4 m/N, H_t = 0) 89 %; the failures are the hardest parts (cut short)
+    and, for the best H, the softest (over-cut).
 
     ## Arguments
     ``render_mode``, ``frame_skip`` (2), ``stability`` ("project" | "report"), ``params``,
@@ -474,7 +477,10 @@ class RccDeburrEnv(_RccEnv):
     ValueError naming the key.
 
     ## Version History
-    * v0: initial version.
+    * v0: initial version, then revised in place: handbook grinding energies on a light edge break
+      instead of scaled energies on a 1 mm chamfer, wheel envelope and contact stiffness, spindle
+      state, fixed program preload, reachable success (same spaces; observations 4, 5, 7, 11 changed
+      meaning or scale). Agents trained on the earlier process need retraining.
     """
 
     SUCCESS_FRACTION = 0.95
