@@ -150,7 +150,8 @@ class GripperParams:
         for name in ("armature_resistance", "armature_inductance", "torque_constant", "armature_inertia",
                      "pinion_radius", "finger_mass", "differentiator_tau", "driver_tau", "current_loop_tau",
                      "voltage_limit", "current_limit", "friction_velocity", "friction_stick_tau", "detent_period",
-                     "sensor_noise_hold", "max_position_gain", "max_velocity_gain"):
+                     "sensor_noise_hold", "max_position_gain", "max_velocity_gain", "max_cm_position_gain",
+                     "max_cm_velocity_gain"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"GripperParams.{name} must be > 0, got {getattr(self, name)!r}")
 

@@ -35,6 +35,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from impedance_envs._validation import check_action, check_number, check_options
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc.model import TOOL_RADIUS
 from impedance_envs.rcc.deburr import DeburrParams, DeburrProcess, part_from_options, random_part
@@ -43,6 +44,7 @@ from impedance_envs.rcc.params import DEFAULT_PARAMS, RccParams
 H_N_MAX = 8.0e-3   # [m/N] 1.4 in/lbf: well above the normal stability bound (~4.4e-3)
 H_T_MAX = 2.0e-2   # [m/N] 3.5 in/lbf: covers the Fig. 17 controller (2.43 in/lbf)
 CORNER_RANGE_HZ = (0.5, 200.0)
+ACTION_NAMES = ("H_n", "H_t", "corner")
 PROJECTION_MARGIN = 0.9
 _LOG_CORNER = (math.log10(CORNER_RANGE_HZ[0]), math.log10(CORNER_RANGE_HZ[1]))
 
@@ -76,14 +78,15 @@ class _RccEnv(gym.Env):
                  params: RccParams | None = None, width: int = 480, height: int = 360):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if not (isinstance(frame_skip, (int, np.integer)) and frame_skip >= 1):
+        if isinstance(frame_skip, (bool, np.bool_)) or not (isinstance(frame_skip, (int, np.integer))
+                                                           and frame_skip >= 1):
             raise ValueError(f"frame_skip must be an int >= 1, got {frame_skip!r}")
         if stability not in ("project", "report"):
             raise ValueError(f"stability must be 'project' or 'report', got {stability!r}")
         if params is not None and not isinstance(params, RccParams):
             raise ValueError(f"params must be an RccParams, got {type(params).__name__}")
         for name, v in (("width", width), ("height", height)):
-            if not (isinstance(v, (int, np.integer)) and 16 <= v <= 4096):
+            if isinstance(v, (bool, np.bool_)) or not (isinstance(v, (int, np.integer)) and 16 <= v <= 4096):
                 raise ValueError(f"{name} must be an int in [16, 4096], got {v!r}")
         self.render_mode = render_mode
         self.frame_skip = int(frame_skip)
@@ -102,16 +105,7 @@ class _RccEnv(gym.Env):
 
     # -- H schedule ----------------------------------------------------------------------------
     def _apply_action(self, action) -> None:
-        try:
-            if type(action) is np.ndarray and action.shape == (3,):
-                a0, a1, a2 = action.tolist()
-            else:
-                a0, a1, a2 = np.asarray(action, dtype=np.float64).reshape(-1).tolist()
-        except ValueError:
-            raise ValueError(f"action must have shape (3,), got {np.shape(action)}") from None
-        if not (math.isfinite(a0) and math.isfinite(a1) and math.isfinite(a2)):
-            a0 = a1 = a2 = 0.0  # a non-finite action is treated as the centre of the box
-        a0, a1, a2 = (min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0), min(max(a2, -1.0), 1.0))
+        a0, a1, a2 = check_action(action, (3,), labels=ACTION_NAMES).tolist()
         h_n, h_t, corner = _h_of(a0, a1, a2, self.h_max)
         self.h_n, self.h_t, self.corner = h_n, h_t, corner
         self._a2 = a2
@@ -257,8 +251,7 @@ class RccContactEnv(_RccEnv):
                  params: RccParams | None = None, width: int = 480, height: int = 360,
                  duration: float = 0.6):
         super().__init__(render_mode, frame_skip, stability, params, width, height)
-        if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration >= self.dt):
-            raise ValueError(f"duration must be a finite number >= one step ({self.dt} s), got {duration!r}")
+        check_number("duration", duration, low=self.dt)
         self.duration = float(duration)
         self.n_steps = int(round(self.duration / self.dt))
         self.observation_space = spaces.Box(-10.0, 10.0, shape=(12,), dtype=np.float32)
@@ -285,17 +278,16 @@ class RccContactEnv(_RccEnv):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        options = dict(options or {})
+        options = check_options(options)
         rng = self.np_random
         lo, hi = self.STIFFNESS_RANGE
-        E = float(options.pop("stiffness", math.exp(rng.uniform(math.log(lo), math.log(hi)))))
-        d_w = float(options.pop("wall_distance", rng.uniform(*self.WALL_RANGE)))
-        F_t = float(options.pop("target_force", rng.uniform(*self.TARGET_RANGE)))
-        if options:
-            raise ValueError(f"unknown reset options: {sorted(options)}")
-        for name, v in (("stiffness", E), ("wall_distance", d_w), ("target_force", F_t)):
-            if not (math.isfinite(v) and v > 0):
-                raise ValueError(f"options['{name}'] must be finite and positive, got {v!r}")
+        sampled = {"stiffness": math.exp(rng.uniform(math.log(lo), math.log(hi))),
+                   "wall_distance": rng.uniform(*self.WALL_RANGE), "target_force": rng.uniform(*self.TARGET_RANGE)}
+        unknown = set(options) - set(sampled)
+        if unknown:
+            raise ValueError(f"unknown reset options: {sorted(unknown)}; known: {sorted(sampled)}")
+        E, d_w, F_t = (check_number(f"options[{name!r}]", options[name], low=0.0, low_open=True)
+                       if name in options else float(v) for name, v in sampled.items())
         self.wall.stiffness, self.wall.position = E, d_w
         # a lightly damped surface: damping ratio 0.1 of the endpoint mass on the spring E
         self.wall.damping = self._wall_damping(E, 1)
@@ -481,7 +473,7 @@ class RccDeburrEnv(_RccEnv):
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
-        options = dict(options or {})
+        options = check_options(options)
         if "part_seed" in options:
             seed_p = options.pop("part_seed")
             if options:

@@ -18,6 +18,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
+from impedance_envs._validation import check_action, check_bool, check_number, check_options
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import N_CTF_CONFIG, N_CTF_STATE, PAPER_ACCELERATION_GAIN
 from impedance_envs.gripper.envs import kernel as kn
@@ -39,6 +40,10 @@ MAX_CM_ACCELERATION_GAIN = 0.02
 #: Scales of the observation (so entries are O(1)).
 VELOCITY_SCALE = 0.5  # m/s
 ACCELERATION_SCALE = 100.0  # m/s^2
+#: Longest episode the envs allocate for [agent periods]: the per-episode history and the sensor-noise sequence
+#: are preallocated (about 250 bytes per period and env with noise), so 1e5 periods (100 s at 1 ms) is ~25 MB
+#: per env; the tasks' episodes are 0.2-0.5 s.
+MAX_EPISODE_PERIODS = 100_000
 
 
 def steps_per_period(period: float, step: float) -> int:
@@ -57,6 +62,27 @@ def acceleration_gain_limit(params: GripperParams) -> float:
     """Most negative a allowed: the paper's -0.11 A s^2/m scaled to ``params``' effective mass, i.e. the same
     ~3 % of the mass left (Sec. II (17): mass M + m/rg^2 + a*Km/rg; beyond it the finger mass turns negative)."""
     return PAPER_ACCELERATION_GAIN * params.effective_mass / GripperParams().effective_mass
+
+
+def check_baseline(params: GripperParams, stiffness: float, acceleration_gain: float,
+                   stiffness_name: str = "baseline_stiffness") -> tuple[float, float]:
+    """Validated (servo stiffness [N/m], acceleration gain a [A s^2/m]) of a task's analog baseline.
+
+    The stiffness c*Km/rg must lie in (0, c_max*Km/rg]: the position-gain MDAC's range (Sec. II: 23,000 N/m at
+    full scale, c_max = 4177 A/m with the paper's Km/rg). ``a`` must lie in [a_min, 0], the range the action map
+    applies (:func:`acceleration_gain_limit`: below a_min the effective mass of (17) falls under 3 % of
+    M + m/rg^2 and turns negative soon after; a > 0 only adds mass, which the paper never uses).
+    """
+    s_max = params.max_position_gain * params.force_per_amp
+    stiffness = check_number(stiffness_name, stiffness, low=0.0, low_open=True, high=s_max)
+    a_min = acceleration_gain_limit(params)
+    a = check_number("baseline_acceleration_gain", acceleration_gain, low=a_min, high=0.0)
+    return stiffness, a
+
+
+def check_positive(**values) -> list[float]:
+    """Each keyword's value as a float, finite and > 0 (ValueError naming the keyword)."""
+    return [check_number(name, v, low=0.0, low_open=True) for name, v in values.items()]
 
 
 class Task:
@@ -98,8 +124,10 @@ class GripperCore:
         self.h = float(physics_step)
         self.nsub = steps_per_period(period, physics_step)
         self.period = float(period)
-        if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration >= period):
-            raise ValueError(f"duration must be a number >= period, got {duration!r}")
+        check_number("duration", duration, low=period)
+        if duration / period > MAX_EPISODE_PERIODS:
+            raise ValueError(f"duration = {duration!r} s is {duration / period:.3g} agent periods; at most "
+                             f"{MAX_EPISODE_PERIODS} (the episode history is preallocated)")
         self.n_steps = int(round(duration / period))
         self.duration = self.n_steps * self.period
         if action_mode not in ("residual", "absolute"):
@@ -113,7 +141,14 @@ class GripperCore:
         self.parallel = parallel
         self._hold = 0
         if params.control_sample_rate > 0:
-            self._hold = steps_per_period(1.0 / params.control_sample_rate, physics_step)
+            try:
+                self._hold = steps_per_period(1.0 / params.control_sample_rate, physics_step)
+            except ValueError:
+                near = 1.0 / (physics_step * max(1, round(1.0 / (params.control_sample_rate * physics_step))))
+                raise ValueError(
+                    f"GripperParams.control_sample_rate = {params.control_sample_rate!r} Hz: its sample period "
+                    f"must be an integer multiple of the physics step {physics_step!r} s (nearest: {near:.6g} Hz)"
+                ) from None
 
         # --- shared configuration vector ---
         k = np.zeros(kn.N_K)
@@ -326,6 +361,7 @@ _COMMON_KW = dict(physics_step=DEFAULT_PHYSICS_STEP, period=DEFAULT_PERIOD, acti
 
 
 def _make_params(params: GripperParams | None, hardware: bool, default: GripperParams) -> GripperParams:
+    hardware = check_bool("hardware", hardware)
     if params is not None and not isinstance(params, GripperParams):
         raise ValueError(f"params must be a GripperParams, got {type(params).__name__}")
     if params is not None and hardware:
@@ -345,12 +381,16 @@ class _Common:
 
     def _build(self, n: int, parallel: bool, kwargs: dict):
         common = {key: kwargs.pop(key, default) for key, default in _COMMON_KW.items()}
+        for key in ("control_reference", "common_mode_acceleration", "privileged_obs"):
+            check_bool(key, common[key])
+        if common["reward_weights"] is not None and not isinstance(common["reward_weights"], dict):
+            raise ValueError(f"reward_weights must be a dict of term -> weight, got {common['reward_weights']!r}")
         params = _make_params(kwargs.pop("params", None), kwargs.pop("hardware", False), self.default_params)
         duration = kwargs.pop("duration", self.task_class.default_duration)
         self.render_mode = kwargs.pop("render_mode", None)
         if self.render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {self.render_mode!r}")
-        self._record = bool(kwargs.pop("record", False))
+        self._record = check_bool("record", kwargs.pop("record", False))
         steps_per_period(common["period"], common["physics_step"])
         task = self.task_class(params, common["period"], **kwargs)
         core = GripperCore(task, n, duration=duration, parallel=parallel, **common)
@@ -385,14 +425,14 @@ class GripperEnv(_Common, gym.Env):
         super().reset(seed=seed)
         if self.spec is not None and self.spec.max_episode_steps:
             self.core.step_cap = int(self.spec.max_episode_steps)
-        self.core.reset_row(0, self.np_random, options)
+        self.core.reset_row(0, self.np_random, check_options(options) or None)
         if self._record:
             self._trace = []
         return self.core.OBS[0].astype(np.float32), {"privileged": self.core.privileged(0)}
 
     def step(self, action):
         core = self.core
-        core.ACT[0] = action
+        core.ACT[0] = check_action(action, self.action_space.shape, labels=core.action_names)
         core.step()
         if self._trace is not None:
             self._trace.append((core.REC_X[0].copy(), core.REC_O[0].copy(), core.U[0, 0].copy(),
@@ -459,7 +499,7 @@ class GripperVectorEnv(_Common, VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be an integer >= 1, got {num_envs!r}")
         cap = kwargs.pop("max_episode_steps", None)
-        if kwargs.get("record"):
+        if check_bool("record", kwargs.get("record", False)):
             raise ValueError("record=True (per-physics-step recording for plot_episode) is for the single env")
         mode = AutoresetMode(autoreset_mode)
         if mode == AutoresetMode.DISABLED:
@@ -483,8 +523,9 @@ class GripperVectorEnv(_Common, VectorEnv):
             # gymnasium.Env.reset seeds np_random with seeding.np_random(seed); match it exactly
             self._rngs = [gym.utils.seeding.np_random(s)[0] if s is not None else np.random.default_rng()
                           for s in seeds]
-        mask = None if options is None else options.get("reset_mask")
-        opts = None if options is None else {key: v for key, v in options.items() if key != "reset_mask"}
+        options = check_options(options)
+        mask = options.pop("reset_mask", None)
+        opts = options
         rows = range(self.num_envs) if mask is None else np.flatnonzero(mask)
         for i in rows:
             self.core.reset_row(i, self._rngs[i], opts or None)
@@ -494,7 +535,7 @@ class GripperVectorEnv(_Common, VectorEnv):
     def step(self, actions):
         core = self.core
         pending = np.flatnonzero(self._needs_reset)
-        core.step(np.asarray(actions, dtype=np.float64).reshape(self.num_envs, core.n_act))
+        core.step(check_action(actions, (self.num_envs, core.n_act), name="actions", labels=core.action_names))
         rewards = core.REW.sum(axis=1)
         done = core.DONE.copy()
         terminated = core.TASK[:, kn.T_DIVERGED] > 0

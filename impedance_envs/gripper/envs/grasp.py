@@ -6,10 +6,12 @@ import math
 
 import numpy as np
 
+from impedance_envs._validation import check_options
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import (PAPER_POSITION_GAIN, CloseToForce, close_to_force_reset)
 from impedance_envs.gripper.envs import kernel as kn
-from impedance_envs.gripper.envs.base import GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit
+from impedance_envs.gripper.envs.base import (GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit,
+                                              check_baseline, check_positive)
 from impedance_envs.gripper.metrics import settle_time
 from impedance_envs.gripper.params import FULLY_OPEN, Ball, GripperParams
 
@@ -24,9 +26,11 @@ _LOG = ("stiffness_range", "damping_range")
 
 def _check_range(name, r, positive=True):
     try:
+        if isinstance(r, (str, bytes)) or len(r) != 2 or any(isinstance(v, (bool, str, bytes)) for v in r):
+            raise TypeError
         lo, hi = float(r[0]), float(r[1])
     except (TypeError, ValueError, IndexError):
-        raise ValueError(f"{name} must be a pair (low, high), got {r!r}") from None
+        raise ValueError(f"{name} must be a pair of numbers (low, high), got {r!r}") from None
     if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi) or (positive and lo <= 0):
         raise ValueError(f"{name} must be finite with low <= high{' and low > 0' if positive else ''}, got {r!r}")
     return lo, hi
@@ -42,9 +46,13 @@ class ObjectDistribution:
         self.ranges = {}
         for name, default in DEFAULT_RANGES.items():
             self.ranges[name] = _check_range(name, ranges.get(name, default), positive=name != "position_range")
+        r_max = FULLY_OPEN - 1e-3  # a sampled ball is kept 1 mm inside the open fingers
+        if self.ranges["radius_range"][1] >= r_max:
+            raise ValueError(f"radius_range {self.ranges['radius_range']!r}: the upper end must be < {r_max} m "
+                             f"(the open fingers are +-{FULLY_OPEN} m apart from the centre; 1 mm margin)")
 
     def sample(self, rng: np.random.Generator, options: dict | None, centered: bool = False) -> tuple[Ball, float]:
-        options = dict(options or {})
+        options = check_options(options)
         unknown = set(options) - {"ball", "target_force"}
         if unknown:
             raise ValueError(f"unknown reset option {sorted(unknown)[0]!r}; known: 'ball', 'target_force'")
@@ -94,11 +102,12 @@ class GraspTask(Task):
         self.force_scale = self.objects.ranges["target_force_range"][1]
         stiffness = PAPER_POSITION_GAIN * params.force_per_amp if baseline_stiffness is None else baseline_stiffness
         a = acceleration_gain_limit(params) if baseline_acceleration_gain is None else baseline_acceleration_gain
+        stiffness, a = check_baseline(params, stiffness, a)
         self.baseline = dict(stiffness=stiffness, acceleration_gain=a, params=params,
                              period=period)
         CloseToForce(**self.baseline)  # validates
-        self.success_impact_ratio = float(success_impact_ratio)
-        self.success_centering = float(success_centering)
+        self.success_impact_ratio, self.success_centering = check_positive(
+            success_impact_ratio=success_impact_ratio, success_centering=success_centering)
         super().__init__(params, period)
 
     def sample(self, rng, options):

@@ -9,7 +9,9 @@ import numpy as np
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import C_TAU, CloseToForce, close_to_force_reset
 from impedance_envs.gripper.envs import kernel as kn
-from impedance_envs.gripper.envs.base import ENV_DIFFERENTIATOR_TAU, GripperEnv, GripperVectorEnv, Task
+from impedance_envs._validation import check_number, check_options
+from impedance_envs.gripper.envs.base import (ENV_DIFFERENTIATOR_TAU, GripperEnv, GripperVectorEnv, Task,
+                                              check_positive)
 from impedance_envs.gripper.envs.grasp import _check_range
 from impedance_envs.gripper.metrics import settle_time
 from impedance_envs.gripper.params import FULLY_OPEN, GripperParams
@@ -38,16 +40,18 @@ class PositionTask(Task):
             if r[0] < -FULLY_OPEN or r[1] > 0:
                 raise ValueError(f"{name} (left finger; the right one mirrors it) must lie in [-{FULLY_OPEN}, 0], "
                                  f"got {r!r}")
+        check_number("baseline_position_gain", baseline_position_gain, low=0.0, low_open=True,
+                     high=params.max_position_gain)  # the position-gain MDAC's range (Sec. II)
         self.baseline = dict(stiffness=baseline_position_gain * params.force_per_amp, acceleration_gain=0.0,
                              params=params, period=period)
         CloseToForce(**self.baseline)
-        self.settle_tolerance = float(settle_tolerance)
-        self.success_settle_time = float(success_settle_time)
-        self.success_chatter = float(success_chatter)
+        self.settle_tolerance, self.success_settle_time = check_positive(
+            settle_tolerance=settle_tolerance, success_settle_time=success_settle_time)
+        self.success_chatter = check_number("success_chatter", success_chatter, low=0.0)
         super().__init__(params, period)
 
     def sample(self, rng, options):
-        options = dict(options or {})
+        options = check_options(options)
         unknown = set(options) - {"start", "target"}
         if unknown:
             raise ValueError(f"unknown reset option {sorted(unknown)[0]!r}; known: 'start', 'target'")
@@ -55,10 +59,10 @@ class PositionTask(Task):
         target = (float(rng.uniform(*self.target_range)), -float(rng.uniform(*self.target_range)))
         for name in ("start", "target"):
             if name in options:
-                try:
-                    left, right = (float(v) for v in options[name])
-                except (TypeError, ValueError):
-                    raise ValueError(f"options[{name!r}] must be a pair (left, right) [m]") from None
+                pair = options[name]
+                if isinstance(pair, (str, bytes)) or not hasattr(pair, "__len__") or len(pair) != 2:
+                    raise ValueError(f"options[{name!r}] must be a pair (left, right) [m], got {pair!r}")
+                left, right = (check_number(f"options[{name!r}][{j}]", v) for j, v in enumerate(pair))
                 (l0, l1), (r0, r1) = self.params.finger_limits
                 if not (l0 <= left <= l1 and r0 <= right <= r1 and left < right):
                     raise ValueError(f"options[{name!r}] = {options[name]!r} is outside the finger travel")

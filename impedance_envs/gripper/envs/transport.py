@@ -9,7 +9,9 @@ import numpy as np
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import (C_C, PAPER_POSITION_GAIN, CloseToForce, close_to_force_hold)
 from impedance_envs.gripper.envs import kernel as kn
-from impedance_envs.gripper.envs.base import GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit
+from impedance_envs._validation import check_number, check_options
+from impedance_envs.gripper.envs.base import (GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit,
+                                              check_baseline, check_positive)
 from impedance_envs.gripper.envs.grasp import ObjectDistribution, _check_range, _holding_chatter
 from impedance_envs.gripper.params import Ball, Gains, GripperParams, critical_velocity_gain
 
@@ -51,6 +53,11 @@ class TransportTask(Task):
         self.frequency_range = _check_range("frequency_range", frequency_range)
         if self.acceleration_range[0] < 0:
             raise ValueError(f"acceleration_range must be >= 0, got {acceleration_range!r}")
+        if baseline_stiffness is not None or baseline_acceleration_gain is not None:
+            check_baseline(params, PAPER_POSITION_GAIN * params.force_per_amp if baseline_stiffness is None
+                           else baseline_stiffness,
+                           acceleration_gain_limit(params) if baseline_acceleration_gain is None
+                           else baseline_acceleration_gain)
         c = (PAPER_POSITION_GAIN if baseline_stiffness is None else baseline_stiffness / params.force_per_amp)
         # Fig. 9: common-mode stiffness and damping added to the grip; here f = c (common-mode stiffness
         # c + 2f = 3c) and e for critical damping of the common mode, b + 2e = k1*sqrt(c + 2f) - k2 (29)
@@ -62,19 +69,19 @@ class TransportTask(Task):
         self.baseline = dict(stiffness=c * params.force_per_amp, acceleration_gain=a,
                              cm_velocity_gain=e, cm_position_gain=f, params=params, period=period)
         CloseToForce(**self.baseline)
-        self.success_centering = float(success_centering)
-        self.success_force_error = float(success_force_error)
+        self.success_centering, self.success_force_error = check_positive(
+            success_centering=success_centering, success_force_error=success_force_error)
         super().__init__(params, period)
 
     def sample(self, rng, options):
-        options = dict(options or {})
+        options = check_options(options)
         acc = options.pop("acceleration", None)
         freq = options.pop("frequency", None)
         ball, target = self.objects.sample(rng, options, centered=False)
         a_s = float(rng.uniform(*self.acceleration_range))
         f_s = float(rng.uniform(*self.frequency_range))
-        acc = a_s if acc is None else float(acc)
-        freq = f_s if freq is None else float(freq)
+        acc = a_s if acc is None else check_number("options['acceleration']", acc, low=0.0)
+        freq = f_s if freq is None else check_number("options['frequency']", freq, low=0.0, low_open=True)
         if not (math.isfinite(acc) and acc >= 0):
             raise ValueError(f"options['acceleration'] must be finite and >= 0, got {acc!r}")
         if not (math.isfinite(freq) and freq > 0):
