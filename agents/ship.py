@@ -17,6 +17,8 @@ from pathlib import Path
 
 import yaml
 
+from impedance_envs._cli import UsageError, output_dir, run_cli
+
 
 def write_readme(dest: Path, eval_command: str) -> None:
     """``dest/README.md``: how the agent was trained and evaluated, and its verdict from ``report/results.json``."""
@@ -49,21 +51,34 @@ def write_readme(dest: Path, eval_command: str) -> None:
     (dest / "README.md").write_text("\n".join(lines) + "\n")
 
 
-def main(argv: list[str] | None = None) -> None:
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("run", nargs="?", help="run directory written by train.train")
-    p.add_argument("--model", default="best", help="best or final")
+    p.add_argument("--model", default="best", choices=("best", "final"), help="best or final")
     p.add_argument("--zoo", default=str(Path(__file__).parent / "zoo"))
     p.add_argument("--readme", default=None, help="zoo dir: write its README.md from report/ (after eval)")
     p.add_argument("--eval-command", default="", help="the eval.compare command, quoted in the README")
-    args = p.parse_args(argv)
+    return p
+
+
+def ship(args: argparse.Namespace) -> None:
     if args.readme:
-        write_readme(Path(args.readme), args.eval_command)
+        readme = Path(args.readme)
+        for name in ("report/results.json", "command.txt"):
+            if not (readme / name).is_file():
+                raise UsageError(f"--readme {readme}: no {name} there (ship the run and run eval.compare "
+                                 f"--out {readme / 'report'} first)")
+        write_readme(readme, args.eval_command)
         return
+    if args.run is None:
+        raise UsageError("run: give the run directory to ship (or --readme <zoo dir>)")
     run = Path(args.run)
+    if not (run / "config.yaml").is_file():
+        raise UsageError(f"run {run}: no config.yaml there (not a run directory of train.train)")
+    if not (run / f"{args.model}.zip").is_file():
+        raise UsageError(f"--model {args.model}: {run} has no {args.model}.zip (the run has not finished)")
     config = yaml.safe_load((run / "config.yaml").read_text())
-    dest = Path(args.zoo) / config["args"]["env"].split("/")[-1]
-    dest.mkdir(parents=True, exist_ok=True)
+    dest = output_dir(Path(args.zoo) / config["args"]["env"].split("/")[-1], "--zoo")
     shutil.copy(run / f"{args.model}.zip", dest / "model.zip")
     stats = run / f"{args.model}_vecnormalize.pkl"
     if stats.exists():
@@ -73,6 +88,9 @@ def main(argv: list[str] | None = None) -> None:
             shutil.copy(run / name, dest / name)
     print(f"shipped {run}/{args.model}.zip -> {dest}")
 
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), ship, argv)
 
 if __name__ == "__main__":
     main()

@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from impedance_envs._cli import UsageError, int_at_least, output_dir, run_cli
 from impedance_envs.gripper import Ball, Gains, GripperParams, simulate
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.reference import simulate_lsoda
@@ -66,11 +67,22 @@ def best_time(fn, repeat: int) -> float:
     return best
 
 
-def main() -> None:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5, help="timing repeats (best is reported)")
+    ap.add_argument("--repeat", type=int_at_least(1), default=5, help="timing repeats (best is reported)")
     ap.add_argument("--json", type=Path, default=None, help="also write the results here")
-    args = ap.parse_args()
+    return ap
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), bench, argv)
+
+
+def bench(args: argparse.Namespace) -> None:
+    if args.json:
+        if args.json.is_dir():
+            raise UsageError(f"--json {args.json}: is a directory, expected a file name")
+        output_dir(args.json.parent, "--json")
 
     rows = []
     for label, gains in [("Fig. 5a (a = 0)", Gains(a=0.0, b=14.95, c=500.0)),
@@ -107,7 +119,6 @@ def main() -> None:
         print(f"{r['case']:22s} {r['solver']:34s} {r['wall_s']:9.4f} {r['sim_per_wall']:12.2f} "
               f"{100 * r['peak_error']:8.4f}% {m:>22s} {c:>20s}")
     if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
         args.json.write_text(json.dumps(rows, indent=2))
 
 

@@ -21,6 +21,7 @@ import numpy as np
 
 import impedance_envs  # noqa: F401
 from benchmarks.common import single_env_steps_per_second
+from impedance_envs._cli import int_at_least, run_cli
 
 IDS = ["impedance_envs/GripperGrasp-v0", "impedance_envs/GripperTransport-v0", "impedance_envs/GripperPosition-v0"]
 
@@ -48,13 +49,20 @@ def bench_batched(env_id: str, n: int, steps: int) -> float:
     return n * steps / (time.perf_counter() - t0)
 
 
-def main() -> None:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=10000, help="single-env steps per env")
-    ap.add_argument("--batch", type=int, default=64, help="envs in the batched run")
-    ap.add_argument("--batch-steps", type=int, default=1000, help="batched steps per env id")
-    ap.add_argument("--repeats", type=int, default=3, help="report the best of this many runs")
-    args = ap.parse_args()
+    ap.add_argument("--steps", type=int_at_least(1), default=10000, help="single-env steps per env")
+    ap.add_argument("--batch", type=int_at_least(1), default=64, help="envs in the batched run")
+    ap.add_argument("--batch-steps", type=int_at_least(2), default=1000, help="batched steps per env id")
+    ap.add_argument("--repeats", type=int_at_least(1), default=3, help="report the best of this many runs")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), bench, argv)
+
+
+def bench(args: argparse.Namespace) -> None:
     import impedance_envs.gripper.envs  # noqa: F401  (sets OMP_WAIT_POLICY before numba starts its threads)
 
     print(f"numba threads: {numba.get_num_threads()}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}, "

@@ -14,14 +14,22 @@ import argparse
 
 import impedance_envs  # noqa: F401  (registers the ids)
 from benchmarks.common import single_env_steps_per_second
+from impedance_envs._cli import int_at_least, run_cli
 
 IDS = ["InvertedPendulum-v5", "impedance_envs/RccContact-v0", "impedance_envs/RccDeburr-v0"]
 
 
-def main() -> None:
+def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=20000, help="steps per repeat")
-    args = ap.parse_args()
+    ap.add_argument("--steps", type=int_at_least(1), default=20000, help="steps per repeat")
+    return ap
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), bench, argv)
+
+
+def bench(args: argparse.Namespace) -> None:
     results = {i: single_env_steps_per_second(i, args.steps) for i in IDS}
     for i in IDS[1:]:
         results[f"{i} (frame_skip=1)"] = single_env_steps_per_second(i, args.steps, frame_skip=1)

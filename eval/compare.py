@@ -34,6 +34,7 @@ import yaml
 import impedance_envs  # noqa: F401  (registers the ids)
 from agents.policies import find_vecnormalize, load_agent  # noqa: F401  (find_vecnormalize: re-export)
 from agents.wrappers import apply_wrappers
+from impedance_envs._cli import UsageError, blame, output_dir, run_cli
 
 #: env family (id prefix) -> baseline name -> ("module:Class", env kwargs it needs). Built as Class(env) on
 #: an env made with those kwargs over --env-kwargs (the task and its objects are the same; only the action
@@ -103,10 +104,11 @@ def load_policy(spec: str, env_id: str, env_kwargs: dict) -> PolicySpec:
         return PolicySpec(spec, "baseline", {**env_kwargs, **needs}, [], lambda env: cls(env))
     path = Path(spec)
     if path.suffix != ".zip" or not path.exists():
-        raise SystemExit(f"policy {spec!r}: neither a baseline of {env_id} ({sorted(table)}) nor an SB3 zip")
-    agent = load_agent(path)
+        raise UsageError(f"--policies {spec}: neither a baseline of {env_id} ({sorted(table)}) nor an SB3 zip")
+    with blame(f"--policies {spec}"):
+        agent = load_agent(path)
     if agent.env_id is not None and agent.env_id != env_id:
-        raise SystemExit(f"policy {spec}: trained on {agent.env_id}, not {env_id}")
+        raise UsageError(f"--policies {spec}: trained on {agent.env_id}, not {env_id}")
     label = str(path.parent.name + "/" + path.stem) if path.parent.name else path.stem
     return PolicySpec(label, "agent", agent.env_kwargs, agent.wrappers, lambda env: agent)
 
@@ -365,24 +367,60 @@ def plot_time_response(traces: dict[str, dict], period: float, title: str, path:
 # --- main --------------------------------------------------------------------------------------------
 
 
+def load_objects(path: str) -> list:
+    """The ``--objects`` file: a non-empty JSON list whose entries are reset-option dicts (or null: drawn by
+    the held-out sampler)."""
+    try:
+        objects = json.loads(Path(path).read_text())
+    except OSError as exc:
+        raise UsageError(f"--objects {path}: cannot read it ({exc.strerror or exc})") from None
+    except json.JSONDecodeError as exc:
+        raise UsageError(f"--objects {path}: not valid JSON ({exc})") from None
+    if not isinstance(objects, list) or not objects:
+        raise UsageError(f"--objects {path}: expected a non-empty JSON list of reset options, got {objects!r:.80}")
+    for k, o in enumerate(objects):
+        if o is not None and not isinstance(o, dict):
+            raise UsageError(f"--objects {path}: entry {k} must be a dict of reset options or null, got {o!r:.80}")
+    return objects
+
+
+def check_args(args: Args) -> None:
+    """Counts and ids a comparison cannot run with (UsageError naming the argument)."""
+    for name, low in (("n_objects", 1), ("episodes", 1), ("plot_objects", 0)):
+        if getattr(args, name) < low:
+            raise UsageError(f"--{name.replace('_', '-')} must be >= {low}, got {getattr(args, name)}")
+    with blame(f"--env {args.env}", gym.error.Error):
+        gym.spec(args.env)
+
+
 def compare(args: Args) -> dict:
     from tqdm import tqdm
 
-    env_kwargs = yaml.safe_load(args.env_kwargs) or {}
+    check_args(args)
+    with blame("--env-kwargs", yaml.YAMLError):
+        env_kwargs = yaml.safe_load(args.env_kwargs) or {}
+    if not isinstance(env_kwargs, dict):
+        raise UsageError(f"--env-kwargs must be a YAML/JSON dict, got {args.env_kwargs!r}")
     specs = [load_policy(p, args.env, env_kwargs) for p in args.policies]
     labels = [s.label for s in specs]
     if len(set(labels)) != len(labels):
-        raise SystemExit(f"two policies share the label {labels}: put the zips in differently named run dirs")
-    if args.objects:
-        objects = json.loads(Path(args.objects).read_text())
-        if not isinstance(objects, list):
-            raise SystemExit(f"{args.objects}: expected a JSON list of reset options")
-    else:
-        objects = [None] * args.n_objects
+        raise UsageError(f"--policies: two policies share the label {labels}: put the zips in differently named "
+                         "run dirs")
+    objects = load_objects(args.objects) if args.objects else [None] * args.n_objects
     reference = args.reference or next((s.label for s in specs if s.kind == "baseline"), labels[0])
+    if reference not in labels:
+        raise UsageError(f"--reference {reference}: not one of the policies' labels {labels}")
+    # every env builds and accepts every object before anything is written
+    for spec in specs:
+        with blame("--env-kwargs" if spec.kind == "baseline" else f"--policies {spec.label}"):
+            env = spec.make_env(args.env)
+        for k, options in enumerate(objects):
+            if options is not None:
+                with blame(f"--objects {args.objects}: entry {k}"):
+                    env.reset(seed=args.seed, options=options)
+        env.close()
 
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args.out, "--out")
     rows: dict[str, list] = {s.label: [] for s in specs}
     traces: dict[int, dict[str, dict]] = {}
     used_objects: list = [None] * len(objects)
@@ -483,11 +521,14 @@ def print_verdicts(results: dict) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    args = Args(**vars(build_parser().parse_args(argv)))
-    results = compare(args)
-    print_summary(results)
-    print_verdicts(results)
-    print(f"\nwrote {Path(args.out) / 'results.json'}")
+    def body(ns: argparse.Namespace) -> None:
+        args = Args(**vars(ns))
+        results = compare(args)
+        print_summary(results)
+        print_verdicts(results)
+        print(f"\nwrote {Path(args.out) / 'results.json'}")
+
+    run_cli(build_parser(), body, argv)
 
 
 if __name__ == "__main__":

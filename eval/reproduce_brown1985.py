@@ -15,11 +15,11 @@ import json
 import math
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
+from impedance_envs._cli import output_dir, run_cli
 from impedance_envs.gripper import TRAVEL, GripperParams, critical_velocity_gain
 from impedance_envs.gripper import figures as F
 from impedance_envs.gripper.metrics import first_impact, settle_time
@@ -33,11 +33,15 @@ class Args:
     """coarse sweeps (for a smoke run); the single-run figures are the same"""
 
 
-def parse_args() -> Args:
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default=Args.out, help="output directory")
     p.add_argument("--quick", action="store_true", help="coarse sweeps")
-    a = p.parse_args()
+    return p
+
+
+def parse_args(argv: list[str] | None = None) -> Args:
+    a = build_parser().parse_args(argv)
     return Args(out=a.out, quick=a.quick)
 
 
@@ -56,11 +60,9 @@ def fmt(x, digits=3):
     return str(x)
 
 
-def main() -> None:
-    args = parse_args()
+def reproduce(args: Args) -> None:
     rows.clear()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_dir(args.out, "--out")
     t_start = time.time()
     base = GripperParams()
 
@@ -275,6 +277,11 @@ def main() -> None:
     lines.append(f"- `sec5_acceleration.png`: resonance ratio vs mass ratio and gear chatter at rest; {acc.notes}")
     (out / "table.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), lambda a: reproduce(Args(out=a.out, quick=a.quick)), argv)
 
 
 if __name__ == "__main__":

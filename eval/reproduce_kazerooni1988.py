@@ -26,6 +26,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from impedance_envs._cli import output_dir, run_cli
 from impedance_envs.baselines.rcc import RccFixedHBaseline  # noqa: E402
 from impedance_envs.rcc import control as C  # noqa: E402
 from impedance_envs.rcc import model as M  # noqa: E402
@@ -44,11 +45,15 @@ class Args:
     """coarse sweeps (smoke run)"""
 
 
-def parse_args() -> Args:
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default=Args.out, help="output directory")
     p.add_argument("--quick", action="store_true", help="coarse sweeps")
-    a = p.parse_args()
+    return p
+
+
+def parse_args(argv: list[str] | None = None) -> Args:
+    a = build_parser().parse_args(argv)
     return Args(out=a.out, quick=a.quick)
 
 
@@ -339,10 +344,8 @@ def deburr(out: Path, T: Table):
           f"{100 * m['within_tolerance']:.0f} % within 0.07 mm, stalls {m['stalls']}", "-", True, "Sec. III, Fig. 5")
 
 
-def main():
-    args = parse_args()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+def reproduce(args: Args) -> None:
+    out = output_dir(args.out, "--out")
     T = Table()
     t0 = time.perf_counter()
     for name, fn in (("mechanism", lambda: mechanism(out, T, args.quick)), ("servo", lambda: servo(out, T, args.quick)),
@@ -353,6 +356,11 @@ def main():
         print(f"[{name}] {time.perf_counter() - t:.1f} s")
     T.write(out)
     print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s")
+
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), lambda a: reproduce(Args(out=a.out, quick=a.quick)), argv)
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ from typing import Any
 
 import yaml
 
+from impedance_envs._cli import UsageError, blame, int_at_least, output_dir, run_cli
 from train.envs import make_vec_env
 from train.train import parse_args, resolve_config, train
 
@@ -64,29 +65,55 @@ def score(run_dir: Path, n_episodes: int, seed: int) -> float:
     return float(mean)
 
 
-def main(argv: list[str] | None = None) -> None:
-    try:
-        import optuna
-    except ImportError as exc:
-        raise SystemExit('train.sweep needs optuna: pip install -e ".[sweep]"') from exc
-
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--env", required=True)
     p.add_argument("--algo", default="ppo", choices=("ppo", "sac", "td3"))
-    p.add_argument("--total-timesteps", type=int, default=None, help="per trial (default: the YAML's)")
-    p.add_argument("--n-trials", type=int, default=10, help="trials this worker runs")
+    p.add_argument("--total-timesteps", type=int_at_least(1), default=None, help="per trial (default: the YAML's)")
+    p.add_argument("--n-trials", type=int_at_least(1), default=10, help="trials this worker runs")
     p.add_argument("--seeds", type=int, nargs="*", default=None, help="grid over these seeds, no search")
     p.add_argument("--storage", default=None, help="optuna storage URL, e.g. sqlite:///runs/sweeps/x.db")
     p.add_argument("--study", default=None, help="study name (default <env>-<algo>)")
     p.add_argument("--sweep-dir", default=None, help="trial runs go here (default runs/sweeps/<study>)")
-    p.add_argument("--eval-episodes", type=int, default=10)
+    p.add_argument("--eval-episodes", type=int_at_least(1), default=10)
     p.add_argument("--eval-seed", type=int, default=3_000_000)
     p.add_argument("--train-args", nargs=argparse.REMAINDER, default=[], help="passed on to train.train")
-    args = p.parse_args(argv)
+    return p
 
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), sweep, argv)
+
+
+def _open_study(optuna, args, study_name: str, sampler):
+    """The Optuna study; a bad ``--storage`` is a usage error. A SQLite file's directory is created."""
+    errors: tuple = (ValueError, ImportError)
+    try:
+        import sqlalchemy.exc
+
+        errors += (sqlalchemy.exc.SQLAlchemyError,)
+    except ImportError:
+        pass
+    if args.storage and args.storage.startswith("sqlite:///"):
+        output_dir(Path(args.storage[len("sqlite:///"):]).parent, "--storage")
+    with blame(f"--storage {args.storage}", *errors):
+        return optuna.create_study(study_name=study_name, storage=args.storage, sampler=sampler,
+                                   direction="maximize", load_if_exists=True)
+
+
+def sweep(args: argparse.Namespace) -> None:
+    try:
+        import optuna
+    except ImportError as exc:
+        raise UsageError('train.sweep needs optuna: pip install -e ".[sweep]"') from exc
+
+    if args.seeds is not None and not args.seeds:
+        raise UsageError("--seeds: give at least one seed (or leave --seeds out to search hyperparameters)")
+    # the trial command line without the sampled values: bad --env/--algo/--train-args fail here, not in a trial
+    base = ["--env", args.env, "--algo", args.algo, "--no-progress-bar", *args.train_args]
+    resolve_config(parse_args(base)[0])  # argparse itself reports an unknown train.train flag (exit 2)
     study_name = args.study or f"{args.env.split('/')[-1]}-{args.algo}"
     sweep_dir = Path(args.sweep_dir or f"runs/sweeps/{study_name}")
-    sweep_dir.mkdir(parents=True, exist_ok=True)
     space = (yaml.safe_load(SEARCH_SPACE.read_text()) or {}).get(args.algo, {})
     if args.seeds:
         sampler = optuna.samplers.GridSampler({"seed": list(args.seeds)})
@@ -94,8 +121,8 @@ def main(argv: list[str] | None = None) -> None:
     else:
         sampler = optuna.samplers.TPESampler(seed=0)
         n_trials = args.n_trials
-    study = optuna.create_study(study_name=study_name, storage=args.storage, sampler=sampler,
-                                direction="maximize", load_if_exists=True)
+    study = _open_study(optuna, args, study_name, sampler)
+    output_dir(sweep_dir, "--sweep-dir")
 
     def objective(trial) -> float:
         run_dir = sweep_dir / f"trial_{trial.number:04d}"

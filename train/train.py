@@ -26,9 +26,16 @@ from typing import Any
 
 import yaml
 
+from impedance_envs._cli import UsageError, blame, output_dir, run_cli
 from train import checkpoint as ckpt
-from train.envs import make_vec_env
-from train.hyperparams import load_hyperparams, make_action_noise, split_hyperparams
+from train.envs import has_batched_adapter, make_vec_env
+from train.hyperparams import (
+    HYPERPARAMS_DIR,
+    META_KEYS,
+    load_hyperparams,
+    make_action_noise,
+    split_hyperparams,
+)
 
 
 def _arg(default, help: str, **kw):
@@ -99,14 +106,79 @@ def algo_class(name: str):
 # --- the run directory -------------------------------------------------------------------------------
 
 
+#: Integer hyperparameters and their least value (SB3 checks some of them deep inside, by assertion).
+INT_HYPERPARAMS = {"n_timesteps": 1, "n_envs": 1, "n_steps": 1, "batch_size": 1, "n_epochs": 1,
+                   "buffer_size": 1, "learning_starts": 0, "policy_delay": 1}
+#: Float hyperparameters that are fractions in [0, 1].
+FRACTION_HYPERPARAMS = ("gamma", "gae_lambda", "tau")
+#: Integer arguments and their least value.
+INT_ARGS = {"total_timesteps": 1, "n_envs": 1, "checkpoint_freq": 1, "keep_checkpoints": 1, "eval_freq": 0,
+            "eval_episodes": 1, "torch_threads": 1}
+
+
+def check_args(args: Args) -> None:
+    """Command-line values a run cannot start with: a :class:`UsageError` naming the argument."""
+    import gymnasium as gym
+
+    for name, low in INT_ARGS.items():
+        v = getattr(args, name)
+        if v is not None and v < low:
+            raise UsageError(f"--{name.replace('_', '-')} must be >= {low}, got {v}")
+    with blame(f"--env {args.env}", gym.error.Error):
+        gym.spec(args.env)
+    if args.vectorization == "batched" and not has_batched_adapter(args.env):
+        raise UsageError(f"--vectorization batched: {args.env} has no batched VectorEnv with an SB3 adapter; "
+                         "use auto, dummy or subproc")
+
+
+def check_hyperparams(algo: str, hp: dict[str, Any], where: dict[str, str]) -> None:
+    """Keys the algorithm does not take and out-of-range values, named by where they came from (``where``:
+    key -> ``--hp key=value``; others are the YAML file's)."""
+    import inspect
+
+    cls = algo_class(algo)
+    # seed, verbose, device and tensorboard_log are set by the run itself
+    allowed = (set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env", "_init_setup_model",
+                                                                   "seed", "verbose", "device", "tensorboard_log"}
+               ) | set(META_KEYS)
+    for key, value in hp.items():
+        origin = where.get(key) or f"--hyperparams {where['__file__']}: {key}"
+        if key not in allowed:
+            raise UsageError(f"{origin}: {cls.__name__} has no hyperparameter {key!r} (it takes "
+                             f"{', '.join(sorted(allowed))})")
+        if key in INT_HYPERPARAMS and key not in ("n_timesteps",) and not (
+                isinstance(value, int) and not isinstance(value, bool) and value >= INT_HYPERPARAMS[key]):
+            raise UsageError(f"{origin}: must be an integer >= {INT_HYPERPARAMS[key]}, got {value!r}")
+        if key == "n_timesteps" and not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                                         and value >= 1):
+            raise UsageError(f"{origin}: must be a number >= 1, got {value!r}")
+        if key in FRACTION_HYPERPARAMS and not (isinstance(value, (int, float)) and not isinstance(value, bool)
+                                                and 0 <= value <= 1):
+            raise UsageError(f"{origin}: must be a number in [0, 1], got {value!r}")
+        with blame(origin, ValueError, TypeError):
+            split_hyperparams({key: value})  # schedules ('lin_<float>'), policy_kwargs, train_freq
+
+
 def resolve_config(args: Args) -> dict[str, Any]:
-    """Args + merged hyperparameters (with ``--hp`` overrides): everything a run needs, as saved."""
-    hp = load_hyperparams(args.algo, args.env, args.hyperparams)
+    """Args + merged hyperparameters (with ``--hp`` overrides): everything a run needs, as saved.
+
+    Bad arguments (unknown env id, a missing or broken YAML, an unknown or out-of-range hyperparameter) raise
+    :class:`~impedance_envs._cli.UsageError` naming the argument, before anything is written."""
+    check_args(args)
+    path = args.hyperparams or HYPERPARAMS_DIR / f"{args.algo}.yml"
+    if not Path(path).is_file():
+        raise UsageError(f"--hyperparams {str(path)!r}: no such file")
+    with blame(f"--hyperparams {path}", ValueError, yaml.YAMLError, AttributeError):
+        hp = load_hyperparams(args.algo, args.env, args.hyperparams)
+    where = {"__file__": str(path)}
     for item in args.hp or []:
         key, _, value = item.partition("=")
-        if not _:
-            raise SystemExit(f"--hp expects key=value, got {item!r}")
-        hp[key] = yaml.safe_load(value)
+        if not _ or not key:
+            raise UsageError(f"--hp expects key=value, got {item!r}")
+        with blame(f"--hp {item}", yaml.YAMLError):
+            hp[key] = yaml.safe_load(value)
+        where[key] = f"--hp {item}"
+    check_hyperparams(args.algo, hp, where)
     n_envs = args.n_envs or int(hp.get("n_envs", 1))
     total = args.total_timesteps or int(float(hp.get("n_timesteps", 100_000)))
     args = dataclasses.replace(args, n_envs=n_envs, total_timesteps=total)
@@ -267,13 +339,13 @@ def train(args: Args, given: set[str] | None = None, argv: list[str] | None = No
     if args.resume:
         run_dir = Path(args.resume)
         if not (run_dir / "config.yaml").exists():
-            raise SystemExit(f"--resume {run_dir}: no config.yaml there")
+            raise UsageError(f"--resume {run_dir}: no config.yaml there")
         config = yaml.safe_load((run_dir / "config.yaml").read_text())
         saved = config["args"]
         clash = [f"{k}: run={saved.get(k)!r} command line={getattr(args, k)!r}" for k in sorted(given)
                  if k not in RESUMABLE_FIELDS and getattr(args, k) != saved.get(k)]
         if clash:
-            raise SystemExit(f"--resume {run_dir}: the command line contradicts the run's config: {'; '.join(clash)}")
+            raise UsageError(f"--resume {run_dir}: the command line contradicts the run's config: {'; '.join(clash)}")
         for k in given & set(RESUMABLE_FIELDS):
             saved[k] = getattr(args, k)
         saved["resume"] = str(run_dir)
@@ -290,9 +362,13 @@ def train(args: Args, given: set[str] | None = None, argv: list[str] | None = No
         config = resolve_config(args)
         run_dir = Path(args.run_dir or f"runs/{env_slug(args.env)}_{args.algo}_s{args.seed}")
         if (run_dir / "checkpoints" / ckpt.LATEST).exists():
-            raise SystemExit(f"{run_dir} already holds a run: --resume {run_dir}, or choose another --run-dir")
+            raise UsageError(f"--run-dir {run_dir} already holds a run: --resume {run_dir}, or choose another "
+                             "--run-dir")
+        # the model (and its envs) first: hyperparameters or env_kwargs SB3 or the env refuse leave no run dir
+        with blame("hyperparameters (--hyperparams/--hp)", ValueError, TypeError, AssertionError):
+            model, state = build_model(config, run_dir), {}
+        output_dir(run_dir, "--run-dir")
         write_run_files(run_dir, config, argv)
-        model, state = build_model(config, run_dir), {}
 
     a = config["args"]
     remaining = a["total_timesteps"] - model.num_timesteps
@@ -309,11 +385,14 @@ def train(args: Args, given: set[str] | None = None, argv: list[str] | None = No
 
 
 def main(argv: list[str] | None = None) -> None:
-    args, given = parse_args(argv)
-    try:
-        train(args, given, argv)
-    except ckpt.CheckpointError as exc:
-        raise SystemExit(f"refusing to resume: {exc}") from None
+    def body(ns: argparse.Namespace) -> None:
+        args = Args(**vars(ns))
+        try:
+            train(args, set(vars(ns)), argv)
+        except ckpt.CheckpointError as exc:
+            raise UsageError(f"--resume {args.resume}: refusing to resume: {exc}") from None
+
+    run_cli(build_parser(), body, argv)
 
 
 if __name__ == "__main__":
