@@ -190,6 +190,13 @@ class RccContactEnv(_RccEnv):
     ``Box(-1, 1, (3,), float32)``: H_n, H_t and the corner of the normal H low-pass (see module
     docstring for the affine maps).
 
+    ## Action validation
+    ``step`` raises ValueError, naming the action and the offending index, for an action that is not a real
+    numeric array of exactly ``action_space.shape`` (no broadcast scalar, no extra axis, no complex, bool or
+    object entries) or that holds a NaN or infinite element: Gymnasium's passive checker only warns, and an
+    agent emitting NaN is a bug the user must see. Finite values outside [-1, 1] are clipped to the box.
+    (:func:`impedance_envs._validation.check_action`, shared by every env of the package.)
+
     ## Observation Space
     ``Box(-10, 10, (12,), float32)``:
 
@@ -397,6 +404,13 @@ class RccDeburrEnv(_RccEnv):
 
     ## Action Space
     ``Box(-1, 1, (3,), float32)``: H_n, H_t and the corner of the normal H low-pass (module docstring).
+
+    ## Action validation
+    ``step`` raises ValueError, naming the action and the offending index, for an action that is not a real
+    numeric array of exactly ``action_space.shape`` (no broadcast scalar, no extra axis, no complex, bool or
+    object entries) or that holds a NaN or infinite element: Gymnasium's passive checker only warns, and an
+    agent emitting NaN is a bug the user must see. Finite values outside [-1, 1] are clipped to the box.
+    (:func:`impedance_envs._validation.check_action`, shared by every env of the package.)
 
     ## Observation Space
     ``Box(-10, 10, (12,), float32)``:

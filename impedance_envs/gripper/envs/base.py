@@ -490,6 +490,11 @@ class GripperVectorEnv(_Common, VectorEnv):
     ``autoreset_mode`` (default NEXT_STEP, gymnasium's default; SAME_STEP returns the reset observation and puts
     the final one in ``info["final_obs"]`` and the metrics also in ``info["final_info"]``, as the SB3 adapter
     uses). ``info["metrics"]`` (dict of arrays, NaN where ``info["_metrics"]`` is False) at every episode end.
+
+    Action validation: ``step`` raises ValueError, naming the env row and the index within it
+    (``actions[3, 1] (env 3, index 1, 'b')``), for actions that are not a real numeric array of exactly
+    ``(num_envs, n)`` or that hold a NaN or infinite element; finite values outside [-1, 1] are clipped. The
+    same check as the single env (:func:`impedance_envs._validation.check_action`).
     """
 
     metadata = {"render_modes": ["rgb_array"], "autoreset_mode": AutoresetMode.NEXT_STEP}

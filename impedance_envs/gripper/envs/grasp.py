@@ -189,6 +189,13 @@ class GripperGraspEnv(GripperEnv):
     MDAC grid and with ``params.command_bits`` (10) the commands to the DAC grid, as on the hardware.
     The zero action in residual mode is exactly the analog baseline.
 
+    ## Action validation
+    ``step`` raises ValueError, naming the action and the offending index, for an action that is not a real
+    numeric array of exactly ``action_space.shape`` (no broadcast scalar, no extra axis, no complex, bool or
+    object entries) or that holds a NaN or infinite element: Gymnasium's passive checker only warns, and an
+    agent emitting NaN is a bug the user must see. Finite values outside [-1, 1] are clipped to the box.
+    (:func:`impedance_envs._validation.check_action`, shared by every env of the package.)
+
     ## Observation Space
     ``Box(-inf, inf, (20,), float32)`` (28 with ``privileged_obs=True``):
 
@@ -241,17 +248,22 @@ class GripperGraspEnv(GripperEnv):
     ``params`` (GripperParams; default ``GripperParams(differentiator_tau=1e-4)``, the hardware's 100 us
     differentiators), ``hardware`` (True: ``GripperParams.hardware()``: Sec. V masses, 90 dB sensor noise,
     friction, detent, 8-bit gains, 10-bit commands, end stops), ``physics_step`` (2e-5 s), ``period``
-    (1e-3 s, an integer multiple of ``physics_step``, else ValueError), ``duration`` (0.5 s),
+    (1e-3 s, an integer multiple of ``physics_step``, else ValueError), ``duration`` (0.5 s; at most 1e5
+    periods, the history is preallocated),
     ``action_mode`` ("residual" | "absolute"), ``control_reference`` (False), ``common_mode_acceleration``
     (False), ``residual_scale`` (8), ``reference_scale`` (5e-3 m), ``privileged_obs`` (False),
     ``reward_weights`` (dict), ``baseline_stiffness`` (servo stiffness of the baseline, default 500 A/m *
-    Km/rg = 2753 N/m), ``baseline_acceleration_gain`` (default -0.11 A s^2/m, scaled to the effective mass;
+    Km/rg = 2753 N/m; within (0, c_max*Km/rg] = (0, 23,000] N/m, the position MDAC's range of Sec. II),
+    ``baseline_acceleration_gain`` (within [a_min, 0], the action map's range; default -0.11 A s^2/m = a_min,
+    scaled to the effective mass;
     note: in this model a = -0.11, which leaves 3 % of the finger mass, sits at the edge of stability: the
     baseline limit-cycles at ~60-90 Hz with the currents saturating, visible as chatter and a grip force that
     never settles within 5 %; a = -0.105 is steady -- room for an agent to improve), the object ranges ``radius_range``, ``mass_range``, ``stiffness_range``,
-    ``damping_range``, ``position_range``, ``target_force_range``, ``success_impact_ratio``,
-    ``success_centering``, ``render_mode`` ("rgb_array"), ``record`` (True: keep every physics step for
-    ``plot_episode``; off by default to keep ``step`` lean).
+    ``damping_range``, ``position_range``, ``target_force_range`` (``radius_range`` below 3.075 cm: the ball
+    fits between the open fingers), ``success_impact_ratio``, ``success_centering`` (both > 0),
+    ``render_mode`` ("rgb_array"), ``record`` (True: keep every physics step for ``plot_episode``; off by
+    default to keep ``step`` lean). Flags (``hardware``, ``record``, ``privileged_obs``, ``control_reference``,
+    ``common_mode_acceleration``) must be bools: ``hardware="no"`` is a ValueError, not True.
 
     ## Version History
     v0: initial version.

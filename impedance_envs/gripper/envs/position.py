@@ -127,6 +127,13 @@ class GripperPositionEnv(GripperEnv):
     As :class:`~impedance_envs.gripper.envs.grasp.GripperGraspEnv` (residual or absolute gains; with
     ``control_reference=True`` the commands u1, u2 too).
 
+    ## Action validation
+    ``step`` raises ValueError, naming the action and the offending index, for an action that is not a real
+    numeric array of exactly ``action_space.shape`` (no broadcast scalar, no extra axis, no complex, bool or
+    object entries) or that holds a NaN or infinite element: Gymnasium's passive checker only warns, and an
+    agent emitting NaN is a bug the user must see. Finite values outside [-1, 1] are clipped to the box.
+    (:func:`impedance_envs._validation.check_action`, shared by every env of the package.)
+
     ## Observation Space
     ``Box(-inf, inf, (21,), float32)`` (29 with ``privileged_obs``): indices 0-17 as GripperGrasp-v0 (measured
     positions with noise, velocity and acceleration estimates, currents, voltages, commands, gains), 18 and 19
@@ -153,8 +160,9 @@ class GripperPositionEnv(GripperEnv):
 
     ## Arguments
     As GripperGrasp-v0 except the object ranges; ``params`` defaults to ``GripperParams(differentiator_tau=1e-4,
-    sensor_snr_db=90)`` (Sec. V's sensor after the fix); ``baseline_position_gain`` (2000 A/m),
-    ``start_range``, ``target_range``, ``settle_tolerance``, ``success_settle_time``, ``success_chatter``.
+    sensor_snr_db=90)`` (Sec. V's sensor after the fix); ``baseline_position_gain`` (2000 A/m; within
+    (0, c_max = 4177 A/m]), ``start_range``, ``target_range``, ``settle_tolerance`` and ``success_settle_time``
+    (> 0), ``success_chatter`` (>= 0). Flags (``hardware``, ``record``, ...) must be bools.
 
     ## Version History
     v0: initial version.

@@ -148,6 +148,13 @@ class GripperTransportEnv(GripperEnv):
     As :class:`~impedance_envs.gripper.envs.grasp.GripperGraspEnv` (residual around the baseline below or
     absolute; optional d and commands).
 
+    ## Action validation
+    ``step`` raises ValueError, naming the action and the offending index, for an action that is not a real
+    numeric array of exactly ``action_space.shape`` (no broadcast scalar, no extra axis, no complex, bool or
+    object entries) or that holds a NaN or infinite element: Gymnasium's passive checker only warns, and an
+    agent emitting NaN is a bug the user must see. Finite values outside [-1, 1] are clipped to the box.
+    (:func:`impedance_envs._validation.check_action`, shared by every env of the package.)
+
     ## Observation Space
     As GripperGrasp-v0 (20 entries; 28 with ``privileged_obs``): index 18 is the target force, 19 the time.
 
