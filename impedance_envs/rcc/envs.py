@@ -253,6 +253,8 @@ class RccContactEnv(_RccEnv):
     APPROACH_SPEED = 0.02
     WALL_DAMPING_RATIO = 0.1
     COMMAND_MAX = 4.0e-3
+    #: the keys reset(options=...) accepts
+    reset_option_keys = ("stiffness", "wall_distance", "target_force")
 
     def __init__(self, render_mode=None, frame_skip: int = 2, stability: str = "project",
                  params: RccParams | None = None, width: int = 480, height: int = 360,

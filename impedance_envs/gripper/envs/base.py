@@ -93,6 +93,7 @@ class Task:
     reward_terms: tuple  # names of the kernel's N_REWARD slots (None = unused)
     default_weights: tuple
     task_obs: tuple  # (name, meaning) of the task entries after the common 18
+    option_keys: tuple = ()  # the keys reset(options=...) accepts
 
     def __init__(self, params: GripperParams, period: float, **kwargs):
         self.params = params
@@ -416,6 +417,11 @@ class GripperEnv(_Common, gym.Env):
     @property
     def params(self) -> GripperParams:
         return self.core.params
+
+    @property
+    def reset_option_keys(self) -> tuple:
+        """The keys ``reset(options=...)`` accepts (see the task's docstring)."""
+        return self.core.task.option_keys
 
     @property
     def episode(self) -> dict | None:

@@ -27,6 +27,7 @@ class PositionTask(Task):
     reward_terms = ("position", "chatter", None, None, "diverged")
     default_weights = (1.0, 0.01, 0.0, 0.0, 100.0)
     task_obs = ("target_left", "target_right", "time")
+    option_keys = ("start", "target")  # reset(options=...) keys
 
     def __init__(self, params: GripperParams, period: float, baseline_position_gain: float = BASELINE_POSITION_GAIN,
                  start_range=(-FULLY_OPEN, -0.005), target_range=(-FULLY_OPEN, -0.002),

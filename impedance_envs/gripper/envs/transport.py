@@ -41,6 +41,7 @@ class TransportTask(Task):
     reward_terms = ("force", "overshoot", "centering", "chatter", "diverged")
     default_weights = (1.0, 1.0, 0.1, 0.01, 100.0)
     task_obs = ("target_force", "time")
+    option_keys = ("ball", "target_force", "acceleration", "frequency")  # reset(options=...) keys
 
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
                  baseline_acceleration_gain: float | None = None,

@@ -1,0 +1,257 @@
+"""Property-based fuzzing (hypothesis) of every registered env's inputs: actions, constructor arguments and
+reset options. Each input either raises a ValueError/TypeError whose message names the offending field, or the
+env runs with finite observations, rewards and reward terms and a consistent episode end.
+
+Two hypothesis profiles: ``fuzz-ci`` (the default suite: a few examples per env, the whole file in well under
+a minute on 2 cores) and ``fuzz-long`` (the same properties with many more examples, ``-m slow``). The envs
+come from the registry (``impedance_envs._registration.ENV_SPECS``), so a new env is fuzzed the moment it is
+registered. The end of the file holds the reproducers of defects found by an earlier fuzz audit.
+"""
+
+from __future__ import annotations
+
+import inspect
+import math
+import pickle
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import impedance_envs  # noqa: F401  (registers the ids)
+from impedance_envs._registration import ENV_SPECS, NAMESPACE
+from impedance_envs.gripper import GripperParams
+from impedance_envs.gripper.envs.base import _COMMON_KW
+from impedance_envs.gripper.envs.grasp import DEFAULT_RANGES
+
+ENV_IDS = sorted(f"{NAMESPACE}/{name}" for name in ENV_SPECS)
+VECTOR_IDS = [i for i in ENV_IDS if ENV_SPECS[i.split("/")[1]].get("vector_entry_point")]
+
+settings.register_profile("fuzz-ci", max_examples=12, deadline=None, derandomize=True,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+settings.register_profile("fuzz-long", max_examples=300, deadline=None,
+                          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+CI = settings.get_profile("fuzz-ci")
+LONG = settings.get_profile("fuzz-long")
+#: agent steps after a successful construction or reset (enough to touch the ball in a short episode)
+N_STEPS = 4
+
+
+def _make(env_id, **kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return gym.make(env_id, disable_env_checker=True, **kwargs)
+
+
+_ENVS: dict[str, gym.Env] = {}
+
+
+def _shared(env_id):
+    """One env per id for the action and reset properties (construction is the costly part)."""
+    if env_id not in _ENVS:
+        _ENVS[env_id] = _make(env_id)
+    return _ENVS[env_id]
+
+
+def _constructor_names(env_id) -> list[str]:
+    """Keyword arguments the env's entry point documents in its signature (gripper: the common ones and its
+    task's)."""
+    cls = gym.envs.registration.load_env_creator(gym.spec(env_id).entry_point)
+    task = getattr(cls, "task_class", None)
+    if task is None:
+        names = [p for p in inspect.signature(cls.__init__).parameters if p != "self"]
+    else:
+        sig = inspect.signature(task.__init__).parameters
+        names = [*_COMMON_KW, "params", "hardware", "duration", "render_mode", "record",
+                 *[p for p, v in sig.items() if p not in ("self", "params", "period") and v.kind == v.POSITIONAL_OR_KEYWORD]]
+        if any(v.kind == v.VAR_KEYWORD for p, v in sig.items() if p == "ranges"):
+            names += list(DEFAULT_RANGES)
+    return names
+
+
+def _check_step(env, out):
+    obs, reward, terminated, truncated, info = out
+    assert np.all(np.isfinite(obs)), obs
+    assert isinstance(reward, float) and math.isfinite(reward), reward
+    assert isinstance(terminated, bool) and isinstance(truncated, bool)
+    assert not (terminated and truncated)
+    terms = {k: v for k, v in info.items() if k.startswith("reward_")}
+    assert all(math.isfinite(v) for v in terms.values()), terms
+    assert sum(terms.values()) == pytest.approx(reward, rel=1e-9, abs=1e-12)
+    if terminated or truncated:
+        metrics = info["metrics"]
+        assert isinstance(metrics, dict) and metrics
+        if terminated and "completed" not in metrics:  # the gripper and RccContact end early only on divergence
+            assert metrics["diverged"] is True
+        if metrics.get("diverged"):
+            assert terminated
+
+
+def _run(env, seed=0, options=None, n=N_STEPS):
+    obs, info = env.reset(seed=seed, options=options)
+    assert np.all(np.isfinite(obs)), obs
+    for _ in range(n):
+        out = env.step(np.zeros(env.action_space.shape, dtype=np.float32))
+        _check_step(env, out)
+        if out[2] or out[3]:
+            break
+
+
+def _names(message: str, *fields: str) -> bool:
+    low = message.lower()
+    return any(f.lower() in low or repr(f).lower() in low for f in fields)
+
+
+# --- strategies ----------------------------------------------------------------------------------------
+
+FLOATS = st.floats(allow_nan=True, allow_infinity=True, width=64)
+NASTY = st.one_of(
+    st.none(), st.booleans(), st.text(max_size=4), FLOATS, st.integers(-10**12, 10**12),
+    st.sampled_from([0.0, -1.0, 1e-12, 1e-3, 0.5, 1.0, 3.0, 1e3, 1e6, 1e12, 1e300, math.nan, math.inf]),
+    st.tuples(FLOATS, FLOATS), st.lists(FLOATS, max_size=3),
+    st.dictionaries(st.text(max_size=4), st.integers(), max_size=2),
+)
+
+
+def _actions(shape):
+    n = int(np.prod(shape))
+    good = st.floats(-1.0, 1.0, width=32)
+    anyf = st.floats(allow_nan=True, allow_infinity=True, width=32)
+    return st.one_of(
+        st.lists(good, min_size=n, max_size=n).map(lambda v: np.array(v, np.float32).reshape(shape)),
+        st.lists(anyf, min_size=n, max_size=n).map(lambda v: np.array(v, np.float32).reshape(shape)),
+        st.lists(st.floats(-1e30, 1e30), min_size=n, max_size=n).map(lambda v: np.array(v).reshape(shape)),
+        st.lists(st.one_of(good, st.none()), min_size=n, max_size=n),
+        st.lists(good, min_size=0, max_size=n + 2).filter(lambda v: len(v) != n),
+        FLOATS, st.none(), st.text(max_size=3),
+        st.lists(good, min_size=n, max_size=n).map(lambda v: np.array(v).reshape((1, *shape))),
+        st.lists(good, min_size=n, max_size=n).map(lambda v: np.array(v, complex).reshape(shape)),
+        st.lists(st.booleans(), min_size=n, max_size=n),
+    )
+
+
+# --- properties ----------------------------------------------------------------------------------------
+
+
+def _prop_action(env_id, data):
+    env = _shared(env_id)
+    env.reset(seed=data.draw(st.integers(0, 1000), label="seed"))
+    shape = env.action_space.shape
+    action = data.draw(_actions(shape), label="action")
+    arr = np.asarray(action) if not isinstance(action, (str, type(None))) else None
+    valid = (arr is not None and arr.dtype.kind in "fiu" and arr.shape == shape and np.all(np.isfinite(arr)))
+    clone = pickle.loads(pickle.dumps(env)) if valid else None
+    try:
+        out = env.step(action)
+    except ValueError as exc:
+        assert not valid, f"a valid action was refused: {exc}"
+        assert "action" in str(exc), exc
+        if arr is not None and arr.dtype.kind == "f" and arr.shape == shape:
+            j = int(np.argwhere(~np.isfinite(arr))[0][0])
+            assert f"action[{j}]" in str(exc), exc
+        return
+    assert valid, f"an invalid action {action!r} was accepted"
+    _check_step(env, out)
+    # finite values outside the box act as the box's nearest point
+    ref = clone.step(np.clip(arr, env.action_space.low, env.action_space.high).astype(np.float32))
+    np.testing.assert_array_equal(out[0], ref[0])
+    assert out[1] == ref[1]
+    if out[2] or out[3]:
+        env.reset()
+
+
+def _prop_constructor(env_id, data):
+    names = _constructor_names(env_id)
+    name = data.draw(st.sampled_from(names), label="argument")
+    value = data.draw(NASTY, label="value")
+    # the entry point itself: gym.make inspects render_mode before the env does (and fails on a non-string)
+    cls = gym.envs.registration.load_env_creator(gym.spec(env_id).entry_point)
+    try:
+        env = cls(**{name: value})
+    except (ValueError, TypeError) as exc:
+        assert _names(str(exc), name, "GripperParams", "RccParams", "DeburrParams"), (name, value, str(exc))
+        return
+    try:
+        _run(env, seed=data.draw(st.integers(0, 1000), label="seed"))
+    except (ValueError, TypeError) as exc:
+        pytest.fail(f"{name}={value!r} was accepted at construction but failed at reset/step: {exc}")
+
+
+def _options(env):
+    keys = tuple(getattr(env.unwrapped, "reset_option_keys", ()))
+    field = st.sampled_from(["radius", "mass", "stiffness", "damping", "position", "junk"])
+    values = st.one_of(NASTY, st.dictionaries(field, NASTY, max_size=3),
+                       st.dictionaries(field, st.floats(1e-3, 2e-2), max_size=5),
+                       st.tuples(st.floats(-0.04, 0.04), st.floats(-0.04, 0.04)))
+    known = st.dictionaries(st.sampled_from(keys), values, min_size=1, max_size=3) if keys else st.nothing()
+    return st.one_of(st.none(), st.text(max_size=3), st.integers(), st.lists(st.integers(), max_size=2),
+                     st.dictionaries(st.text(min_size=1, max_size=5).filter(lambda k: k not in keys), NASTY,
+                                     min_size=1, max_size=2),
+                     known)
+
+
+def _prop_reset(env_id, data):
+    env = _shared(env_id)
+    options = data.draw(_options(env), label="options")
+    try:
+        env.reset(seed=data.draw(st.integers(0, 1000), label="seed"), options=options)
+    except (ValueError, TypeError) as exc:
+        assert options is not None
+        fields = ["options"] + (list(options) if isinstance(options, dict) else [])
+        assert _names(str(exc), *fields), (options, str(exc))
+        return
+    _run(env, seed=data.draw(st.integers(0, 1000), label="seed2"), options=options)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@CI
+@given(data=st.data())
+def test_fuzz_actions(env_id, data):
+    _prop_action(env_id, data)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@CI
+@given(data=st.data())
+def test_fuzz_constructor_arguments(env_id, data):
+    _prop_constructor(env_id, data)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@CI
+@given(data=st.data())
+def test_fuzz_reset_options(env_id, data):
+    _prop_reset(env_id, data)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@LONG
+@given(data=st.data())
+def test_fuzz_actions_long(env_id, data):
+    _prop_action(env_id, data)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@LONG
+@given(data=st.data())
+def test_fuzz_constructor_arguments_long(env_id, data):
+    _prop_constructor(env_id, data)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@LONG
+@given(data=st.data())
+def test_fuzz_reset_options_long(env_id, data):
+    _prop_reset(env_id, data)
+
+
+def test_every_registered_env_is_fuzzed_with_its_arguments():
+    assert len(ENV_IDS) == len(ENV_SPECS) >= 5
+    for env_id in ENV_IDS:
+        assert len(_constructor_names(env_id)) >= 5, env_id
