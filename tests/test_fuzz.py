@@ -156,7 +156,7 @@ def _prop_action(env_id, data):
     assert valid, f"an invalid action {action!r} was accepted"
     _check_step(env, out)
     # finite values outside the box act as the box's nearest point
-    ref = clone.step(np.clip(arr, env.action_space.low, env.action_space.high).astype(np.float32))
+    ref = clone.step(np.clip(arr, env.action_space.low, env.action_space.high))
     np.testing.assert_array_equal(out[0], ref[0])
     assert out[1] == ref[1]
     if out[2] or out[3]:
@@ -255,3 +255,112 @@ def test_every_registered_env_is_fuzzed_with_its_arguments():
     assert len(ENV_IDS) == len(ENV_SPECS) >= 5
     for env_id in ENV_IDS:
         assert len(_constructor_names(env_id)) >= 5, env_id
+
+
+# --- reproducers of the fuzz audit's findings (each failed before its fix) ------------------------------
+
+GRASP = "impedance_envs/GripperGrasp-v0"
+
+
+@pytest.mark.parametrize("field", ["max_cm_position_gain", "max_cm_velocity_gain"])
+def test_zero_common_mode_gain_range_is_refused(field):
+    # accepted before, and the action map divided by it: obs[17] was NaN after reset(seed=0)
+    with pytest.raises(ValueError, match=f"GripperParams.{field} must be > 0"):
+        GripperParams(differentiator_tau=1e-4, **{field: 0.0})
+
+
+@pytest.mark.parametrize("env_id", [i for i in ENV_IDS if "Gripper" in i])
+@pytest.mark.parametrize("flag", ["hardware", "record", "privileged_obs", "control_reference",
+                                  "common_mode_acceleration"])
+@pytest.mark.parametrize("value", ["no", "yes", 0, 1, [], None, np.float64(1.0)])
+def test_gripper_flags_must_be_bools(env_id, flag, value):
+    # hardware="no" used to turn the hardware preset on (truthiness)
+    with pytest.raises(ValueError, match=f"{flag} must be True or False"):
+        _make(env_id, **{flag: value})
+
+
+def test_numpy_bools_are_flags():
+    assert _make(GRASP, privileged_obs=np.bool_(True)).observation_space.shape == (28,)
+
+
+@pytest.mark.parametrize("env_id, kwargs, field", [
+    (GRASP, dict(success_impact_ratio=math.nan), "success_impact_ratio"),
+    (GRASP, dict(success_impact_ratio=-1.0), "success_impact_ratio"),
+    (GRASP, dict(success_centering=0.0), "success_centering"),
+    ("impedance_envs/GripperTransport-v0", dict(success_force_error=-0.1), "success_force_error"),
+    ("impedance_envs/GripperTransport-v0", dict(success_centering=math.inf), "success_centering"),
+    ("impedance_envs/GripperPosition-v0", dict(settle_tolerance=math.nan), "settle_tolerance"),
+    ("impedance_envs/GripperPosition-v0", dict(settle_tolerance=-1e-4), "settle_tolerance"),
+    ("impedance_envs/GripperPosition-v0", dict(success_chatter=-1.0), "success_chatter"),
+    ("impedance_envs/GripperPosition-v0", dict(success_settle_time=0.0), "success_settle_time"),
+    (GRASP, dict(baseline_acceleration_gain=1.0), "baseline_acceleration_gain"),
+    (GRASP, dict(baseline_acceleration_gain=-1.0), "baseline_acceleration_gain"),
+    (GRASP, dict(baseline_stiffness=1e12), "baseline_stiffness"),
+    (GRASP, dict(baseline_stiffness=0.0), "baseline_stiffness"),
+    ("impedance_envs/GripperTransport-v0", dict(baseline_acceleration_gain=0.5), "baseline_acceleration_gain"),
+    ("impedance_envs/GripperTransport-v0", dict(baseline_stiffness=-5.0), "baseline_stiffness"),
+    ("impedance_envs/GripperPosition-v0", dict(baseline_position_gain=1e5), "baseline_position_gain"),
+])
+def test_success_thresholds_and_baseline_gains_are_bounded(env_id, kwargs, field):
+    with pytest.raises(ValueError, match=field):
+        _make(env_id, **kwargs)
+
+
+def test_baseline_bounds_are_the_mdac_range_and_the_action_maps_a():
+    # c_max * Km/rg = 4177 A/m * 5.506 N/A = 23,000 N/m (Sec. II); a_min = -0.11 at the paper's masses
+    _make(GRASP, baseline_stiffness=23000.0, baseline_acceleration_gain=-0.11).reset(seed=0)
+    with pytest.raises(ValueError, match="baseline_stiffness must be <= 23000"):
+        _make(GRASP, baseline_stiffness=23001.0)
+    with pytest.raises(ValueError, match="baseline_acceleration_gain must be >= -0.11"):
+        _make(GRASP, baseline_acceleration_gain=-0.1101)
+    # the hardware's lighter finger (Sec. V) lowers |a_min| with the effective mass (3 % of it left)
+    with pytest.raises(ValueError, match="baseline_acceleration_gain must be >= -0.0"):
+        _make(GRASP, hardware=True, baseline_acceleration_gain=-0.11)
+
+
+@pytest.mark.parametrize("options", ["x", 5, ["ball"], ("target_force", 3.0)])
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_options_that_are_not_a_dict(env_id, options):
+    env = _shared(env_id)
+    with pytest.raises(ValueError, match="options must be a dict"):
+        env.reset(seed=0, options=options)
+
+
+@pytest.mark.parametrize("value", ["x", None, [1.0], {"a": 1}, True, math.nan, -1.0, 0.0])
+@pytest.mark.parametrize("key", ["stiffness", "wall_distance", "target_force"])
+def test_rcc_contact_options_name_the_key(key, value):
+    env = _shared("impedance_envs/RccContact-v0")
+    with pytest.raises(ValueError, match=rf"options\['{key}'\]"):
+        env.reset(seed=0, options={key: value})
+
+
+def test_control_sample_rate_error_names_the_rate():
+    with pytest.raises(ValueError, match=r"GripperParams.control_sample_rate = 3333 Hz.*nearest: 3333.33 Hz"):
+        _make(GRASP, params=GripperParams(differentiator_tau=1e-4, control_sample_rate=3333))
+    _make(GRASP, params=GripperParams(differentiator_tau=1e-4, control_sample_rate=5000)).reset(seed=0)
+
+
+def test_radius_range_too_wide_fails_at_construction():
+    # used to pass construction and fail at reset naming Ball.position
+    with pytest.raises(ValueError, match="radius_range"):
+        _make(GRASP, radius_range=(0.03, 0.04))
+    with pytest.raises(ValueError, match="radius_range"):
+        _make("impedance_envs/GripperTransport-v0", radius_range=(0.005, 0.031))
+    env = _make(GRASP, radius_range=(0.03, 0.0307))
+    obs, _ = env.reset(seed=0)
+    assert np.all(np.isfinite(obs))
+
+
+def test_duration_is_bounded_with_a_message_not_a_memory_error():
+    with pytest.raises(ValueError, match="duration = 10000000.0 s is 1e\\+10 agent periods; at most 100000"):
+        _make(GRASP, duration=1e7)
+    with pytest.raises(ValueError, match="duration = 0.5 s is shorter than one agent period"):
+        _make(GRASP, period=1.0)
+
+
+@pytest.mark.parametrize("env_id", [i for i in ENV_IDS if "Rcc" in i])
+@pytest.mark.parametrize("value", [True, False, np.bool_(True), 1.5, 0, "2"])
+def test_rcc_frame_skip_must_be_a_positive_int(env_id, value):
+    # frame_skip=True was silently 1
+    with pytest.raises(ValueError, match="frame_skip"):
+        _make(env_id, frame_skip=value)

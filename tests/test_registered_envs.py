@@ -146,3 +146,89 @@ def test_metrics_present_at_episode_end(env_id):
             break
     assert term or trunc
     assert "metrics" in info and isinstance(info["metrics"], dict) and info["metrics"]
+
+
+# --- action policy (impedance_envs._validation.check_action, documented in every env docstring) -------------
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_non_finite_action_raises_naming_the_index(env_id, bad):
+    env = _make(env_id)
+    env.reset(seed=0)
+    n = env.action_space.shape[0]
+    for j in range(n):
+        a = np.zeros(n, dtype=np.float32)
+        a[j] = bad
+        with pytest.raises(ValueError, match=rf"action\[{j}\] .*is {bad}: actions must be finite"):
+            env.step(a)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_malformed_actions_raise_naming_the_action(env_id):
+    env = _make(env_id)
+    env.reset(seed=0)
+    n = env.action_space.shape[0]
+    cases = [(0.5, r"shape \(%d,\), got shape \(\)" % n), (np.zeros((1, n)), r"got shape \(1, %d\)" % n),
+             (np.zeros(n - 1), r"got shape \(%d,\)" % (n - 1)), (np.zeros(n + 1), r"got shape \(%d,\)" % (n + 1)),
+             (np.zeros(n, complex), "dtype complex128"), ([None] + [0.0] * (n - 1), "dtype object"),
+             ([True] * n, "dtype bool"), ("abc", "dtype <U3"), ([[0.0], [0.0, 1.0]], "real numeric array")]
+    for action, message in cases:
+        with pytest.raises(ValueError, match=r"^action .*" + message):
+            env.step(action)
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_out_of_box_actions_are_clipped(env_id):
+    env = _make(env_id)
+    env.reset(seed=3)
+    env.action_space.seed(3)
+    for _ in range(3):
+        env.step(env.action_space.sample())
+    n = env.action_space.shape[0]
+    big = np.array([1e30, -1e30, 7.0, -2.0, 1.5, -1e3, 3.0][:n], dtype=np.float64)
+    clone = pickle.loads(pickle.dumps(env))
+    o1, r1, *_ = env.step(big)
+    o2, r2, *_ = clone.step(np.clip(big, -1, 1).astype(np.float32))
+    np.testing.assert_array_equal(o1, o2)
+    assert r1 == r2
+
+
+def test_rcc_non_finite_action_is_not_the_box_centre():
+    # [inf, -1, -1] used to act as H_n = 0.5 h_max (the box centre) while [1e30, -1, -1] acted as h_max
+    env = _make("impedance_envs/RccContact-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action\[0\] \('H_n'\) is inf"):
+        env.step(np.array([np.inf, -1, -1]))
+    env.step(np.array([1e30, -1, -1]))
+    assert env.unwrapped.h_n == pytest.approx(env.unwrapped.h_max[0], rel=1e-12)
+
+
+def test_gripper_nan_action_is_not_zero():
+    # a NaN (or None) element of a gripper action used to act as 0, i.e. the analog baseline in residual mode
+    env = _make("impedance_envs/GripperGrasp-v0")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match=r"action\[2\] \('c'\) is nan"):
+        env.step(np.array([0, 0, np.nan, 0, 0], dtype=np.float32))
+    with pytest.raises(ValueError, match="dtype object"):
+        env.step([0, 0, None, 0, 0])
+
+
+VECTOR_IDS = [i for i in ENV_IDS if getattr(gym.spec(i), "vector_entry_point", None)]
+
+
+@pytest.mark.parametrize("env_id", VECTOR_IDS)
+def test_batched_env_names_the_row_and_the_index(env_id):
+    venv = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", duration=0.01)
+    venv.reset(seed=0)
+    n = venv.single_action_space.shape[0]
+    a = np.zeros((3, n), dtype=np.float32)
+    a[2, 1] = np.nan
+    with pytest.raises(ValueError, match=r"actions\[2, 1\] \(env 2, index 1, 'b'\) is nan"):
+        venv.step(a)
+    with pytest.raises(ValueError, match=r"actions must have shape \(3, %d\), got shape \(%d,\)" % (n, n)):
+        venv.step(np.zeros(n, dtype=np.float32))  # no broadcasting of one action to every env
+    with pytest.raises(ValueError, match="options must be a dict"):
+        venv.reset(options="x")
+    obs, *_ = venv.step(np.full((3, n), 5.0))  # clipped
+    assert np.all(np.isfinite(obs))

@@ -260,7 +260,10 @@ class RccContactEnv(_RccEnv):
                  params: RccParams | None = None, width: int = 480, height: int = 360,
                  duration: float = 0.6):
         super().__init__(render_mode, frame_skip, stability, params, width, height)
-        check_number("duration", duration, low=self.dt)
+        check_number("duration", duration, low=0.0, low_open=True)
+        if duration < self.dt:
+            raise ValueError(f"duration = {duration!r} s is shorter than one step (frame_skip = {self.frame_skip} "
+                             f"control periods = {self.dt!r} s)")
         self.duration = float(duration)
         self.n_steps = int(round(self.duration / self.dt))
         self.observation_space = spaces.Box(-10.0, 10.0, shape=(12,), dtype=np.float32)

@@ -54,7 +54,8 @@ def steps_per_period(period: float, step: float) -> int:
     ratio = period / step
     n = int(round(ratio))
     if n < 1 or abs(ratio - n) > 1e-9 * ratio:
-        raise ValueError(f"period = {period!r} s is not an integer multiple of the physics step {step!r} s")
+        raise ValueError(f"period = {period!r} s is not an integer multiple of the physics step (physics_step = "
+                         f"{step!r} s)")
     return n
 
 
@@ -125,7 +126,9 @@ class GripperCore:
         self.h = float(physics_step)
         self.nsub = steps_per_period(period, physics_step)
         self.period = float(period)
-        check_number("duration", duration, low=period)
+        check_number("duration", duration, low=0.0, low_open=True)
+        if duration < period:
+            raise ValueError(f"duration = {duration!r} s is shorter than one agent period (period = {period!r} s)")
         if duration / period > MAX_EPISODE_PERIODS:
             raise ValueError(f"duration = {duration!r} s is {duration / period:.3g} agent periods; at most "
                              f"{MAX_EPISODE_PERIODS} (the episode history is preallocated)")
