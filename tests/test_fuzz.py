@@ -297,6 +297,8 @@ def test_numpy_bools_are_flags():
     (GRASP, dict(baseline_acceleration_gain=-1.0), "baseline_acceleration_gain"),
     (GRASP, dict(baseline_stiffness=1e12), "baseline_stiffness"),
     (GRASP, dict(baseline_stiffness=0.0), "baseline_stiffness"),
+    ("impedance_envs/GripperTransport-v0", dict(baseline_stiffness=6.7e-186), "baseline_stiffness"),
+    ("impedance_envs/GripperPosition-v0", dict(baseline_position_gain=1e-3), "baseline_position_gain"),
     ("impedance_envs/GripperTransport-v0", dict(baseline_acceleration_gain=0.5), "baseline_acceleration_gain"),
     ("impedance_envs/GripperTransport-v0", dict(baseline_stiffness=-5.0), "baseline_stiffness"),
     ("impedance_envs/GripperPosition-v0", dict(baseline_position_gain=1e5), "baseline_position_gain"),
@@ -307,8 +309,12 @@ def test_success_thresholds_and_baseline_gains_are_bounded(env_id, kwargs, field
 
 
 def test_baseline_bounds_are_the_mdac_range_and_the_action_maps_a():
-    # c_max * Km/rg = 4177 A/m * 5.506 N/A = 23,000 N/m (Sec. II); a_min = -0.11 at the paper's masses
+    # c_max * Km/rg = 4177 A/m * 5.506 N/A = 23,000 N/m in 255 steps of 90.2 N/m (Sec. II); a_min = -0.11 at the
+    # paper's masses
     _make(GRASP, baseline_stiffness=23000.0, baseline_acceleration_gain=-0.11).reset(seed=0)
+    _make("impedance_envs/GripperTransport-v0", baseline_stiffness=23000.0 / 255).reset(seed=0)
+    with pytest.raises(ValueError, match="baseline_stiffness must be >= 90.19"):
+        _make(GRASP, baseline_stiffness=90.0)
     with pytest.raises(ValueError, match="baseline_stiffness must be <= 23000"):
         _make(GRASP, baseline_stiffness=23001.0)
     with pytest.raises(ValueError, match="baseline_acceleration_gain must be >= -0.11"):

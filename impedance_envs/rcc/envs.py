@@ -46,6 +46,8 @@ H_T_MAX = 2.0e-2   # [m/N] 3.5 in/lbf: covers the Fig. 17 controller (2.43 in/lb
 CORNER_RANGE_HZ = (0.5, 200.0)
 ACTION_NAMES = ("H_n", "H_t", "corner")
 PROJECTION_MARGIN = 0.9
+#: Most control periods per agent step: 1 s at the 1 ms period, longer than any episode (0.6 s, ~2.2 s) needs
+MAX_FRAME_SKIP = 1000
 _LOG_CORNER = (math.log10(CORNER_RANGE_HZ[0]), math.log10(CORNER_RANGE_HZ[1]))
 
 
@@ -79,8 +81,8 @@ class _RccEnv(gym.Env):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         if isinstance(frame_skip, (bool, np.bool_)) or not (isinstance(frame_skip, (int, np.integer))
-                                                           and frame_skip >= 1):
-            raise ValueError(f"frame_skip must be an int >= 1, got {frame_skip!r}")
+                                                           and 1 <= frame_skip <= MAX_FRAME_SKIP):
+            raise ValueError(f"frame_skip must be an int in [1, {MAX_FRAME_SKIP}], got {frame_skip!r}")
         if stability not in ("project", "report"):
             raise ValueError(f"stability must be 'project' or 'report', got {stability!r}")
         if params is not None and not isinstance(params, RccParams):

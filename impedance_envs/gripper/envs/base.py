@@ -44,6 +44,9 @@ ACCELERATION_SCALE = 100.0  # m/s^2
 #: are preallocated (about 250 bytes per period and env with noise), so 1e5 periods (100 s at 1 ms) is ~25 MB
 #: per env; the tasks' episodes are 0.2-0.5 s.
 MAX_EPISODE_PERIODS = 100_000
+#: Most physics steps per agent period (the per-period input and recording buffers are preallocated, ~16 MB per
+#: env at the limit): 10 ns at the 1 ms default period, or a 2 s period at the 20 us default step.
+MAX_SUBSTEPS = 100_000
 
 
 def steps_per_period(period: float, step: float) -> int:
@@ -69,13 +72,14 @@ def check_baseline(params: GripperParams, stiffness: float, acceleration_gain: f
                    stiffness_name: str = "baseline_stiffness") -> tuple[float, float]:
     """Validated (servo stiffness [N/m], acceleration gain a [A s^2/m]) of a task's analog baseline.
 
-    The stiffness c*Km/rg must lie in (0, c_max*Km/rg]: the position-gain MDAC's range (Sec. II: 23,000 N/m at
-    full scale, c_max = 4177 A/m with the paper's Km/rg). ``a`` must lie in [a_min, 0], the range the action map
+    The stiffness c*Km/rg must lie in [c_max/255, c_max]*Km/rg: the position-gain MDAC's range (Sec. II: 8 bits,
+    "0-23,000 N/m in 90.2 N/m steps", c_max = 4177 A/m with the paper's Km/rg), from its smallest nonzero step
+    (a servo softer than that holds nothing: the Transport baseline's commands would sit metres away). ``a`` must lie in [a_min, 0], the range the action map
     applies (:func:`acceleration_gain_limit`: below a_min the effective mass of (17) falls under 3 % of
     M + m/rg^2 and turns negative soon after; a > 0 only adds mass, which the paper never uses).
     """
     s_max = params.max_position_gain * params.force_per_amp
-    stiffness = check_number(stiffness_name, stiffness, low=0.0, low_open=True, high=s_max)
+    stiffness = check_number(stiffness_name, stiffness, low=s_max / 255.0, high=s_max)
     a_min = acceleration_gain_limit(params)
     a = check_number("baseline_acceleration_gain", acceleration_gain, low=a_min, high=0.0)
     return stiffness, a
@@ -125,6 +129,9 @@ class GripperCore:
         self.params = params
         self.h = float(physics_step)
         self.nsub = steps_per_period(period, physics_step)
+        if self.nsub > MAX_SUBSTEPS:
+            raise ValueError(f"physics_step = {physics_step!r} s gives {self.nsub:.3g} steps per period = {period!r} "
+                             f"s; at most {MAX_SUBSTEPS}")
         self.period = float(period)
         check_number("duration", duration, low=0.0, low_open=True)
         if duration < period:

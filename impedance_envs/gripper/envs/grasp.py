@@ -254,7 +254,7 @@ class GripperGraspEnv(GripperEnv):
     ``action_mode`` ("residual" | "absolute"), ``control_reference`` (False), ``common_mode_acceleration``
     (False), ``residual_scale`` (8), ``reference_scale`` (5e-3 m), ``privileged_obs`` (False),
     ``reward_weights`` (dict), ``baseline_stiffness`` (servo stiffness of the baseline, default 500 A/m *
-    Km/rg = 2753 N/m; within (0, c_max*Km/rg] = (0, 23,000] N/m, the position MDAC's range of Sec. II),
+    Km/rg = 2753 N/m; within [90.2, 23,000] N/m, the 8-bit position MDAC's range of Sec. II),
     ``baseline_acceleration_gain`` (within [a_min, 0], the action map's range; default -0.11 A s^2/m = a_min,
     scaled to the effective mass;
     note: in this model a = -0.11, which leaves 3 % of the finger mass, sits at the edge of stability: the

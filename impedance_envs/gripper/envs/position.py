@@ -41,8 +41,8 @@ class PositionTask(Task):
             if r[0] < -FULLY_OPEN or r[1] > 0:
                 raise ValueError(f"{name} (left finger; the right one mirrors it) must lie in [-{FULLY_OPEN}, 0], "
                                  f"got {r!r}")
-        check_number("baseline_position_gain", baseline_position_gain, low=0.0, low_open=True,
-                     high=params.max_position_gain)  # the position-gain MDAC's range (Sec. II)
+        check_number("baseline_position_gain", baseline_position_gain, low=params.max_position_gain / 255.0,
+                     high=params.max_position_gain)  # the position-gain MDAC's range (Sec. II, 8 bits)
         self.baseline = dict(stiffness=baseline_position_gain * params.force_per_amp, acceleration_gain=0.0,
                              params=params, period=period)
         CloseToForce(**self.baseline)
@@ -162,7 +162,7 @@ class GripperPositionEnv(GripperEnv):
     ## Arguments
     As GripperGrasp-v0 except the object ranges; ``params`` defaults to ``GripperParams(differentiator_tau=1e-4,
     sensor_snr_db=90)`` (Sec. V's sensor after the fix); ``baseline_position_gain`` (2000 A/m; within
-    (0, c_max = 4177 A/m]), ``start_range``, ``target_range``, ``settle_tolerance`` and ``success_settle_time``
+    [c_max/255, c_max] = [16.4, 4177] A/m, the 8-bit MDAC's range), ``start_range``, ``target_range``, ``settle_tolerance`` and ``success_settle_time``
     (> 0), ``success_chatter`` (>= 0). Flags (``hardware``, ``record``, ...) must be bools.
 
     ## Version History
