@@ -357,6 +357,25 @@ def test_radius_range_too_wide_fails_at_construction():
     assert np.all(np.isfinite(obs))
 
 
+@pytest.mark.parametrize("env_id", ["impedance_envs/GripperGrasp-v0", "impedance_envs/GripperTransport-v0"])
+def test_target_force_is_bounded_by_the_drivers(env_id):
+    # Transport starts holding the ball at the target: 1e300 N used to give infinite currents in the observation
+    f_max = 8.0 * 0.0446 / 0.0081  # I_max * Km/rg, Sec. IV: 44.0 N
+    env = _make(env_id)
+    with pytest.raises(ValueError, match=r"options\['target_force'\] = 1e\+300 N exceeds 44.05 N"):
+        env.reset(seed=0, options={"target_force": 1e300})
+    _run(env, options={"target_force": f_max})
+    with pytest.raises(ValueError, match="target_force_range"):
+        _make(env_id, target_force_range=(2.0, 45.0))
+
+
+def test_denormal_physics_step_is_refused():
+    with pytest.raises(ValueError, match="physics_step = 2.2250738585e-313 s is too small"):
+        _make("impedance_envs/GripperPosition-v0", physics_step=2.2250738585e-313)
+    with pytest.raises(ValueError, match="physics_step = 1e-09 s gives 1e\+06 steps per period"):
+        _make("impedance_envs/GripperPosition-v0", physics_step=1e-9)
+
+
 def test_duration_is_bounded_with_a_message_not_a_memory_error():
     with pytest.raises(ValueError, match="duration = 10000000.0 s is 1e\\+10 agent periods; at most 100000"):
         _make(GRASP, duration=1e7)

@@ -55,6 +55,8 @@ def steps_per_period(period: float, step: float) -> int:
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
             raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
     ratio = period / step
+    if not math.isfinite(ratio):
+        raise ValueError(f"physics_step = {step!r} s is too small for period = {period!r} s")
     n = int(round(ratio))
     if n < 1 or abs(ratio - n) > 1e-9 * ratio:
         raise ValueError(f"period = {period!r} s is not an integer multiple of the physics step (physics_step = "

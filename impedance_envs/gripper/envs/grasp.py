@@ -39,13 +39,18 @@ def _check_range(name, r, positive=True):
 class ObjectDistribution:
     """Samples the grasped ball and the target grip force; ``options`` fix any of them (reset options)."""
 
-    def __init__(self, **ranges):
+    def __init__(self, max_force: float = math.inf, **ranges):
+        #: the largest grip force the drivers can hold, I_max * Km/rg (44 N with Sec. IV's data)
+        self.max_force = max_force
         unknown = set(ranges) - set(DEFAULT_RANGES)
         if unknown:
             raise ValueError(f"unknown argument {sorted(unknown)[0]!r}")
         self.ranges = {}
         for name, default in DEFAULT_RANGES.items():
             self.ranges[name] = _check_range(name, ranges.get(name, default), positive=name != "position_range")
+        if self.ranges["target_force_range"][1] > max_force:
+            raise ValueError(f"target_force_range {self.ranges['target_force_range']!r}: the upper end must be <= "
+                             f"{max_force:.4g} N, the drivers' current limit times Km/rg")
         r_max = FULLY_OPEN - 1e-3  # a sampled ball is kept 1 mm inside the open fingers
         if self.ranges["radius_range"][1] >= r_max:
             raise ValueError(f"radius_range {self.ranges['radius_range']!r}: the upper end must be < {r_max} m "
@@ -85,6 +90,9 @@ class ObjectDistribution:
         elif isinstance(target, bool) or not isinstance(target, (int, float)) or not math.isfinite(target) \
                 or target <= 0:
             raise ValueError(f"options['target_force'] must be a finite number > 0, got {target!r}")
+        elif target > self.max_force:
+            raise ValueError(f"options['target_force'] = {target!r} N exceeds {self.max_force:.4g} N, the largest "
+                             "grip the drivers can hold (current limit times Km/rg)")
         return ball, float(target)
 
 
@@ -99,7 +107,7 @@ class GraspTask(Task):
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
                  baseline_acceleration_gain: float | None = None,
                  success_impact_ratio: float = 1.5, success_centering: float = 2e-3, **ranges):
-        self.objects = ObjectDistribution(**ranges)
+        self.objects = ObjectDistribution(max_force=params.current_limit * params.force_per_amp, **ranges)
         self.force_scale = self.objects.ranges["target_force_range"][1]
         stiffness = PAPER_POSITION_GAIN * params.force_per_amp if baseline_stiffness is None else baseline_stiffness
         a = acceleration_gain_limit(params) if baseline_acceleration_gain is None else baseline_acceleration_gain

@@ -48,7 +48,7 @@ class TransportTask(Task):
                  acceleration_range=(0.0, 20.0), frequency_range=(1.0, 20.0), success_centering: float = 1e-3,
                  success_force_error: float = 0.1, **ranges):
         ranges.setdefault("position_range", (0.0, 0.0))
-        self.objects = ObjectDistribution(**ranges)
+        self.objects = ObjectDistribution(max_force=params.current_limit * params.force_per_amp, **ranges)
         self.force_scale = self.objects.ranges["target_force_range"][1]
         self.acceleration_range = _check_range("acceleration_range", acceleration_range, positive=False)
         self.frequency_range = _check_range("frequency_range", frequency_range)
