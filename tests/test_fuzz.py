@@ -206,11 +206,52 @@ def _prop_reset(env_id, data):
     _run(env, seed=data.draw(st.integers(0, 1000), label="seed2"), options=options)
 
 
+_VENVS: dict[str, gym.vector.VectorEnv] = {}
+
+
+def _prop_vector_action(env_id, data):
+    """The batched env: the same policy, the error naming the env row and the index."""
+    if env_id not in _VENVS:
+        _VENVS[env_id] = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point")
+        _VENVS[env_id].reset(seed=0)
+    venv = _VENVS[env_id]
+    shape = (3, *venv.single_action_space.shape)
+    action = data.draw(_actions(shape), label="actions")
+    arr = np.asarray(action) if not isinstance(action, (str, type(None))) else None
+    valid = (arr is not None and arr.dtype.kind in "fiu" and arr.shape == shape and np.all(np.isfinite(arr)))
+    try:
+        obs, reward, terminated, truncated, info = venv.step(action)
+    except ValueError as exc:
+        assert not valid, f"valid actions were refused: {exc}"
+        assert "actions" in str(exc), exc
+        if arr is not None and arr.dtype.kind == "f" and arr.shape == shape:
+            r, j = (int(i) for i in np.argwhere(~np.isfinite(arr))[0])
+            assert f"actions[{r}, {j}] (env {r}, index {j}" in str(exc), exc
+        return
+    assert valid, f"invalid actions {action!r} were accepted"
+    assert np.all(np.isfinite(obs)) and np.all(np.isfinite(reward))
+
+
 @pytest.mark.parametrize("env_id", ENV_IDS)
 @CI
 @given(data=st.data())
 def test_fuzz_actions(env_id, data):
     _prop_action(env_id, data)
+
+
+@pytest.mark.parametrize("env_id", VECTOR_IDS)
+@CI
+@given(data=st.data())
+def test_fuzz_batched_actions(env_id, data):
+    _prop_vector_action(env_id, data)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", VECTOR_IDS)
+@LONG
+@given(data=st.data())
+def test_fuzz_batched_actions_long(env_id, data):
+    _prop_vector_action(env_id, data)
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -372,7 +413,7 @@ def test_target_force_is_bounded_by_the_drivers(env_id):
 def test_denormal_physics_step_is_refused():
     with pytest.raises(ValueError, match="physics_step = 2.2250738585e-313 s is too small"):
         _make("impedance_envs/GripperPosition-v0", physics_step=2.2250738585e-313)
-    with pytest.raises(ValueError, match="physics_step = 1e-09 s gives 1e\+06 steps per period"):
+    with pytest.raises(ValueError, match=r"physics_step = 1e-09 s gives 1e\+06 steps per period"):
         _make("impedance_envs/GripperPosition-v0", physics_step=1e-9)
 
 

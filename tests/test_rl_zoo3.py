@@ -26,7 +26,7 @@ def test_zoo_conf_is_our_yaml(algo):
         ours = load_hyperparams(algo, env_id)
         for key, value in ours.items():
             if key == "policy_kwargs":
-                assert eval(entry[key], {"nn": nn}) == parse_policy_kwargs(value)  # noqa: S307
+                assert eval(entry[key], {"nn": nn}) == parse_policy_kwargs(value)
             elif key not in ("wrappers", "action_noise"):
                 assert entry[key] == value, (env_id, key)
         if "action_noise" in ours:

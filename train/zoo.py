@@ -20,7 +20,12 @@ from typing import Any
 import yaml
 
 from agents.wrappers import WRAPPERS
-from train.hyperparams import ACTIVATIONS, HYPERPARAMS_DIR, load_hyperparams, parse_policy_kwargs
+from train.hyperparams import (
+    ACTIVATIONS,
+    HYPERPARAMS_DIR,
+    load_hyperparams,
+    parse_policy_kwargs,
+)
 
 
 class _Code(str):
