@@ -30,7 +30,7 @@ from impedance_envs.gripper.envs.grasp import DEFAULT_RANGES
 ENV_IDS = sorted(f"{NAMESPACE}/{name}" for name in ENV_SPECS)
 VECTOR_IDS = [i for i in ENV_IDS if ENV_SPECS[i.split("/")[1]].get("vector_entry_point")]
 
-settings.register_profile("fuzz-ci", max_examples=12, deadline=None, derandomize=True,
+settings.register_profile("fuzz-ci", max_examples=25, deadline=None, derandomize=True,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 settings.register_profile("fuzz-long", max_examples=300, deadline=None,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
