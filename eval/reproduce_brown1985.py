@@ -17,11 +17,11 @@ import json
 import math
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 from tqdm import tqdm
 
+from impedance_envs._cli import output_dir, run_cli
 from impedance_envs.gripper import claims as K
 from impedance_envs.gripper import figures as F
 
@@ -34,11 +34,15 @@ class Args:
     """leave out the slow claims (Fig. 7) and their figure; the other rows are the full ones"""
 
 
-def parse_args() -> Args:
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default=Args.out, help="output directory")
     p.add_argument("--quick", action="store_true", help="leave out the slow claims (Fig. 7)")
-    a = p.parse_args()
+    return p
+
+
+def parse_args(argv: list[str] | None = None) -> Args:
+    a = build_parser().parse_args(argv)
     return Args(out=a.out, quick=a.quick)
 
 
@@ -72,10 +76,8 @@ def stability_margin_figure(path):
     return m
 
 
-def main() -> None:
-    args = parse_args()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+def reproduce(args: Args) -> None:
+    out = output_dir(args.out, "--out")
     t_start = time.time()
 
     # ---- single-run figures: one page each (the claims read the same cached runs) ------------------------
@@ -163,6 +165,11 @@ def main() -> None:
     lines.append(f"- `stability_map.png`: critical a of the linearised static grip; {smap.notes}")
     (out / "table.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), lambda a: reproduce(Args(out=a.out, quick=a.quick)), argv)
 
 
 if __name__ == "__main__":

@@ -30,6 +30,7 @@ import matplotlib.pyplot as plt
 import mujoco
 import numpy as np
 
+from impedance_envs._cli import output_dir, run_cli
 from impedance_envs.baselines.rcc import RccFixedHBaseline
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc import figures as F
@@ -50,13 +51,17 @@ class Args:
     """reading of Section VI's S/H sentences (RccParams.sh_reading)"""
 
 
-def parse_args() -> Args:
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out", default=Args.out, help="output directory")
     p.add_argument("--quick", action="store_true", help="coarse sweeps, slow claim rows skipped")
     p.add_argument("--sh-reading", default=Args.sh_reading, choices=sorted(SH_READINGS),
                    help="reading of Section VI's S and H sentences")
-    a = p.parse_args()
+    return p
+
+
+def parse_args(argv: list[str] | None = None) -> Args:
+    a = build_parser().parse_args(argv)
     return Args(out=a.out, quick=a.quick, sh_reading=a.sh_reading)
 
 
@@ -256,10 +261,8 @@ def deburr_plot(out: Path):
     plt.close(fig)
 
 
-def main():
-    args = parse_args()
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+def reproduce(args: Args) -> None:
+    out = output_dir(args.out, "--out")
     P = RccParams(sh_reading=args.sh_reading)
     t0 = time.perf_counter()
     for name, fn in (("mechanism", lambda: mechanism_plots(out, P, args.quick)),
@@ -275,6 +278,10 @@ def main():
     print(f"[claims] {time.perf_counter() - t:.1f} s")
     write_table(out, P, rows, scorecards, include_slow=not args.quick)
     print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s")
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), lambda a: reproduce(Args(out=a.out, quick=a.quick, sh_reading=a.sh_reading)), argv)
 
 
 if __name__ == "__main__":

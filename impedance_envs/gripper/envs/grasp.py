@@ -6,10 +6,12 @@ import math
 
 import numpy as np
 
+from impedance_envs._validation import check_options
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import (PAPER_POSITION_GAIN, CloseToForce, close_to_force_reset)
 from impedance_envs.gripper.envs import kernel as kn
-from impedance_envs.gripper.envs.base import GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit
+from impedance_envs.gripper.envs.base import (GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit,
+                                              check_baseline, check_positive)
 from impedance_envs.gripper.metrics import settle_time
 from impedance_envs.gripper.params import FULLY_OPEN, Ball, GripperParams
 
@@ -24,9 +26,11 @@ _LOG = ("stiffness_range", "damping_range")
 
 def _check_range(name, r, positive=True):
     try:
+        if isinstance(r, (str, bytes)) or len(r) != 2 or any(isinstance(v, (bool, str, bytes)) for v in r):
+            raise TypeError
         lo, hi = float(r[0]), float(r[1])
     except (TypeError, ValueError, IndexError):
-        raise ValueError(f"{name} must be a pair (low, high), got {r!r}") from None
+        raise ValueError(f"{name} must be a pair of numbers (low, high), got {r!r}") from None
     if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi) or (positive and lo <= 0):
         raise ValueError(f"{name} must be finite with low <= high{' and low > 0' if positive else ''}, got {r!r}")
     return lo, hi
@@ -35,16 +39,25 @@ def _check_range(name, r, positive=True):
 class ObjectDistribution:
     """Samples the grasped ball and the target grip force; ``options`` fix any of them (reset options)."""
 
-    def __init__(self, **ranges):
+    def __init__(self, max_force: float = math.inf, **ranges):
+        #: the largest grip force the drivers can hold, I_max * Km/rg (44 N with Sec. IV's data)
+        self.max_force = max_force
         unknown = set(ranges) - set(DEFAULT_RANGES)
         if unknown:
             raise ValueError(f"unknown argument {sorted(unknown)[0]!r}")
         self.ranges = {}
         for name, default in DEFAULT_RANGES.items():
             self.ranges[name] = _check_range(name, ranges.get(name, default), positive=name != "position_range")
+        if self.ranges["target_force_range"][1] > max_force:
+            raise ValueError(f"target_force_range {self.ranges['target_force_range']!r}: the upper end must be <= "
+                             f"{max_force:.4g} N, the drivers' current limit times Km/rg")
+        r_max = FULLY_OPEN - 1e-3  # a sampled ball is kept 1 mm inside the open fingers
+        if self.ranges["radius_range"][1] >= r_max:
+            raise ValueError(f"radius_range {self.ranges['radius_range']!r}: the upper end must be < {r_max} m "
+                             f"(the open fingers are +-{FULLY_OPEN} m apart from the centre; 1 mm margin)")
 
     def sample(self, rng: np.random.Generator, options: dict | None, centered: bool = False) -> tuple[Ball, float]:
-        options = dict(options or {})
+        options = check_options(options)
         unknown = set(options) - {"ball", "target_force"}
         if unknown:
             raise ValueError(f"unknown reset option {sorted(unknown)[0]!r}; known: 'ball', 'target_force'")
@@ -77,6 +90,9 @@ class ObjectDistribution:
         elif isinstance(target, bool) or not isinstance(target, (int, float)) or not math.isfinite(target) \
                 or target <= 0:
             raise ValueError(f"options['target_force'] must be a finite number > 0, got {target!r}")
+        elif target > self.max_force:
+            raise ValueError(f"options['target_force'] = {target!r} N exceeds {self.max_force:.4g} N, the largest "
+                             "grip the drivers can hold (current limit times Km/rg)")
         return ball, float(target)
 
 
@@ -86,19 +102,21 @@ class GraspTask(Task):
     reward_terms = ("force", "impact", "centering", "chatter", "diverged")
     default_weights = (1.0, 1.0, 0.1, 0.01, 100.0)
     task_obs = ("target_force", "time")
+    option_keys = ("ball", "target_force")  # reset(options=...) keys
 
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
                  baseline_acceleration_gain: float | None = None,
                  success_impact_ratio: float = 1.5, success_centering: float = 2e-3, **ranges):
-        self.objects = ObjectDistribution(**ranges)
+        self.objects = ObjectDistribution(max_force=params.current_limit * params.force_per_amp, **ranges)
         self.force_scale = self.objects.ranges["target_force_range"][1]
         stiffness = PAPER_POSITION_GAIN * params.force_per_amp if baseline_stiffness is None else baseline_stiffness
         a = acceleration_gain_limit(params) if baseline_acceleration_gain is None else baseline_acceleration_gain
+        stiffness, a = check_baseline(params, stiffness, a)
         self.baseline = dict(stiffness=stiffness, acceleration_gain=a, params=params,
                              period=period)
         CloseToForce(**self.baseline)  # validates
-        self.success_impact_ratio = float(success_impact_ratio)
-        self.success_centering = float(success_centering)
+        self.success_impact_ratio, self.success_centering = check_positive(
+            success_impact_ratio=success_impact_ratio, success_centering=success_centering)
         super().__init__(params, period)
 
     def sample(self, rng, options):
@@ -180,6 +198,13 @@ class GripperGraspEnv(GripperEnv):
     MDAC grid and with ``params.command_bits`` (10) the commands to the DAC grid, as on the hardware.
     The zero action in residual mode is exactly the analog baseline.
 
+    ## Action validation
+    ``step`` raises ValueError, naming the action and the offending index, for an action that is not a real
+    numeric array of exactly ``action_space.shape`` (no broadcast scalar, no extra axis, no complex, bool or
+    object entries) or that holds a NaN or infinite element: Gymnasium's passive checker only warns, and an
+    agent emitting NaN is a bug the user must see. Finite values outside [-1, 1] are clipped to the box.
+    (:func:`impedance_envs._validation.check_action`, shared by every env of the package.)
+
     ## Observation Space
     ``Box(-inf, inf, (20,), float32)`` (28 with ``privileged_obs=True``):
 
@@ -234,20 +259,25 @@ class GripperGraspEnv(GripperEnv):
     ``params`` (GripperParams; default ``GripperParams(differentiator_tau=1e-4)``, the hardware's 100 us
     differentiators), ``hardware`` (True: ``GripperParams.hardware()``: Sec. V masses, 90 dB sensor noise,
     friction, detent, 8-bit gains, 10-bit commands, end stops), ``physics_step`` (2e-5 s), ``period``
-    (1e-3 s, an integer multiple of ``physics_step``, else ValueError), ``duration`` (0.5 s),
+    (1e-3 s, an integer multiple of ``physics_step``, else ValueError), ``duration`` (0.5 s; at most 1e5
+    periods, the history is preallocated),
     ``action_mode`` ("residual" | "absolute"), ``control_reference`` (False), ``common_mode_acceleration``
     (False), ``residual_scale`` (8), ``reference_scale`` (5e-3 m), ``privileged_obs`` (False),
     ``reward_weights`` (dict), ``baseline_stiffness`` (servo stiffness of the baseline, default 500 A/m *
-    Km/rg = 2753 N/m), ``baseline_acceleration_gain`` (default -0.11 A s^2/m, scaled to the effective mass;
-    note: a = -0.11 leaves 3 % of the finger mass; linearised at the static grip with the env's 100 us
-    differentiators (eval/reproduce_brown1985.py, stability_map.png) it is unstable on objects stiffer than
-    about 5e3 N/m (critical a -0.107 at 1e4 N/m, -0.064 at 1e5, -0.009 at 1e6; independent of the grip force),
-    where the baseline limit-cycles with the drivers at their limits (chatter, grip error beyond 5 % on the
-    Fig. 5 ball at 10 N), and rings down (time constant ~0.16-0.18 s) on softer ones; a = -0.105 holds the
-    Fig. 5 ball steadily -- room for an agent to improve), the object ranges ``radius_range``, ``mass_range``, ``stiffness_range``,
-    ``damping_range``, ``position_range``, ``target_force_range``, ``success_impact_ratio``,
-    ``success_centering``, ``render_mode`` ("rgb_array"), ``record`` (True: keep every physics step for
-    ``plot_episode``; off by default to keep ``step`` lean).
+    Km/rg = 2753 N/m; within [90.2, 23,000] N/m, the 8-bit position MDAC's range of Sec. II),
+    ``baseline_acceleration_gain`` (within [a_min, 0], the action map's range; default -0.11 A s^2/m = a_min,
+    scaled to the effective mass; note: a = -0.11 leaves 3 % of the finger mass; linearised at the static grip
+    with the env's 100 us differentiators (eval/reproduce_brown1985.py, stability_map.png) it is unstable on
+    objects stiffer than about 5e3 N/m (critical a -0.107 at 1e4 N/m, -0.064 at 1e5, -0.009 at 1e6; independent
+    of the grip force), where the baseline limit-cycles with the drivers at their limits (chatter, grip error
+    beyond 5 % on the Fig. 5 ball at 10 N), and rings down (time constant ~0.16-0.18 s) on softer ones;
+    a = -0.105 holds the Fig. 5 ball steadily -- room for an agent to improve), the object ranges
+    ``radius_range``, ``mass_range``, ``stiffness_range``, ``damping_range``, ``position_range``,
+    ``target_force_range`` (``radius_range`` below 3.075 cm: the ball fits between the open fingers),
+    ``success_impact_ratio``, ``success_centering`` (both > 0), ``render_mode`` ("rgb_array"), ``record``
+    (True: keep every physics step for ``plot_episode``; off by default to keep ``step`` lean). Flags
+    (``hardware``, ``record``, ``privileged_obs``, ``control_reference``, ``common_mode_acceleration``) must be
+    bools: ``hardware="no"`` is a ValueError, not True.
 
     ## Version History
     v0: initial version.

@@ -9,7 +9,9 @@ import numpy as np
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import C_TAU, CloseToForce, close_to_force_reset
 from impedance_envs.gripper.envs import kernel as kn
-from impedance_envs.gripper.envs.base import ENV_DIFFERENTIATOR_TAU, GripperEnv, GripperVectorEnv, Task
+from impedance_envs._validation import check_number, check_options
+from impedance_envs.gripper.envs.base import (ENV_DIFFERENTIATOR_TAU, GripperEnv, GripperVectorEnv, Task,
+                                              check_positive)
 from impedance_envs.gripper.envs.grasp import _check_range
 from impedance_envs.gripper.metrics import settle_time
 from impedance_envs.gripper.params import FULLY_OPEN, GripperParams
@@ -25,6 +27,7 @@ class PositionTask(Task):
     reward_terms = ("position", "chatter", None, None, "diverged")
     default_weights = (1.0, 0.01, 0.0, 0.0, 100.0)
     task_obs = ("target_left", "target_right", "time")
+    option_keys = ("start", "target")  # reset(options=...) keys
 
     def __init__(self, params: GripperParams, period: float, baseline_position_gain: float = BASELINE_POSITION_GAIN,
                  start_range=(-FULLY_OPEN, -0.005), target_range=(-FULLY_OPEN, -0.002),
@@ -38,16 +41,18 @@ class PositionTask(Task):
             if r[0] < -FULLY_OPEN or r[1] > 0:
                 raise ValueError(f"{name} (left finger; the right one mirrors it) must lie in [-{FULLY_OPEN}, 0], "
                                  f"got {r!r}")
+        check_number("baseline_position_gain", baseline_position_gain, low=params.max_position_gain / 255.0,
+                     high=params.max_position_gain)  # the position-gain MDAC's range (Sec. II, 8 bits)
         self.baseline = dict(stiffness=baseline_position_gain * params.force_per_amp, acceleration_gain=0.0,
                              params=params, period=period)
         CloseToForce(**self.baseline)
-        self.settle_tolerance = float(settle_tolerance)
-        self.success_settle_time = float(success_settle_time)
-        self.success_chatter = float(success_chatter)
+        self.settle_tolerance, self.success_settle_time = check_positive(
+            settle_tolerance=settle_tolerance, success_settle_time=success_settle_time)
+        self.success_chatter = check_number("success_chatter", success_chatter, low=0.0)
         super().__init__(params, period)
 
     def sample(self, rng, options):
-        options = dict(options or {})
+        options = check_options(options)
         unknown = set(options) - {"start", "target"}
         if unknown:
             raise ValueError(f"unknown reset option {sorted(unknown)[0]!r}; known: 'start', 'target'")
@@ -55,10 +60,10 @@ class PositionTask(Task):
         target = (float(rng.uniform(*self.target_range)), -float(rng.uniform(*self.target_range)))
         for name in ("start", "target"):
             if name in options:
-                try:
-                    left, right = (float(v) for v in options[name])
-                except (TypeError, ValueError):
-                    raise ValueError(f"options[{name!r}] must be a pair (left, right) [m]") from None
+                pair = options[name]
+                if isinstance(pair, (str, bytes)) or not hasattr(pair, "__len__") or len(pair) != 2:
+                    raise ValueError(f"options[{name!r}] must be a pair (left, right) [m], got {pair!r}")
+                left, right = (check_number(f"options[{name!r}][{j}]", v) for j, v in enumerate(pair))
                 (l0, l1), (r0, r1) = self.params.finger_limits
                 if not (l0 <= left <= l1 and r0 <= right <= r1 and left < right):
                     raise ValueError(f"options[{name!r}] = {options[name]!r} is outside the finger travel")
@@ -123,6 +128,13 @@ class GripperPositionEnv(GripperEnv):
     As :class:`~impedance_envs.gripper.envs.grasp.GripperGraspEnv` (residual or absolute gains; with
     ``control_reference=True`` the commands u1, u2 too).
 
+    ## Action validation
+    ``step`` raises ValueError, naming the action and the offending index, for an action that is not a real
+    numeric array of exactly ``action_space.shape`` (no broadcast scalar, no extra axis, no complex, bool or
+    object entries) or that holds a NaN or infinite element: Gymnasium's passive checker only warns, and an
+    agent emitting NaN is a bug the user must see. Finite values outside [-1, 1] are clipped to the box.
+    (:func:`impedance_envs._validation.check_action`, shared by every env of the package.)
+
     ## Observation Space
     ``Box(-inf, inf, (21,), float32)`` (29 with ``privileged_obs``): indices 0-17 as GripperGrasp-v0 (measured
     positions with noise, velocity and acceleration estimates, currents, voltages, commands, gains), 18 and 19
@@ -150,8 +162,9 @@ class GripperPositionEnv(GripperEnv):
 
     ## Arguments
     As GripperGrasp-v0 except the object ranges; ``params`` defaults to ``GripperParams(differentiator_tau=1e-4,
-    sensor_snr_db=90)`` (Sec. V's sensor after the fix); ``baseline_position_gain`` (2000 A/m),
-    ``start_range``, ``target_range``, ``settle_tolerance``, ``success_settle_time``, ``success_chatter``.
+    sensor_snr_db=90)`` (Sec. V's sensor after the fix); ``baseline_position_gain`` (2000 A/m; within
+    [c_max/255, c_max] = [16.4, 4177] A/m, the 8-bit MDAC's range), ``start_range``, ``target_range``, ``settle_tolerance`` and ``success_settle_time``
+    (> 0), ``success_chatter`` (>= 0). Flags (``hardware``, ``record``, ...) must be bools.
 
     ## Version History
     v0: initial version.
