@@ -71,8 +71,9 @@ def test_same_seed_identical_rollouts(env_id):
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_resets_are_randomized(env_id):
-    # a few steps after each reset, so that a sampled quantity the first observation does not show appears
-    runs = [_rollout(_make(env_id), seed, 5)[0] for seed in range(4)]
+    # steps after each reset, so that a sampled quantity the first observation does not show appears (the
+    # deburring wheel starts one radius before the part: the part's properties show on contact, ~0.2 s in)
+    runs = [_rollout(_make(env_id), seed, 150)[0] for seed in range(4)]
     distinct = {r.tobytes() for r in runs}
     assert len(distinct) == len(runs)
 

@@ -300,8 +300,12 @@ def test_rcc_contact_divergence_is_penalized_and_terminates():
 
 # --- RccDeburrEnv's docstring (kept in one function: the deburring process and reward may be revised) ---
 
-DEBURR = DeburrParams(pass_length=4e-3)  # ~400 steps
-BIG_BURR = {"burrs": [[1e-3, 1e-3, 1.0e-3]]}  # 1 mm thick: stalls the spindle and overloads the normal force
+# A short pass (~500 steps) with every term exercised: the paper-sized air motor never stalls on the device's
+# forces (stalling it needs F_t = 21 N), so a spindle of 5e-4 N m stall torque (F_t = 0.17 N at the 3 mm wheel)
+# stalls on the largest burr; a 0.3 N force limit puts the ~1-2 N cutting force past the clip at 5 and a
+# 0.02 mm tolerance the over-cut past the surface clip at 5.
+DEBURR = DeburrParams(pass_length=4e-3, spindle_stall_torque=5e-4, normal_force_limit=0.3, tolerance=2e-5)
+BIG_BURR = {"burrs": [[1e-3, 1e-3, 2.5e-4]]}  # the largest burr of the distribution, 0.25 mm high
 
 
 def test_rcc_deburr_reward_terms_follow_the_docstring():
@@ -312,9 +316,11 @@ def test_rcc_deburr_reward_terms_follow_the_docstring():
     env.reset(seed=0, options=BIG_BURR)
     dp, N = env.dp, env.n_steps
     stalls_before, surface_sum, force_paid, stall_paid = 0, 0.0, 0.0, 0.0
+    force_clipped = False
     while True:
         _, r, term, trunc, info = env.step(np.array([-1.0, -1.0, 1.0], np.float32))
         fn = env.sim.force_reading[1]
+        force_clipped |= fn > 6.0 * dp.normal_force_limit
         stalls = env.process.stalls
         force = -min(max(fn - dp.normal_force_limit, 0.0) / dp.normal_force_limit, 5.0) / N
         assert info["reward_force"] == pytest.approx(force, rel=1e-9, abs=1e-15)
@@ -332,7 +338,8 @@ def test_rcc_deburr_reward_terms_follow_the_docstring():
     assert stall_paid == -info["metrics"]["stalls"] <= -1 and force_paid < 0
     err = np.abs(env.process.surface_error())
     assert surface_sum == pytest.approx(-np.mean(np.minimum(err / dp.tolerance, 5.0)), rel=1e-9)
-    assert (err / dp.tolerance > 5.0).any()  # the clip at 5 is exercised (the big burr over-cuts)
+    assert (err / dp.tolerance > 5.0).any()  # the surface clip at 5 is exercised
+    assert force_clipped  # and the force clip at 5 (Fn > 6 F_lim on some step)
 
     # divergence: motor 1 kicked to 1000 rad/s along the closed loop leaves the workspace within a step
     env.reset(seed=0, options=BIG_BURR)
