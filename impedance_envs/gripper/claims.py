@@ -28,7 +28,7 @@ import numpy as np
 from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, ClaimRow
 from impedance_envs.gripper import figures as F
 from impedance_envs.gripper.metrics import first_impact, settle_time
-from impedance_envs.gripper.params import TRAVEL, GripperParams, critical_velocity_gain
+from impedance_envs.gripper.params import TRAVEL, Gains, GripperParams, critical_velocity_gain
 
 
 
@@ -555,6 +555,21 @@ def claim_spring_rate() -> ClaimRow:
                     "Sec. IV")
 
 
+def claim_acceleration_gain_margin() -> ClaimRow:
+    """Sec. II: the acceleration gain "is set as high as possible consistent with stable operation"; Sec. IV
+    simulates a = -0.11. The critical a of the Fig. 5b static grip, from the linearised state equation
+    (:func:`impedance_envs.gripper.linearize.critical_acceleration_gain`), should sit at the paper's value."""
+    from impedance_envs.gripper.linearize import critical_acceleration_gain
+
+    a_crit = critical_acceleration_gain(GripperParams(), Gains(b=F.PAPER_B, c=F.PAPER_C), F.PAPER_BALL)
+    margin = a_crit / F.PAPER_A - 1.0
+    return ClaimRow("critical acceleration gain of the Fig. 5b static grip (linearised) [A s^2/m]",
+                    "Sec. II: a 'as high as possible consistent with stable operation'; Sec. IV: a = -0.11",
+                    f"{a_crit:.5f} (a = -0.11 is {100 * margin:.2f} % inside)",
+                    "within 1 % of -0.11 and a = -0.11 stable (the paper prints the gain to two figures)",
+                    abs(margin) <= 0.01 and a_crit < F.PAPER_A, REPRODUCED, "Sec. II, Sec. IV, App. B")
+
+
 def claim_critical_damping() -> ClaimRow:
     b = critical_velocity_gain(500.0, GripperParams())
     return ClaimRow("critical velocity gain at c = 500 A/m, eq. (29) [A s/m]", "14.95", f"{b:.3f}",
@@ -614,6 +629,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("dac_resolution", claim_dac_resolution),
     Claim("spring_rate", claim_spring_rate),
     Claim("critical_damping", claim_critical_damping),
+    Claim("acceleration_gain_margin", claim_acceleration_gain_margin),
 )
 CLAIMS_BY_ID = {c.id: c for c in CLAIMS}
 
