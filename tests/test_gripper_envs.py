@@ -19,7 +19,7 @@ from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import CloseToForce
 from impedance_envs.gripper.envs import (GripperGraspEnv, GripperPositionEnv, GripperSB3VecEnv,
                                          GripperTransportEnv, make_sb3_vec_env)
-from impedance_envs.gripper.envs.base import acceleration_gain_limit
+from impedance_envs.gripper.envs.base import acceleration_gain_limit, contact_frequency, physics_step_for
 from impedance_envs.gripper.envs.transport import held_state
 from impedance_envs.gripper.metrics import first_impact
 from impedance_envs.gripper.reference import simulate_lsoda
@@ -108,12 +108,41 @@ def test_hardware_quantization_matches_params_grids():
 @pytest.mark.parametrize("env_id", GRIPPER_IDS)
 def test_period_must_be_an_integer_multiple_of_the_physics_step(env_id):
     with pytest.raises(ValueError, match="period"):
-        _make(env_id, period=1.5e-5)
+        _make(env_id, period=1.5e-5, physics_step=2e-5)
     with pytest.raises(ValueError, match="period"):
         _make(env_id, period=1e-3, physics_step=3e-5)
-    env = _make(env_id, period=2e-3, duration=0.02)
+    with pytest.raises(ValueError, match="physics_step"):
+        _make(env_id, physics_step="fast")
+    env = _make(env_id, period=2e-3, duration=0.02, physics_step=2e-5)
     env.reset(seed=0)
     assert env.unwrapped.core.nsub == 100
+    env = _make(env_id, period=2e-3, duration=0.02)  # per-object rule: an integer number of steps per period
+    env.reset(seed=0)
+    core = env.unwrapped.core
+    assert core.nsub * core.h == pytest.approx(2e-3, rel=1e-12) and core.h <= 5e-5
+
+
+def test_per_object_physics_step_rule():
+    """h = min(50 us, 0.1/omega_contact) per episode, omega_contact^2 = k (1/M_a + 2/m_ball) with the finger's
+    apparent mass at the strongest acceleration feedback (3 % of 0.62 kg): soft objects and free motion at
+    50 us (20 steps per 1 ms period), the stiffest light ball of GripperGrasp-v0 (1e6 N/m, 50 g) at 99 steps."""
+    p = GripperParams(differentiator_tau=1e-4)
+    m_a = p.effective_mass + acceleration_gain_limit(p) * p.force_per_amp
+    assert m_a == pytest.approx(0.03 * p.effective_mass, rel=0.05)
+    assert contact_frequency(p, 1e6, 0.05) == pytest.approx(math.sqrt(1e6 * (1 / m_a + 2 / 0.05)))
+    cases = {(1e2, 1.0): 20, (1e4, 0.5): 20, (1e5, 1.0): 25, (1e6, 1.0): 77, (1e6, 0.05): 99}
+    for (k, m), n in cases.items():
+        assert round(1e-3 / physics_step_for(p, Ball(stiffness=k, mass=m), 1e-3)) == n, (k, m)
+    assert physics_step_for(p, None, 1e-3) == 5e-5
+    assert physics_step_for(p, Ball(stiffness=1e9, mass=0.01), 1e-3) == 5e-6  # floor
+    # digital control at 10 kHz: a multiple of the 10 samples per period
+    assert round(1e-3 / physics_step_for(p.replace(control_sample_rate=1e4), Ball(stiffness=1e5, mass=1.0),
+                                         1e-3)) == 30
+    env = GripperGraspEnv()
+    for k, n in ((1e2, 20), (1e6, 99)):
+        env.reset(seed=0, options={"ball": dict(radius=0.005, mass=0.05, stiffness=k, damping=1.0),
+                                   "target_force": 2.0})
+        assert env.core.nsub == n
 
 
 @pytest.mark.parametrize("env_id", GRIPPER_IDS)
@@ -239,19 +268,53 @@ def test_naive_baseline_has_the_larger_first_impact():
         NaiveBaseline(GripperGraspEnv())
 
 
-@pytest.mark.parametrize("case", ["fig5", "stiff_light_ball"])
+#: Corners of the object distributions (benchmarks/gripper_step_accuracy.py has them all) where the per-object
+#: step is closest to the bound, and the Fig. 5 ball; measured (peak %, first impact %, positions um) at the
+#: env's step (rule) against LSODA at rtol 1e-9, open-loop replay of the env's applied inputs.
+STEP_CORNERS = {
+    # stiffest light ball, analog baseline (rule: 10.1 us): 0.41 / 0.41 / 35
+    "grasp_stiff_light": (GripperGraspEnv, dict(ball=dict(radius=0.005, mass=0.05, stiffness=1e6, damping=0.01,
+                                                          position=0.01), target_force=2.0), "baseline", None),
+    # stiffest heavy damped ball, extreme gains (13 us): 0.16 / 0.16 / 17
+    "grasp_stiff_heavy": (GripperGraspEnv, dict(ball=dict(radius=0.005, mass=1.0, stiffness=1e6, damping=100.0,
+                                                          position=0.01), target_force=20.0), "stiff", None),
+    # softest light ball (50 us): 0.02 / 0.02 / 8.3
+    "grasp_soft_light": (GripperGraspEnv, dict(ball=dict(radius=0.005, mass=0.05, stiffness=1e2, damping=0.01,
+                                                         position=0.01), target_force=0.25), "baseline", None),
+    # Fig. 5 ball (50 us)
+    "grasp_fig5": (GripperGraspEnv, dict(ball=FIG5_BALL, target_force=10.0), "baseline", None),
+    # held stiff light ball in the strongest, fastest arm shake (10.1 us): 0.15 / 0.01 / 2.2
+    "transport_stiff_light": (GripperTransportEnv, dict(ball=dict(radius=0.005, mass=0.05, stiffness=1e6,
+                                                                  damping=100.0, position=0.0),
+                                                        target_force=2.0, acceleration=20.0, frequency=20.0),
+                              "baseline", 0.02),
+    # full-travel step at the largest gains, drivers saturated (10 us): positions 34 um
+    "position_full_travel": (GripperPositionEnv, dict(start=(-0.005, 0.005), target=(-0.03175, 0.03175)), "stiff",
+                             0.1),
+}
+
+
+@pytest.mark.parametrize("case", sorted(STEP_CORNERS))
 def test_physics_step_accuracy_against_lsoda(case):
-    """The env's 20 us RK4 step (env differentiators 100 us, a = -0.11) against LSODA (rtol 1e-9): peak forces
-    within 0.1 % and positions within 10 um (issue 2 asks 1 % and 50 um of the simulator); measured 0.028 % and
-    3.3 um on the Fig. 5 closing, 0.085 % and 7.2 um on a 1e6 N/m, 50 g ball (App. B current device)."""
-    p = GripperParams(differentiator_tau=1e-4)
-    g = Gains(a=-0.11, b=14.95, c=500.0)
-    ball = Ball(**FIG5_BALL) if case == "fig5" else Ball(radius=0.005, mass=0.05, stiffness=1e6, damping=0.01)
-    ref = simulate_lsoda(0.1, g, ball, (0.0, 0.0), p, rtol=1e-9, sample_interval=2e-5)
-    tr = simulate(0.1, g, ball, (0.0, 0.0), p, step=2e-5, sample_interval=2e-5)
-    n = min(len(tr.time), len(ref.time))
-    np.testing.assert_allclose(tr.contact_force.max(axis=0), ref.contact_force.max(axis=0), rtol=1e-3)
-    assert np.abs(tr.finger_position[:n] - ref.finger_position[:n]).max() < 1e-5
+    """The envs' per-object step (base.physics_step_for) against LSODA (rtol 1e-9) on the same inputs, from the
+    start to 20 ms after the first impact: peak and first-impact contact force within 0.5 % and finger and ball
+    positions within 50 um (the bound the step rule is chosen for, README). With a = -0.11 the stiff grips are
+    linearly unstable; the short window keeps the comparison an integration-error measurement."""
+    from impedance_envs.gripper.envs.step_accuracy import compare, record_inputs, replay
+
+    cls, opts, action, window = STEP_CORNERS[case]
+    x0, p, t, U, G, params, ball, win = record_inputs(cls, opts, action, window)
+    h = physics_step_for(params, ball, 1e-3, max_step=cls.task_class.max_physics_step)
+    env = cls(params=params.replace(arm_acceleration=0.0, arm_frequency=1.0))
+    env.reset(seed=0, options=opts)
+    assert env.core.h == h  # the env picks the rule's step for this object
+    ref = simulate_lsoda(win, ball=ball, params=params, rtol=1e-9, sample_interval=5e-6, initial_state=x0,
+                         inputs=(t, U, G))
+    c = compare(ref, replay(x0, p, t, U, G, h, 1e-3))
+    assert c["pos"] < 5e-5
+    if ball is not None:
+        assert c["peak"] < 5e-3 and c["fi"] < 5e-3
+        assert c["peak_ref"] > 0.2  # the window holds the contact
 
 
 def test_transport_starts_in_static_equilibrium():

@@ -31,16 +31,33 @@ PROBE = 1e-9
 def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = None,
                    reference: Reference = (0.0, 0.0), params: GripperParams = GripperParams(), *,
                    rtol: float = 1e-7, atol: float | np.ndarray | None = None,
-                   sample_interval: float = 1e-5, max_step: float = np.inf) -> Trajectory:
+                   sample_interval: float = 1e-5, max_step: float = np.inf,
+                   initial_state: np.ndarray | None = None, inputs: tuple | None = None) -> Trajectory:
     """Integrate the model with ``scipy.integrate.solve_ivp(method="LSODA")`` and sample it like
     :func:`~impedance_envs.gripper.simulate`. ``atol`` defaults to rtol times a per-state scale (1 cm, 1 m/s,
-    their angular equivalents, 1 A)."""
+    their angular equivalents, 1 A).
+
+    initial_state: full 20-state start (default :func:`~impedance_envs.gripper.dynamics.initial_state`, fingers
+    open); a nonzero slew deficit starts that motor slewing toward its command. inputs: ``(t, U, G)``
+    piecewise-constant commands U (n, 2) [m] and gains G (n, 6), row j held from t[j] to t[j + 1] (t[0] = 0;
+    e.g. an environment's applied inputs per agent period, taken as they are: no quantisation); overrides
+    ``gains`` and ``reference``. LSODA restarts at each t[j], and the t[j] are added to the sample times."""
     if params.control_sample_rate > 0 or params.sensor_noise_rms > 0 or params.dither_amplitude > 0:
         raise ValueError("the LSODA reference covers the continuous, noiseless model only")
     p = dyn.pack_params(params, ball)
     g = gains.quantized(params).to_array()
-    x0 = dyn.initial_state(params, ball)
-    if callable(reference):
+    x0 = dyn.initial_state(params, ball) if initial_state is None else np.array(initial_state, dtype=float)
+    if inputs is not None:
+        t_in, u_in, g_in = (np.asarray(v, dtype=float) for v in inputs)
+        if t_in.ndim != 1 or t_in[0] != 0.0 or np.any(np.diff(t_in) <= 0) or u_in.shape != (len(t_in), 2) \
+                or g_in.shape != (len(t_in), 6):
+            raise ValueError("inputs must be (t, U, G) with t increasing from 0, U (n, 2) and G (n, 6)")
+        u_cur = u_in[0].copy()
+        g[:] = g_in[0]
+
+        def u_at(t):
+            return u_cur
+    elif callable(reference):
         def u_at(t):
             return reference_samples(reference, np.array([t]), params)[0]
     else:
@@ -54,10 +71,12 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
         atol = rtol * scale
     times = np.arange(0.0, duration + 0.5 * sample_interval, sample_interval)
     times = times[times <= duration]
+    if inputs is not None:
+        times = np.union1d(times, t_in[t_in <= duration])
     listing = params.current_model == "listing"
     vmax = params.voltage_limit
-    # mode per motor: 0 tracking (e held at 0), +-1 slewing with V = +-Vmax
-    modes = [0, 0]
+    # mode per motor: 0 tracking (e held at 0), +-1 slewing with V = +-Vmax (V = +Vmax while e < 0)
+    modes = [0 if x0[dyn.S_SLEW1 + s] == 0.0 else (1 if x0[dyn.S_SLEW1 + s] < 0.0 else -1) for s in range(2)]
     dx = np.empty(dyn.N_STATE)
     out = np.empty(dyn.N_OUT)
     scratch = np.empty(dyn.N_STATE)
@@ -145,14 +164,21 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
                     modes[s] = 1 if out[dyn.O_VREQ1 + s] > 0 else -1
 
     t0, x = 0.0, x0.copy()
-    seg_t, seg_x, seg_q = [], [], []
+    seg_t, seg_x, seg_q, seg_ug = [], [], [], []
     nfev = 0
     for _ in range(MAX_SEGMENTS):
+        t_end = duration
+        if inputs is not None:
+            j = int(np.searchsorted(t_in, t0, side="right")) - 1
+            u_cur[:] = u_in[j]
+            g[:] = g_in[j]
+            if j + 1 < len(t_in) and t_in[j + 1] < duration:
+                t_end = float(t_in[j + 1])
         if listing:
             track_or_slew(t0, x)
         q = seg_params()
-        sel = times[(times >= t0) if t0 == 0.0 else (times > t0)]
-        sol = solve_ivp(make_fun(q), (t0, duration), x, method="LSODA", t_eval=sel, rtol=rtol, atol=atol,
+        sel = times[((times >= t0) if t0 == 0.0 else (times > t0)) & (times <= t_end)]
+        sol = solve_ivp(make_fun(q), (t0, t_end), x, method="LSODA", t_eval=sel, rtol=rtol, atol=atol,
                         max_step=max_step, events=make_events(q, t0, x) if listing else None)
         if not sol.success:
             raise RuntimeError(f"LSODA failed: {sol.message}")
@@ -161,8 +187,13 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
             seg_t.append(sol.t)
             seg_x.append(np.asarray(sol.y).T.copy())
             seg_q.append(np.repeat(q[None], len(sol.t), axis=0))
+            seg_ug.append(np.repeat(np.r_[u_at(t0), g][None], len(sol.t), axis=0))
         if sol.status != 1:
-            break
+            if t_end >= duration:
+                break
+            # end of a piece of the inputs: restart there with the next one
+            t0, x = t_end, np.asarray(sol.y)[:, -1].copy()
+            continue
         hit = [i for i in range(4) if len(sol.t_events[i])]
         t0 = float(sol.t_events[hit[0]][0])
         x = sol.y_events[hit[0]][0].copy()
@@ -184,11 +215,12 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
     t_all = np.concatenate(seg_t)
     states = np.concatenate(seg_x)
     q_all = np.concatenate(seg_q)
+    ug_all = np.concatenate(seg_ug)
     outs = np.empty((len(t_all), dyn.N_OUT))
     u_rec = np.empty((len(t_all), 2))
-    for i, (t, xs, q) in enumerate(zip(t_all, states, q_all)):
-        u = u_at(t)
+    for i, (t, xs, q, ug) in enumerate(zip(t_all, states, q_all, ug_all)):
+        u = ug[:2] if inputs is not None else u_at(t)
         u_rec[i] = u
-        dyn.readout(t, xs, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, outs[i])
+        dyn.readout(t, xs, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, ug[2:], q, scratch, outs[i])
     return Trajectory(time=t_all, state=states, outputs=outs, reference=u_rec, params=params, ball=ball,
                       steps=nfev)

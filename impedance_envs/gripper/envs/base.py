@@ -23,14 +23,19 @@ from impedance_envs.gripper.controller import N_CTF_CONFIG, N_CTF_STATE, PAPER_A
 from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.params import TRAVEL, Gains, GripperParams
 
-#: Physics step of the envs [s]. The fastest pole left (App. B current device, 100 us differentiators) is the
-#: gear-mesh mode, -7.3e3 +- 1.39e4j 1/s (impedance_envs/gripper/linearize.py). Measured
-#: at 20 us with the envs' 100 us differentiators against LSODA (rtol 1e-9), 0.1 s runs: Fig. 5 closing with
-#: a = -0.11: peak contact forces 0.028 %, finger positions 3.3 um; stiff light ball (1e6 N/m, 50 g): 0.085 %,
-#: 7.2 um; soft heavy damped ball (1e2 N/m, 1 kg, 100 N s/m): 0.007 %, 2.0 um; free move at c_max = 4177 A/m:
-#: 3.6 um (tests/test_gripper_envs.py::test_physics_step_accuracy_against_lsoda). Half the cost of the core's
-#: 10 us default for the same agent period; the batched-throughput target needs it.
-DEFAULT_PHYSICS_STEP = 2e-5
+#: Physics step of the envs: "auto" chooses it per episode from the object (:func:`physics_step_for`); a
+#: number [s] fixes it for every episode.
+DEFAULT_PHYSICS_STEP = "auto"
+#: Bounds of the per-object step [s]. The largest covers the closing and soft objects (the fastest poles left
+#: there are the gear-mesh mode, -7.3e3 +- 1.39e4j 1/s, impedance_envs/gripper/linearize.py, and the 100 us
+#: RC differentiators, -1e4 1/s); GripperPosition-v0's step commands, which saturate the drivers, need
+#: ``POSITION_MAX_PHYSICS_STEP`` (measured, README). Objects stiffer than the rule resolves at the smallest
+#: step get it.
+MAX_PHYSICS_STEP = 5e-5
+POSITION_MAX_PHYSICS_STEP = 1e-5
+MIN_PHYSICS_STEP = 5e-6
+#: omega_contact * h of the per-object rule (:func:`physics_step_for`).
+STEP_SAFETY = 0.1
 DEFAULT_PERIOD = 1e-3
 #: Hardware differentiator time constant (Sec. IV: 100 us gives ~10 % estimate errors and a virtually identical
 #: response); the envs default to it instead of the core's near-ideal 10 us.
@@ -54,6 +59,34 @@ def steps_per_period(period: float, step: float) -> int:
     return n
 
 
+def contact_frequency(params: GripperParams, stiffness: float, mass: float) -> float:
+    """Highest natural frequency [rad/s] of a ball (``stiffness`` per contact [N/m], ``mass`` [kg]) squeezed
+    between the fingers: the chain finger - k - ball - k - finger has omega^2 = k (1/M_a + 2/m_ball) in the
+    mode where the ball moves against both fingers. M_a = M + m/rg^2 + a_min Km/rg is the finger's apparent
+    mass with the strongest acceleration feedback the env allows (Sec. II (17); 3 % of the mass), the
+    lightest the finger can look to the object, whatever gains the agent schedules."""
+    m_a = params.effective_mass + acceleration_gain_limit(params) * params.force_per_amp
+    return math.sqrt(stiffness * (1.0 / m_a + 2.0 / mass))
+
+
+def physics_step_for(params: GripperParams, ball, period: float, safety: float = STEP_SAFETY,
+                     max_step: float = MAX_PHYSICS_STEP, min_step: float = MIN_PHYSICS_STEP) -> float:
+    """Physics step [s] of an episode with ``ball`` (a Ball or None): h = min(max_step, safety/omega_contact)
+    (:func:`contact_frequency`), rounded down to an integer number of steps per agent ``period`` (and to a
+    multiple of the control samples per period when ``params.control_sample_rate`` is set), at least
+    ``min_step`` (rounded the same way). The rule and its constants come from the accuracy study at the
+    corners of the object distributions, benchmarks/gripper_step_accuracy.py (README)."""
+    h = max_step
+    if ball is not None:
+        h = min(h, safety / contact_frequency(params, ball.stiffness, ball.mass))
+    h = max(h, min_step)
+    n = max(1, math.ceil(period / h - 1e-9))
+    if params.control_sample_rate > 0:
+        q = steps_per_period(period, 1.0 / params.control_sample_rate)  # control samples per period
+        n = q * math.ceil(n / q)
+    return period / n
+
+
 def acceleration_gain_limit(params: GripperParams) -> float:
     """Most negative a allowed: the paper's -0.11 A s^2/m scaled to ``params``' effective mass, i.e. the same
     ~3 % of the mass left (Sec. II (17): mass M + m/rg^2 + a*Km/rg; beyond it the finger mass turns negative)."""
@@ -68,6 +101,8 @@ class Task:
     reward_terms: tuple  # names of the kernel's N_REWARD slots (None = unused)
     default_weights: tuple
     task_obs: tuple  # (name, meaning) of the task entries after the common 18
+    #: cap of the per-object physics step [s] (:func:`physics_step_for`)
+    max_physics_step: float = MAX_PHYSICS_STEP
 
     def __init__(self, params: GripperParams, period: float, **kwargs):
         self.params = params
@@ -96,9 +131,21 @@ class GripperCore:
         self.task = task
         self.n = n
         self.params = params
-        self.h = float(physics_step)
-        self.nsub = steps_per_period(period, physics_step)
         self.period = float(period)
+        self.auto_step = isinstance(physics_step, str)
+        if self.auto_step and physics_step != "auto":
+            raise ValueError(f"physics_step must be 'auto' or a number [s], got {physics_step!r}")
+        if self.auto_step:
+            steps_per_period(period, period)  # validates the period
+            # every step the rule can choose: period/n from the largest step's n to the smallest's
+            n_lo = steps_per_period(period, physics_step_for(params, None, period, max_step=task.max_physics_step))
+            n_hi = steps_per_period(period, physics_step_for(params, None, period, max_step=MIN_PHYSICS_STEP))
+            hs = [period / m for m in range(n_lo, n_hi + 1)]
+        else:
+            hs = [float(physics_step)]
+        nsubs = [steps_per_period(period, h) for h in hs]
+        #: substeps of the largest per-episode count (array sizes); per row: TASK[:, T_NSUB]
+        self.nsub_max = max(nsubs)
         if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration >= period):
             raise ValueError(f"duration must be a number >= period, got {duration!r}")
         self.n_steps = int(round(duration / period))
@@ -112,15 +159,11 @@ class GripperCore:
             raise ValueError(f"residual_scale must be > 1, got {residual_scale!r}")
         self.action_mode = action_mode
         self.parallel = parallel
-        self._hold = 0
-        if params.control_sample_rate > 0:
-            self._hold = steps_per_period(1.0 / params.control_sample_rate, physics_step)
 
         # --- shared configuration vector ---
         k = np.zeros(kn.N_K)
-        k[kn.K_H] = self.h
-        k[kn.K_NSUB] = self.nsub
-        k[kn.K_HOLD] = self._hold
+        k[kn.K_H] = hs[0]
+        k[kn.K_NSUB] = self.nsub_max
         k[kn.K_TASK] = task.task_id
         k[kn.K_GAIN_BITS] = params.gain_bits
         k[kn.K_CMD_LSB] = TRAVEL / (2 ** params.command_bits - 1) if params.command_bits else 0.0
@@ -131,8 +174,6 @@ class GripperCore:
         k[kn.K_AMIN] = acceleration_gain_limit(params)
         k[kn.K_DMAX] = MAX_CM_ACCELERATION_GAIN if common_mode_acceleration else 0.0
         (k[kn.K_U1LO], k[kn.K_U1HI]), (k[kn.K_U2LO], k[kn.K_U2HI]) = params.finger_limits
-        self.noise_hold = max(1, int(round(params.sensor_noise_hold / self.h)))
-        k[kn.K_NOISE_HOLD] = self.noise_hold
         k[kn.K_NOISE] = 1.0 if params.sensor_noise_rms > 0 else 0.0
         k[kn.K_VSCALE] = VELOCITY_SCALE
         k[kn.K_ASCALE] = ACCELERATION_SCALE
@@ -208,15 +249,16 @@ class GripperCore:
         self._views()
         self.P[:] = dyn.pack_params(params, None)
         self.ACT_CFG = np.array([self.slots, self.kinds, self.p0, self.p1], dtype=np.float64).reshape(4, self.n_act)
-        self.U = np.zeros((n, self.nsub, 2))
-        nh = -(-self.nsub // self.noise_hold)
+        self.U = np.zeros((n, self.nsub_max, 2))
+        nh = max(-(-m // self._noise_hold(h)) for m, h in zip(nsubs, hs))  # noise samples per period
         self.noise_rows = nh * self.n_steps + 1
         has_noise = params.sensor_noise_rms > 0
         self.NOISE_EP = np.zeros((n, self.noise_rows if has_noise else 1, 2))
-        self.NOISE = np.zeros((n, self.nsub, 2))
+        self.NOISE = np.zeros((n, self.nsub_max, 2))
         self.record_every_substep = False
-        self.REC_X = np.zeros((n, self.nsub, dyn.N_STATE))
-        self.REC_O = np.zeros((n, self.nsub, dyn.N_OUT))
+        self.REC_X = np.zeros((n, self.nsub_max, dyn.N_STATE))
+        self.REC_O = np.zeros((n, self.nsub_max, dyn.N_OUT))
+        self._fixed_step = None if self.auto_step else hs[0]
         self.HIST = np.zeros((n, self.n_steps + 1, kn.N_H))
         self.DONE = np.zeros(n, dtype=np.bool_)
         self.episodes: list[dict | None] = [None] * n
@@ -224,6 +266,28 @@ class GripperCore:
         self.step_cap: int | None = None
         self._step_fn = kn.step_parallel if parallel else kn.step_serial
         self._bind()
+
+    def _noise_hold(self, h: float) -> int:
+        """Sensor-noise samples are held this many physics steps (``params.sensor_noise_hold``)."""
+        return max(1, int(round(self.params.sensor_noise_hold / h)))
+
+    def set_physics_step(self, i: int, h: float) -> None:
+        """Row ``i``'s physics step, substeps per period, control and noise holds (kernel.T_H ...)."""
+        self.TASK[i, kn.T_H] = h
+        self.TASK[i, kn.T_NSUB] = steps_per_period(self.period, h)
+        rate = self.params.control_sample_rate
+        self.TASK[i, kn.T_HOLD] = steps_per_period(1.0 / rate, h) if rate > 0 else 0
+        self.TASK[i, kn.T_NOISE_HOLD] = self._noise_hold(h)
+
+    @property
+    def h(self) -> float:
+        """Physics step of row 0 [s] (per row: ``TASK[:, kernel.T_H]``)."""
+        return float(self.TASK[0, kn.T_H])
+
+    @property
+    def nsub(self) -> int:
+        """Physics steps per agent period of row 0 (per row: ``TASK[:, kernel.T_NSUB]``)."""
+        return int(self.TASK[0, kn.T_NSUB])
 
     # --- reset and step ---
     def reset_row(self, i: int, rng: np.random.Generator, options: dict | None) -> None:
@@ -235,6 +299,9 @@ class GripperCore:
         self.HIST[i] = 0.0
         self.BASE[i] = 0.0
         self.task.setup(self, i, episode)  # sets P, X, SC, SS, TASK targets
+        ball = episode.get("ball")
+        self.set_physics_step(i, self._fixed_step if self._fixed_step is not None else
+                              physics_step_for(self.params, ball, self.period, max_step=self.task.max_physics_step))
         if self.params.sensor_noise_rms > 0:
             sigma = self.params.sensor_noise_rms
             self.NOISE_EP[i] = rng.normal(0.0, sigma, size=(self.noise_rows, 2))
@@ -352,7 +419,8 @@ class _Common:
         if self.render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {self.render_mode!r}")
         self._record = bool(kwargs.pop("record", False))
-        steps_per_period(common["period"], common["physics_step"])
+        if not isinstance(common["physics_step"], str):
+            steps_per_period(common["period"], common["physics_step"])
         task = self.task_class(params, common["period"], **kwargs)
         core = GripperCore(task, n, duration=duration, parallel=parallel, **common)
         core.record_every_substep = self._record
@@ -396,7 +464,8 @@ class GripperEnv(_Common, gym.Env):
         core.ACT[0] = action
         core.step()
         if self._trace is not None:
-            self._trace.append((core.REC_X[0].copy(), core.REC_O[0].copy(), core.U[0, 0].copy(),
+            n = core.nsub
+            self._trace.append((core.REC_X[0, :n].copy(), core.REC_O[0, :n].copy(), core.U[0, 0].copy(),
                                 core.APPLIED[0].copy()))
         rew = core.REW[0].tolist()
         done = bool(core.DONE[0])

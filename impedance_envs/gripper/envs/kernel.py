@@ -41,8 +41,12 @@ KIND_RES_ADD = 3
  K_W0, K_W1, K_W2, K_W3, K_W4, K_POS_SCALE, K_CENTER_SCALE, K_NOISE, N_K) = range(31)
 
 # --- per-env task vector ---
+# T_H, T_NSUB, T_HOLD, T_NOISE_HOLD: this env's physics step [s], substeps per agent period, control-sample
+# hold and sensor-noise hold [steps], set at reset (base.physics_step_for: per object). The shared vector's
+# K_H and K_NSUB hold the largest step and substep count (information, array sizes); K_HOLD and
+# K_NOISE_HOLD are unused (kept so that the layout does not move)
 (T_TARGET_FORCE, T_TARGET1, T_TARGET2, T_STEP, T_DONE, T_DIVERGED, T_FI_STATE, T_FI_SIDE, T_FI_TIME,
- T_FI_PEAK, N_T) = range(11)
+ T_FI_PEAK, T_H, T_NSUB, T_HOLD, T_NOISE_HOLD, N_T) = range(15)
 
 # --- per-step episode history (row k: after agent step k; row 0: at reset) ---
 (H_TIME, H_FL, H_FR, H_XB, H_X1, H_X2, H_SWITCHES, H_PEAK, H_U1, H_U2, N_H) = range(11)
@@ -158,8 +162,9 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
     """One agent period of one gripper (see the module docstring). Returns True when the episode ended."""
     if task[T_DIVERGED] > 0.0 or task[T_STEP] >= task[T_DONE]:
         return True  # finished rows wait for their reset untouched
-    h = k[K_H]
-    nsub = int(k[K_NSUB])
+    h = task[T_H]
+    nsub = int(task[T_NSUB])
+    hold_steps = int(task[T_HOLD])
     # 1. action -> commands and gains for this period
     apply_action(act, slots, kinds, p0, p1, base, k, applied)
     for i in range(nsub):
@@ -170,7 +175,7 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
     step = int(task[T_STEP])
     has_noise = k[K_NOISE] > 0.0
     if has_noise:
-        hold = int(k[K_NOISE_HOLD])
+        hold = int(task[T_NOISE_HOLD])
         nh = (nsub + hold - 1) // hold
         for i in range(nsub):
             r = step * nh + i // hold
@@ -185,7 +190,7 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
     t0 = aux[dyn.A_TIME]
     rec_every = 1 if rec_mode == 1 else 0
     nz = noise if has_noise else noise[:0]
-    taken = dyn.advance(x, h, nsub, u, nz, g, p, int(k[K_HOLD]), aux, rec_every, rec_x, rec_o, 0)
+    taken = dyn.advance(x, h, nsub, u, nz, g, p, hold_steps, aux, rec_every, rec_x, rec_o, 0)
     diverged = taken < nsub or aux[dyn.A_DIV] > 0.0
     if diverged:
         # never hand back a NaN state: the observation is the last finite one, the episode terminates
@@ -205,7 +210,7 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
     n1 = noise[nsub - 1, 0] if has_noise else 0.0
     n2 = noise[nsub - 1, 1] if has_noise else 0.0
     dyn.readout(t, x, applied[SLOT_U1], applied[SLOT_U2], n1, n2, aux[dyn.A_HOLD1], aux[dyn.A_HOLD2],
-                1 if k[K_HOLD] > 0 else 0, g, p, scratch, out)
+                1 if hold_steps > 0 else 0, g, p, scratch, out)
     close_to_force_step(ss, sc, t, x[0] + n1, x[4] + n2, out[dyn.O_VEST1], out[dyn.O_VEST2], out[dyn.O_IA1],
                         out[dyn.O_IA2], base)
     # 6. observation, history, reward

@@ -9,7 +9,13 @@ import numpy as np
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import C_TAU, CloseToForce, close_to_force_reset
 from impedance_envs.gripper.envs import kernel as kn
-from impedance_envs.gripper.envs.base import ENV_DIFFERENTIATOR_TAU, GripperEnv, GripperVectorEnv, Task
+from impedance_envs.gripper.envs.base import (
+    ENV_DIFFERENTIATOR_TAU,
+    POSITION_MAX_PHYSICS_STEP,
+    GripperEnv,
+    GripperVectorEnv,
+    Task,
+)
 from impedance_envs.gripper.envs.grasp import _check_range
 from impedance_envs.gripper.metrics import settle_time
 from impedance_envs.gripper.params import FULLY_OPEN, GripperParams
@@ -25,6 +31,7 @@ class PositionTask(Task):
     reward_terms = ("position", "chatter", None, None, "diverged")
     default_weights = (1.0, 0.01, 0.0, 0.0, 100.0)
     task_obs = ("target_left", "target_right", "time")
+    max_physics_step = POSITION_MAX_PHYSICS_STEP
 
     def __init__(self, params: GripperParams, period: float, baseline_position_gain: float = BASELINE_POSITION_GAIN,
                  start_range=(-FULLY_OPEN, -0.005), target_range=(-FULLY_OPEN, -0.002),
