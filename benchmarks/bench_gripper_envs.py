@@ -2,11 +2,14 @@
 InvertedPendulum-v5 in the same run (issue 3, section 9).
 
     python -m benchmarks.bench_gripper_envs [--steps 10000] [--batch 64] [--batch-steps 1000] [--repeats 3]
+                                            [--physics-step auto,2e-5]
 
 Single env: ``gym.make(id)`` (TimeLimit, OrderEnforcing, PassiveEnvChecker wrappers, as users get it),
 actions sampled beforehand so that the sampler is not timed. Batched: ``gym.make_vec(id, num_envs=N,
 vectorization_mode="vector_entry_point")`` (one compiled call per step, threads over envs). Targets: single
->= 2x InvertedPendulum-v5, 64 batched >= 200,000 env-steps/s on 2 cores.
+>= 4x InvertedPendulum-v5, 64 batched >= 400,000 env-steps/s on 2 cores. ``--physics-step`` times the envs at
+each given step ("auto": the per-object default; a number: fixed, e.g. 2e-5, the earlier default), the mean
+physics steps per agent period of the run is printed beside.
 """
 
 from __future__ import annotations
@@ -21,21 +24,29 @@ import numpy as np
 
 import impedance_envs  # noqa: F401
 from benchmarks.common import single_env_steps_per_second
+from impedance_envs.gripper.envs import kernel as kn
 
 IDS = ["impedance_envs/GripperGrasp-v0", "impedance_envs/GripperTransport-v0", "impedance_envs/GripperPosition-v0"]
 
 
-def best_of(repeats: int, fn, *args) -> float:
+def best_of(repeats: int, fn, *args, **kw) -> float:
     """Best of several runs (as timeit): other processes on the machine only ever slow a run down."""
-    return max(fn(*args) for _ in range(repeats))
+    return max(fn(*args, **kw) for _ in range(repeats))
 
 
-def bench_single(env_id: str, steps: int) -> float:
-    return single_env_steps_per_second(env_id, steps, repeats=1)
+def bench_single(env_id: str, steps: int, **kw) -> float:
+    return single_env_steps_per_second(env_id, steps, repeats=1, **kw)
 
 
-def bench_batched(env_id: str, n: int, steps: int) -> float:
-    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point")
+def mean_substeps(env_id: str, n: int = 256, **kw) -> float:
+    """Mean physics steps per agent period over ``n`` resets (the per-object rule varies it)."""
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
+    venv.reset(seed=0)
+    return float(venv.unwrapped.core.TASK[:, kn.T_NSUB].mean())
+
+
+def bench_batched(env_id: str, n: int, steps: int, **kw) -> float:
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
     venv.reset(seed=0)
     rng = np.random.default_rng(0)
     shape = venv.action_space.shape
@@ -54,6 +65,7 @@ def main() -> None:
     ap.add_argument("--batch", type=int, default=64, help="envs in the batched run")
     ap.add_argument("--batch-steps", type=int, default=1000, help="batched steps per env id")
     ap.add_argument("--repeats", type=int, default=3, help="report the best of this many runs")
+    ap.add_argument("--physics-step", default="auto", help="comma-separated: 'auto' and/or steps [s]")
     args = ap.parse_args()
     import impedance_envs.gripper.envs  # noqa: F401  (sets OMP_WAIT_POLICY before numba starts its threads)
 
@@ -63,14 +75,18 @@ def main() -> None:
     ref = best_of(r, bench_single, "InvertedPendulum-v5", args.steps)
     print(f"{'InvertedPendulum-v5':36s} single {ref:9,.0f} steps/s")
     threads = numba.get_num_threads()
-    for env_id in IDS:
-        s = best_of(r, bench_single, env_id, args.steps)
-        b = best_of(r, bench_batched, env_id, args.batch, args.batch_steps)
-        numba.set_num_threads(1)
-        b1 = best_of(r, bench_batched, env_id, args.batch, args.batch_steps // 2)
-        numba.set_num_threads(threads)
-        print(f"{env_id:36s} single {s:9,.0f} steps/s ({s / ref:4.2f}x InvertedPendulum-v5)   "
-              f"batched x{args.batch}: {b:9,.0f} env-steps/s ({threads} threads), {b1:9,.0f} (1 thread)")
+    for step in args.physics_step.split(","):
+        kw = {"physics_step": step if step == "auto" else float(step)}
+        for env_id in IDS:
+            s = best_of(r, bench_single, env_id, args.steps, **kw)
+            b = best_of(r, bench_batched, env_id, args.batch, args.batch_steps, **kw)
+            numba.set_num_threads(1)
+            b1 = best_of(r, bench_batched, env_id, args.batch, args.batch_steps // 2, **kw)
+            numba.set_num_threads(threads)
+            print(f"{env_id:36s} step {step:>5s} ({mean_substeps(env_id, **kw):5.1f} substeps) single {s:9,.0f} "
+                  f"steps/s ({s / ref:4.2f}x InvertedPendulum-v5)   batched x{args.batch}: {b:9,.0f} env-steps/s "
+                  f"({threads} threads), {b1:9,.0f} (1 thread)", flush=True)
+        print(f"load average {os.getloadavg()[0]:.1f}")
 
 
 if __name__ == "__main__":

@@ -188,7 +188,7 @@ def test_sampled_objects_cover_the_issue_ranges():
 def test_grasp_metrics_match_simulate_with_the_same_schedule():
     """The env's analog baseline is CloseToForce: simulate(..., supervisor=CloseToForce) with the same step gives
     the same trajectory, so the metrics must equal Trajectory/first_impact values."""
-    env = GripperGraspEnv(duration=0.3)
+    env = GripperGraspEnv(duration=0.3, physics_step=2e-5)
     obs, _ = env.reset(seed=0, options={"ball": FIG5_BALL, "target_force": 10.0})
     policy = AnalogBaseline(env)
     while True:
@@ -443,7 +443,8 @@ def test_baselines_work_with_evaluate_policy_on_a_single_env():
 
 
 def test_divergence_terminates_with_finite_observation():
-    # gear teeth of 1e12 N/m on the 23 g armature: omega*h = 130 at the 20 us step, far beyond RK4's limit
+    # gear teeth of 1e12 N/m on the 23 g armature: omega*h >= 65 at the per-object step (>= 10 us), far beyond
+    # RK4's limit
     env = GripperGraspEnv(params=GripperParams(differentiator_tau=1e-4, gear_stiffness=1e12))
     env.reset(seed=0)
     for _ in range(100):

@@ -162,7 +162,12 @@ class GripperGraspEnv(GripperEnv):
     critical damping by (29), a = -0.11, 50 ms exponential closing, high velocity gain for the first 50 ms,
     then close-to-force). Goal: close fast with a first impact close to the target force, reach and hold the
     target force, keep the object centred, no gear chatter -- the adaptive control named in Sec. VI.
-    Physics: the 20-state App. B model (:mod:`impedance_envs.gripper.dynamics`), RK4 at ``physics_step``.
+    Physics: the 20-state App. B model (:mod:`impedance_envs.gripper.dynamics`), RK4 at ``physics_step``; by
+    default chosen per episode from the object, h = min(50 us, 0.1/omega_contact) with an integer number of steps
+    per period (``base.physics_step_for``: 50 us for ~70 % of the objects, 10 us for the stiffest light ball;
+    measured against LSODA at the corners of the distribution within 0.5 % on the peak contact forces and
+    50 um on the positions, except on the most damped soft balls, whose contact force jumps at touch-down:
+    10-18 % on the peak at every step tried, README).
 
     ## Action Space
     ``Box(-1, 1, (n,), float32)``; the order is ``env.unwrapped.core.action_names``:
@@ -231,8 +236,9 @@ class GripperGraspEnv(GripperEnv):
     ## Arguments
     ``params`` (GripperParams; default ``GripperParams(differentiator_tau=1e-4)``, the hardware's 100 us
     differentiators), ``hardware`` (True: ``GripperParams.hardware()``: Sec. V masses, 90 dB sensor noise,
-    friction, detent, 8-bit gains, 10-bit commands, end stops), ``physics_step`` (2e-5 s), ``period``
-    (1e-3 s, an integer multiple of ``physics_step``, else ValueError), ``duration`` (0.5 s),
+    friction, detent, 8-bit gains, 10-bit commands, end stops), ``physics_step`` ("auto", the per-object
+    rule above; or a fixed step [s]), ``period`` (1e-3 s; with a fixed step an integer multiple of it, else
+    ValueError), ``duration`` (0.5 s),
     ``action_mode`` ("residual" | "absolute"), ``control_reference`` (False), ``common_mode_acceleration``
     (False), ``residual_scale`` (8), ``reference_scale`` (5e-3 m), ``privileged_obs`` (False),
     ``reward_weights`` (dict), ``baseline_stiffness`` (servo stiffness of the baseline, default 500 A/m *

@@ -155,7 +155,9 @@ class GripperPositionEnv(GripperEnv):
     Truncation after ``duration`` (0.2 s, 200 steps); termination if the simulation diverges.
 
     ## Arguments
-    As GripperGrasp-v0 except the object ranges; ``params`` defaults to ``GripperParams(differentiator_tau=1e-4,
+    As GripperGrasp-v0 except the object ranges and the default physics step, 10 us (no object; the step
+    commands saturate the drivers: measured against LSODA, full-travel moves at the largest gains are 34 um off
+    at 10 us and 60-300 um at 20 us, README); ``params`` defaults to ``GripperParams(differentiator_tau=1e-4,
     sensor_snr_db=90)`` (Sec. V's sensor after the fix); ``baseline_position_gain`` (2000 A/m),
     ``start_range``, ``target_range``, ``settle_tolerance``, ``success_settle_time``, ``success_chatter``.
 
