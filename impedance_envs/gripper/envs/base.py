@@ -123,7 +123,7 @@ class Task:
 class GripperCore:
     """N grippers and their task state as arrays, stepped by :mod:`~impedance_envs.gripper.envs.kernel`."""
 
-    def __init__(self, task: Task, n: int, *, physics_step: float, period: float, duration: float,
+    def __init__(self, task: Task, n: int, *, physics_step: float | str, period: float, duration: float,
                  action_mode: str, control_reference: bool, common_mode_acceleration: bool,
                  residual_scale: float, reference_scale: float, privileged_obs: bool,
                  reward_weights: dict | None, parallel: bool):

@@ -6,7 +6,9 @@ physics), read the sensors with :func:`~impedance_envs.gripper.dynamics.readout`
 (:func:`~impedance_envs.gripper.controller.close_to_force_step`) for the next period, then write the
 observation, the reward terms and one row of the episode history. :func:`step_serial` (single env) and
 :func:`step_parallel` (batched, threads over envs) both loop over that one function, so a row of the batch and
-a single env with the same seed step bit for bit alike (tested).
+a single env with the same seed step bit for bit alike (tested). Each row integrates with its own physics step
+and substep count (task entries ``T_H``, ``T_NSUB``, set at reset from the object), so the rows of a batch may
+differ.
 
 Layouts are named constants; the task modules (grasp, transport, position) fill the per-env vectors.
 """
