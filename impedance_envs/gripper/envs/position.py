@@ -10,8 +10,8 @@ from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import C_TAU, CloseToForce, close_to_force_reset
 from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs._validation import check_number, check_options
-from impedance_envs.gripper.envs.base import (ENV_DIFFERENTIATOR_TAU, GripperEnv, GripperVectorEnv, Task,
-                                              check_positive)
+from impedance_envs.gripper.envs.base import (ENV_DIFFERENTIATOR_TAU, POSITION_MAX_PHYSICS_STEP, GripperEnv,
+                                              GripperVectorEnv, Task, check_positive)
 from impedance_envs.gripper.envs.grasp import _check_range
 from impedance_envs.gripper.metrics import settle_time
 from impedance_envs.gripper.params import FULLY_OPEN, GripperParams
@@ -28,6 +28,7 @@ class PositionTask(Task):
     default_weights = (1.0, 0.01, 0.0, 0.0, 100.0)
     task_obs = ("target_left", "target_right", "time")
     option_keys = ("start", "target")  # reset(options=...) keys
+    max_physics_step = POSITION_MAX_PHYSICS_STEP
 
     def __init__(self, params: GripperParams, period: float, baseline_position_gain: float = BASELINE_POSITION_GAIN,
                  start_range=(-FULLY_OPEN, -0.005), target_range=(-FULLY_OPEN, -0.002),
@@ -161,10 +162,13 @@ class GripperPositionEnv(GripperEnv):
     Truncation after ``duration`` (0.2 s, 200 steps); termination if the simulation diverges.
 
     ## Arguments
-    As GripperGrasp-v0 except the object ranges; ``params`` defaults to ``GripperParams(differentiator_tau=1e-4,
+    As GripperGrasp-v0 except the object ranges and the default physics step, 10 us (no object; the step
+    commands saturate the drivers: measured against LSODA, full-travel moves at the largest gains are 34 um off
+    at 10 us and 60-300 um at 20 us, README); ``params`` defaults to ``GripperParams(differentiator_tau=1e-4,
     sensor_snr_db=90)`` (Sec. V's sensor after the fix); ``baseline_position_gain`` (2000 A/m; within
-    [c_max/255, c_max] = [16.4, 4177] A/m, the 8-bit MDAC's range), ``start_range``, ``target_range``, ``settle_tolerance`` and ``success_settle_time``
-    (> 0), ``success_chatter`` (>= 0). Flags (``hardware``, ``record``, ...) must be bools.
+    [c_max/255, c_max] = [16.4, 4177] A/m, the 8-bit MDAC's range), ``start_range``, ``target_range``,
+    ``settle_tolerance`` and ``success_settle_time`` (> 0), ``success_chatter`` (>= 0). Flags (``hardware``,
+    ``record``, ...) must be bools.
 
     ## Version History
     v0: initial version.
