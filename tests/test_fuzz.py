@@ -382,7 +382,11 @@ def test_rcc_contact_options_name_the_key(key, value):
 
 
 def test_control_sample_rate_error_names_the_rate():
+    # with a fixed step the sample period must be a whole number of steps; with the per-object rule ("auto",
+    # the default) it must divide the 1 ms agent period
     with pytest.raises(ValueError, match=r"GripperParams.control_sample_rate = 3333 Hz.*nearest: 3333.33 Hz"):
+        _make(GRASP, params=GripperParams(differentiator_tau=1e-4, control_sample_rate=3333), physics_step=2e-5)
+    with pytest.raises(ValueError, match=r"GripperParams.control_sample_rate = 3333 Hz.*nearest: 3000 Hz"):
         _make(GRASP, params=GripperParams(differentiator_tau=1e-4, control_sample_rate=3333))
     _make(GRASP, params=GripperParams(differentiator_tau=1e-4, control_sample_rate=5000)).reset(seed=0)
 

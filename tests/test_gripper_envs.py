@@ -224,8 +224,13 @@ def test_analog_baseline_is_the_same_in_residual_and_absolute_mode(env_id):
                 break
         finals.append((obs, info["metrics"]))
     # absolute actions pass through float32: gains agree to ~1e-7 relative; the drivers' slew switches (App. B
-    # current device) amplify that to 5e-3 on the transport's centring error (measured)
-    np.testing.assert_allclose(finals[0][0], finals[1][0], rtol=2e-3, atol=2e-3)
+    # current device) amplify that to 5e-3 on the transport's centring error (measured). The acceleration
+    # estimates (4, 5: the second derivative of the measured positions through the 100 us RC networks) amplify
+    # it most: 0.4 m/s^2 (4e-3 of the 100 m/s^2 scale) on Position's 90 dB noisy sensor (measured)
+    acc = [4, 5]
+    rest = [i for i in range(finals[0][0].shape[0]) if i not in acc]
+    np.testing.assert_allclose(finals[0][0][rest], finals[1][0][rest], rtol=2e-3, atol=2e-3)
+    np.testing.assert_allclose(finals[0][0][acc], finals[1][0][acc], atol=1e-2)
     for key, v in finals[0][1].items():
         if isinstance(v, float) and math.isfinite(v):
             assert finals[1][1][key] == pytest.approx(v, rel=1e-2, abs=1e-6), key

@@ -98,6 +98,29 @@ def physics_step_for(params: GripperParams, ball, period: float, safety: float =
     return period / n
 
 
+def check_sample_rate(rate: float, period: float, physics_step) -> None:
+    """The zero-order hold of ``GripperParams.control_sample_rate`` needs its sample period to be a whole number
+    of physics steps: with a fixed ``physics_step`` that step must divide it; with ``"auto"`` it must divide
+    the agent ``period`` (the per-object rule then rounds its step to it, :func:`physics_step_for`). A
+    ValueError names the rate and the nearest rate that works."""
+    if isinstance(physics_step, str):
+        base, fits = period, "divide the agent period"
+        try:
+            steps_per_period(period, 1.0 / rate)
+            return
+        except ValueError:
+            near = max(1, round(period * rate)) / period
+    else:
+        base, fits = physics_step, "be an integer multiple of the physics step"
+        try:
+            steps_per_period(1.0 / rate, physics_step)
+            return
+        except ValueError:
+            near = 1.0 / (physics_step * max(1, round(1.0 / (rate * physics_step))))
+    raise ValueError(f"GripperParams.control_sample_rate = {rate!r} Hz: its sample period must {fits} "
+                     f"{base!r} s (nearest: {near:.6g} Hz)")
+
+
 def acceleration_gain_limit(params: GripperParams) -> float:
     """Most negative a allowed: the paper's -0.11 A s^2/m scaled to ``params``' effective mass, i.e. the same
     ~3 % of the mass left (Sec. II (17): mass M + m/rg^2 + a*Km/rg; beyond it the finger mass turns negative)."""
@@ -166,6 +189,14 @@ class GripperCore:
         self.n = n
         self.params = params
         self.period = float(period)
+        check_number("duration", duration, low=0.0, low_open=True)
+        if duration < period:
+            raise ValueError(f"duration = {duration!r} s is shorter than one agent period (period = {period!r} s)")
+        if duration / period > MAX_EPISODE_PERIODS:
+            raise ValueError(f"duration = {duration!r} s is {duration / period:.3g} agent periods; at most "
+                             f"{MAX_EPISODE_PERIODS} (the episode history is preallocated)")
+        if params.control_sample_rate > 0:
+            check_sample_rate(params.control_sample_rate, period, physics_step)
         self.auto_step = isinstance(physics_step, str)
         if self.auto_step and physics_step != "auto":
             raise ValueError(f"physics_step must be 'auto' or a number [s], got {physics_step!r}")
@@ -183,12 +214,6 @@ class GripperCore:
         if self.nsub_max > MAX_SUBSTEPS:
             raise ValueError(f"physics_step = {physics_step!r} s gives {self.nsub_max:.3g} steps per period = "
                              f"{period!r} s; at most {MAX_SUBSTEPS}")
-        check_number("duration", duration, low=0.0, low_open=True)
-        if duration < period:
-            raise ValueError(f"duration = {duration!r} s is shorter than one agent period (period = {period!r} s)")
-        if duration / period > MAX_EPISODE_PERIODS:
-            raise ValueError(f"duration = {duration!r} s is {duration / period:.3g} agent periods; at most "
-                             f"{MAX_EPISODE_PERIODS} (the episode history is preallocated)")
         self.n_steps = int(round(duration / period))
         self.duration = self.n_steps * self.period
         if action_mode not in ("residual", "absolute"):
@@ -200,16 +225,6 @@ class GripperCore:
             raise ValueError(f"residual_scale must be > 1, got {residual_scale!r}")
         self.action_mode = action_mode
         self.parallel = parallel
-        if params.control_sample_rate > 0 and not self.auto_step:
-            h = hs[0]
-            try:
-                steps_per_period(1.0 / params.control_sample_rate, h)
-            except ValueError:
-                near = 1.0 / (h * max(1, round(1.0 / (params.control_sample_rate * h))))
-                raise ValueError(
-                    f"GripperParams.control_sample_rate = {params.control_sample_rate!r} Hz: its sample period "
-                    f"must be an integer multiple of the physics step {h!r} s (nearest: {near:.6g} Hz)"
-                ) from None
 
         # --- shared configuration vector ---
         k = np.zeros(kn.N_K)
