@@ -42,12 +42,17 @@ BASELINES = {
     "impedance_envs/Gripper": {
         "analog": ("impedance_envs.baselines:AnalogBaseline", {}),
         "naive": ("impedance_envs.baselines:NaiveBaseline", {"action_mode": "absolute", "control_reference": True}),
+        "tuned": ("impedance_envs.baselines:TunedFixedBaseline", {}),
     },
     # "analog" is the paper's fixed compensator H (Sec. VI-B1) so one command line serves both devices.
     "impedance_envs/Rcc": {"analog": ("impedance_envs.baselines:RccFixedHBaseline", {}),
                            "fixed_h": ("impedance_envs.baselines:RccFixedHBaseline", {}),
-                           "contact_model": ("impedance_envs.baselines:RccContactModelBaseline", {})},
+                           "contact_model": ("impedance_envs.baselines:RccContactModelBaseline", {}),
+                           "tuned": ("impedance_envs.baselines:TunedFixedBaseline", {})},
 }
+#: Policies read from a cached :mod:`eval.oracle` result (``--oracle``): the best two-phase schedule per object
+#: (two-phase includes the constant ones) and the best constant action per object.
+ORACLE_POLICIES = {"oracle": "two_phase", "oracle_constant": "constant"}
 #: Time-response traces plotted when present in ``info`` (flattened ``privileged.*`` keys), per env family.
 TRACE_KEYS = ("privileged.contact_force", "privileged.finger_position", "privileged.ball_position")
 
@@ -64,6 +69,8 @@ class Args:
     reference: str | None = field(default=None, metadata={"help": "policy the others are compared to (default: first baseline)"})
     plot_objects: int = field(default=1, metadata={"help": "time-response figures for the first N objects"})
     out: str = field(default="reports/compare", metadata={"help": "output directory"})
+    oracle: str | None = field(default=None, metadata={"help": "eval.oracle result JSON for the policies 'oracle' "
+                                                                  "and 'oracle_constant' (same seeds/objects)"})
 
 
 # --- policies ----------------------------------------------------------------------------------------
@@ -95,8 +102,47 @@ class PolicySpec:
         return apply_wrappers(gym.make(env_id, **self.env_kwargs), self.wrappers)
 
 
-def load_policy(spec: str, env_id: str, env_kwargs: dict) -> PolicySpec:
+class OraclePolicy:
+    """Plays the schedule an :mod:`eval.oracle` search found for the episode's object (privileged: it was
+    searched on that very object). :func:`run_episode` calls :meth:`begin_episode` with the reset seed and
+    options; an object the cache does not hold is an error (the oracle must be run on the same objects)."""
+
+    def __init__(self, env, cache: dict, kind: str):
+        self.kind = kind
+        self.by_key = {_object_key(o["seed"], o.get("options")): o for o in cache["objects"]}
+        self.period = env_period(env)
+        self.schedule, self.step = None, 0
+
+    def begin_episode(self, seed: int, options: dict | None) -> None:
+        entry = self.by_key.get(_object_key(seed, options))
+        if entry is None:
+            raise SystemExit(f"the oracle cache has no schedule for seed {seed} (options {options}); run eval.oracle "
+                             "with the same --seed/--n-objects or --objects")
+        self.schedule, self.step = entry[self.kind]["schedule"], 0
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        from eval.tune import schedule_action
+
+        action = schedule_action(self.schedule, self.step, self.period)
+        self.step += 1
+        return action, state
+
+
+def _object_key(seed: int, options: dict | None) -> str:
+    return json.dumps([int(seed), options], sort_keys=True, default=_json_default)
+
+
+def load_policy(spec: str, env_id: str, env_kwargs: dict, oracle: str | None = None) -> PolicySpec:
     table = baseline_names(env_id)
+    if spec in ORACLE_POLICIES:
+        if oracle is None:
+            raise SystemExit(f"policy {spec!r} plays a cached per-object schedule: pass --oracle <eval.oracle JSON>")
+        cache = json.loads(Path(oracle).read_text())
+        if cache.get("env") != env_id:
+            raise SystemExit(f"--oracle {oracle} was searched on {cache.get('env')}, not {env_id}")
+        kind = ORACLE_POLICIES[spec]
+        return PolicySpec(spec, "oracle", {**env_kwargs, **cache.get("env_kwargs", {})}, [],
+                          lambda env: OraclePolicy(env, cache, kind))
     if spec in table:
         target, needs = table[spec]
         cls = _import(target)
@@ -142,6 +188,8 @@ def _flatten_info(info: dict, prefix: str = "") -> dict[str, Any]:
 
 def run_episode(env: gym.Env, policy, seed: int, options: dict | None, record: bool = False):
     """One episode; returns ``(metrics, trace)`` (trace: per-step arrays of numeric info, reward)."""
+    if hasattr(policy, "begin_episode"):
+        policy.begin_episode(seed, options)
     obs, info = env.reset(seed=seed, options=options)
     state, start = None, np.ones((1,), dtype=bool)
     trace: dict[str, list] = {"reward": []}
@@ -187,22 +235,27 @@ def held_out_object(env: gym.Env) -> dict | None:
     return None
 
 
-def add_derived_metrics(rows: dict[str, list], period: float) -> None:
+def add_derived_metrics(rows: dict[str, list], period: float, env_id: str | None = None,
+                        full_duration: float | None = None) -> None:
     """Metrics computed from the env's, in place, identically for every policy.
 
     * ``first_impact_ratio`` = first_impact_force / target_force (the issue's "first impact / target force")
-      and ``first_impact_error`` = |ratio - 1| (how far the first impact is from the target, relative);
-    * for a metric that is infinite in some episode (``settle_time`` when the force never settles),
-      ``<m>_capped`` replaces inf by the episode's duration, so failures count instead of being dropped from
-      the mean, and ``<m>_finite`` is the fraction of episodes where it is finite.
+      and ``first_impact_error`` = |ratio - 1| (how far the first impact is from the target, relative) where the
+      env does not report it (the gripper envs do: never touching scores the worst value there, not 1);
+    * for a metric that is infinite in some episode (``settle_time`` when the force never settles, and every
+      diverged episode), ``<m>_capped`` replaces inf by the full episode duration ``full_duration`` (never the
+      shorter length of a diverged episode, so diverging never scores better than never settling), and
+      ``<m>_finite`` is the fraction of episodes where it is finite;
+    * ``composite`` (:data:`COMPOSITE`, lower is better) where the env has one.
     """
     all_rows = [r for rs in rows.values() for r in rs]
     for r in all_rows:
         m = r["metrics"]
         if m.get("first_impact_force") is not None and m.get("target_force"):
             m["first_impact_ratio"] = m["first_impact_force"] / m["target_force"]
-            # "a first impact close to the target force": 0 is ideal; never touching scores 1, not 0.
-            m["first_impact_error"] = abs(m["first_impact_ratio"] - 1.0)
+            m.setdefault("first_impact_error", abs(m["first_impact_ratio"] - 1.0))
+        if env_id in COMPOSITE:
+            m["composite"] = composite_score(env_id, m)
     names = {k for r in all_rows for k in r["metrics"]}
     for name in sorted(names):
         values = [r["metrics"].get(name) for r in all_rows]
@@ -211,8 +264,9 @@ def add_derived_metrics(rows: dict[str, list], period: float) -> None:
                 v = r["metrics"].get(name)
                 if v is None:
                     continue
+                cap = full_duration if full_duration is not None else r["metrics"]["episode_steps"] * period
                 r["metrics"][name + "_finite"] = float(math.isfinite(v))
-                r["metrics"][name + "_capped"] = v if math.isfinite(v) else r["metrics"]["episode_steps"] * period
+                r["metrics"][name + "_capped"] = v if math.isfinite(v) else cap
 
 
 #: What "beats the baseline" means per env: every ``primary`` metric significantly better (the paired 95 %
@@ -228,6 +282,77 @@ CRITERIA = {
     "impedance_envs/RccContact-v0": {"primary": [("rms_force_error", -1)], "guards": [("settle_time", -1)]},
     "impedance_envs/RccDeburr-v0": {"primary": [("surface_error_rms", -1)], "guards": [("peak_normal_force", -1)]},
 }
+
+
+#: Composite score per env, lower is better: the sum over the terms of min(|metric| / scale, cap) (a term
+#: "1-<metric>" uses 1 - metric; inf counts as the cap); a diverged episode scores every cap, the worst total.
+#: Scales are the tolerances the env's success uses or its default episode duration (settle times). One
+#: definition used by eval.tune (the tuned baseline's objective), eval.oracle (the per-object search), the
+#: report (``composite`` row, headroom) and tests/test_learning_tasks.py.
+COMPOSITE: dict[str, tuple[str, list[tuple[str, float, float]]]] = {
+    "impedance_envs/GripperGrasp-v0": (
+        "first_impact_error + grip_force_error_relative + settle_time/0.5 s + centering_error/1 cm "
+        "+ chatter/(1000/s)",
+        [("first_impact_error", 1.0, 10.0), ("grip_force_error_relative", 1.0, 2.0), ("settle_time", 0.5, 1.0),
+         ("centering_error", 0.01, 1.0), ("chatter", 1000.0, 1.0)]),
+    "impedance_envs/GripperTransport-v0": (
+        "grip_force_error_relative + grip_force_std/target + centering_error/1 mm (cap 5) "
+        "+ contact_lost_time/0.5 s + chatter/(1000/s)",
+        [("grip_force_error_relative", 1.0, 2.0), ("grip_force_std_relative", 1.0, 2.0),
+         ("centering_error", 1e-3, 5.0), ("contact_lost_time", 0.5, 1.0), ("chatter", 1000.0, 1.0)]),
+    "impedance_envs/GripperPosition-v0": (
+        "settle_time/0.2 s + final_position_error/0.1 mm (cap 10) + chatter/(100/s) (cap 5) + overshoot (cap 2)",
+        [("settle_time", 0.2, 1.0), ("final_position_error", 1e-4, 10.0), ("chatter", 100.0, 5.0),
+         ("overshoot", 1.0, 2.0)]),
+    "impedance_envs/RccContact-v0": (
+        "rms_force_error + settle_time/0.6 s + force_ripple + separations/5 (cap 1)",
+        [("rms_force_error", 1.0, 2.0), ("settle_time", 0.6, 1.0), ("force_ripple", 1.0, 2.0),
+         ("separations", 5.0, 1.0)]),
+    "impedance_envs/RccDeburr-v0": (
+        "surface_error_rms/0.07 mm (cap 10) + (1 - within_tolerance) + stalls (cap 5) + 5 if not completed",
+        [("surface_error_rms", 0.07, 10.0), ("1-within_tolerance", 1.0, 1.0), ("stalls", 1.0, 5.0),
+         ("1-completed", 0.2, 5.0)]),
+}
+
+
+def composite_score(env_id: str, metrics: dict) -> float:
+    """The :data:`COMPOSITE` score of one episode's metrics (lower is better; diverged = the worst)."""
+    _, terms = COMPOSITE[env_id]
+    if metrics.get("diverged"):
+        return float(sum(cap for _, _, cap in terms))
+    total = 0.0
+    for name, scale, cap in terms:
+        if name.startswith("1-"):
+            v = 1.0 - float(metrics[name[2:]])
+        else:
+            v = metrics.get(name)
+            if v is None:
+                raise KeyError(f"composite score of {env_id} needs the metric {name!r}")
+            v = float(v)
+        total += cap if not math.isfinite(v) else min(abs(v) / scale, cap)
+    return float(total)
+
+
+def headroom(results: dict, analog: str = "analog", oracle: str = "oracle") -> dict[str, dict]:
+    """Headroom captured per policy and metric: (analog - policy) / (analog - oracle) on the summary means
+    (1 = as good as the privileged oracle, 0 = no better than analog, < 0 worse); for the composite, the
+    success rate and the metrics of :data:`CRITERIA`. None where analog and oracle tie."""
+    pols = results["policies"]
+    if analog not in pols or oracle not in pols:
+        return {}
+    crit = CRITERIA.get(results["env"], {})
+    names = ["composite", "success"] + [m for role in ("primary", "guards") for m, _ in crit.get(role, [])]
+    names = [n for n in dict.fromkeys(names) if n in pols[analog]["summary"]]
+    out = {}
+    for label, pol in pols.items():
+        if label in (analog, oracle):
+            continue
+        row = {}
+        for n in names:
+            a, o, v = (pols[x]["summary"][n]["mean"] for x in (analog, oracle, label))
+            row[n] = None if None in (a, o, v) or abs(a - o) < 1e-12 else (a - v) / (a - o)
+        out[label] = row
+    return out
 
 
 def verdicts(env_id: str, paired_results: dict[str, dict]) -> dict[str, dict]:
@@ -369,7 +494,7 @@ def compare(args: Args) -> dict:
     from tqdm import tqdm
 
     env_kwargs = yaml.safe_load(args.env_kwargs) or {}
-    specs = [load_policy(p, args.env, env_kwargs) for p in args.policies]
+    specs = [load_policy(p, args.env, env_kwargs, args.oracle) for p in args.policies]
     labels = [s.label for s in specs]
     if len(set(labels)) != len(labels):
         raise SystemExit(f"two policies share the label {labels}: put the zips in differently named run dirs")
@@ -386,12 +511,14 @@ def compare(args: Args) -> dict:
     rows: dict[str, list] = {s.label: [] for s in specs}
     traces: dict[int, dict[str, dict]] = {}
     used_objects: list = [None] * len(objects)
-    period = 1.0
+    period, full_duration = 1.0, None
     total = len(specs) * len(objects) * args.episodes
     with tqdm(total=total, desc=f"compare {args.env}", unit="ep") as bar:
         for spec in specs:
             env = spec.make_env(args.env)
             period = env_period(env)
+            if env.spec is not None and env.spec.max_episode_steps:
+                full_duration = env.spec.max_episode_steps * period
             policy = spec.build(env)
             for k, options in enumerate(objects):
                 for e in range(args.episodes):
@@ -406,7 +533,7 @@ def compare(args: Args) -> dict:
                     bar.update()
             env.close()
 
-    add_derived_metrics(rows, period)
+    add_derived_metrics(rows, period, args.env, full_duration)
     metric_names = sorted({m for rs in rows.values() for r in rs for m in r["metrics"]})
     results = {
         "env": args.env,
@@ -423,9 +550,12 @@ def compare(args: Args) -> dict:
         "command": vars(args),
     }
     results["verdict_vs_reference"] = verdicts(args.env, results["paired_vs_reference"])
+    results["composite_definition"] = COMPOSITE.get(args.env, (None,))[0]
+    results["headroom_captured"] = headroom(results, reference)
     if all(o is not None for o in results["objects"]):  # replayable with --objects <out>/objects.json
         (out / "objects.json").write_text(json.dumps(results["objects"], indent=1, default=_json_default))
     (out / "results.json").write_text(json.dumps(results, indent=1, default=_json_default))
+    (out / "summary.md").write_text(markdown_summary(results))
     plot_metrics(results, out / "metrics.png")
     for k, tr in traces.items():
         target = rows[labels[0]][k * args.episodes]["metrics"].get("target_force")
@@ -455,6 +585,36 @@ def build_parser() -> argparse.ArgumentParser:
         else:
             parser.add_argument(flag, type=typ, default=f.default, help=help_ if "default" in help_ else f"{help_} (default: {f.default})", **meta)
     return parser
+
+
+def markdown_summary(results: dict) -> str:
+    """The report as markdown: mean [95 % interval] per metric and policy, headroom captured, verdicts."""
+    labels = list(results["policies"])
+    crit = CRITERIA.get(results["env"], {})
+    first = ["composite", "success"] + [m if m in results["metric_names"] else m.replace("_capped", "")
+                                        for role in ("primary", "guards") for m, _ in crit.get(role, [])]
+    names = [m for m in dict.fromkeys(first) if m in results["metric_names"]]
+    names += [m for m in results["metric_names"] if m not in names]
+    lines = [f"# {results['env']}: {results['n_episodes']} episodes ({results['objects_source']})", ""]
+    if results.get("composite_definition"):
+        lines += [f"composite (lower is better) = {results['composite_definition']}", ""]
+    lines += ["| metric | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
+    for m in names:
+        cells = []
+        for label in labels:
+            s = results["policies"][label]["summary"].get(m, {})
+            cells.append("-" if s.get("mean") is None else f"{s['mean']:.4g} [{s['ci95'][0]:.4g}, {s['ci95'][1]:.4g}]")
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    hr = results.get("headroom_captured") or {}
+    if hr:
+        keys = list(next(iter(hr.values())))
+        lines += ["", "Headroom captured = (analog - policy) / (analog - oracle), on the means (1 = oracle, "
+                  "0 = analog):", "", "| policy | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
+        for label, row in hr.items():
+            lines.append(f"| {label} | " + " | ".join("-" if row[k] is None else f"{row[k]:.3f}" for k in keys) + " |")
+    for label, v in (results.get("verdict_vs_reference") or {}).items():
+        lines += ["", f"{label} beats {results['reference']} by eval.compare.CRITERIA: **{v['beats_reference']}**"]
+    return "\n".join(lines) + "\n"
 
 
 def print_summary(results: dict) -> None:

@@ -230,10 +230,12 @@ class RccContactEnv(_RccEnv):
     ## Episode End
     Terminated when the simulation diverges (``info["diverged"] = True``; the observation stays
     finite). Truncated after 0.6 s (300 steps at the default frame_skip). ``info["metrics"]`` at
-    the end: settle_time [s] (from which |Fn - F*| <= 5 % F* holds to the end; the duration if
-    never), final_force_error (relative), rms_force_error (relative, after first contact),
-    force_ripple (peak to peak over the last 20 % of the episode, relative to F*),
-    peak_force [N], separations, diverged, time [s], stiffness [N/m], target_force [N],
+    the end: settle_time [s] (from which |Fn - F*| <= 5 % F* holds to the end; inf if never, and a
+    diverged episode never settles), final_force_error (relative), rms_force_error (relative, after
+    first contact; 1 if the force never exceeds F*/2), force_ripple (peak to peak over the last 20 %
+    of the episode, relative to F*) -- relative errors clipped to 2, a diverged episode scores 2 on
+    each --, peak_force [N], separations, diverged, success (settled by 80 % of the episode, i.e.
+    0.48 s, no separation, not diverged), time [s], stiffness [N/m], target_force [N],
     closure_violation [m] (the 5-bar's ``connect`` equality residual at the end).
 
     ## Arguments
@@ -368,22 +370,34 @@ class RccContactEnv(_RccEnv):
             info["metrics"] = self._metrics(diverged)
         return obs, r_force + r_chat + r_sep + r_div, terminated, truncated, info
 
+    #: relative force errors are clipped to this in the metrics (as in the reward); a diverged episode scores it
+    FORCE_ERROR_CAP = 2.0
+    #: success: settled (within 5 %) by this fraction of the episode, no separation, not diverged
+    SUCCESS_SETTLE_FRACTION = 0.8
+
     def _metrics(self, diverged: bool) -> dict:
         F = self.target_force
         f = np.asarray(self._forces, dtype=float)
-        err = np.abs(f - F) / F if len(f) else np.array([1.0])
+        err = np.minimum(np.abs(f - F) / F, self.FORCE_ERROR_CAP) if len(f) else np.array([1.0])
         ok = err <= 0.05
-        settle = self.duration
-        if len(ok) and ok[-1]:
+        settle = math.inf  # never settled (and a diverged episode never settles)
+        if len(ok) and ok[-1] and not diverged:
             bad = np.nonzero(~ok)[0]
             settle = (bad[-1] + 1 if len(bad) else 0) * self.dt
         first = np.nonzero(f > 0.5 * F)[0] if len(f) else []
         rms = float(np.sqrt(np.mean(err[first[0]:] ** 2))) if len(first) else 1.0
         tail = f[int(0.8 * len(f)):] if len(f) >= 5 else np.zeros(1)
-        return {"settle_time": float(settle), "final_force_error": float(err[-1]), "rms_force_error": rms,
-                "force_ripple": float(np.ptp(tail) / F),
+        ripple = min(float(np.ptp(tail) / F), self.FORCE_ERROR_CAP)
+        final = float(err[-1])
+        if diverged:
+            rms = final = ripple = self.FORCE_ERROR_CAP
+        success = bool(not diverged and settle <= self.SUCCESS_SETTLE_FRACTION * self.duration
+                       and self._separations == 0)
+        return {"settle_time": float(settle), "final_force_error": final, "rms_force_error": rms,
+                "force_ripple": ripple,
                 "peak_force": float(f.max()) if len(f) else 0.0, "separations": int(self._separations),
-                "diverged": bool(diverged), "time": float(self.sim.time), "stiffness": float(self.wall.stiffness),
+                "diverged": bool(diverged), "success": success, "time": float(self.sim.time),
+                "stiffness": float(self.wall.stiffness),
                 "target_force": float(F), "closure_violation": self.sim.closure_violation()}
 
     def _decorate_scene(self, scene) -> None:

@@ -83,6 +83,10 @@ class Task:
     def metrics(self, hist: np.ndarray, task: np.ndarray, n: int) -> dict:
         raise NotImplementedError
 
+    def worst_metrics(self, m: dict) -> dict:
+        """Values that overwrite the metrics ``m`` of a diverged episode: the worst of every error metric."""
+        return {"success": False}
+
 
 class GripperCore:
     """N grippers and their task state as arrays, stepped by :mod:`~impedance_envs.gripper.envs.kernel`."""
@@ -102,6 +106,7 @@ class GripperCore:
             raise ValueError(f"duration must be a number >= period, got {duration!r}")
         self.n_steps = int(round(duration / period))
         self.duration = self.n_steps * self.period
+        task.duration = self.duration  # the worst-case metrics of a diverged episode need it
         if action_mode not in ("residual", "absolute"):
             raise ValueError(f"action_mode must be 'residual' or 'absolute', got {action_mode!r}")
         for name, v in (("residual_scale", residual_scale), ("reference_scale", reference_scale)):
@@ -298,7 +303,8 @@ class GripperCore:
         n = int(self.TASK[i, kn.T_STEP])
         m = self.task.metrics(self.HIST[i, : n + 1], self.TASK[i], n)
         m["diverged"] = bool(self.TASK[i, kn.T_DIVERGED] > 0)
-        if m["diverged"]:
+        if m["diverged"]:  # diverging never scores better than any finished episode
+            m.update(self.task.worst_metrics(m))
             m["success"] = False
         return m
 

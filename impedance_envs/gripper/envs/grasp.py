@@ -84,12 +84,13 @@ class GraspTask(Task):
     task_id = kn.TASK_GRASP
     default_duration = 0.5
     reward_terms = ("force", "impact", "centering", "chatter", "diverged")
-    default_weights = (1.0, 1.0, 0.1, 0.01, 100.0)
+    default_weights = (1.0, 1.0, 1.0, 0.002, 100.0)
     task_obs = ("target_force", "time")
 
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
                  baseline_acceleration_gain: float | None = None,
-                 success_impact_ratio: float = 1.5, success_centering: float = 2e-3, **ranges):
+                 success_impact_ratio: float = 1.5, success_centering: float = 2e-3,
+                 success_force_tolerance: float = 0.05, **ranges):
         self.objects = ObjectDistribution(**ranges)
         self.force_scale = self.objects.ranges["target_force_range"][1]
         stiffness = PAPER_POSITION_GAIN * params.force_per_amp if baseline_stiffness is None else baseline_stiffness
@@ -99,6 +100,7 @@ class GraspTask(Task):
         CloseToForce(**self.baseline)  # validates
         self.success_impact_ratio = float(success_impact_ratio)
         self.success_centering = float(success_centering)
+        self.success_force_tolerance = float(success_force_tolerance)
         super().__init__(params, period)
 
     def sample(self, rng, options):
@@ -114,7 +116,15 @@ class GraspTask(Task):
         core.TASK[i, kn.T_TARGET_FORCE] = episode["target_force"]
 
     def metrics(self, hist, task, n):
-        return grasp_metrics(hist, task, n, self.success_impact_ratio, self.success_centering)
+        return grasp_metrics(hist, task, n, self.success_impact_ratio, self.success_centering,
+                             self.success_force_tolerance)
+
+    def worst_metrics(self, m: dict) -> dict:
+        """A diverged episode scores the worst value of every error metric (and no success)."""
+        target = m["target_force"]
+        return {"first_impact_error": kn.FIRST_IMPACT_ERROR_CAP, "settle_time": math.inf,
+                "grip_force_error": kn.FORCE_ERROR_CAP * target, "grip_force_error_relative": kn.FORCE_ERROR_CAP,
+                "centering_error": FULLY_OPEN, "success": False}
 
 
 def _holding_chatter(hist) -> float:
@@ -126,19 +136,27 @@ def _holding_chatter(hist) -> float:
     return float(hist[1:, kn.H_SWITCHES][held].sum() / (held.sum() * dt))
 
 
-def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3) -> dict:
+def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3, force_tolerance=0.05) -> dict:
+    """Episode metrics of GripperGrasp-v0 (the env docstring's table). Conventions that keep the task from being
+    gamed: an episode that never touches the object scores ``first_impact_error`` = the cap
+    (:data:`~impedance_envs.gripper.envs.kernel.FIRST_IMPACT_ERROR_CAP`, 10; touched results are clipped to it);
+    ``settle_time`` is inf when the force never settles; ``grip_force_error`` clips each sample's error to
+    ``FORCE_ERROR_CAP`` (2) x target. (A diverged episode is overwritten by :meth:`GraspTask.worst_metrics`.)"""
     target = float(task[kn.T_TARGET_FORCE])
     time = hist[:, kn.H_TIME]
     force = 0.5 * (hist[:, kn.H_FL] + hist[:, kn.H_FR])
     tail = slice(max(1, n - max(1, n // 5) + 1), n + 1)  # last 20 % of the steps
     touched = task[kn.T_FI_STATE] >= 1.0
-    st = settle_time(time[1:], force[1:], target, 0.05 * target) if n > 0 else math.inf
-    err = float(np.mean(np.abs(force[tail] - target)))
+    st = settle_time(time[1:], force[1:], target, force_tolerance * target) if n > 0 else math.inf
+    err = float(np.mean(np.minimum(np.abs(force[tail] - target), kn.FORCE_ERROR_CAP * target)))
     cerr = float(np.mean(np.abs(hist[tail, kn.H_XB])))
     first = float(task[kn.T_FI_PEAK]) if touched else 0.0
+    fie = float(kn.first_impact_error(first, target)) if touched else kn.FIRST_IMPACT_ERROR_CAP
     return {
         "first_impact_force": first,
         "first_impact_time": float(task[kn.T_FI_TIME]) if touched else math.inf,
+        "first_impact_error": fie,
+        "touched": bool(touched),
         "peak_force": float(hist[1:, kn.H_PEAK].max()) if n > 0 else 0.0,
         "target_force": target,
         "settle_time": float(st),

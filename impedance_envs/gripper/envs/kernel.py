@@ -48,6 +48,22 @@ KIND_RES_ADD = 3
 (H_TIME, H_FL, H_FR, H_XB, H_X1, H_X2, H_SWITCHES, H_PEAK, H_U1, H_U2, N_H) = range(11)
 
 N_REWARD = 5
+
+#: Worst first-impact error |first impact / target - 1|: touched results are clipped to it, and an episode that
+#: never touches the object (or diverges) scores it -- so never touching is never better than any touch.
+FIRST_IMPACT_ERROR_CAP = 10.0
+#: Relative force (and position) errors are clipped to this in the reward and the metrics; diverged = the cap.
+FORCE_ERROR_CAP = 2.0
+#: |ball position| / centring scale is clipped to this in the reward.
+CENTERING_CAP = 5.0
+
+
+@nb.njit(cache=True)
+def first_impact_error(peak, target):
+    """min(|peak / target - 1|, FIRST_IMPACT_ERROR_CAP): how far the first impact is from the target force."""
+    e = abs(peak / target - 1.0)
+    return e if e < FIRST_IMPACT_ERROR_CAP else FIRST_IMPACT_ERROR_CAP
+
 N_OBS_COMMON = 18
 N_PRIVILEGED = 8
 
@@ -195,6 +211,7 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
         task[T_DIVERGED] = 1.0
     # 4. first impact (Sec. IV): first contact of either finger, peak until that finger separates; tracked at
     # every physics step by the core's bookkeeping (dynamics.A_FI_*), same definition as metrics.first_impact
+    fi_before = task[T_FI_STATE]
     if not diverged:
         task[T_FI_STATE] = aux[dyn.A_FI_STATE]
         task[T_FI_SIDE] = aux[dyn.A_FI_SIDE]
@@ -228,20 +245,32 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
     hr[H_U2] = applied[SLOT_U2]
     for i in range(N_REWARD):
         rew[i] = 0.0
+    # per-step terms carry 1/n (n = steps of the episode), so that their episode sums are episode means
+    inv_n = 1.0 / task[T_DONE]
+    done = diverged or step >= int(task[T_DONE])
     if k[K_TASK] == TASK_POSITION:
         err = (abs(x[0] - task[T_TARGET1]) + abs(x[4] - task[T_TARGET2])) / k[K_POS_SCALE]
-        rew[0] = -k[K_W0] * err
+        rew[0] = -k[K_W0] * min(err, FORCE_ERROR_CAP) * inv_n
         rew[1] = -k[K_W1] * switches
     else:
         ft = task[T_TARGET_FORCE]
-        rew[0] = -k[K_W0] * abs(0.5 * (fl + fr) - ft) / ft
-        over = peak - ft if peak > ft else 0.0
-        rew[1] = -k[K_W1] * over / ft
-        rew[2] = -k[K_W2] * abs(x[8]) / k[K_CENTER_SCALE]
+        rew[0] = -k[K_W0] * min(abs(0.5 * (fl + fr) - ft) / ft, FORCE_ERROR_CAP) * inv_n
+        if k[K_TASK] == TASK_GRASP:
+            # the first impact, scored once: when it ends (the finger separates), else at the episode end
+            # (peak so far); never touched by the end scores the cap (the worst first-impact error)
+            if not diverged:
+                state = task[T_FI_STATE]
+                if (fi_before < 2.0 and state == 2.0) or (done and state == 1.0):
+                    rew[1] = -k[K_W1] * first_impact_error(task[T_FI_PEAK], ft)
+                elif done and state == 0.0:
+                    rew[1] = -k[K_W1] * FIRST_IMPACT_ERROR_CAP
+        else:
+            over = peak - ft if peak > ft else 0.0
+            rew[1] = -k[K_W1] * min(over / ft, FORCE_ERROR_CAP) * inv_n
+        rew[2] = -k[K_W2] * min(abs(x[8]) / k[K_CENTER_SCALE], CENTERING_CAP) * inv_n
         rew[3] = -k[K_W3] * switches
     if diverged:
         rew[N_REWARD - 1] = -k[K_W4]
-    done = diverged or step >= int(task[T_DONE])
     return done
 
 

@@ -12,7 +12,7 @@ from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.envs.base import ENV_DIFFERENTIATOR_TAU, GripperEnv, GripperVectorEnv, Task
 from impedance_envs.gripper.envs.grasp import _check_range
 from impedance_envs.gripper.metrics import settle_time
-from impedance_envs.gripper.params import FULLY_OPEN, GripperParams
+from impedance_envs.gripper.params import FULLY_OPEN, TRAVEL, GripperParams
 
 #: Position gain of the baseline [A/m]: "high position gain" of Sec. V (about 11,000 N/m), critically damped
 #: by (29) with b = 30 A s/m, which under sensor noise makes the gears chatter unless lowered after 50 ms.
@@ -105,6 +105,11 @@ class PositionTask(Task):
             "chatter": chatter,
             "success": bool(st <= self.success_settle_time and chatter <= self.success_chatter),
         }
+
+    def worst_metrics(self, m: dict) -> dict:
+        """A diverged episode scores the worst value of every error metric (and no success)."""
+        return {"settle_time": math.inf, "final_position_error": TRAVEL, "overshoot": kn.FORCE_ERROR_CAP,
+                "success": False}
 
 
 class GripperPositionEnv(GripperEnv):

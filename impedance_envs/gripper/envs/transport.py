@@ -11,7 +11,7 @@ from impedance_envs.gripper.controller import (C_C, PAPER_POSITION_GAIN, CloseTo
 from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.envs.base import GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit
 from impedance_envs.gripper.envs.grasp import ObjectDistribution, _check_range, _holding_chatter
-from impedance_envs.gripper.params import Ball, Gains, GripperParams, critical_velocity_gain
+from impedance_envs.gripper.params import FULLY_OPEN, Ball, Gains, GripperParams, critical_velocity_gain
 
 
 def held_state(params: GripperParams, ball: Ball, force: float, c: float) -> tuple[np.ndarray, tuple]:
@@ -37,7 +37,7 @@ class TransportTask(Task):
     task_id = kn.TASK_TRANSPORT
     default_duration = 0.5
     reward_terms = ("force", "overshoot", "centering", "chatter", "diverged")
-    default_weights = (1.0, 1.0, 0.1, 0.01, 100.0)
+    default_weights = (1.0, 1.0, 0.1, 0.002, 100.0)
     task_obs = ("target_force", "time")
 
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
@@ -106,7 +106,7 @@ class TransportTask(Task):
         force = 0.5 * (hist[rows, kn.H_FL] + hist[rows, kn.H_FR])
         xb = hist[rows, kn.H_XB]
         lost = (hist[rows, kn.H_FL] <= 0) | (hist[rows, kn.H_FR] <= 0)
-        err = float(np.mean(np.abs(force - target))) if n else 0.0
+        err = float(np.mean(np.minimum(np.abs(force - target), kn.FORCE_ERROR_CAP * target))) if n else 0.0
         cerr = float(np.sqrt(np.mean(xb ** 2))) if n else 0.0
         dropped = bool(lost.any())
         return {
@@ -114,6 +114,7 @@ class TransportTask(Task):
             "grip_force_error": err,
             "grip_force_error_relative": err / target,
             "grip_force_std": float(force.std()) if n else 0.0,
+            "grip_force_std_relative": float(force.std()) / target if n else 0.0,
             "min_grip_force": float(np.minimum(hist[rows, kn.H_FL], hist[rows, kn.H_FR]).min()) if n else 0.0,
             "peak_force": float(hist[rows, kn.H_PEAK].max()) if n else 0.0,
             "centering_error": cerr,
@@ -122,6 +123,14 @@ class TransportTask(Task):
             "chatter": _holding_chatter(hist[: n + 1]),
             "success": bool(not dropped and cerr <= self.success_centering and err / target <= self.success_force_error),
         }
+
+    def worst_metrics(self, m: dict) -> dict:
+        """A diverged episode scores the worst value of every error metric (and no success)."""
+        target = m["target_force"]
+        return {"grip_force_error": kn.FORCE_ERROR_CAP * target, "grip_force_error_relative": kn.FORCE_ERROR_CAP,
+                "grip_force_std": kn.FORCE_ERROR_CAP * target, "grip_force_std_relative": kn.FORCE_ERROR_CAP,
+                "min_grip_force": 0.0, "centering_error": FULLY_OPEN,
+                "max_centering_error": FULLY_OPEN, "contact_lost_time": self.duration, "success": False}
 
 
 class GripperTransportEnv(GripperEnv):

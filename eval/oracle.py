@@ -1,0 +1,159 @@
+"""Privileged per-object oracle: the best constant and two-phase schedules searched on each object itself.
+
+    python -m eval.oracle --env impedance_envs/GripperGrasp-v0 --seed 5000000 --n-objects 40 \\
+        --out reports/oracle/GripperGrasp-v0_heldout.json
+
+For every object (reset seed ``--seed + k``, or ``--objects``: a JSON list of reset options, seeds as
+eval.compare gives them) CMA-ES (``cma``, seeded) minimizes that object's composite score
+(:data:`eval.compare.COMPOSITE`) by evaluating the candidates on the very object -- knowledge no deployable policy
+has, so its numbers bound what a constant or two-phase gain schedule can reach:
+
+* ``constant``: one action for the whole episode; start point the shipped tuned action (``eval.tune``), and the
+  analog and tuned actions are candidates too (never worse than either on that object);
+* ``two_phase``: (action1, action2, switch time) -- action1 for the steps that start before the switch time,
+  searched over ``--switch-range`` (fractions of the episode); start point (best constant, best constant, mid);
+  the best constant schedule is a candidate (two-phase is never worse than constant).
+
+All objects are searched in lockstep, so one batched rollout evaluates every object's population
+(:func:`eval.tune.evaluate`). The JSON (per object: seed, options, schedule, composite, metrics; meta: budget,
+wall time, command) is what ``eval.compare --policies oracle oracle_constant --oracle <file>`` replays, with the
+headroom captured = (analog - policy) / (analog - oracle) in its report.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from eval.tune import _git_commit, analog_action, env_timing, evaluate
+
+
+def _rows_for(xs_per_object, seeds, decode):
+    rows, index = [], []
+    for o, xs in enumerate(xs_per_object):
+        for j, x in enumerate(xs):
+            rows.append((decode(x), seeds[o]))
+            index.append((o, j))
+    return rows, index
+
+
+def lockstep_cma(seeds: list[int], x0s: list[np.ndarray], decode, env_id: str, popsize: int, generations: int,
+                 seed: int, sigma0: float, options_list=None, extra: list[list[np.ndarray]] | None = None):
+    """One CMA-ES per object, all evaluated in shared batches. Returns per object (best x, its metrics)."""
+    import cma
+
+    n = len(seeds)
+    best = [None] * n
+    options_list = options_list or [None] * n
+
+    def run(xs_per_object):
+        rows, index = _rows_for(xs_per_object, seeds, decode)
+        ms = evaluate(env_id, rows, options=[options_list[o] for o, _ in index])
+        per = [[None] * len(xs) for xs in xs_per_object]
+        for (o, j), m in zip(index, ms):
+            per[o][j] = m
+            if best[o] is None or m["composite"] < best[o][1]["composite"]:
+                best[o] = (np.asarray(xs_per_object[o][j], float), m)
+        return per
+
+    start = [[x0s[o]] + (extra[o] if extra else []) for o in range(n)]
+    run(start)
+    es = [cma.CMAEvolutionStrategy(np.clip(x0s[o], -1, 1), sigma0,
+                                   {"seed": seed + o, "popsize": popsize, "bounds": [-1, 1], "verbose": -9})
+          for o in range(n)]
+    for _ in range(generations):
+        xs = [e.ask() for e in es]
+        per = run(xs)
+        for o, e in enumerate(es):
+            e.tell(xs[o], [m["composite"] for m in per[o]])
+    return best
+
+
+def oracle(env_id: str, seeds: list[int], options_list: list | None, popsize: int, generations: int,
+           generations_two_phase: int, seed: int, switch_range: tuple[float, float], sigma0: float = 0.3) -> dict:
+    from impedance_envs.baselines.tuned import tuned_values
+
+    period, duration = env_timing(env_id)
+    analog = analog_action(env_id)
+    try:
+        tuned = np.asarray(tuned_values(env_id)["action"], float)
+    except ValueError:
+        tuned = analog
+    n_act = analog.size
+    lo, hi = switch_range
+
+    def const(x):
+        return {"kind": "constant", "action": [float(v) for v in np.clip(x, -1, 1)]}
+
+    def two(x):
+        x = np.clip(np.asarray(x, float), -1, 1)
+        t = (lo + 0.5 * (x[-1] + 1.0) * (hi - lo)) * duration
+        return {"kind": "two_phase", "action1": [float(v) for v in x[:n_act]],
+                "action2": [float(v) for v in x[n_act:2 * n_act]], "switch_time": float(round(t / period) * period)}
+
+    n = len(seeds)
+    t0 = time.time()
+    best_c = lockstep_cma(seeds, [tuned] * n, const, env_id, popsize, generations, seed, sigma0, options_list,
+                          extra=[[analog]] * n)
+    t1 = time.time()
+    x0 = [np.r_[b[0], b[0], 0.0] for b in best_c]
+    best_t = lockstep_cma(seeds, x0, two, env_id, popsize, generations_two_phase, seed + 10_000, sigma0,
+                          options_list)
+    t2 = time.time()
+    objects = []
+    for o in range(n):
+        (xc, mc), (xt, mt) = best_c[o], best_t[o]
+        two_phase = {"schedule": two(xt), "composite": mt["composite"], "metrics": mt}
+        if mc["composite"] <= mt["composite"]:  # the constant schedule as a two-phase one
+            two_phase = {"schedule": const(xc), "composite": mc["composite"], "metrics": mc}
+        objects.append({"seed": int(seeds[o]), "options": (options_list or [None] * n)[o],
+                        "constant": {"schedule": const(xc), "composite": mc["composite"], "metrics": mc},
+                        "two_phase": two_phase})
+    summary = {kind: {"composite": float(np.mean([ob[kind]["composite"] for ob in objects])),
+                      "success": float(np.mean([ob[kind]["metrics"].get("success", 0.0) for ob in objects]))}
+               for kind in ("constant", "two_phase")}
+    return {"env": env_id, "env_kwargs": {}, "objects": objects, "summary": summary,
+            "search": {"method": "CMA-ES per object (cma)", "seed": seed, "popsize": popsize,
+                       "generations_constant": generations, "generations_two_phase": generations_two_phase,
+                       "sigma0": sigma0, "switch_range_fraction": list(switch_range),
+                       "episodes": int(n * (2 + popsize * generations) + n * (1 + popsize * generations_two_phase))},
+            "wall_time_s": {"constant": round(t1 - t0, 1), "two_phase": round(t2 - t1, 1)},
+            "command": "python -m eval.oracle " + " ".join(sys.argv[1:]), "git_commit": _git_commit()}
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--env", required=True)
+    p.add_argument("--seed", type=int, default=5_000_000, help="first reset seed (default 5,000,000: held out)")
+    p.add_argument("--n-objects", type=int, default=20, help="objects (seeds seed..seed+n-1; default 20)")
+    p.add_argument("--objects", default=None, help="JSON list of reset options (seed + k for object k)")
+    p.add_argument("--popsize", type=int, default=8, help="CMA-ES population per object (default 8)")
+    p.add_argument("--generations", type=int, default=12, help="generations, constant search (default 12)")
+    p.add_argument("--generations-two-phase", type=int, default=16, help="generations, two-phase (default 16)")
+    p.add_argument("--search-seed", type=int, default=0, help="CMA-ES seed (object k: seed + k; default 0)")
+    p.add_argument("--switch-range", type=float, nargs=2, default=(0.02, 0.8),
+                   help="switch time range as fractions of the episode (default 0.02 0.8)")
+    p.add_argument("--out", required=True, help="output JSON")
+    a = p.parse_args(argv)
+    options_list = None
+    n = a.n_objects
+    if a.objects:
+        options_list = json.loads(Path(a.objects).read_text())
+        n = len(options_list)
+    seeds = list(range(a.seed, a.seed + n))
+    result = oracle(a.env, seeds, options_list, a.popsize, a.generations, a.generations_two_phase, a.search_seed,
+                    tuple(a.switch_range))
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(json.dumps({"summary": result["summary"], "wall_time_s": result["wall_time_s"]}))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,251 @@
+"""Tune the best constant action of an env on its training distribution (the ``tuned`` fixed-gain baseline).
+
+    python -m eval.tune --env impedance_envs/GripperGrasp-v0 --objects 24 --popsize 10 --generations 20
+
+CMA-ES (``cma``, fixed ``--seed``) over the env's default action box [-1, 1]^n, minimizing the mean composite
+score (:data:`eval.compare.COMPOSITE`) over the training objects: reset seeds ``--first-seed`` ..
+``--first-seed + --objects - 1`` (the training range; held-out evaluation uses seeds 5,000,000+). The start
+point is the analog baseline's action (the zero action of the gripper's residual mode, the paper's fixed H on the
+RCC), so the result is never worse than the baseline on these objects. Writes
+``impedance_envs/baselines/tuned/<EnvName>.json`` (read by :class:`impedance_envs.baselines.TunedFixedBaseline`):
+the action, its training score, the analog score on the same objects, the command, seed, budget, objects and
+wall time.
+
+The rollouts of a batch of (schedule, seed) rows are shared with :mod:`eval.oracle` (:func:`evaluate`): the
+gripper envs step all rows in one batched env (:class:`~impedance_envs.gripper.envs.base.GripperVectorEnv`), other
+envs loop over one env. A schedule is ``{"kind": "constant", "action": [...]}`` or ``{"kind": "two_phase",
+"action1": [...], "action2": [...], "switch_time": s}`` (action1 for the steps that start before ``switch_time``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import impedance_envs  # noqa: F401  (registers the ids)
+from eval.compare import COMPOSITE, composite_score
+from impedance_envs.baselines.tuned import TUNED_DIR
+
+
+
+# --- schedules -----------------------------------------------------------------------------------------
+
+
+def switch_step(schedule: dict, period: float) -> int:
+    """Index of the first step that uses action2 (steps k with k * period < switch_time use action1)."""
+    if schedule["kind"] == "constant":
+        return 0
+    return int(math.ceil(schedule["switch_time"] / period - 1e-9))
+
+
+def schedule_action(schedule: dict, step: int, period: float) -> np.ndarray:
+    if schedule["kind"] == "constant":
+        return np.asarray(schedule["action"], dtype=np.float32)
+    key = "action1" if step < switch_step(schedule, period) else "action2"
+    return np.asarray(schedule[key], dtype=np.float32)
+
+
+def analog_action(env_id: str) -> np.ndarray:
+    """The analog baseline's action as a constant: the zero action (gripper, residual mode) or the paper's
+    fixed H (RCC)."""
+    env = gym.make(env_id)
+    try:
+        if env_id.startswith("impedance_envs/Rcc"):
+            from impedance_envs.baselines import RccFixedHBaseline
+            return np.asarray(RccFixedHBaseline(env).predict(np.zeros(env.observation_space.shape))[0], float)
+        if getattr(env.unwrapped.core, "action_mode", "residual") != "residual":
+            raise ValueError("the analog baseline is a constant action only in the residual action mode")
+        return np.zeros(env.action_space.shape, dtype=float)
+    finally:
+        env.close()
+
+
+# --- rollouts ------------------------------------------------------------------------------------------
+
+
+def _is_gripper(env_id: str) -> bool:
+    return env_id.startswith("impedance_envs/Gripper")
+
+
+def _evaluate_gripper(env_id: str, rows: list[tuple[dict, int]], env_kwargs: dict, options: list) -> list[dict]:
+    spec = gym.spec(env_id)
+    cls = gym.envs.registration.load_env_creator(spec.vector_entry_point)
+    n = len(rows)
+    venv = cls(num_envs=n, max_episode_steps=spec.max_episode_steps, **env_kwargs)
+    period = venv.core.period
+    seeds = [seed for _, seed in rows]
+    venv.reset(seed=seeds)
+    for i, opts in enumerate(options):
+        if opts:  # the same seed with this row's reset options (other rows are not reset again)
+            venv.reset(seed=seeds, options={"reset_mask": np.arange(n) == i, **opts})
+    n_act = venv.core.n_act
+    a1 = np.array([s.get("action1", s.get("action")) for s, _ in rows], dtype=np.float64).reshape(n, n_act)
+    a2 = np.array([s.get("action2", s.get("action")) for s, _ in rows], dtype=np.float64).reshape(n, n_act)
+    ks = np.array([switch_step(s, period) for s, _ in rows])
+    returns = np.zeros(n)
+    done = np.zeros(n, dtype=bool)
+    out: list[dict | None] = [None] * n
+    step = 0
+    while not done.all():
+        act = np.where((step < ks)[:, None], a1, a2)
+        _, rew, term, trunc, info = venv.step(act)
+        live = ~done
+        returns[live] += rew[live]
+        ended = np.flatnonzero(live & (term | trunc))
+        for i in ended:
+            out[i] = {key: float(v[i]) for key, v in info["metrics"].items()}
+            out[i]["return"] = float(returns[i])
+            out[i]["episode_steps"] = step + 1
+        done[ended] = True
+        step += 1
+    venv.close()
+    return out
+
+
+def _evaluate_single(env_id: str, rows: list[tuple[dict, int]], env_kwargs: dict, options: list) -> list[dict]:
+    env = gym.make(env_id, **env_kwargs)
+    period = float(getattr(env.unwrapped, "dt", 1.0))
+    out = []
+    for (schedule, seed), opts in zip(rows, options):
+        env.reset(seed=seed, options=opts)
+        ret, step = 0.0, 0
+        while True:
+            _, r, term, trunc, info = env.step(schedule_action(schedule, step, period))
+            ret += float(r)
+            step += 1
+            if term or trunc:
+                break
+        m = {key: float(v) for key, v in info["metrics"].items()}
+        m["return"], m["episode_steps"] = ret, step
+        out.append(m)
+    env.close()
+    return out
+
+
+def evaluate(env_id: str, rows: list[tuple[dict, int]], env_kwargs: dict | None = None,
+             options: list | None = None, chunk: int = 512) -> list[dict]:
+    """Metrics (plus ``return``, ``episode_steps`` and ``composite``) of each (schedule, reset seed) row, reset
+    with ``options[i]`` where given (as eval.compare resets its fixed objects)."""
+    env_kwargs = dict(env_kwargs or {})
+    options = list(options) if options is not None else [None] * len(rows)
+    out = []
+    for i in range(0, len(rows), chunk):
+        part = rows[i:i + chunk]
+        out += (_evaluate_gripper if _is_gripper(env_id) else _evaluate_single)(env_id, part, env_kwargs,
+                                                                                options[i:i + chunk])
+    for m in out:
+        m["composite"] = composite_score(env_id, m)
+    return out
+
+
+def env_timing(env_id: str, env_kwargs: dict | None = None) -> tuple[float, float]:
+    """(seconds per step, seconds of a full episode) of the env."""
+    env = gym.make(env_id, **(env_kwargs or {}))
+    u = env.unwrapped
+    period = float(u.core.period if hasattr(u, "core") else u.dt)
+    duration = float(env.spec.max_episode_steps) * period
+    env.close()
+    return period, duration
+
+
+# --- search --------------------------------------------------------------------------------------------
+
+
+def cma_search(objective, x0, sigma0: float, popsize: int, generations: int, seed: int):
+    """Minimize ``objective(list of x) -> list of scores`` with CMA-ES in [-1, 1]^n; returns (best x, best score,
+    evaluations). ``x0`` itself is evaluated first, so the result is never worse than it."""
+    import cma
+
+    x0 = np.clip(np.asarray(x0, dtype=float), -1, 1)
+    best_x, best_f = x0, float(objective([x0])[0])
+    evals = 1
+    es = cma.CMAEvolutionStrategy(x0, sigma0, {"seed": seed, "popsize": popsize, "bounds": [-1, 1],
+                                               "verbose": -9, "maxiter": generations})
+    for _ in range(generations):
+        xs = es.ask()
+        fs = [float(f) for f in objective(xs)]
+        evals += len(xs)
+        es.tell(xs, fs)
+        i = int(np.argmin(fs))
+        if fs[i] < best_f:
+            best_x, best_f = np.asarray(xs[i], float), fs[i]
+    return np.clip(best_x, -1, 1), best_f, evals
+
+
+def tune(env_id: str, objects: int, first_seed: int, popsize: int, generations: int, seed: int,
+         sigma0: float = 0.3) -> dict:
+    seeds = list(range(first_seed, first_seed + objects))
+    x0 = analog_action(env_id)
+    t0 = time.time()
+
+    def objective(xs):
+        rows = [({"kind": "constant", "action": list(map(float, x))}, s) for x in xs for s in seeds]
+        scores = np.array([m["composite"] for m in evaluate(env_id, rows)]).reshape(len(xs), len(seeds))
+        return scores.mean(axis=1)
+
+    best_x, best_f, evals = cma_search(objective, x0, sigma0, popsize, generations, seed)
+    wall = time.time() - t0
+    analog = evaluate(env_id, [({"kind": "constant", "action": list(map(float, x0))}, s) for s in seeds])
+    tuned = evaluate(env_id, [({"kind": "constant", "action": list(map(float, best_x))}, s) for s in seeds])
+    env = gym.make(env_id)
+    names = list(getattr(getattr(env.unwrapped, "core", None), "action_names", ["H_n", "H_t", "corner"]))
+    env.close()
+    return {
+        "env": env_id, "action": [float(v) for v in best_x], "action_names": names,
+        "env_kwargs": {}, "composite": COMPOSITE[env_id][0],
+        "training_score": float(best_f), "analog_training_score": float(np.mean([m["composite"] for m in analog])),
+        "training_success": float(np.mean([m.get("success", 0.0) for m in tuned])),
+        "analog_training_success": float(np.mean([m.get("success", 0.0) for m in analog])),
+        "seeds": [seeds[0], seeds[-1]], "search": {"method": "CMA-ES (cma)", "seed": seed, "popsize": popsize,
+                                                   "generations": generations, "sigma0": sigma0,
+                                                   "evaluations": evals, "episodes": evals * len(seeds)},
+        "wall_time_s": round(wall, 1), "command": "python -m eval.tune " + " ".join(sys.argv[1:]),
+        "git_commit": _git_commit(),
+    }
+
+
+def _git_commit() -> str | None:
+    try:
+        return subprocess.run(["git", "rev-parse", "HEAD"], capture_output=True, text=True, check=True,
+                              cwd=Path(__file__).resolve().parents[1]).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def tuned_path(env_id: str) -> Path:
+    return TUNED_DIR / (env_id.split("/")[-1] + ".json")
+
+
+def main(argv: list[str] | None = None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--env", required=True, help="registered id (impedance_envs/...)")
+    p.add_argument("--objects", type=int, default=24, help="training objects: reset seeds first-seed.. (default 24)")
+    p.add_argument("--first-seed", type=int, default=0, help="first training reset seed (default 0)")
+    p.add_argument("--popsize", type=int, default=10, help="CMA-ES population (default 10)")
+    p.add_argument("--generations", type=int, default=20, help="CMA-ES generations (default 20)")
+    p.add_argument("--seed", type=int, default=0, help="CMA-ES seed (default 0)")
+    p.add_argument("--out", default=None, help="output JSON (default impedance_envs/baselines/tuned/<EnvName>.json)")
+    a = p.parse_args(argv)
+    if a.env not in COMPOSITE:
+        raise SystemExit(f"no composite score for {a.env}; known: {sorted(COMPOSITE)}")
+    if a.first_seed + a.objects > 5_000_000:
+        raise SystemExit("training seeds must stay below 5,000,000 (held-out evaluation seeds)")
+    result = tune(a.env, a.objects, a.first_seed, a.popsize, a.generations, a.seed)
+    out = Path(a.out) if a.out else tuned_path(a.env)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(result, indent=1) + "\n")
+    print(json.dumps({k: result[k] for k in ("action", "training_score", "analog_training_score",
+                                             "training_success", "wall_time_s")}))
+    print(f"wrote {out}")
+
+
+if __name__ == "__main__":
+    main()
