@@ -279,7 +279,7 @@ CRITERIA = {
                                           "guards": [("settle_time_capped", -1), ("final_position_error", -1)]},
     "impedance_envs/GripperTransport-v0": {"primary": [("grip_force_std", -1)],
                                            "guards": [("grip_force_error", -1), ("centering_error", -1)]},
-    "impedance_envs/RccContact-v0": {"primary": [("rms_force_error", -1)], "guards": [("settle_time", -1)]},
+    "impedance_envs/RccContact-v0": {"primary": [("rms_force_error", -1)], "guards": [("settle_time_capped", -1)]},
     "impedance_envs/RccDeburr-v0": {"primary": [("surface_error_rms", -1)], "guards": [("peak_normal_force", -1)]},
 }
 

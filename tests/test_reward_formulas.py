@@ -42,10 +42,10 @@ CHECKED_ENVS = {
 #: documented weights and the centering scale [m] of each force task
 FORCE_TASKS = {
     "impedance_envs/GripperGrasp-v0": dict(impact_name="impact", centering_scale=0.01,
-                                           w=dict(force=1.0, impact=1.0, centering=0.1, chatter=0.01,
+                                           w=dict(force=1.0, impact=1.0, centering=1.0, chatter=0.002,
                                                   diverged=100.0)),
     "impedance_envs/GripperTransport-v0": dict(impact_name="overshoot", centering_scale=1e-3,
-                                               w=dict(force=1.0, overshoot=1.0, centering=0.1, chatter=0.01,
+                                               w=dict(force=1.0, overshoot=1.0, centering=0.1, chatter=0.002,
                                                       diverged=100.0)),
 }
 POSITION_W = dict(position=1.0, chatter=0.01, diverged=100.0)
@@ -97,25 +97,61 @@ def _step_recorded(env, action):
     return obs, r, term, trunc, info, states, forces
 
 
-def _expected_gripper_terms(env_id, info, states, forces, faces, target, diverged):
-    """The documented terms of one step; on the step that diverges the period is discarded (docstring):
-    the terms are those of the last finite state (its contact force as the peak, no switches)."""
+class _FirstImpact:
+    """The first impact recounted from the recorded contact forces (GripperGrasp-v0's docstring): it starts at
+    the first physics step where either finger touches and ends at the first step after it where that finger's
+    force is 0; the peak is the largest force of that finger in between."""
+
+    def __init__(self):
+        self.state, self.side, self.peak = 0, None, 0.0
+
+    def update(self, forces: np.ndarray) -> bool:
+        """Feed one step's (n_substeps, 2) forces; True if the first impact ended in this step."""
+        before = self.state
+        for fl, fr in forces:
+            if self.state == 0 and (fl > 0 or fr > 0):
+                self.state, self.side = 1, 0 if fl > 0 else 1
+                self.peak = fl if fl > 0 else fr
+            elif self.state == 1:
+                f = (fl, fr)[self.side]
+                if f > 0:
+                    self.peak = max(self.peak, f)
+                else:
+                    self.state = 2
+        return before < 2 and self.state == 2
+
+
+def _expected_gripper_terms(env_id, info, states, forces, faces, target, diverged, n, done=False, impact=None):
+    """The documented terms of one step (n steps per episode; ``done``: the episode's last step); on the step
+    that diverges the period is discarded (docstring): the terms are those of the last finite state (its contact
+    force as the peak, no switches, no impact term)."""
     if diverged:
         switches, peak = 0, max(info["privileged"]["contact_force"])
     else:
         switches, peak = faces.count(states), float(forces.max())
     if env_id == "impedance_envs/GripperPosition-v0":
         x1, x2 = info["privileged"]["finger_position"]
-        return {"reward_position": -POSITION_W["position"] * (abs(x1 - target[0]) + abs(x2 - target[1]))
-                / POSITION_SCALE,
+        return {"reward_position": -POSITION_W["position"] * min((abs(x1 - target[0]) + abs(x2 - target[1]))
+                                                                 / POSITION_SCALE, 2.0) / n,
                 "reward_chatter": -POSITION_W["chatter"] * switches,
                 "reward_diverged": -POSITION_W["diverged"] if diverged else 0.0}
     spec = FORCE_TASKS[env_id]
     w = spec["w"]
     fl, fr = info["privileged"]["contact_force"]
-    return {"reward_force": -w["force"] * abs(0.5 * (fl + fr) - target) / target,
-            f"reward_{spec['impact_name']}": -w[spec["impact_name"]] * max(0.0, peak - target) / target,
-            "reward_centering": -w["centering"] * abs(info["privileged"]["ball_position"]) / spec["centering_scale"],
+    if env_id == "impedance_envs/GripperGrasp-v0":
+        r_impact = 0.0
+        if not diverged:
+            ended = impact.update(forces)
+            if ended or (done and impact.state == 1):
+                r_impact = -w["impact"] * min(abs(impact.peak / target - 1.0), 10.0)
+            elif done and impact.state == 0:
+                r_impact = -w["impact"] * 10.0
+    else:
+        r_impact = -w[spec["impact_name"]] * min(max(0.0, peak - target) / target, 2.0) / n
+    return {"reward_force": -w["force"] * min(abs(0.5 * (fl + fr) - target) / target, 2.0) / n,
+            f"reward_{spec['impact_name']}": r_impact,
+            "reward_centering": -w["centering"] * min(abs(info["privileged"]["ball_position"])
+                                                      / spec["centering_scale"], 5.0) / n,
             "reward_chatter": -w["chatter"] * switches,
             "reward_diverged": -w["diverged"] if diverged else 0.0}
 
@@ -145,6 +181,9 @@ def test_gripper_reward_terms_follow_the_docstring(env_id):
     env = _make(env_id, record=True, **kwargs)
     env.reset(seed=0, options=options)
     faces = _GearFaces(env.unwrapped.params)
+    impact = _FirstImpact()
+    n = env.spec.max_episode_steps if env.spec.max_episode_steps else env.unwrapped.core.n_steps
+    n = min(n, env.unwrapped.core.n_steps)
     rng = np.random.default_rng(0)
     seen = {}
     asym = 0.0
@@ -154,7 +193,7 @@ def test_gripper_reward_terms_follow_the_docstring(env_id):
             rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
         _, r, term, trunc, info, states, forces = _step_recorded(env, a)
         assert not term
-        expected = _expected_gripper_terms(env_id, info, states, forces, faces, target, diverged=False)
+        expected = _expected_gripper_terms(env_id, info, states, forces, faces, target, False, n, trunc, impact)
         _assert_terms(info, r, expected, f"{env_id} step {k}")
         for name, v in expected.items():
             seen[name] = min(seen.get(name, 0.0), v)
@@ -182,11 +221,13 @@ def test_gripper_divergence_is_penalized_and_terminates(env_id):
     env = _make(env_id, record=True, params=_diverging_params(env_id), **kwargs)
     env.reset(seed=0, options=options)
     faces = _GearFaces(env.unwrapped.params)
+    impact = _FirstImpact()
+    n = env.unwrapped.core.n_steps
     for k in range(100):
         prev = env.unwrapped.core.X[0].copy()
         obs, r, term, trunc, info, states, forces = _step_recorded(env, np.zeros(env.action_space.shape, np.float32))
         diverged = bool(term)
-        expected = _expected_gripper_terms(env_id, info, states, forces, faces, target, diverged)
+        expected = _expected_gripper_terms(env_id, info, states, forces, faces, target, diverged, n, trunc, impact)
         _assert_terms(info, r, expected, f"{env_id} step {k}")
         if term or trunc:
             break

@@ -124,16 +124,17 @@ class GraspTask(Task):
         target = m["target_force"]
         return {"first_impact_error": kn.FIRST_IMPACT_ERROR_CAP, "settle_time": math.inf,
                 "grip_force_error": kn.FORCE_ERROR_CAP * target, "grip_force_error_relative": kn.FORCE_ERROR_CAP,
-                "centering_error": FULLY_OPEN, "success": False}
+                "centering_error": FULLY_OPEN, "chatter": kn.CHATTER_CAP, "success": False}
 
 
 def _holding_chatter(hist) -> float:
-    """Gear-face switches per second over the steps in which both fingers touch the object."""
+    """Gear-face switches per second over the steps in which both fingers touch the object (clipped to
+    ``kernel.CHATTER_CAP``)."""
     held = (hist[1:, kn.H_FL] > 0) & (hist[1:, kn.H_FR] > 0)
     if not held.any():
         return 0.0
     dt = float(np.diff(hist[:, kn.H_TIME])[0])
-    return float(hist[1:, kn.H_SWITCHES][held].sum() / (held.sum() * dt))
+    return min(float(hist[1:, kn.H_SWITCHES][held].sum() / (held.sum() * dt)), kn.CHATTER_CAP)
 
 
 def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3, force_tolerance=0.05) -> dict:
@@ -218,23 +219,33 @@ class GripperGraspEnv(GripperEnv):
     and velocity [m/s] and the ball parameters (the batched env: the same as arrays over envs).
 
     ## Rewards
-    Per step, terms in ``info["reward_*"]`` summing to the reward (weights: ``reward_weights`` dict):
-    ``force`` = -w*|F - F_target|/F_target with F the mean of the two contact forces at the end of the step
-    (w 1); ``impact`` = -w*max(0, peak force in the step - F_target)/F_target (w 1); ``centering`` =
-    -w*|ball position|/1 cm (w 0.1); ``chatter`` = -w*gear-face switches in the step (w 0.01);
-    ``diverged`` = -w once if the simulation diverges (w 100). The period that diverges is discarded (state
-    and observation are the last finite ones): its terms are evaluated at that state, with its contact force
-    as the peak and no switches, and the episode terminates.
+    Terms in ``info["reward_*"]`` summing to the reward (weights: ``reward_weights`` dict); n is the number of
+    steps of the episode (500), so the per-step terms sum to episode means:
+    ``force`` = -w*min(|F - F_target|/F_target, 2)/n with F the mean of the two contact forces at the end of the
+    step (w 1); ``impact`` = -w*min(|F_1/F_target - 1|, 10), paid once: on the step in which the first impact
+    ends (the first-touching finger separates), else on the episode's last step with F_1 its peak so far, and
+    -w*10 on the last step if nothing was touched (F_1 the first-impact peak of the metrics; w 1);
+    ``centering`` = -w*min(|ball position|/1 cm, 5)/n (w 1); ``chatter`` = -w*gear-face switches in the step
+    (w 0.002: the analog baseline's ~300 switches/s cost ~0.3 per episode, the size of the other terms);
+    ``diverged`` = -w once if the simulation diverges (w 100, more than any finished episode loses). The period
+    that diverges is discarded (state and observation are the last finite ones): its terms are evaluated at
+    that state, with its contact force as the peak and no switches, it pays no impact term, and the episode
+    terminates.
 
     ## Metrics (``info["metrics"]`` at the end of every episode)
     ``first_impact_force`` peak of the first contact of either finger until it separates (Sec. IV's measure,
-    resolved at every physics step) [N]; ``first_impact_time`` [s]; ``peak_force`` max contact force [N];
-    ``target_force`` [N]; ``settle_time`` first time after which the mean contact force stays within +-5 % of
-    the target (inf if never) [s]; ``grip_force_error`` mean |F - F_target| over the last 20 % of the steps [N]
-    (and ``grip_force_error_relative``); ``centering_error`` mean |ball position| over the last 20 % [m];
-    ``chatter`` gear-face switches per second over the steps in which both fingers touch the object [1/s];
-    ``diverged``; ``success`` = touched, settled before the last 20 % of the episode, first impact <= ``success_impact_ratio`` (1.5) x target and
-    centering error <= ``success_centering`` (2 mm) and not diverged.
+    resolved at every physics step; 0 if untouched) [N]; ``first_impact_time`` [s] (inf if untouched);
+    ``first_impact_error`` min(|first_impact_force/target_force - 1|, 10): an episode that never touches the
+    object scores the cap 10, worse than or equal to any touch; ``touched``; ``peak_force`` max contact
+    force [N]; ``target_force`` [N]; ``settle_time`` first time after which the mean contact force stays within
+    +-5 % of the target (inf if never) [s]; ``grip_force_error`` mean of min(|F - F_target|, 2 F_target) over
+    the last 20 % of the steps [N] (and ``grip_force_error_relative``); ``centering_error`` mean |ball position|
+    over the last 20 % [m]; ``chatter`` gear-face switches per second over the steps in which both fingers
+    touch the object [1/s] (clipped to 1000 /s); ``diverged``; ``success`` = touched, settled before the last 20 % of the episode,
+    first impact <= ``success_impact_ratio`` (1.5) x target and centering error <= ``success_centering``
+    (2 mm) and not diverged. A diverged episode scores the worst value of every error metric:
+    first_impact_error 10, settle_time inf, grip_force_error 2 F_target (relative 2), centering_error 3.175 cm,
+    chatter 1000 /s, no success.
 
     ## Starting State
     Fingers fully open at rest, motors centred in the backlash, filters at steady state (App. B initial

@@ -56,6 +56,8 @@ FIRST_IMPACT_ERROR_CAP = 10.0
 FORCE_ERROR_CAP = 2.0
 #: |ball position| / centring scale is clipped to this in the reward.
 CENTERING_CAP = 5.0
+#: Gear chatter metrics [switches/s] are clipped to this (above any baseline's: 120-370 /s); diverged = the cap.
+CHATTER_CAP = 1000.0
 
 
 @nb.njit(cache=True)

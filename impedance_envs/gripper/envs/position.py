@@ -96,7 +96,8 @@ class PositionTask(Task):
         if not holding.any():
             holding = np.zeros(n, dtype=bool)
             holding[tail] = True
-        chatter = float(hist[1:, kn.H_SWITCHES][holding].sum() / (holding.sum() * dt)) if n else 0.0
+        chatter = min(float(hist[1:, kn.H_SWITCHES][holding].sum() / (holding.sum() * dt)), kn.CHATTER_CAP) \
+            if n else 0.0
         return {
             "target_left": float(target[0]), "target_right": float(target[1]),
             "settle_time": float(st),
@@ -109,7 +110,7 @@ class PositionTask(Task):
     def worst_metrics(self, m: dict) -> dict:
         """A diverged episode scores the worst value of every error metric (and no success)."""
         return {"settle_time": math.inf, "final_position_error": TRAVEL, "overshoot": kn.FORCE_ERROR_CAP,
-                "success": False}
+                "chatter": kn.CHATTER_CAP, "success": False}
 
 
 class GripperPositionEnv(GripperEnv):
@@ -134,17 +135,18 @@ class GripperPositionEnv(GripperEnv):
     the target positions (/0.03175 m), 20 time / duration; privileged entries as there (ball entries 0).
 
     ## Rewards
-    ``position`` = -w*(|x1 - target1| + |x2 - target2|)/1 cm (w 1); ``chatter`` = -w*gear-face switches in the
-    step (w 0.01); ``diverged`` = -w once if the simulation diverges (w 100; that period is discarded as in
-    GripperGrasp-v0). They sum to the reward.
+    n is the number of steps of the episode (200): ``position`` = -w*min((|x1 - target1| + |x2 - target2|)/1 cm,
+    2)/n (w 1); ``chatter`` = -w*gear-face switches in the step (w 0.01); ``diverged`` = -w once if the
+    simulation diverges (w 100; that period is discarded as in GripperGrasp-v0). They sum to the reward.
 
     ## Metrics
     ``target_left``, ``target_right`` [m]; ``settle_time`` first time after which both fingers stay within
-    ``settle_tolerance`` (0.1 mm) of their targets [s]; ``overshoot`` largest travel past the target over the
-    move distance [-]; ``final_position_error`` mean |x - target| over the last 20 % [m]; ``chatter`` gear-face
-    switches per second while holding (after the settle time; the last 20 % if never settled) [1/s];
-    ``diverged``; ``success`` = settled within ``success_settle_time`` (0.1 s) and chatter <=
-    ``success_chatter`` (20 /s).
+    ``settle_tolerance`` (0.1 mm) of their targets [s] (inf if never); ``overshoot`` largest travel past the
+    target over the move distance [-]; ``final_position_error`` mean |x - target| over the last 20 % [m];
+    ``chatter`` gear-face switches per second while holding (after the settle time; the last 20 % if never
+    settled; clipped to 1000 /s) [1/s]; ``diverged``; ``success`` = settled within ``success_settle_time`` (0.1 s) and chatter <=
+    ``success_chatter`` (20 /s). A diverged episode never settles (settle_time inf) and scores
+    final_position_error 3.8 cm (the travel), overshoot 2 and chatter 1000 /s, no success.
 
     ## Starting State
     Left finger at rest at U(``start_range`` = (-3.175, -0.5) cm), right mirrored independently; targets

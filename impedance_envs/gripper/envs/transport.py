@@ -130,7 +130,8 @@ class TransportTask(Task):
         return {"grip_force_error": kn.FORCE_ERROR_CAP * target, "grip_force_error_relative": kn.FORCE_ERROR_CAP,
                 "grip_force_std": kn.FORCE_ERROR_CAP * target, "grip_force_std_relative": kn.FORCE_ERROR_CAP,
                 "min_grip_force": 0.0, "centering_error": FULLY_OPEN,
-                "max_centering_error": FULLY_OPEN, "contact_lost_time": self.duration, "success": False}
+                "max_centering_error": FULLY_OPEN, "contact_lost_time": self.duration, "chatter": kn.CHATTER_CAP,
+                "success": False}
 
 
 class GripperTransportEnv(GripperEnv):
@@ -154,18 +155,21 @@ class GripperTransportEnv(GripperEnv):
     As GripperGrasp-v0 (20 entries; 28 with ``privileged_obs``): index 18 is the target force, 19 the time.
 
     ## Rewards
-    ``force`` = -w*|F - F_target|/F_target (w 1); ``overshoot`` = -w*max(0, peak force in the step -
-    F_target)/F_target (w 1); ``centering`` = -w*|ball position|/1 mm (w 0.1); ``chatter`` = -w*gear-face
-    switches in the step (w 0.01); ``diverged`` = -w once if the simulation diverges (w 100; that period is
-    discarded as in GripperGrasp-v0). They sum to the reward.
+    n is the number of steps of the episode (500): ``force`` = -w*min(|F - F_target|/F_target, 2)/n (w 1);
+    ``overshoot`` = -w*min(max(0, peak force in the step - F_target)/F_target, 2)/n (w 1); ``centering`` =
+    -w*min(|ball position|/1 mm, 5)/n (w 0.1); ``chatter`` = -w*gear-face switches in the step (w 0.002);
+    ``diverged`` = -w once if the simulation diverges (w 100; that period is discarded as in GripperGrasp-v0).
+    They sum to the reward.
 
     ## Metrics
-    ``target_force``; ``grip_force_error`` mean |F - F_target| over the episode [N] (and ``_relative``);
-    ``grip_force_std`` [N]; ``min_grip_force`` smaller finger force, minimum over the steps [N];
-    ``peak_force`` [N]; ``centering_error`` RMS ball position [m]; ``max_centering_error`` [m];
-    ``contact_lost_time`` time with either finger off the object [s]; ``chatter`` gear-face switches per second
-    while both fingers touch [1/s]; ``diverged``; ``success`` = never lost contact, centering error <=
-    ``success_centering`` (1 mm), relative grip error <= ``success_force_error`` (0.1).
+    ``target_force``; ``grip_force_error`` mean of min(|F - F_target|, 2 F_target) over the episode [N] (and
+    ``_relative``); ``grip_force_std`` [N] (and ``_relative``, over F_target); ``min_grip_force`` smaller
+    finger force, minimum over the steps [N]; ``peak_force`` [N]; ``centering_error`` RMS ball position [m];
+    ``max_centering_error`` [m]; ``contact_lost_time`` time with either finger off the object [s]; ``chatter``
+    gear-face switches per second while both fingers touch [1/s] (clipped to 1000 /s); ``diverged``; ``success`` = never lost
+    contact, centering error <= ``success_centering`` (1 mm), relative grip error <= ``success_force_error``
+    (0.1). A diverged episode scores the worst value of every error metric (grip errors and std 2 F_target,
+    centering 3.175 cm, contact lost the whole duration, min grip force 0, chatter 1000 /s, no success).
 
     ## Baseline
     :class:`impedance_envs.baselines.AnalogBaseline`: the close-to-force loop of GripperGrasp-v0 in its holding
