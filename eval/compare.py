@@ -285,33 +285,37 @@ CRITERIA = {
 
 
 #: Composite score per env, lower is better: the sum over the terms of min(|metric| / scale, cap) (a term
-#: "1-<metric>" uses 1 - metric; inf counts as the cap); a diverged episode scores every cap, the worst total.
+#: "1-<metric>" uses 1 - metric, so a failed episode pays 1; inf counts as the cap); a diverged episode scores
+#: every cap, the worst total.
 #: Scales are the tolerances the env's success uses or its default episode duration (settle times). One
 #: definition used by eval.tune (the tuned baseline's objective), eval.oracle (the per-object search), the
 #: report (``composite`` row, headroom) and tests/test_learning_tasks.py.
 COMPOSITE: dict[str, tuple[str, list[tuple[str, float, float]]]] = {
     "impedance_envs/GripperGrasp-v0": (
         "first_impact_error + grip_force_error_relative + settle_time/0.5 s + centering_error/1 cm "
-        "+ chatter/(1000/s)",
+        "+ chatter/(1000/s) + (1 - success)",
         [("first_impact_error", 1.0, 10.0), ("grip_force_error_relative", 1.0, 2.0), ("settle_time", 0.5, 1.0),
-         ("centering_error", 0.01, 1.0), ("chatter", 1000.0, 1.0)]),
+         ("centering_error", 0.01, 1.0), ("chatter", 1000.0, 1.0), ("1-success", 1.0, 1.0)]),
     "impedance_envs/GripperTransport-v0": (
         "grip_force_error_relative + grip_force_std/target + centering_error/1 mm (cap 5) "
-        "+ contact_lost_time/0.5 s + chatter/(1000/s)",
+        "+ contact_lost_time/0.5 s + chatter/(1000/s) + (1 - success)",
         [("grip_force_error_relative", 1.0, 2.0), ("grip_force_std_relative", 1.0, 2.0),
-         ("centering_error", 1e-3, 5.0), ("contact_lost_time", 0.5, 1.0), ("chatter", 1000.0, 1.0)]),
+         ("centering_error", 1e-3, 5.0), ("contact_lost_time", 0.5, 1.0), ("chatter", 1000.0, 1.0),
+         ("1-success", 1.0, 1.0)]),
     "impedance_envs/GripperPosition-v0": (
-        "settle_time/0.2 s + final_position_error/0.1 mm (cap 10) + chatter/(100/s) (cap 5) + overshoot (cap 2)",
+        "settle_time/0.2 s + final_position_error/0.1 mm (cap 10) + chatter/(100/s) (cap 5) + overshoot (cap 2) "
+        "+ (1 - success)",
         [("settle_time", 0.2, 1.0), ("final_position_error", 1e-4, 10.0), ("chatter", 100.0, 5.0),
-         ("overshoot", 1.0, 2.0)]),
+         ("overshoot", 1.0, 2.0), ("1-success", 1.0, 1.0)]),
     "impedance_envs/RccContact-v0": (
-        "rms_force_error + settle_time/0.6 s + force_ripple + separations/5 (cap 1)",
+        "rms_force_error + settle_time/0.6 s + force_ripple + separations/5 (cap 1) + (1 - success)",
         [("rms_force_error", 1.0, 2.0), ("settle_time", 0.6, 1.0), ("force_ripple", 1.0, 2.0),
-         ("separations", 5.0, 1.0)]),
+         ("separations", 5.0, 1.0), ("1-success", 1.0, 1.0)]),
     "impedance_envs/RccDeburr-v0": (
-        "surface_error_rms/0.07 mm (cap 10) + (1 - within_tolerance) + stalls (cap 5) + 5 if not completed",
+        "surface_error_rms/0.07 mm (cap 10) + (1 - within_tolerance) + stalls (cap 5) + 5 if not completed "
+        "+ (1 - success)",
         [("surface_error_rms", 0.07, 10.0), ("1-within_tolerance", 1.0, 1.0), ("stalls", 1.0, 5.0),
-         ("1-completed", 0.2, 5.0)]),
+         ("1-completed", 0.2, 5.0), ("1-success", 1.0, 1.0)]),
 }
 
 

@@ -87,8 +87,9 @@ def _evaluate_gripper(env_id: str, rows: list[tuple[dict, int]], env_kwargs: dic
         if opts:  # the same seed with this row's reset options (other rows are not reset again)
             venv.reset(seed=seeds, options={"reset_mask": np.arange(n) == i, **opts})
     n_act = venv.core.n_act
-    a1 = np.array([s.get("action1", s.get("action")) for s, _ in rows], dtype=np.float64).reshape(n, n_act)
-    a2 = np.array([s.get("action2", s.get("action")) for s, _ in rows], dtype=np.float64).reshape(n, n_act)
+    # float32 as a policy hands them to the single env (eval.compare replays these schedules bit for bit)
+    a1 = np.array([s.get("action1", s.get("action")) for s, _ in rows], dtype=np.float32).reshape(n, n_act)
+    a2 = np.array([s.get("action2", s.get("action")) for s, _ in rows], dtype=np.float32).reshape(n, n_act)
     ks = np.array([switch_step(s, period) for s, _ in rows])
     returns = np.zeros(n)
     done = np.zeros(n, dtype=bool)

@@ -94,3 +94,39 @@ def test_baselines_on_a_fixed_object_set_are_deterministic(tmp_path):
     assert res[0]["policies"] == res[1]["policies"]
     rows = res[0]["policies"]["analog"]["rows"]
     assert [r["metrics"]["target_force"] for r in rows] == [5.0, 12.0]  # the given objects were used
+
+
+def test_compare_replays_the_oracle_and_reports_headroom(tmp_path):
+    """``--policies tuned oracle oracle_constant --oracle <eval.oracle JSON>``: the oracle's schedules replayed by
+    eval.compare (single env, SB3 predict path) score exactly what the batched search measured on the same
+    objects, and the headroom captured is (analog - policy) / (analog - oracle) of the reported means."""
+    from eval.compare import composite_score
+    from eval.oracle import oracle
+
+    env_id = "impedance_envs/GripperGrasp-v0"
+    seeds = [5_000_000, 5_000_001]
+    res = oracle(env_id, seeds, None, popsize=4, generations=2, generations_two_phase=2, seed=0,
+                 switch_range=(0.02, 0.8))
+    path = tmp_path / "oracle.json"
+    path.write_text(json.dumps(res))
+    args = Args(env=env_id, policies=["analog", "tuned", "oracle", "oracle_constant"], n_objects=2,
+                seed=seeds[0], oracle=str(path), plot_objects=0, out=str(tmp_path / "report"))
+    results = compare(args)
+    pols = results["policies"]
+    for k, entry in enumerate(res["objects"]):
+        for label, kind in (("oracle", "two_phase"), ("oracle_constant", "constant")):
+            m = pols[label]["rows"][k]["metrics"]
+            assert m["composite"] == pytest.approx(entry[kind]["composite"], rel=1e-9, abs=1e-12)
+            assert m["composite"] == pytest.approx(composite_score(env_id, m), abs=1e-12)
+        # the oracle is searched from the tuned and analog actions: never worse than either on its object
+        assert entry["two_phase"]["composite"] <= entry["constant"]["composite"]
+        for label in ("analog", "tuned"):
+            assert entry["constant"]["composite"] <= pols[label]["rows"][k]["metrics"]["composite"] + 1e-12
+    mean = {label: pols[label]["summary"]["composite"]["mean"] for label in pols}
+    expected = (mean["analog"] - mean["tuned"]) / (mean["analog"] - mean["oracle"])
+    assert results["headroom_captured"]["tuned"]["composite"] == pytest.approx(expected, rel=1e-12)
+    summary = (tmp_path / "report" / "summary.md").read_text()
+    assert "Headroom captured" in summary and "| tuned |" in summary
+    with pytest.raises(SystemExit, match="no schedule for seed"):
+        compare(Args(env=env_id, policies=["analog", "oracle"], n_objects=1, seed=7, oracle=str(path),
+                     plot_objects=0, out=str(tmp_path / "other")))

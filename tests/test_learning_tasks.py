@@ -155,11 +155,12 @@ def test_diverging_loses_to_analog(env_id):
 
 def test_untouched_first_impact_is_worse_than_any_touch():
     """The cap: a touch clipped at the cap ties, nothing scores worse than never touching."""
-    base = {"grip_force_error_relative": 0.0, "settle_time": 0.1, "centering_error": 0.0, "chatter": 0.0}
+    base = {"grip_force_error_relative": 0.0, "settle_time": 0.1, "centering_error": 0.0, "chatter": 0.0,
+            "success": 0.0}
     touched = composite_score(GRASP, {**base, "first_impact_error": float(kn.first_impact_error(1e6, 1.0))})
     never = composite_score(GRASP, {**base, "first_impact_error": kn.FIRST_IMPACT_ERROR_CAP})
-    assert touched == never == pytest.approx(10.2)
-    assert composite_score(GRASP, {**base, "first_impact_error": 0.5, "diverged": True}) == pytest.approx(15.0)
+    assert touched == never == pytest.approx(11.2)
+    assert composite_score(GRASP, {**base, "first_impact_error": 0.5, "diverged": True}) == pytest.approx(16.0)
 
 
 def test_return_orders_policies_as_the_composite_score():

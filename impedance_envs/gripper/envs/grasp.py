@@ -90,7 +90,7 @@ class GraspTask(Task):
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
                  baseline_acceleration_gain: float | None = None,
                  success_impact_ratio: float = 1.5, success_centering: float = 2e-3,
-                 success_force_tolerance: float = 0.05, **ranges):
+                 success_force_tolerance: float = 0.1, success_settle_fraction: float = 0.9, **ranges):
         self.objects = ObjectDistribution(**ranges)
         self.force_scale = self.objects.ranges["target_force_range"][1]
         stiffness = PAPER_POSITION_GAIN * params.force_per_amp if baseline_stiffness is None else baseline_stiffness
@@ -101,6 +101,7 @@ class GraspTask(Task):
         self.success_impact_ratio = float(success_impact_ratio)
         self.success_centering = float(success_centering)
         self.success_force_tolerance = float(success_force_tolerance)
+        self.success_settle_fraction = float(success_settle_fraction)
         super().__init__(params, period)
 
     def sample(self, rng, options):
@@ -117,7 +118,7 @@ class GraspTask(Task):
 
     def metrics(self, hist, task, n):
         return grasp_metrics(hist, task, n, self.success_impact_ratio, self.success_centering,
-                             self.success_force_tolerance)
+                             self.success_force_tolerance, self.success_settle_fraction)
 
     def worst_metrics(self, m: dict) -> dict:
         """A diverged episode scores the worst value of every error metric (and no success)."""
@@ -137,7 +138,8 @@ def _holding_chatter(hist) -> float:
     return min(float(hist[1:, kn.H_SWITCHES][held].sum() / (held.sum() * dt)), kn.CHATTER_CAP)
 
 
-def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3, force_tolerance=0.05) -> dict:
+def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3, force_tolerance=0.1,
+                  settle_fraction=0.9) -> dict:
     """Episode metrics of GripperGrasp-v0 (the env docstring's table). Conventions that keep the task from being
     gamed: an episode that never touches the object scores ``first_impact_error`` = the cap
     (:data:`~impedance_envs.gripper.envs.kernel.FIRST_IMPACT_ERROR_CAP`, 10; touched results are clipped to it);
@@ -148,7 +150,10 @@ def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3, force_toleran
     force = 0.5 * (hist[:, kn.H_FL] + hist[:, kn.H_FR])
     tail = slice(max(1, n - max(1, n // 5) + 1), n + 1)  # last 20 % of the steps
     touched = task[kn.T_FI_STATE] >= 1.0
-    st = settle_time(time[1:], force[1:], target, force_tolerance * target) if n > 0 else math.inf
+    st = settle_time(time[1:], force[1:], target, 0.05 * target) if n > 0 else math.inf
+    # success: within force_tolerance of the target from settle_fraction of the episode on (and touched, ...)
+    st_success = settle_time(time[1:], force[1:], target, force_tolerance * target) if n > 0 else math.inf
+    deadline = time[0] + settle_fraction * (time[n] - time[0]) if n > 0 else 0.0
     err = float(np.mean(np.minimum(np.abs(force[tail] - target), kn.FORCE_ERROR_CAP * target)))
     cerr = float(np.mean(np.abs(hist[tail, kn.H_XB])))
     first = float(task[kn.T_FI_PEAK]) if touched else 0.0
@@ -165,7 +170,8 @@ def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3, force_toleran
         "grip_force_error_relative": err / target,
         "centering_error": cerr,
         "chatter": _holding_chatter(hist),
-        "success": bool(touched and st <= time[tail.start] and first <= impact_ratio * target and cerr <= centering),
+        "success": bool(touched and st_success <= deadline + 1e-12 and first <= impact_ratio * target
+                        and cerr <= centering),
     }
 
 
