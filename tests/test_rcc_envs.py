@@ -60,7 +60,8 @@ def test_observations_in_the_box_and_metrics_at_episode_end(cls):
             {"surface_error_max", "surface_error_rms", "within_tolerance", "success", "stalls",
              "peak_normal_force", "rms_normal_force", "time"})
     assert keys <= set(m)
-    assert all(np.isfinite(float(v)) for v in m.values())
+    # every metric finite, but the settle time, which is inf when the force never settles (documented)
+    assert all(np.isfinite(float(v)) for k, v in m.items() if k != "settle_time")
     # the loop stays closed to < 10 um under random H (one resolver count moves the endpoint 66 um)
     assert m["closure_violation"] < 1e-5
 
