@@ -34,8 +34,6 @@ import impedance_envs  # noqa: F401  (registers the ids)
 from eval.compare import COMPOSITE, composite_score
 from impedance_envs.baselines.tuned import TUNED_DIR
 
-
-
 # --- schedules -----------------------------------------------------------------------------------------
 
 

@@ -20,8 +20,20 @@ import numpy as np
 import pytest
 
 import impedance_envs  # noqa: F401  (registers the ids)
-from eval.compare import COMPOSITE, add_derived_metrics, composite_score, env_period, paired, run_episode, verdicts
-from impedance_envs.baselines import AnalogBaseline, RccFixedHBaseline, TunedFixedBaseline
+from eval.compare import (
+    COMPOSITE,
+    add_derived_metrics,
+    composite_score,
+    env_period,
+    paired,
+    run_episode,
+    verdicts,
+)
+from impedance_envs.baselines import (
+    AnalogBaseline,
+    RccFixedHBaseline,
+    TunedFixedBaseline,
+)
 from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.params import FULLY_OPEN
 from impedance_envs.rcc.model import driving_map

@@ -247,11 +247,17 @@ class GripperGraspEnv(GripperEnv):
     +-5 % of the target (inf if never) [s]; ``grip_force_error`` mean of min(|F - F_target|, 2 F_target) over
     the last 20 % of the steps [N] (and ``grip_force_error_relative``); ``centering_error`` mean |ball position|
     over the last 20 % [m]; ``chatter`` gear-face switches per second over the steps in which both fingers
-    touch the object [1/s] (clipped to 1000 /s); ``diverged``; ``success`` = touched, settled before the last 20 % of the episode,
-    first impact <= ``success_impact_ratio`` (1.5) x target and centering error <= ``success_centering``
-    (2 mm) and not diverged. A diverged episode scores the worst value of every error metric:
-    first_impact_error 10, settle_time inf, grip_force_error 2 F_target (relative 2), centering_error 3.175 cm,
-    chatter 1000 /s, no success.
+    touch the object [1/s] (clipped to 1000 /s); ``diverged``; ``success`` = touched, the mean contact force
+    within +-``success_force_tolerance`` (10 %) of the target from ``success_settle_fraction`` (90 %) of the
+    episode (0.45 s) to its end, first impact <= ``success_impact_ratio`` (1.5) x target, centering error <=
+    ``success_centering`` (2 mm) and not diverged. Calibration: the 5 % / 80 % criterion the settle time
+    reports was out of reach on stiff balls even for a per-object oracle (67.5 %); with 10 % / 90 % the
+    privileged two-phase oracle of ``eval.oracle`` (gain schedules searched on each object itself) succeeds on
+    27 of 30 training objects (90 %; constant gains 86.7 %) and 17 of 20 held-out ones (85 %); the analog
+    baseline on 8 % and the tuned constant action on 54 % of 24 training objects (measured with the App. B
+    current device). A diverged episode scores the worst value of every error metric: first_impact_error 10,
+    settle_time inf, grip_force_error 2 F_target (relative 2), centering_error 3.175 cm, chatter 1000 /s,
+    no success.
 
     ## Starting State
     Fingers fully open at rest, motors centred in the backlash, filters at steady state (App. B initial
@@ -281,7 +287,7 @@ class GripperGraspEnv(GripperEnv):
     Fig. 5 ball at 10 N), and rings down (time constant ~0.16-0.18 s) on softer ones; a = -0.105 holds the
     Fig. 5 ball steadily -- room for an agent to improve), the object ranges ``radius_range``, ``mass_range``, ``stiffness_range``,
     ``damping_range``, ``position_range``, ``target_force_range``, ``success_impact_ratio``,
-    ``success_centering``, ``render_mode`` ("rgb_array"), ``record`` (True: keep every physics step for
+    ``success_centering``, ``success_force_tolerance``, ``success_settle_fraction``, ``render_mode`` ("rgb_array"), ``record`` (True: keep every physics step for
     ``plot_episode``; off by default to keep ``step`` lean).
 
     ## Version History

@@ -28,7 +28,7 @@ class PositionTask(Task):
 
     def __init__(self, params: GripperParams, period: float, baseline_position_gain: float = BASELINE_POSITION_GAIN,
                  start_range=(-FULLY_OPEN, -0.005), target_range=(-FULLY_OPEN, -0.002),
-                 settle_tolerance: float = 1e-4, success_settle_time: float = 0.1, success_chatter: float = 20.0,
+                 settle_tolerance: float = 1e-4, success_settle_time: float = 0.15, success_chatter: float = 20.0,
                  **unknown):
         if unknown:
             raise ValueError(f"unknown argument {sorted(unknown)[0]!r}")
@@ -144,9 +144,11 @@ class GripperPositionEnv(GripperEnv):
     ``settle_tolerance`` (0.1 mm) of their targets [s] (inf if never); ``overshoot`` largest travel past the
     target over the move distance [-]; ``final_position_error`` mean |x - target| over the last 20 % [m];
     ``chatter`` gear-face switches per second while holding (after the settle time; the last 20 % if never
-    settled; clipped to 1000 /s) [1/s]; ``diverged``; ``success`` = settled within ``success_settle_time`` (0.1 s) and chatter <=
-    ``success_chatter`` (20 /s). A diverged episode never settles (settle_time inf) and scores
-    final_position_error 3.8 cm (the travel), overshoot 2 and chatter 1000 /s, no success.
+    settled; clipped to 1000 /s) [1/s]; ``diverged``; ``success`` = settled within ``success_settle_time``
+    (0.15 s) and chatter <= ``success_chatter`` (20 /s). Calibration: with 0.1 s a per-object oracle
+    (``eval.oracle``) succeeded on 17 of 20 training targets, the long moves needing longer at a chatter-free
+    gain. A diverged episode never settles (settle_time inf) and scores final_position_error 3.8 cm (the
+    travel), overshoot 2 and chatter 1000 /s, no success.
 
     ## Starting State
     Left finger at rest at U(``start_range`` = (-3.175, -0.5) cm), right mirrored independently; targets

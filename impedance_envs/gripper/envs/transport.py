@@ -42,7 +42,7 @@ class TransportTask(Task):
 
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
                  baseline_acceleration_gain: float | None = None,
-                 acceleration_range=(0.0, 20.0), frequency_range=(1.0, 20.0), success_centering: float = 1e-3,
+                 acceleration_range=(0.0, 20.0), frequency_range=(1.0, 20.0), success_centering: float = 5e-3,
                  success_force_error: float = 0.1, **ranges):
         ranges.setdefault("position_range", (0.0, 0.0))
         self.objects = ObjectDistribution(**ranges)
@@ -167,8 +167,10 @@ class GripperTransportEnv(GripperEnv):
     finger force, minimum over the steps [N]; ``peak_force`` [N]; ``centering_error`` RMS ball position [m];
     ``max_centering_error`` [m]; ``contact_lost_time`` time with either finger off the object [s]; ``chatter``
     gear-face switches per second while both fingers touch [1/s] (clipped to 1000 /s); ``diverged``; ``success`` = never lost
-    contact, centering error <= ``success_centering`` (1 mm), relative grip error <= ``success_force_error``
-    (0.1). A diverged episode scores the worst value of every error metric (grip errors and std 2 F_target,
+    contact, centering error <= ``success_centering`` (5 mm), relative grip error <= ``success_force_error``
+    (0.1). Calibration: 1 mm RMS is out of reach under the largest arm accelerations (20 m/s^2 swings the
+    held object by millimetres even with the stiffest common-mode feedback): a per-object oracle centred only
+    60 % of the training objects within it. A diverged episode scores the worst value of every error metric (grip errors and std 2 F_target,
     centering 3.175 cm, contact lost the whole duration, min grip force 0, chatter 1000 /s, no success).
 
     ## Baseline
