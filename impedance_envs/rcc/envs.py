@@ -238,8 +238,8 @@ class RccContactEnv(_RccEnv):
     of the episode, relative to F*) -- relative errors clipped to 2, a diverged episode scores 2 on
     each --, peak_force [N], separations, diverged, success (settled by 80 % of the episode, i.e.
     0.48 s, no separation, not diverged; the per-object oracle of ``eval.oracle`` succeeds on 20 of 20
-    training and 20 of 20 held-out surfaces, the paper's fixed H on 31 % and the tuned constant H on 50 % of
-    16 training surfaces), time [s], stiffness [N/m], target_force [N],
+    training and 20 of 20 held-out surfaces, the paper's fixed H on 21 % and the tuned constant H on 33 % of
+    48 training surfaces), time [s], stiffness [N/m], target_force [N],
     closure_violation [m] (the 5-bar's ``connect`` equality residual at the end).
 
     ## Arguments
