@@ -287,8 +287,9 @@ class GripperGraspEnv(GripperEnv):
     Fig. 5 ball at 10 N), and rings down (time constant ~0.16-0.18 s) on softer ones; a = -0.105 holds the
     Fig. 5 ball steadily -- room for an agent to improve), the object ranges ``radius_range``, ``mass_range``, ``stiffness_range``,
     ``damping_range``, ``position_range``, ``target_force_range``, ``success_impact_ratio``,
-    ``success_centering``, ``success_force_tolerance``, ``success_settle_fraction``, ``render_mode`` ("rgb_array"), ``record`` (True: keep every physics step for
-    ``plot_episode``; off by default to keep ``step`` lean).
+    ``success_centering``, ``success_force_tolerance``, ``success_settle_fraction``, ``render_mode``
+    ("rgb_array"), ``record`` (True: keep every physics step for ``plot_episode``; off by default to keep
+    ``step`` lean).
 
     ## Version History
     v0: initial version.

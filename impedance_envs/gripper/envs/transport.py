@@ -166,17 +166,18 @@ class GripperTransportEnv(GripperEnv):
     ``_relative``); ``grip_force_std`` [N] (and ``_relative``, over F_target); ``min_grip_force`` smaller
     finger force, minimum over the steps [N]; ``peak_force`` [N]; ``centering_error`` RMS ball position [m];
     ``max_centering_error`` [m]; ``contact_lost_time`` time with either finger off the object [s]; ``chatter``
-    gear-face switches per second while both fingers touch [1/s] (clipped to 1000 /s); ``diverged``; ``success`` = never lost
-    contact, centering error <= ``success_centering`` (5 mm), relative grip error <= ``success_force_error``
-    (0.1). Calibration: 1 mm RMS is out of reach under the largest arm accelerations (20 m/s^2 swings the
-    held object by millimetres even with the stiffest common-mode feedback): a per-object oracle met it on
-    12 of 20 training objects. With 5 mm the privileged two-phase oracle of ``eval.oracle`` succeeds on 15 of
-    20 training and 15 of 20 held-out objects (75 %, short of the 90 % aimed at; constant gains the same), the
-    analog baseline on 29 % and the tuned constant action on 71 % of 24 training objects. The rest are heavy
-    (0.7-1 kg), soft objects whose inertial load m*alpha is 1-5 times the grip force: held by stiff fingers they
-    lose contact, held by compliant ones they ride the arm's swing by centimetres -- a trade-off no gain
-    schedule removes, left in the task as its hard cases. A diverged episode scores the worst value of every error metric (grip errors and std 2 F_target,
-    centering 3.175 cm, contact lost the whole duration, min grip force 0, chatter 1000 /s, no success).
+    gear-face switches per second while both fingers touch [1/s] (clipped to 1000 /s); ``diverged``;
+    ``success`` = never lost contact, centering error <= ``success_centering`` (5 mm), relative grip error <=
+    ``success_force_error`` (0.1). Calibration: 1 mm RMS is out of reach under the largest arm accelerations
+    (20 m/s^2 swings the held object by millimetres even with the stiffest common-mode feedback): a per-object
+    oracle met it on 12 of 20 training objects. With 5 mm the privileged two-phase oracle of ``eval.oracle``
+    succeeds on 15 of 20 training and 15 of 20 held-out objects (75 %, short of the 90 % aimed at; constant
+    gains the same), the analog baseline on 29 % and the tuned constant action on 71 % of 24 training objects.
+    The rest are heavy (0.7-1 kg), soft objects whose inertial load m*alpha is 1-5 times the grip force: held
+    by stiff fingers they lose contact, held by compliant ones they ride the arm's swing by centimetres -- a
+    trade-off no gain schedule removes, left in the task as its hard cases. A diverged episode scores the worst
+    value of every error metric (grip errors and std 2 F_target, centering 3.175 cm, contact lost the whole
+    duration, min grip force 0, chatter 1000 /s, no success).
 
     ## Baseline
     :class:`impedance_envs.baselines.AnalogBaseline`: the close-to-force loop of GripperGrasp-v0 in its holding
