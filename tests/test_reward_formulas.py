@@ -276,9 +276,10 @@ class _ContactReference:
         self.env, self.F, self.N = env, target, env.n_steps
         self.prev, self.contact = 0.0, False
 
-    def terms(self, info, diverged):
+    def terms(self, info, diverged, truncated=False):
         if diverged:  # no force reading of a blown-up simulation: only the penalty (docstring)
-            return {"reward_force": 0.0, "reward_chatter": 0.0, "reward_separation": 0.0, "reward_diverged": -10.0}
+            return {"reward_force": 0.0, "reward_chatter": 0.0, "reward_separation": 0.0, "reward_success": 0.0,
+                    "reward_diverged": -10.0}
         fn, F, N = info["contact_force"], self.F, self.N
         f_wall = -self.env.sim.env_force[1]
         sep = 0.0
@@ -288,7 +289,9 @@ class _ContactReference:
             self.contact, sep = False, -0.2
         out = {"reward_force": -min(abs(fn - F) / F, 2.0) / N,
                "reward_chatter": -0.5 * min(abs(fn - self.prev) / F, 2.0) / N,
-               "reward_separation": sep, "reward_diverged": 0.0}
+               "reward_separation": sep, "reward_diverged": 0.0,
+               # once, on the last step of a full-length episode that missed success
+               "reward_success": -1.0 if truncated and not info["metrics"]["success"] else 0.0}
         self.prev = fn
         return out
 
@@ -304,7 +307,7 @@ def test_rcc_contact_reward_terms_follow_the_docstring():
             env.wall.position += 3e-3
         a = env.h_to_action(2e-3, 0.0, 20.0) if k < 100 else rng.uniform(-1, 1, 3).astype(np.float32)
         _, r, term, trunc, info = env.step(a)
-        expected = ref.terms(info, diverged=False)
+        expected = ref.terms(info, diverged=False, truncated=trunc)
         _assert_terms(info, r, expected, f"RccContact step {k}")
         seps += expected["reward_separation"] != 0.0
         if term or trunc:
@@ -316,7 +319,7 @@ def test_rcc_contact_reward_terms_follow_the_docstring():
     clipped = 0
     for k in range(env.n_steps):
         _, r, term, trunc, info = env.step(env.h_to_action(0.0, 0.0, 200.0))
-        _assert_terms(info, r, ref.terms(info, diverged=False), f"RccContact F*=0.2 step {k}")
+        _assert_terms(info, r, ref.terms(info, diverged=False, truncated=trunc), f"RccContact F*=0.2 step {k}")
         clipped += abs(info["contact_force"] - 0.2) / 0.2 > 2.0
         if term or trunc:
             break
@@ -332,7 +335,7 @@ def test_rcc_contact_divergence_is_penalized_and_terminates():
     a = env.h_to_action(H_N_MAX, 0.0, 200.0)
     for k in range(env.n_steps):
         obs, r, term, trunc, info = env.step(a)
-        _assert_terms(info, r, ref.terms(info, diverged=bool(info["diverged"])), f"RccContact E=1e7 step {k}")
+        _assert_terms(info, r, ref.terms(info, bool(info["diverged"]), trunc), f"RccContact E=1e7 step {k}")
         if term or trunc:
             break
     assert term and not trunc and info["diverged"] and info["metrics"]["diverged"] and info["stability_violation"]

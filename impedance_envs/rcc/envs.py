@@ -216,10 +216,12 @@ class RccContactEnv(_RccEnv):
     | 11  | measured tangential force Ft                 | -10 | 10  | 2 N            |
 
     ## Rewards
-    ``reward = reward_force + reward_chatter + reward_separation + reward_diverged`` (each in
-    ``info``): ``reward_force = -min(|Fn - F*| / F*, 2) / N`` (N steps per episode),
+    ``reward = reward_force + reward_chatter + reward_separation + reward_success + reward_diverged``
+    (each in ``info``): ``reward_force = -min(|Fn - F*| / F*, 2) / N`` (N steps per episode),
     ``reward_chatter = -0.5 min(|dFn| / F*, 2) / N`` (force change over the step),
     ``reward_separation = -0.2`` per loss of contact after the force first exceeded F*/2,
+    ``reward_success = -1`` once, on the last step of an episode that runs its full length without
+    ``success`` (metrics below; so the return ranks policies as the composite score does),
     ``reward_diverged = -10`` once if the simulation diverges (on that step the other terms are 0:
     a blown-up simulation has no force reading).
 
@@ -367,17 +369,23 @@ class RccContactEnv(_RccEnv):
             obs = self._obs()
         terminated = diverged
         truncated = (not terminated) and self.step_count >= N
+        r_succ = 0.0
+        metrics = self._metrics(diverged) if terminated or truncated else None
+        if truncated and not metrics["success"]:
+            r_succ = -self.SUCCESS_WEIGHT  # the episode ran its full length without meeting ``success``
         info = {"reward_force": r_force, "reward_chatter": r_chat, "reward_separation": r_sep,
-                "reward_diverged": r_div, "diverged": diverged, "contact_force": fn, "h_n": self.h_n,
-                "h_t": self.h_t, **self._stability_info((0.0, self.wall.stiffness))}
-        if terminated or truncated:
-            info["metrics"] = self._metrics(diverged)
-        return obs, r_force + r_chat + r_sep + r_div, terminated, truncated, info
+                "reward_success": r_succ, "reward_diverged": r_div, "diverged": diverged, "contact_force": fn,
+                "h_n": self.h_n, "h_t": self.h_t, **self._stability_info((0.0, self.wall.stiffness))}
+        if metrics is not None:
+            info["metrics"] = metrics
+        return obs, r_force + r_chat + r_sep + r_succ + r_div, terminated, truncated, info
 
     #: relative force errors are clipped to this in the metrics (as in the reward); a diverged episode scores it
     FORCE_ERROR_CAP = 2.0
     #: success: settled (within 5 %) by this fraction of the episode, no separation, not diverged
     SUCCESS_SETTLE_FRACTION = 0.8
+    #: reward paid once at the end of an episode that missed ``success`` (the composite score's 1 - success)
+    SUCCESS_WEIGHT = 1.0
 
     def _metrics(self, diverged: bool) -> dict:
         F = self.target_force
