@@ -190,3 +190,25 @@ def test_return_orders_policies_as_the_composite_score():
     by_composite = sorted(means, key=lambda k: means[k][1])
     assert by_return == by_composite, means
     assert by_composite[0] == "oracle" and by_composite[-1] == "never_touch", means
+
+
+def test_tuned_baseline_plays_its_shipped_action_and_refuses_a_mismatched_env():
+    from impedance_envs.baselines.tuned import tuned_values
+
+    for env_id in COMPOSITE:
+        values = tuned_values(env_id)
+        env = gym.make(env_id)
+        policy = TunedFixedBaseline(env)
+        obs, _ = env.reset(seed=0)
+        action = policy.predict(obs)[0]
+        np.testing.assert_array_equal(action, np.asarray(values["action"], np.float32))
+        assert env.action_space.contains(action)
+        # it was searched on training seeds only, and scored no worse than analog there
+        assert values["seeds"][1] < 5_000_000 and values["training_score"] <= values["analog_training_score"]
+        batch = policy.predict(np.stack([obs, obs]))[0]
+        assert batch.shape == (2,) + env.action_space.shape
+        env.close()
+    with pytest.raises(ValueError, match="shape"):
+        TunedFixedBaseline(gym.make(GRASP, action_mode="absolute", control_reference=True))
+    with pytest.raises(ValueError, match="no tuned values"):
+        tuned_values("impedance_envs/NoSuchEnv-v0")
