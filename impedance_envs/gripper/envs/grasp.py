@@ -100,13 +100,14 @@ class GraspTask(Task):
     task_id = kn.TASK_GRASP
     default_duration = 0.5
     reward_terms = ("force", "impact", "centering", "chatter", "diverged")
-    default_weights = (1.0, 1.0, 0.1, 0.01, 100.0)
+    default_weights = (1.0, 1.0, 1.0, 0.002, 100.0)
     task_obs = ("target_force", "time")
     option_keys = ("ball", "target_force")  # reset(options=...) keys
 
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
                  baseline_acceleration_gain: float | None = None,
-                 success_impact_ratio: float = 1.5, success_centering: float = 2e-3, **ranges):
+                 success_impact_ratio: float = 1.5, success_centering: float = 2e-3,
+                 success_force_tolerance: float = 0.1, success_settle_fraction: float = 0.9, **ranges):
         self.objects = ObjectDistribution(max_force=params.current_limit * params.force_per_amp, **ranges)
         self.force_scale = self.objects.ranges["target_force_range"][1]
         stiffness = PAPER_POSITION_GAIN * params.force_per_amp if baseline_stiffness is None else baseline_stiffness
@@ -115,8 +116,12 @@ class GraspTask(Task):
         self.baseline = dict(stiffness=stiffness, acceleration_gain=a, params=params,
                              period=period)
         CloseToForce(**self.baseline)  # validates
-        self.success_impact_ratio, self.success_centering = check_positive(
-            success_impact_ratio=success_impact_ratio, success_centering=success_centering)
+        (self.success_impact_ratio, self.success_centering, self.success_force_tolerance,
+         self.success_settle_fraction) = check_positive(
+            success_impact_ratio=success_impact_ratio, success_centering=success_centering,
+            success_force_tolerance=success_force_tolerance, success_settle_fraction=success_settle_fraction)
+        if self.success_settle_fraction > 1.0:
+            raise ValueError(f"success_settle_fraction must be in (0, 1], got {success_settle_fraction!r}")
         super().__init__(params, period)
 
     def sample(self, rng, options):
@@ -132,31 +137,52 @@ class GraspTask(Task):
         core.TASK[i, kn.T_TARGET_FORCE] = episode["target_force"]
 
     def metrics(self, hist, task, n):
-        return grasp_metrics(hist, task, n, self.success_impact_ratio, self.success_centering)
+        return grasp_metrics(hist, task, n, self.success_impact_ratio, self.success_centering,
+                             self.success_force_tolerance, self.success_settle_fraction)
+
+    def worst_metrics(self, m: dict) -> dict:
+        """A diverged episode scores the worst value of every error metric (and no success)."""
+        target = m["target_force"]
+        return {"first_impact_error": kn.FIRST_IMPACT_ERROR_CAP, "settle_time": math.inf,
+                "grip_force_error": kn.FORCE_ERROR_CAP * target, "grip_force_error_relative": kn.FORCE_ERROR_CAP,
+                "centering_error": FULLY_OPEN, "chatter": kn.CHATTER_CAP, "success": False}
 
 
 def _holding_chatter(hist) -> float:
-    """Gear-face switches per second over the steps in which both fingers touch the object."""
+    """Gear-face switches per second over the steps in which both fingers touch the object (clipped to
+    ``kernel.CHATTER_CAP``)."""
     held = (hist[1:, kn.H_FL] > 0) & (hist[1:, kn.H_FR] > 0)
     if not held.any():
         return 0.0
     dt = float(np.diff(hist[:, kn.H_TIME])[0])
-    return float(hist[1:, kn.H_SWITCHES][held].sum() / (held.sum() * dt))
+    return min(float(hist[1:, kn.H_SWITCHES][held].sum() / (held.sum() * dt)), kn.CHATTER_CAP)
 
 
-def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3) -> dict:
+def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3, force_tolerance=0.1,
+                  settle_fraction=0.9) -> dict:
+    """Episode metrics of GripperGrasp-v0 (the env docstring's table). Conventions that keep the task from being
+    gamed: an episode that never touches the object scores ``first_impact_error`` = the cap
+    (:data:`~impedance_envs.gripper.envs.kernel.FIRST_IMPACT_ERROR_CAP`, 10; touched results are clipped to it);
+    ``settle_time`` is inf when the force never settles; ``grip_force_error`` clips each sample's error to
+    ``FORCE_ERROR_CAP`` (2) x target. (A diverged episode is overwritten by :meth:`GraspTask.worst_metrics`.)"""
     target = float(task[kn.T_TARGET_FORCE])
     time = hist[:, kn.H_TIME]
     force = 0.5 * (hist[:, kn.H_FL] + hist[:, kn.H_FR])
     tail = slice(max(1, n - max(1, n // 5) + 1), n + 1)  # last 20 % of the steps
     touched = task[kn.T_FI_STATE] >= 1.0
     st = settle_time(time[1:], force[1:], target, 0.05 * target) if n > 0 else math.inf
-    err = float(np.mean(np.abs(force[tail] - target)))
+    # success: within force_tolerance of the target from settle_fraction of the episode on (and touched, ...)
+    st_success = settle_time(time[1:], force[1:], target, force_tolerance * target) if n > 0 else math.inf
+    deadline = time[0] + settle_fraction * (time[n] - time[0]) if n > 0 else 0.0
+    err = float(np.mean(np.minimum(np.abs(force[tail] - target), kn.FORCE_ERROR_CAP * target)))
     cerr = float(np.mean(np.abs(hist[tail, kn.H_XB])))
     first = float(task[kn.T_FI_PEAK]) if touched else 0.0
+    fie = float(kn.first_impact_error(first, target)) if touched else kn.FIRST_IMPACT_ERROR_CAP
     return {
         "first_impact_force": first,
         "first_impact_time": float(task[kn.T_FI_TIME]) if touched else math.inf,
+        "first_impact_error": fie,
+        "touched": bool(touched),
         "peak_force": float(hist[1:, kn.H_PEAK].max()) if n > 0 else 0.0,
         "target_force": target,
         "settle_time": float(st),
@@ -164,7 +190,8 @@ def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3) -> dict:
         "grip_force_error_relative": err / target,
         "centering_error": cerr,
         "chatter": _holding_chatter(hist),
-        "success": bool(touched and st <= time[tail.start] and first <= impact_ratio * target and cerr <= centering),
+        "success": bool(touched and st_success <= deadline + 1e-12 and first <= impact_ratio * target
+                        and cerr <= centering),
     }
 
 
@@ -230,23 +257,39 @@ class GripperGraspEnv(GripperEnv):
     and velocity [m/s] and the ball parameters (the batched env: the same as arrays over envs).
 
     ## Rewards
-    Per step, terms in ``info["reward_*"]`` summing to the reward (weights: ``reward_weights`` dict):
-    ``force`` = -w*|F - F_target|/F_target with F the mean of the two contact forces at the end of the step
-    (w 1); ``impact`` = -w*max(0, peak force in the step - F_target)/F_target (w 1); ``centering`` =
-    -w*|ball position|/1 cm (w 0.1); ``chatter`` = -w*gear-face switches in the step (w 0.01);
-    ``diverged`` = -w once if the simulation diverges (w 100). The period that diverges is discarded (state
-    and observation are the last finite ones): its terms are evaluated at that state, with its contact force
-    as the peak and no switches, and the episode terminates.
+    Terms in ``info["reward_*"]`` summing to the reward (weights: ``reward_weights`` dict); n is the number of
+    steps of the episode (500), so the per-step terms sum to episode means:
+    ``force`` = -w*min(|F - F_target|/F_target, 2)/n with F the mean of the two contact forces at the end of the
+    step (w 1); ``impact`` = -w*min(|F_1/F_target - 1|, 10), paid once: on the step in which the first impact
+    ends (the first-touching finger separates), else on the episode's last step with F_1 its peak so far, and
+    -w*10 on the last step if nothing was touched (F_1 the first-impact peak of the metrics; w 1);
+    ``centering`` = -w*min(|ball position|/1 cm, 5)/n (w 1); ``chatter`` = -w*gear-face switches in the step
+    (w 0.002: the analog baseline's ~300 switches/s cost ~0.3 per episode, the size of the other terms);
+    ``diverged`` = -w once if the simulation diverges (w 100, more than any finished episode loses). The period
+    that diverges is discarded (state and observation are the last finite ones): its terms are evaluated at
+    that state, with its contact force as the peak and no switches, it pays no impact term, and the episode
+    terminates.
 
     ## Metrics (``info["metrics"]`` at the end of every episode)
     ``first_impact_force`` peak of the first contact of either finger until it separates (Sec. IV's measure,
-    resolved at every physics step) [N]; ``first_impact_time`` [s]; ``peak_force`` max contact force [N];
-    ``target_force`` [N]; ``settle_time`` first time after which the mean contact force stays within +-5 % of
-    the target (inf if never) [s]; ``grip_force_error`` mean |F - F_target| over the last 20 % of the steps [N]
-    (and ``grip_force_error_relative``); ``centering_error`` mean |ball position| over the last 20 % [m];
-    ``chatter`` gear-face switches per second over the steps in which both fingers touch the object [1/s];
-    ``diverged``; ``success`` = touched, settled before the last 20 % of the episode, first impact <= ``success_impact_ratio`` (1.5) x target and
-    centering error <= ``success_centering`` (2 mm) and not diverged.
+    resolved at every physics step; 0 if untouched) [N]; ``first_impact_time`` [s] (inf if untouched);
+    ``first_impact_error`` min(|first_impact_force/target_force - 1|, 10): an episode that never touches the
+    object scores the cap 10, worse than or equal to any touch; ``touched``; ``peak_force`` max contact
+    force [N]; ``target_force`` [N]; ``settle_time`` first time after which the mean contact force stays within
+    +-5 % of the target (inf if never) [s]; ``grip_force_error`` mean of min(|F - F_target|, 2 F_target) over
+    the last 20 % of the steps [N] (and ``grip_force_error_relative``); ``centering_error`` mean |ball position|
+    over the last 20 % [m]; ``chatter`` gear-face switches per second over the steps in which both fingers
+    touch the object [1/s] (clipped to 1000 /s); ``diverged``; ``success`` = touched, the mean contact force
+    within +-``success_force_tolerance`` (10 %) of the target from ``success_settle_fraction`` (90 %) of the
+    episode (0.45 s) to its end, first impact <= ``success_impact_ratio`` (1.5) x target, centering error <=
+    ``success_centering`` (2 mm) and not diverged. Calibration: the 5 % / 80 % criterion the settle time
+    reports was out of reach on stiff balls even for a per-object oracle (67.5 %); with 10 % / 90 % the
+    privileged two-phase oracle of ``eval.oracle`` (gain schedules searched on each object itself) succeeds on
+    27 of 30 training objects (90 %; constant gains 86.7 %) and 17 of 20 held-out ones (85 %); the analog
+    baseline on 8 % and the tuned constant action on 54 % of 24 training objects (measured with the App. B
+    current device). A diverged episode scores the worst value of every error metric: first_impact_error 10,
+    settle_time inf, grip_force_error 2 F_target (relative 2), centering_error 3.175 cm, chatter 1000 /s,
+    no success.
 
     ## Starting State
     Fingers fully open at rest, motors centred in the backlash, filters at steady state (App. B initial
@@ -279,10 +322,11 @@ class GripperGraspEnv(GripperEnv):
     a = -0.105 holds the Fig. 5 ball steadily -- room for an agent to improve), the object ranges
     ``radius_range``, ``mass_range``, ``stiffness_range``, ``damping_range``, ``position_range``,
     ``target_force_range`` (``radius_range`` below 3.075 cm: the ball fits between the open fingers),
-    ``success_impact_ratio``, ``success_centering`` (both > 0), ``render_mode`` ("rgb_array"), ``record``
-    (True: keep every physics step for ``plot_episode``; off by default to keep ``step`` lean). Flags
-    (``hardware``, ``record``, ``privileged_obs``, ``control_reference``, ``common_mode_acceleration``) must be
-    bools: ``hardware="no"`` is a ValueError, not True.
+    ``success_impact_ratio``, ``success_centering``, ``success_force_tolerance`` (all > 0),
+    ``success_settle_fraction`` (in (0, 1]), ``render_mode`` ("rgb_array"), ``record`` (True: keep every
+    physics step for ``plot_episode``; off by default to keep ``step`` lean). Flags (``hardware``, ``record``,
+    ``privileged_obs``, ``control_reference``, ``common_mode_acceleration``) must be bools: ``hardware="no"`` is
+    a ValueError, not True.
 
     ## Version History
     v0: initial version.

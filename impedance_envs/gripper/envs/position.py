@@ -14,7 +14,7 @@ from impedance_envs.gripper.envs.base import (ENV_DIFFERENTIATOR_TAU, POSITION_M
                                               GripperVectorEnv, Task, check_positive)
 from impedance_envs.gripper.envs.grasp import _check_range
 from impedance_envs.gripper.metrics import settle_time
-from impedance_envs.gripper.params import FULLY_OPEN, GripperParams
+from impedance_envs.gripper.params import FULLY_OPEN, TRAVEL, GripperParams
 
 #: Position gain of the baseline [A/m]: "high position gain" of Sec. V (about 11,000 N/m), critically damped
 #: by (29) with b = 30 A s/m, which under sensor noise makes the gears chatter unless lowered after 50 ms.
@@ -32,7 +32,7 @@ class PositionTask(Task):
 
     def __init__(self, params: GripperParams, period: float, baseline_position_gain: float = BASELINE_POSITION_GAIN,
                  start_range=(-FULLY_OPEN, -0.005), target_range=(-FULLY_OPEN, -0.002),
-                 settle_tolerance: float = 1e-4, success_settle_time: float = 0.1, success_chatter: float = 20.0,
+                 settle_tolerance: float = 1e-4, success_settle_time: float = 0.15, success_chatter: float = 20.0,
                  **unknown):
         if unknown:
             raise ValueError(f"unknown argument {sorted(unknown)[0]!r}")
@@ -102,7 +102,8 @@ class PositionTask(Task):
         if not holding.any():
             holding = np.zeros(n, dtype=bool)
             holding[tail] = True
-        chatter = float(hist[1:, kn.H_SWITCHES][holding].sum() / (holding.sum() * dt)) if n else 0.0
+        chatter = min(float(hist[1:, kn.H_SWITCHES][holding].sum() / (holding.sum() * dt)), kn.CHATTER_CAP) \
+            if n else 0.0
         return {
             "target_left": float(target[0]), "target_right": float(target[1]),
             "settle_time": float(st),
@@ -111,6 +112,11 @@ class PositionTask(Task):
             "chatter": chatter,
             "success": bool(st <= self.success_settle_time and chatter <= self.success_chatter),
         }
+
+    def worst_metrics(self, m: dict) -> dict:
+        """A diverged episode scores the worst value of every error metric (and no success)."""
+        return {"settle_time": math.inf, "final_position_error": TRAVEL, "overshoot": kn.FORCE_ERROR_CAP,
+                "chatter": kn.CHATTER_CAP, "success": False}
 
 
 class GripperPositionEnv(GripperEnv):
@@ -142,17 +148,22 @@ class GripperPositionEnv(GripperEnv):
     the target positions (/0.03175 m), 20 time / duration; privileged entries as there (ball entries 0).
 
     ## Rewards
-    ``position`` = -w*(|x1 - target1| + |x2 - target2|)/1 cm (w 1); ``chatter`` = -w*gear-face switches in the
-    step (w 0.01); ``diverged`` = -w once if the simulation diverges (w 100; that period is discarded as in
-    GripperGrasp-v0). They sum to the reward.
+    n is the number of steps of the episode (200): ``position`` = -w*min((|x1 - target1| + |x2 - target2|)/1 cm,
+    2)/n (w 1); ``chatter`` = -w*gear-face switches in the step (w 0.01); ``diverged`` = -w once if the
+    simulation diverges (w 100; that period is discarded as in GripperGrasp-v0). They sum to the reward.
 
     ## Metrics
     ``target_left``, ``target_right`` [m]; ``settle_time`` first time after which both fingers stay within
-    ``settle_tolerance`` (0.1 mm) of their targets [s]; ``overshoot`` largest travel past the target over the
-    move distance [-]; ``final_position_error`` mean |x - target| over the last 20 % [m]; ``chatter`` gear-face
-    switches per second while holding (after the settle time; the last 20 % if never settled) [1/s];
-    ``diverged``; ``success`` = settled within ``success_settle_time`` (0.1 s) and chatter <=
-    ``success_chatter`` (20 /s).
+    ``settle_tolerance`` (0.1 mm) of their targets [s] (inf if never); ``overshoot`` largest travel past the
+    target over the move distance [-]; ``final_position_error`` mean |x - target| over the last 20 % [m];
+    ``chatter`` gear-face switches per second while holding (after the settle time; the last 20 % if never
+    settled; clipped to 1000 /s) [1/s]; ``diverged``; ``success`` = settled within ``success_settle_time``
+    (0.15 s) and chatter <= ``success_chatter`` (20 /s). Calibration: with 0.1 s a per-object oracle
+    (``eval.oracle``) succeeded on 17 of 20 training targets, the long moves needing longer at a chatter-free
+    gain; with 0.15 s its two-phase schedules succeed on 20 of 20 training and 20 of 20 held-out targets
+    (constant gains 95 % and 90 %), the tuned constant action on 54 % of 24 training targets and the analog
+    baseline on none (its high-gain hold chatters at ~130 /s). A diverged episode never settles (settle_time
+    inf) and scores final_position_error 3.8 cm (the travel), overshoot 2 and chatter 1000 /s, no success.
 
     ## Starting State
     Left finger at rest at U(``start_range`` = (-3.175, -0.5) cm), right mirrored independently; targets

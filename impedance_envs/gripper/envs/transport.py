@@ -13,7 +13,7 @@ from impedance_envs._validation import check_number, check_options
 from impedance_envs.gripper.envs.base import (GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit,
                                               check_baseline, check_positive)
 from impedance_envs.gripper.envs.grasp import ObjectDistribution, _check_range, _holding_chatter
-from impedance_envs.gripper.params import Ball, Gains, GripperParams, critical_velocity_gain
+from impedance_envs.gripper.params import FULLY_OPEN, Ball, Gains, GripperParams, critical_velocity_gain
 
 
 def held_state(params: GripperParams, ball: Ball, force: float, c: float) -> tuple[np.ndarray, tuple]:
@@ -39,13 +39,13 @@ class TransportTask(Task):
     task_id = kn.TASK_TRANSPORT
     default_duration = 0.5
     reward_terms = ("force", "overshoot", "centering", "chatter", "diverged")
-    default_weights = (1.0, 1.0, 0.1, 0.01, 100.0)
+    default_weights = (1.0, 1.0, 0.1, 0.002, 100.0)
     task_obs = ("target_force", "time")
     option_keys = ("ball", "target_force", "acceleration", "frequency")  # reset(options=...) keys
 
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
                  baseline_acceleration_gain: float | None = None,
-                 acceleration_range=(0.0, 20.0), frequency_range=(1.0, 20.0), success_centering: float = 1e-3,
+                 acceleration_range=(0.0, 20.0), frequency_range=(1.0, 20.0), success_centering: float = 5e-3,
                  success_force_error: float = 0.1, **ranges):
         ranges.setdefault("position_range", (0.0, 0.0))
         self.objects = ObjectDistribution(max_force=params.current_limit * params.force_per_amp, **ranges)
@@ -114,7 +114,7 @@ class TransportTask(Task):
         force = 0.5 * (hist[rows, kn.H_FL] + hist[rows, kn.H_FR])
         xb = hist[rows, kn.H_XB]
         lost = (hist[rows, kn.H_FL] <= 0) | (hist[rows, kn.H_FR] <= 0)
-        err = float(np.mean(np.abs(force - target))) if n else 0.0
+        err = float(np.mean(np.minimum(np.abs(force - target), kn.FORCE_ERROR_CAP * target))) if n else 0.0
         cerr = float(np.sqrt(np.mean(xb ** 2))) if n else 0.0
         dropped = bool(lost.any())
         return {
@@ -122,6 +122,7 @@ class TransportTask(Task):
             "grip_force_error": err,
             "grip_force_error_relative": err / target,
             "grip_force_std": float(force.std()) if n else 0.0,
+            "grip_force_std_relative": float(force.std()) / target if n else 0.0,
             "min_grip_force": float(np.minimum(hist[rows, kn.H_FL], hist[rows, kn.H_FR]).min()) if n else 0.0,
             "peak_force": float(hist[rows, kn.H_PEAK].max()) if n else 0.0,
             "centering_error": cerr,
@@ -130,6 +131,15 @@ class TransportTask(Task):
             "chatter": _holding_chatter(hist[: n + 1]),
             "success": bool(not dropped and cerr <= self.success_centering and err / target <= self.success_force_error),
         }
+
+    def worst_metrics(self, m: dict) -> dict:
+        """A diverged episode scores the worst value of every error metric (and no success)."""
+        target = m["target_force"]
+        return {"grip_force_error": kn.FORCE_ERROR_CAP * target, "grip_force_error_relative": kn.FORCE_ERROR_CAP,
+                "grip_force_std": kn.FORCE_ERROR_CAP * target, "grip_force_std_relative": kn.FORCE_ERROR_CAP,
+                "min_grip_force": 0.0, "centering_error": FULLY_OPEN,
+                "max_centering_error": FULLY_OPEN, "contact_lost_time": self.duration, "chatter": kn.CHATTER_CAP,
+                "success": False}
 
 
 class GripperTransportEnv(GripperEnv):
@@ -160,18 +170,29 @@ class GripperTransportEnv(GripperEnv):
     As GripperGrasp-v0 (20 entries; 28 with ``privileged_obs``): index 18 is the target force, 19 the time.
 
     ## Rewards
-    ``force`` = -w*|F - F_target|/F_target (w 1); ``overshoot`` = -w*max(0, peak force in the step -
-    F_target)/F_target (w 1); ``centering`` = -w*|ball position|/1 mm (w 0.1); ``chatter`` = -w*gear-face
-    switches in the step (w 0.01); ``diverged`` = -w once if the simulation diverges (w 100; that period is
-    discarded as in GripperGrasp-v0). They sum to the reward.
+    n is the number of steps of the episode (500): ``force`` = -w*min(|F - F_target|/F_target, 2)/n (w 1);
+    ``overshoot`` = -w*min(max(0, peak force in the step - F_target)/F_target, 2)/n (w 1); ``centering`` =
+    -w*min(|ball position|/1 mm, 5)/n (w 0.1); ``chatter`` = -w*gear-face switches in the step (w 0.002);
+    ``diverged`` = -w once if the simulation diverges (w 100; that period is discarded as in GripperGrasp-v0).
+    They sum to the reward.
 
     ## Metrics
-    ``target_force``; ``grip_force_error`` mean |F - F_target| over the episode [N] (and ``_relative``);
-    ``grip_force_std`` [N]; ``min_grip_force`` smaller finger force, minimum over the steps [N];
-    ``peak_force`` [N]; ``centering_error`` RMS ball position [m]; ``max_centering_error`` [m];
-    ``contact_lost_time`` time with either finger off the object [s]; ``chatter`` gear-face switches per second
-    while both fingers touch [1/s]; ``diverged``; ``success`` = never lost contact, centering error <=
-    ``success_centering`` (1 mm), relative grip error <= ``success_force_error`` (0.1).
+    ``target_force``; ``grip_force_error`` mean of min(|F - F_target|, 2 F_target) over the episode [N] (and
+    ``_relative``); ``grip_force_std`` [N] (and ``_relative``, over F_target); ``min_grip_force`` smaller
+    finger force, minimum over the steps [N]; ``peak_force`` [N]; ``centering_error`` RMS ball position [m];
+    ``max_centering_error`` [m]; ``contact_lost_time`` time with either finger off the object [s]; ``chatter``
+    gear-face switches per second while both fingers touch [1/s] (clipped to 1000 /s); ``diverged``;
+    ``success`` = never lost contact, centering error <= ``success_centering`` (5 mm), relative grip error <=
+    ``success_force_error`` (0.1). Calibration: 1 mm RMS is out of reach under the largest arm accelerations
+    (20 m/s^2 swings the held object by millimetres even with the stiffest common-mode feedback): a per-object
+    oracle met it on 12 of 20 training objects. With 5 mm the privileged two-phase oracle of ``eval.oracle``
+    succeeds on 15 of 20 training and 15 of 20 held-out objects (75 %, short of the 90 % aimed at; constant
+    gains the same), the analog baseline on 29 % and the tuned constant action on 71 % of 24 training objects.
+    The rest are heavy (0.7-1 kg), soft objects whose inertial load m*alpha is 1-5 times the grip force: held
+    by stiff fingers they lose contact, held by compliant ones they ride the arm's swing by centimetres -- a
+    trade-off no gain schedule removes, left in the task as its hard cases. A diverged episode scores the worst
+    value of every error metric (grip errors and std 2 F_target, centering 3.175 cm, contact lost the whole
+    duration, min grip force 0, chatter 1000 /s, no success).
 
     ## Baseline
     :class:`impedance_envs.baselines.AnalogBaseline`: the close-to-force loop of GripperGrasp-v0 in its holding
