@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from eval.tune import _git_commit, analog_action, env_timing, evaluate
+from impedance_envs._cli import UsageError, blame, int_at_least, output_dir, run_cli
 
 
 def _rows_for(xs_per_object, seeds, decode):
@@ -126,33 +127,48 @@ def oracle(env_id: str, seeds: list[int], options_list: list | None, popsize: in
             "command": "python -m eval.oracle " + " ".join(sys.argv[1:]), "git_commit": _git_commit()}
 
 
-def main(argv: list[str] | None = None) -> None:
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--env", required=True)
-    p.add_argument("--seed", type=int, default=5_000_000, help="first reset seed (default 5,000,000: held out)")
-    p.add_argument("--n-objects", type=int, default=20, help="objects (seeds seed..seed+n-1; default 20)")
+    p.add_argument("--seed", type=int_at_least(0), default=5_000_000,
+                   help="first reset seed (default 5,000,000: held out)")
+    p.add_argument("--n-objects", type=int_at_least(1), default=20, help="objects (seeds seed..seed+n-1; default 20)")
     p.add_argument("--objects", default=None, help="JSON list of reset options (seed + k for object k)")
-    p.add_argument("--popsize", type=int, default=8, help="CMA-ES population per object (default 8)")
-    p.add_argument("--generations", type=int, default=12, help="generations, constant search (default 12)")
-    p.add_argument("--generations-two-phase", type=int, default=16, help="generations, two-phase (default 16)")
-    p.add_argument("--search-seed", type=int, default=0, help="CMA-ES seed (object k: seed + k; default 0)")
+    p.add_argument("--popsize", type=int_at_least(2), default=8, help="CMA-ES population per object (default 8)")
+    p.add_argument("--generations", type=int_at_least(1), default=12, help="generations, constant search (default 12)")
+    p.add_argument("--generations-two-phase", type=int_at_least(1), default=16,
+                   help="generations, two-phase (default 16)")
+    p.add_argument("--search-seed", type=int_at_least(0), default=0, help="CMA-ES seed (object k: seed + k; default 0)")
     p.add_argument("--switch-range", type=float, nargs=2, default=(0.02, 0.8),
                    help="switch time range as fractions of the episode (default 0.02 0.8)")
     p.add_argument("--out", required=True, help="output JSON")
-    a = p.parse_args(argv)
+    return p
+
+
+def run(a: argparse.Namespace) -> None:
+    lo, hi = a.switch_range
+    if not 0.0 < lo < hi < 1.0:
+        raise UsageError(f"--switch-range: expected 0 < low < high < 1, got {lo} {hi}")
     options_list = None
     n = a.n_objects
     if a.objects:
-        options_list = json.loads(Path(a.objects).read_text())
+        from eval.compare import load_objects
+
+        options_list = load_objects(a.objects)
         n = len(options_list)
     seeds = list(range(a.seed, a.seed + n))
-    result = oracle(a.env, seeds, options_list, a.popsize, a.generations, a.generations_two_phase, a.search_seed,
-                    tuple(a.switch_range))
     out = Path(a.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    output_dir(out.parent, "--out")
+    with blame("--env"):
+        result = oracle(a.env, seeds, options_list, a.popsize, a.generations, a.generations_two_phase, a.search_seed,
+                        (lo, hi))
     out.write_text(json.dumps(result, indent=1) + "\n")
     print(json.dumps({"summary": result["summary"], "wall_time_s": result["wall_time_s"]}))
     print(f"wrote {out}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), run, argv)
 
 
 if __name__ == "__main__":

@@ -32,6 +32,7 @@ import numpy as np
 
 import impedance_envs  # noqa: F401  (registers the ids)
 from eval.compare import COMPOSITE, composite_score
+from impedance_envs._cli import UsageError, int_at_least, output_dir, run_cli
 from impedance_envs.baselines.tuned import TUNED_DIR
 
 # --- schedules -----------------------------------------------------------------------------------------
@@ -223,27 +224,35 @@ def tuned_path(env_id: str) -> Path:
     return TUNED_DIR / (env_id.split("/")[-1] + ".json")
 
 
-def main(argv: list[str] | None = None) -> None:
+def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--env", required=True, help="registered id (impedance_envs/...)")
-    p.add_argument("--objects", type=int, default=24, help="training objects: reset seeds first-seed.. (default 24)")
-    p.add_argument("--first-seed", type=int, default=0, help="first training reset seed (default 0)")
-    p.add_argument("--popsize", type=int, default=10, help="CMA-ES population (default 10)")
-    p.add_argument("--generations", type=int, default=20, help="CMA-ES generations (default 20)")
-    p.add_argument("--seed", type=int, default=0, help="CMA-ES seed (default 0)")
+    p.add_argument("--objects", type=int_at_least(1), default=24,
+                   help="training objects: reset seeds first-seed.. (default 24)")
+    p.add_argument("--first-seed", type=int_at_least(0), default=0, help="first training reset seed (default 0)")
+    p.add_argument("--popsize", type=int_at_least(2), default=10, help="CMA-ES population (default 10)")
+    p.add_argument("--generations", type=int_at_least(1), default=20, help="CMA-ES generations (default 20)")
+    p.add_argument("--seed", type=int_at_least(0), default=0, help="CMA-ES seed (default 0)")
     p.add_argument("--out", default=None, help="output JSON (default impedance_envs/baselines/tuned/<EnvName>.json)")
-    a = p.parse_args(argv)
+    return p
+
+
+def run(a: argparse.Namespace) -> None:
     if a.env not in COMPOSITE:
-        raise SystemExit(f"no composite score for {a.env}; known: {sorted(COMPOSITE)}")
+        raise UsageError(f"--env {a.env}: no composite score for it; known: {sorted(COMPOSITE)}")
     if a.first_seed + a.objects > 5_000_000:
-        raise SystemExit("training seeds must stay below 5,000,000 (held-out evaluation seeds)")
-    result = tune(a.env, a.objects, a.first_seed, a.popsize, a.generations, a.seed)
+        raise UsageError("--first-seed/--objects: training seeds must stay below 5,000,000 (held-out evaluation seeds)")
     out = Path(a.out) if a.out else tuned_path(a.env)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    output_dir(out.parent, "--out")
+    result = tune(a.env, a.objects, a.first_seed, a.popsize, a.generations, a.seed)
     out.write_text(json.dumps(result, indent=1) + "\n")
     print(json.dumps({k: result[k] for k in ("action", "training_score", "analog_training_score",
                                              "training_success", "wall_time_s")}))
     print(f"wrote {out}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), run, argv)
 
 
 if __name__ == "__main__":

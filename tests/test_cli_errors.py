@@ -216,3 +216,17 @@ def test_sweep_bad_arguments(tmp_path, capsys, argv, word):
 
     _exit2(main, ["--sweep-dir", str(tmp_path / "sweep"), *argv], capsys, word)
     assert not (tmp_path / "sweep").exists()
+
+
+@pytest.mark.parametrize("module, argv, words", [
+    ("eval.tune", ["--env", "impedance_envs/NoSuch-v0"], ("--env", "no composite score")),
+    ("eval.tune", ["--env", "impedance_envs/GripperGrasp-v0", "--first-seed", "4999990"], ("--first-seed",)),
+    ("eval.tune", ["--env", "impedance_envs/GripperGrasp-v0", "--popsize", "1"], ("--popsize",)),
+    ("eval.oracle", ["--env", "impedance_envs/GripperGrasp-v0", "--switch-range", "0.5", "0.2"], ("--switch-range",)),
+    ("eval.oracle", ["--env", "impedance_envs/GripperGrasp-v0", "--n-objects", "0"], ("--n-objects",)),
+])
+def test_tune_and_oracle_bad_arguments(tmp_path, capsys, module, argv, words):
+    main = __import__(module, fromlist=["main"]).main
+    out = tmp_path / "new" / "o.json"
+    _exit2(main, argv + ["--out", str(out)], capsys, *words)
+    assert not (tmp_path / "new").exists()
