@@ -1,0 +1,182 @@
+"""Training throughput of PPO and SAC on the batched gripper env, and where the time goes.
+
+    python -m benchmarks.bench_training [--env impedance_envs/GripperGrasp-v0] [--algos ppo sac]
+        [--n-envs 16 64 256] [--threads 1 2] [--steps 65536] [--out out/bench_training]
+
+Each run builds its model exactly as ``train.train`` does (``resolve_config`` + ``build_model``: the env's
+hyperparameters from ``train/hyperparams/<algo>.yml``, VecNormalize, the env's own batched VectorEnv through
+the SB3 adapter), overriding only ``n_envs`` and the rollout/minibatch sizes named below, and then times
+``model.learn`` for ``--steps`` env steps. The profile splits the wall time into
+
+* ``env``: the SB3 VecEnv's ``step_wait`` (the compiled batched step plus the adapter's info dicts),
+* ``policy``: the policy's forward passes while collecting (PPO: ``policy.forward``; SAC: ``model.predict``),
+* ``buffer``: ``rollout_buffer.add`` / ``replay_buffer.add``,
+* ``update``: ``model.train`` (the gradient steps; PPO: all epochs over the rollout),
+* ``other``: the rest of the collection loop (VecNormalize, tensor conversions, callbacks, SB3 bookkeeping).
+
+PPO's rollout is ``n_envs * n_steps`` with ``n_steps = --ppo-rollout // n_envs`` and minibatch
+``--ppo-batch``; SAC does ``--sac-gradient-steps`` gradient steps of batch ``--sac-batch`` per vector step
+(so its ratio of updates to env steps falls as ``n_envs`` grows: read its numbers with that in mind).
+Writes ``<out>/results.json`` and ``<out>/training_fps.png`` (env-steps/s against n_envs per algo and torch
+thread count). Speed is measured, never asserted: report the output with the machine's load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import platform
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+class _Timer:
+    """Accumulates wall time of wrapped callables by category."""
+
+    def __init__(self):
+        self.total: dict[str, float] = {}
+
+    def wrap(self, category: str, fn):
+        def timed(*args, **kwargs):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                self.total[category] = self.total.get(category, 0.0) + time.perf_counter() - t0
+
+        return timed
+
+
+def _innermost_venv(venv):
+    while hasattr(venv, "venv"):
+        inner = venv.venv
+        if not hasattr(inner, "step_wait"):
+            break
+        venv = inner
+    return venv
+
+
+def run_one(env_id: str, algo: str, n_envs: int, threads: int, steps: int, hp: dict, warmup: int,
+            seed: int = 0) -> dict:
+    import torch
+
+    from train.train import Args, build_model, resolve_config
+
+    torch.set_num_threads(threads)
+    args = Args(env=env_id, algo=algo, seed=seed, n_envs=n_envs, vectorization="batched",
+                total_timesteps=steps, hp=[f"{k}={json.dumps(v)}" for k, v in hp.items()], progress_bar=False)
+    config = resolve_config(args)
+    with tempfile.TemporaryDirectory() as tmp:
+        model = build_model(config, Path(tmp))
+        timer = _Timer()
+        inner = _innermost_venv(model.get_env())
+        inner.step_wait = timer.wrap("env", inner.step_wait)
+        if algo == "ppo":
+            model.policy.forward = timer.wrap("policy", model.policy.forward)
+            model.rollout_buffer.add = timer.wrap("buffer", model.rollout_buffer.add)
+        else:
+            model.predict = timer.wrap("policy", model.predict)  # what _sample_action calls while collecting
+            model.replay_buffer.add = timer.wrap("buffer", model.replay_buffer.add)
+        model.train = timer.wrap("update", model.train)
+        # Warm-up (kernel loading, first torch calls, one full rollout + update), then reset the clock.
+        model.learn(total_timesteps=warmup, progress_bar=False)
+        start = int(model.num_timesteps)
+        timer.total.clear()
+        t0 = time.perf_counter()
+        model.learn(total_timesteps=steps, progress_bar=False, reset_num_timesteps=False)
+        wall = time.perf_counter() - t0
+        done = int(model.num_timesteps) - start
+        model.get_env().close()
+    parts = dict(timer.total)
+    parts["other"] = max(wall - sum(parts.values()), 0.0)
+    return {"env": env_id, "algo": algo, "n_envs": n_envs, "torch_threads": threads, "env_steps": done,
+            "wall_s": wall, "env_steps_per_s": done / wall, "hyperparams": hp,
+            "profile_s": parts}
+
+
+def _plot(results: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    keys = sorted({(r["algo"], r["torch_threads"]) for r in results})
+    for algo, threads in keys:
+        rs = sorted((r for r in results if r["algo"] == algo and r["torch_threads"] == threads),
+                    key=lambda r: r["n_envs"])
+        ax.plot([r["n_envs"] for r in rs], [r["env_steps_per_s"] for r in rs], "o-",
+                label=f"{algo.upper()}, torch threads {threads}")
+    ax.set_xscale("log", base=2)
+    ax.set_xlabel("n_envs (batched gripper env)")
+    ax.set_ylabel("training env-steps/s")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    ax.set_title(results[0]["env"].split("/")[-1] + " training throughput")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--env", default="impedance_envs/GripperGrasp-v0", help="a gripper id with a batched env")
+    ap.add_argument("--algos", nargs="+", default=["ppo", "sac"], choices=("ppo", "sac"), help="algorithms")
+    ap.add_argument("--n-envs", nargs="+", type=int, default=[16, 64, 256], help="batch sizes to time")
+    ap.add_argument("--threads", nargs="+", type=int, default=[1, 2], help="torch thread counts to time")
+    ap.add_argument("--steps", type=int, default=65536, help="env steps per PPO run")
+    ap.add_argument("--sac-steps", type=int, default=8192, help="env steps per SAC run")
+    ap.add_argument("--ppo-rollout", type=int, default=8192, help="PPO rollout size n_envs * n_steps")
+    ap.add_argument("--ppo-batch", type=int, default=2048, help="PPO minibatch size")
+    ap.add_argument("--ppo-epochs", type=int, default=5, help="PPO epochs per rollout")
+    ap.add_argument("--sac-batch", type=int, default=256, help="SAC minibatch size")
+    ap.add_argument("--sac-gradient-steps", type=int, default=1, help="SAC gradient steps per vector step")
+    ap.add_argument("--out", default="out/bench_training", help="output directory")
+    args = ap.parse_args(argv)
+    for name in ("n_envs", "threads"):
+        bad = [v for v in getattr(args, name) if v < 1]
+        if bad:
+            ap.error(f"--{name.replace('_', '-')}: values must be >= 1, got {bad[0]}")
+    for name in ("steps", "sac_steps", "ppo_rollout", "ppo_batch", "ppo_epochs", "sac_batch", "sac_gradient_steps"):
+        if getattr(args, name) < 1:
+            ap.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = []
+    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+          f"load average {os.getloadavg()[0]:.2f}")
+    print(f"{'algo':4} {'n_envs':>6} {'thr':>3} {'steps/s':>9} {'env':>6} {'policy':>6} {'buffer':>6} "
+          f"{'update':>6} {'other':>6}   (fractions of wall)")
+    for algo in args.algos:
+        for threads in args.threads:
+            for n in args.n_envs:
+                if algo == "ppo":
+                    n_steps = max(args.ppo_rollout // n, 1)
+                    hp = {"n_steps": n_steps, "batch_size": min(args.ppo_batch, n * n_steps),
+                          "n_epochs": args.ppo_epochs}
+                    steps, warmup = args.steps, n * n_steps
+                else:
+                    hp = {"batch_size": args.sac_batch, "gradient_steps": args.sac_gradient_steps,
+                          "learning_starts": 0, "buffer_size": max(args.sac_steps, 1)}
+                    steps, warmup = args.sac_steps, 4 * n
+                r = run_one(args.env, algo, n, threads, steps, hp, warmup)
+                r["load_average"] = os.getloadavg()[0]
+                results.append(r)
+                f = {k: v / r["wall_s"] for k, v in r["profile_s"].items()}
+                print(f"{algo:4} {n:6d} {threads:3d} {r['env_steps_per_s']:9.0f} {f.get('env', 0):6.2f} "
+                      f"{f.get('policy', 0):6.2f} {f.get('buffer', 0):6.2f} {f.get('update', 0):6.2f} "
+                      f"{f.get('other', 0):6.2f}", flush=True)
+    (out / "results.json").write_text(json.dumps({"machine": {"cpu_count": os.cpu_count(),
+                                                              "platform": platform.platform()},
+                                                  "results": results}, indent=1))
+    _plot(results, out / "training_fps.png")
+    print(f"wrote {out / 'results.json'} and {out / 'training_fps.png'}")
+
+
+if __name__ == "__main__":
+    main()
