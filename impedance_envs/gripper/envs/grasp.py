@@ -204,7 +204,9 @@ class GripperGraspEnv(GripperEnv):
     ``force`` = -w*|F - F_target|/F_target with F the mean of the two contact forces at the end of the step
     (w 1); ``impact`` = -w*max(0, peak force in the step - F_target)/F_target (w 1); ``centering`` =
     -w*|ball position|/1 cm (w 0.1); ``chatter`` = -w*gear-face switches in the step (w 0.01);
-    ``diverged`` = -w once if the simulation diverges (w 100).
+    ``diverged`` = -w once if the simulation diverges (w 100). The period that diverges is discarded (state
+    and observation are the last finite ones): its terms are evaluated at that state, with its contact force
+    as the peak and no switches, and the episode terminates.
 
     ## Metrics (``info["metrics"]`` at the end of every episode)
     ``first_impact_force`` peak of the first contact of either finger until it separates (Sec. IV's measure,
@@ -237,9 +239,12 @@ class GripperGraspEnv(GripperEnv):
     (False), ``residual_scale`` (8), ``reference_scale`` (5e-3 m), ``privileged_obs`` (False),
     ``reward_weights`` (dict), ``baseline_stiffness`` (servo stiffness of the baseline, default 500 A/m *
     Km/rg = 2753 N/m), ``baseline_acceleration_gain`` (default -0.11 A s^2/m, scaled to the effective mass;
-    note: in this model a = -0.11, which leaves 3 % of the finger mass, sits at the edge of stability: the
-    baseline limit-cycles at ~60-90 Hz with the currents saturating, visible as chatter and a grip force that
-    never settles within 5 %; a = -0.105 is steady -- room for an agent to improve), the object ranges ``radius_range``, ``mass_range``, ``stiffness_range``,
+    note: a = -0.11 leaves 3 % of the finger mass; linearised at the static grip with the env's 100 us
+    differentiators (eval/reproduce_brown1985.py, stability_map.png) it is unstable on objects stiffer than
+    about 5e3 N/m (critical a -0.107 at 1e4 N/m, -0.064 at 1e5, -0.009 at 1e6; independent of the grip force),
+    where the baseline limit-cycles with the drivers at their limits (chatter, grip error beyond 5 % on the
+    Fig. 5 ball at 10 N), and rings down (time constant ~0.16-0.18 s) on softer ones; a = -0.105 holds the
+    Fig. 5 ball steadily -- room for an agent to improve), the object ranges ``radius_range``, ``mass_range``, ``stiffness_range``,
     ``damping_range``, ``position_range``, ``target_force_range``, ``success_impact_ratio``,
     ``success_centering``, ``render_mode`` ("rgb_array"), ``record`` (True: keep every physics step for
     ``plot_episode``; off by default to keep ``step`` lean).

@@ -28,7 +28,7 @@ def held_state(params: GripperParams, ball: Ball, force: float, c: float) -> tup
     x[2] = (x1 + H + force / kg) / rg
     x[6] = (x2 - H - force / kg) / rg
     i = force / kf
-    x[16], x[17], x[18], x[19] = i, -i, i, -i
+    x[dyn.S_CMD1], x[dyn.S_CMD2] = i, -i  # the armature currents track them: slew deficits 0
     delta = force / (c * kf)
     return x, (x1 + delta, x2 - delta)
 
@@ -97,7 +97,7 @@ class TransportTask(Task):
         core.P[i] = p
         core.X[i] = x
         core.SC[i] = cfg
-        close_to_force_hold(core.SS[i], cfg, 0.0, u1, u2, x[18], x[19])
+        close_to_force_hold(core.SS[i], cfg, 0.0, u1, u2, *dyn.armature_currents(x, params.current_limit))
         core.TASK[i, kn.T_TARGET_FORCE] = force
 
     def metrics(self, hist, task, n):
@@ -147,7 +147,8 @@ class GripperTransportEnv(GripperEnv):
     ## Rewards
     ``force`` = -w*|F - F_target|/F_target (w 1); ``overshoot`` = -w*max(0, peak force in the step -
     F_target)/F_target (w 1); ``centering`` = -w*|ball position|/1 mm (w 0.1); ``chatter`` = -w*gear-face
-    switches in the step (w 0.01); ``diverged`` (w 100). They sum to the reward.
+    switches in the step (w 0.01); ``diverged`` = -w once if the simulation diverges (w 100; that period is
+    discarded as in GripperGrasp-v0). They sum to the reward.
 
     ## Metrics
     ``target_force``; ``grip_force_error`` mean |F - F_target| over the episode [N] (and ``_relative``);
