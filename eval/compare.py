@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -35,22 +36,11 @@ import impedance_envs  # noqa: F401  (registers the ids)
 from agents.policies import find_vecnormalize, load_agent  # noqa: F401  (find_vecnormalize: re-export)
 from agents.wrappers import apply_wrappers
 from impedance_envs._cli import UsageError, blame, output_dir, run_cli
+from impedance_envs.registry import ENVS, Composite
 
-#: env family (id prefix) -> baseline name -> ("module:Class", env kwargs it needs). Built as Class(env) on
-#: an env made with those kwargs over --env-kwargs (the task and its objects are the same; only the action
-#: parametrization differs, e.g. the naive step input sets gains and commands directly).
-BASELINES = {
-    "impedance_envs/Gripper": {
-        "analog": ("impedance_envs.baselines:AnalogBaseline", {}),
-        "naive": ("impedance_envs.baselines:NaiveBaseline", {"action_mode": "absolute", "control_reference": True}),
-        "tuned": ("impedance_envs.baselines:TunedFixedBaseline", {}),
-    },
-    # "analog" is the paper's fixed compensator H (Sec. VI-B1) so one command line serves both devices.
-    "impedance_envs/Rcc": {"analog": ("impedance_envs.baselines:RccFixedHBaseline", {}),
-                           "fixed_h": ("impedance_envs.baselines:RccFixedHBaseline", {}),
-                           "contact_model": ("impedance_envs.baselines:RccContactModelBaseline", {}),
-                           "tuned": ("impedance_envs.baselines:TunedFixedBaseline", {})},
-}
+#: env id -> baseline name -> ("module:Class", env kwargs it needs): the records' ``baselines``
+#: (:class:`impedance_envs.registry.EnvRecord` says how a baseline is built).
+BASELINES = {r.id: r.baselines for r in ENVS}
 #: Policies read from a cached :mod:`eval.oracle` result (``--oracle``): the best two-phase schedule per object
 #: (two-phase includes the constant ones) and the best constant action per object.
 ORACLE_POLICIES = {"oracle": "two_phase", "oracle_constant": "constant"}
@@ -82,11 +72,9 @@ def _import(path: str):
     return getattr(__import__(module, fromlist=[name]), name)
 
 
-def baseline_names(env_id: str) -> dict[str, str]:
-    for prefix, table in BASELINES.items():
-        if env_id.startswith(prefix):
-            return table
-    return {}
+def baseline_names(env_id: str) -> Mapping[str, tuple[str, Mapping]]:
+    """The baselines of ``env_id`` (none for an env outside the registry)."""
+    return BASELINES.get(env_id, {})
 
 
 @dataclass
@@ -271,58 +259,18 @@ def add_derived_metrics(rows: dict[str, list], period: float, env_id: str | None
                 r["metrics"][name + "_capped"] = v if math.isfinite(v) else cap
 
 
-#: What "beats the baseline" means per env: every ``primary`` metric significantly better (the paired 95 %
-#: interval of agent - reference entirely on the good side) and no ``guard`` metric significantly worse.
-#: (metric, +1 if higher is better else -1).
-CRITERIA = {
-    "impedance_envs/GripperGrasp-v0": {"primary": [("first_impact_error", -1)],
-                                       "guards": [("settle_time_capped", -1), ("grip_force_error", -1)]},
-    "impedance_envs/GripperPosition-v0": {"primary": [("chatter", -1)],
-                                          "guards": [("settle_time_capped", -1), ("final_position_error", -1)]},
-    "impedance_envs/GripperTransport-v0": {"primary": [("grip_force_std", -1)],
-                                           "guards": [("grip_force_error", -1), ("centering_error", -1)]},
-    "impedance_envs/RccContact-v0": {"primary": [("rms_force_error", -1)], "guards": [("settle_time_capped", -1)]},
-    "impedance_envs/RccDeburr-v0": {"primary": [("surface_error_rms", -1)], "guards": [("peak_normal_force", -1)]},
-}
-
-
-#: Composite score per env, lower is better: the sum over the terms of min(|metric| / scale, cap) (a term
-#: "1-<metric>" uses 1 - metric, so a failed episode pays 1; inf counts as the cap); a diverged episode scores
-#: every cap, the worst total.
-#: Scales are the tolerances the env's success uses or its default episode duration (settle times). One
-#: definition used by eval.tune (the tuned baseline's objective), eval.oracle (the per-object search), the
-#: report (``composite`` row, headroom) and tests/test_learning_tasks.py.
-COMPOSITE: dict[str, tuple[str, list[tuple[str, float, float]]]] = {
-    "impedance_envs/GripperGrasp-v0": (
-        "first_impact_error + grip_force_error_relative + settle_time/0.5 s + centering_error/1 cm "
-        "+ chatter/(1000/s) + (1 - success)",
-        [("first_impact_error", 1.0, 10.0), ("grip_force_error_relative", 1.0, 2.0), ("settle_time", 0.5, 1.0),
-         ("centering_error", 0.01, 1.0), ("chatter", 1000.0, 1.0), ("1-success", 1.0, 1.0)]),
-    "impedance_envs/GripperTransport-v0": (
-        "grip_force_error_relative + grip_force_std/target + centering_error/1 mm (cap 5) "
-        "+ contact_lost_time/0.5 s + chatter/(1000/s) + (1 - success)",
-        [("grip_force_error_relative", 1.0, 2.0), ("grip_force_std_relative", 1.0, 2.0),
-         ("centering_error", 1e-3, 5.0), ("contact_lost_time", 0.5, 1.0), ("chatter", 1000.0, 1.0),
-         ("1-success", 1.0, 1.0)]),
-    "impedance_envs/GripperPosition-v0": (
-        "settle_time/0.2 s + final_position_error/0.1 mm (cap 10) + chatter/(100/s) (cap 5) + overshoot (cap 2) "
-        "+ (1 - success)",
-        [("settle_time", 0.2, 1.0), ("final_position_error", 1e-4, 10.0), ("chatter", 100.0, 5.0),
-         ("overshoot", 1.0, 2.0), ("1-success", 1.0, 1.0)]),
-    "impedance_envs/RccContact-v0": (
-        "rms_force_error + settle_time/0.6 s + force_ripple + separations/5 (cap 1) + (1 - success)",
-        [("rms_force_error", 1.0, 2.0), ("settle_time", 0.6, 1.0), ("force_ripple", 1.0, 2.0),
-         ("separations", 5.0, 1.0), ("1-success", 1.0, 1.0)]),
-    "impedance_envs/RccDeburr-v0": (
-        "surface_error_rms/0.07 mm (cap 10) + (1 - within_tolerance) + stalls (cap 5) + 5 if not completed "
-        "+ (1 - success)",
-        [("surface_error_rms", 0.07, 10.0), ("1-within_tolerance", 1.0, 1.0), ("stalls", 1.0, 5.0),
-         ("1-completed", 0.2, 5.0), ("1-success", 1.0, 1.0)]),
-}
+#: What "beats the baseline" means per env (the records' ``criteria``, see
+#: :class:`impedance_envs.registry.EnvRecord`): every ``primary`` metric significantly better and no ``guard``
+#: metric significantly worse.
+CRITERIA = {r.id: r.criteria for r in ENVS if r.criteria is not None}
+#: Composite score per env, lower is better (the records' ``composite``, defined in
+#: :class:`impedance_envs.registry.EnvRecord`).
+COMPOSITE: dict[str, Composite] = {r.id: r.composite for r in ENVS if r.composite is not None}
 
 
 def composite_score(env_id: str, metrics: dict) -> float:
-    """The :data:`COMPOSITE` score of one episode's metrics (lower is better; diverged = the worst)."""
+    """The composite score (the record's ``composite``) of one episode's metrics (lower is better; diverged = the
+    worst)."""
     _, terms = COMPOSITE[env_id]
     if metrics.get("diverged"):
         return float(sum(cap for _, _, cap in terms))

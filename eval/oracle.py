@@ -5,7 +5,7 @@
 
 For every object (reset seed ``--seed + k``, or ``--objects``: a JSON list of reset options, seeds as
 eval.compare gives them) CMA-ES (``cma``, seeded) minimizes that object's composite score
-(:data:`eval.compare.COMPOSITE`) by evaluating the candidates on the very object -- knowledge no deployable policy
+(the env record's ``composite`` in :mod:`impedance_envs.registry`) by evaluating the candidates on the very object -- knowledge no deployable policy
 has, so its numbers bound what a constant or two-phase gain schedule can reach:
 
 * ``constant``: one action for the whole episode; start point the shipped tuned action (``eval.tune``), and the

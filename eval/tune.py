@@ -3,8 +3,8 @@
     python -m eval.tune --env impedance_envs/GripperGrasp-v0 --objects 24 --popsize 10 --generations 20
 
 CMA-ES (``cma``, fixed ``--seed``) over the env's default action box [-1, 1]^n, minimizing the mean composite
-score (:data:`eval.compare.COMPOSITE`) over the training objects: reset seeds ``--first-seed`` ..
-``--first-seed + --objects - 1`` (the training range; held-out evaluation uses seeds 5,000,000+). The start
+score (the env record's ``composite``, :class:`impedance_envs.registry.EnvRecord`) over the training objects:
+reset seeds ``--first-seed`` .. ``--first-seed + --objects - 1`` (the training range; held-out evaluation uses seeds 5,000,000+). The start
 point is the analog baseline's action (the zero action of the gripper's residual mode, the paper's fixed H on the
 RCC), so the result is never worse than the baseline on these objects. Writes
 ``impedance_envs/baselines/tuned/<EnvName>.json`` (read by :class:`impedance_envs.baselines.TunedFixedBaseline`):
@@ -31,8 +31,9 @@ import gymnasium as gym
 import numpy as np
 
 import impedance_envs  # noqa: F401  (registers the ids)
-from eval.compare import COMPOSITE, composite_score
+from eval.compare import composite_score
 from impedance_envs.baselines.tuned import TUNED_DIR
+from impedance_envs.registry import ENVS, record
 
 # --- schedules -----------------------------------------------------------------------------------------
 
@@ -199,7 +200,7 @@ def tune(env_id: str, objects: int, first_seed: int, popsize: int, generations: 
     env.close()
     return {
         "env": env_id, "action": [float(v) for v in best_x], "action_names": names,
-        "env_kwargs": {}, "composite": COMPOSITE[env_id][0],
+        "env_kwargs": {}, "composite": record(env_id).composite[0],
         "training_score": float(best_f), "analog_training_score": float(np.mean([m["composite"] for m in analog])),
         "training_success": float(np.mean([m.get("success", 0.0) for m in tuned])),
         "analog_training_success": float(np.mean([m.get("success", 0.0) for m in analog])),
@@ -233,8 +234,9 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--seed", type=int, default=0, help="CMA-ES seed (default 0)")
     p.add_argument("--out", default=None, help="output JSON (default impedance_envs/baselines/tuned/<EnvName>.json)")
     a = p.parse_args(argv)
-    if a.env not in COMPOSITE:
-        raise SystemExit(f"no composite score for {a.env}; known: {sorted(COMPOSITE)}")
+    r = record(a.env)
+    if r is None or r.composite is None:
+        raise SystemExit(f"no composite score for {a.env}; known: {sorted(e.id for e in ENVS if e.composite)}")
     if a.first_seed + a.objects > 5_000_000:
         raise SystemExit("training seeds must stay below 5,000,000 (held-out evaluation seeds)")
     result = tune(a.env, a.objects, a.first_seed, a.popsize, a.generations, a.seed)

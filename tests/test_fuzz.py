@@ -4,7 +4,7 @@ env runs with finite observations, rewards and reward terms and a consistent epi
 
 Two hypothesis profiles: ``fuzz-ci`` (the default suite: a few examples per env, the whole file in well under
 a minute on 2 cores) and ``fuzz-long`` (the same properties with many more examples, ``-m slow``). The envs
-come from the registry (``impedance_envs._registration.ENV_SPECS``), so a new env is fuzzed the moment it is
+come from the registry (``impedance_envs.registry.ENVS``), so a new env is fuzzed the moment it is
 registered. The end of the file holds the reproducers of defects found by an earlier fuzz audit.
 """
 
@@ -22,13 +22,13 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import impedance_envs  # noqa: F401  (registers the ids)
-from impedance_envs._registration import ENV_SPECS, NAMESPACE
+from impedance_envs.registry import ENVS
 from impedance_envs.gripper import GripperParams
 from impedance_envs.gripper.envs.base import _COMMON_KW
 from impedance_envs.gripper.envs.grasp import DEFAULT_RANGES
 
-ENV_IDS = sorted(f"{NAMESPACE}/{name}" for name in ENV_SPECS)
-VECTOR_IDS = [i for i in ENV_IDS if ENV_SPECS[i.split("/")[1]].get("vector_entry_point")]
+ENV_IDS = sorted(r.id for r in ENVS)
+VECTOR_IDS = sorted(r.id for r in ENVS if r.vector_entry_point)
 
 settings.register_profile("fuzz-ci", max_examples=25, deadline=None, derandomize=True,
                           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
@@ -293,7 +293,7 @@ def test_fuzz_reset_options_long(env_id, data):
 
 
 def test_every_registered_env_is_fuzzed_with_its_arguments():
-    assert len(ENV_IDS) == len(ENV_SPECS) >= 5
+    assert len(ENV_IDS) == len(ENVS) >= 5
     for env_id in ENV_IDS:
         assert len(_constructor_names(env_id)) >= 5, env_id
 

@@ -1,10 +1,10 @@
 """The learning tasks cannot be gamed, and their returns rank policies as their composite scores do.
 
 * Never touching the object, diverging and doing nothing all lose to the analog baseline by
-  ``eval.compare.CRITERIA`` (the verdict eval.compare prints) and by the mean return: an untouched object scores
+  the env record's ``criteria`` (the verdict eval.compare prints) and by the mean return: an untouched object scores
   the worst first-impact error, a diverged episode the worst value of every metric and never settles.
 * The return orders analog, the shipped tuned constant action, the per-object oracle and never-touch the same way
-  as ``eval.compare.COMPOSITE`` (on a handful of training objects).
+  as the env record's ``composite`` (on a handful of training objects).
 
 The diverging "policy" is the analog baseline whose simulation state is blown up in mid-episode (a finger
 velocity of 1e8 m/s, the RCC's motor at 1000 rad/s): it tests how a diverged episode is scored, which is what a
@@ -21,7 +21,6 @@ import pytest
 
 import impedance_envs  # noqa: F401  (registers the ids)
 from eval.compare import (
-    COMPOSITE,
     add_derived_metrics,
     composite_score,
     env_period,
@@ -37,6 +36,7 @@ from impedance_envs.baselines import (
 from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.params import FULLY_OPEN
 from impedance_envs.rcc.model import driving_map
+from impedance_envs.registry import ENVS, record
 
 GRASP = "impedance_envs/GripperGrasp-v0"
 SEEDS = list(range(8))  # training seeds: these tests choose nothing on held-out objects
@@ -144,7 +144,7 @@ def test_never_touch_do_nothing_and_diverging_lose_to_analog_on_grasp():
         assert m["settle_time"] == math.inf and m["settle_time_capped"] == pytest.approx(0.5)
         assert m["first_impact_error"] == kn.FIRST_IMPACT_ERROR_CAP
         assert m["grip_force_error_relative"] == kn.FORCE_ERROR_CAP and not m["success"]
-        assert m["composite"] == sum(cap for _, _, cap in COMPOSITE[GRASP][1])
+        assert m["composite"] == sum(cap for _, _, cap in record(GRASP).composite[1])
         assert m["return"] < -100.0
     assert all(r["metrics"]["touched"] for r in rows["analog"])
     for label in ("never_touch", "do_nothing", "diverging"):
@@ -156,7 +156,7 @@ def test_never_touch_do_nothing_and_diverging_lose_to_analog_on_grasp():
 def test_diverging_loses_to_analog(env_id):
     analog = RccFixedHBaseline if "Rcc" in env_id else AnalogBaseline
     rows = _score(env_id, {"analog": (analog, {}), "diverging": (Diverging, {})}, SEEDS[:6])
-    worst = sum(cap for _, _, cap in COMPOSITE[env_id][1])
+    worst = sum(cap for _, _, cap in record(env_id).composite[1])
     for r in rows["diverging"]:
         m = r["metrics"]
         assert m["diverged"] and not m.get("success", False) and m["composite"] == worst
@@ -195,7 +195,7 @@ def test_return_orders_policies_as_the_composite_score():
 def test_tuned_baseline_plays_its_shipped_action_and_refuses_a_mismatched_env():
     from impedance_envs.baselines.tuned import tuned_values
 
-    for env_id in COMPOSITE:
+    for env_id in [r.id for r in ENVS if r.composite is not None]:
         values = tuned_values(env_id)
         env = gym.make(env_id)
         policy = TunedFixedBaseline(env)

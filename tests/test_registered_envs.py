@@ -1,5 +1,6 @@
 """Every environment registered under the ``impedance_envs/`` namespace (Gymnasium tests/envs/test_envs.py and
-dm_control suite_test.py style): a new env is tested the moment it is added to ENV_SPECS."""
+dm_control suite_test.py style): a new env is tested the moment its record is added to
+``impedance_envs.registry.ENVS``."""
 
 from __future__ import annotations
 
@@ -229,3 +230,32 @@ def test_batched_env_names_the_row_and_the_index(env_id):
         venv.reset(options="x")
     obs, *_ = venv.step(np.full((3, n), 5.0))  # clipped
     assert np.all(np.isfinite(obs))
+
+
+def test_the_registry_is_what_gymnasium_registers():
+    """Every record of ``impedance_envs.registry.ENVS`` is registered with its own entry points and episode length,
+    and nothing else is registered under the namespace; every record names its baselines, criteria and composite
+    over metrics and the criteria's metrics are ones eval.compare reports."""
+    from impedance_envs.registry import ENVS
+
+    assert sorted(r.id for r in ENVS) == ENV_IDS
+    for r in ENVS:
+        spec = gym.spec(r.id)
+        assert spec.entry_point == r.entry_point and spec.max_episode_steps == r.max_episode_steps
+        assert getattr(spec, "vector_entry_point", None) == r.vector_entry_point
+        assert "analog" in r.baselines and r.criteria["primary"] and r.composite[1], r.id
+        assert (r.batched_adapter is not None) == (r.vector_entry_point is not None), r.id
+
+
+def test_importing_the_registry_is_cheap():
+    """The registry and the registration import no env module (so no numba kernel of the gripper and no MuJoCo
+    model of the RCC) and not MuJoCo itself: entry points are strings. (The package's ``__init__`` imports numba
+    only to point its cache directory.)"""
+    import subprocess
+    import sys
+
+    code = ("import sys, impedance_envs.registry, impedance_envs._registration; "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'mujoco' "
+            "or m.startswith(('impedance_envs.gripper', 'impedance_envs.rcc'))))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]", out

@@ -8,6 +8,7 @@ import gymnasium as gym
 
 import impedance_envs  # noqa: F401  (registers the impedance_envs/ ids)
 from agents.wrappers import apply_wrappers
+from impedance_envs.registry import record
 
 
 def has_vector_entry_point(env_id: str) -> bool:
@@ -21,22 +22,19 @@ def make_single_env(env_id: str, env_kwargs: dict | None = None, wrappers: list 
     return apply_wrappers(env, wrappers)
 
 
-#: env id prefix -> "module:function(env_id, n_envs, seed, **env_kwargs)" building the SB3 VecEnv over the
-#: env's own batched VectorEnv (the env package owns the adapter; SB3 needs same-step autoreset).
-BATCHED_ADAPTERS = {"impedance_envs/Gripper": "impedance_envs.gripper.envs.sb3:make_sb3_vec_env"}
-
-
 def _batched_sb3_vec_env(env_id: str, n_envs: int, seed: int, env_kwargs: dict):
-    for prefix, target in BATCHED_ADAPTERS.items():
-        if env_id.startswith(prefix):
-            module, _, name = target.partition(":")
-            return getattr(__import__(module, fromlist=[name]), name)(env_id, n_envs, seed, **env_kwargs)
-    raise ValueError(f"{env_id}: no SB3 adapter for its batched VectorEnv is known (see BATCHED_ADAPTERS); "
-                     "use --vectorization dummy")
+    r = record(env_id)
+    if r is None or r.batched_adapter is None:
+        raise ValueError(f"{env_id}: no SB3 adapter for its batched VectorEnv is known (the record's "
+                         "batched_adapter in impedance_envs.registry); use --vectorization dummy")
+    module, _, name = r.batched_adapter.partition(":")
+    return getattr(__import__(module, fromlist=[name]), name)(env_id, n_envs, seed, **env_kwargs)
 
 
 def has_batched_adapter(env_id: str) -> bool:
-    return has_vector_entry_point(env_id) and any(env_id.startswith(p) for p in BATCHED_ADAPTERS)
+    """Whether ``env_id`` has a batched VectorEnv and an SB3 adapter over it (its record's ``batched_adapter``)."""
+    r = record(env_id)
+    return r is not None and r.batched_adapter is not None and has_vector_entry_point(env_id)
 
 
 def make_vec_env(
