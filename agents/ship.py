@@ -25,7 +25,7 @@ def write_readme(dest: Path, eval_command: str) -> None:
     results = json.loads((dest / "report" / "results.json").read_text())
     ref = results["reference"]
     lines = [f"# {results['env']}: shipped agent", "", "Trained with (`command.txt`):", "", "```",
-             *[l for l in (dest / "command.txt").read_text().splitlines() if not l.startswith("#")], "```", ""]
+             *[ln for ln in (dest / "command.txt").read_text().splitlines() if not ln.startswith("#")], "```", ""]
     if (dest / "timing.txt").exists():
         lines += [f"Training time: {(dest / 'timing.txt').read_text().strip()} (2 shared cores).", ""]
     lines += ["Evaluated with:", "", "```", eval_command, "```", "",

@@ -56,9 +56,9 @@ class ForceBandBonus(gym.Wrapper):
     """Training-time shaping for the grasp: ``+weight`` in every step whose mean contact force is within
     ``band`` (relative) of the target, logged as ``info["reward_band"]``.
 
-    The env's own force term, -|F - F_t|/F_t, is almost as happy with 10 % as with 1 % error, while the issue
-    scores settling (within 5 % from then on); this bonus rewards exactly being inside the band. It reads the
-    true contact force from ``info["privileged"]`` -- reward only, never the observation -- and leaves
+    The env's own force term, -|F - F_t|/F_t, is almost as happy with 10 % as with 1 % error, while the ``settle_time``
+    metric counts settling only within 5 % (from then on); this bonus rewards exactly being inside the band. It reads
+    the true contact force from ``info["privileged"]`` -- reward only, never the observation -- and leaves
     ``info["metrics"]`` untouched, so evaluation is unaffected.
     """
 

@@ -5,9 +5,9 @@
 Prints simulated seconds per wall second of ``simulate`` (compiled fixed-step RK4) and the speed ratio against
 a plain scipy ``solve_ivp(method="LSODA")`` integration of the same equations at matched accuracy: the same
 derivative source run by the Python interpreter (``dynamics.derivative.py_func``). "Matched accuracy": the
-loosest scipy rtol (1e-3 ... 1e-8) whose peak-force error is no larger than the RK4 run's; also reported
-against the loosest rtol within the issue's 0.5 % ceiling. The reference is LSODA at rtol 1e-10 on the compiled
-derivative. A benchmark, not a test: numbers depend on the machine.
+loosest scipy rtol (1e-3 ... 1e-8) whose peak-force error is no larger than the RK4 run's; also reported against the
+loosest rtol within a 0.5 % peak-force error (``TOLERANCE``, the accuracy the core must reach). The reference is LSODA
+at rtol 1e-10 on the compiled derivative. A benchmark, not a test: numbers depend on the machine.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ from impedance_envs.gripper.reference import simulate_lsoda
 BALL = Ball(radius=0.01, mass=0.5, stiffness=1e4, damping=1.0, position=0.01)
 PARAMS = GripperParams(differentiator_tau=1e-5, current_loop_tau=1e-5)
 DURATION = 0.25
-TOLERANCE = 0.005  # the issue's "<= 0.5 % error on peak contact force"
+TOLERANCE = 0.005  # the accuracy target of the core: <= 0.5 % error on the peak contact force
 
 
 def plain_scipy(gains: Gains, rtol: float) -> tuple[float, np.ndarray]:
@@ -95,13 +95,14 @@ def bench(args: argparse.Namespace) -> None:
                                    sim_per_wall=DURATION / wall, peak_error=float(np.max(np.abs(peaks / truth - 1)))))
         for step in (5e-6, 1e-5, 2e-5):
             simulate(DURATION, gains, BALL, (0.0, 0.0), PARAMS, step=step)  # compile / warm up
-            wall = best_time(lambda: simulate(DURATION, gains, BALL, (0.0, 0.0), PARAMS, step=step), args.repeat)
+            wall = best_time(lambda g=gains, h=step: simulate(DURATION, g, BALL, (0.0, 0.0), PARAMS, step=h),
+                             args.repeat)
             peaks = simulate(DURATION, gains, BALL, (0.0, 0.0), PARAMS, step=step).contact_force.max(axis=0)
             err = float(np.max(np.abs(peaks / truth - 1)))
             row = dict(case=label, solver=f"compiled RK4, h = {step * 1e6:g} us", wall_s=wall,
                        sim_per_wall=DURATION / wall, peak_error=err)
             # scipy at matched accuracy: the loosest rtol that is at least as accurate as this run; and at the
-            # issue's ceiling of 0.5 %
+            # 0.5 % accuracy target
             for key, target in (("vs_scipy_matched", err), ("vs_scipy_0.5%", TOLERANCE)):
                 ok = [r for r in scipy_rows if r["peak_error"] <= target]
                 if ok:

@@ -1,5 +1,5 @@
 """Steps per second of the gripper envs with random actions, single and batched, beside gymnasium's
-InvertedPendulum-v5 in the same run (issue 3, section 9).
+InvertedPendulum-v5 in the same run (a MuJoCo env of similar size as the yardstick for the step rate).
 
     python -m benchmarks.bench_gripper_envs [--steps 10000] [--batch 64] [--batch-steps 1000] [--repeats 3]
                                             [--physics-step auto,2e-5]

@@ -24,10 +24,10 @@ i.e. the zero residual action, and two extreme gain actions: "stiff" a -> a_min,
 Open-loop replay compares the integrators on identical inputs; the closed loop (the baseline schedule reacts
 to the measured state: contact detection, the velocity-gain switch) would otherwise amplify any difference
 into a different schedule. The window is short on purpose: GripperGrasp-v0 from the start to 20 ms after the
-first impact (``--after``), GripperTransport-v0 20 ms, GripperPosition-v0 100 ms (noiseless). With the paper's a = -0.11 the analog
-baseline's static grip is linearly unstable on balls stiffer than about 5e3 N/m and limit-cycles with the
-drivers at their limits; over a long window two integrations of such a grip separate like any two runs of a
-chaotic system, which measures the chaos, not the integration error.
+first impact (``--after``), GripperTransport-v0 20 ms, GripperPosition-v0 100 ms (noiseless). With the paper's a = -0.11
+the analog baseline's static grip is linearly unstable on balls stiffer than about 5e3 N/m and limit-cycles with the
+drivers at their limits; over a long window two integrations of such a grip separate like any two runs of a chaotic
+system, which measures the chaos, not the integration error.
 
 Column "rule": the envs' default, the per-object rule :func:`impedance_envs.gripper.envs.base.physics_step_for`
 (h = min(h_max, 0.1/omega_contact), an integer number of steps per 1 ms period; h_max = 50 us, 10 us for
@@ -102,7 +102,8 @@ def main() -> None:
                 Path(args.out).write_text("\n".join(lines) + "\n")
     lines.append("")
     lines.append("Worst over all corners (peak %, first impact %, position um): " + "; ".join(
-        f"{n}: {w[0] * 100:.3f} / {w[1] * 100:.3f} / {w[2] * 1e6:.2f}" for n, w in zip(names, worst.values())))
+        f"{n}: {w[0] * 100:.3f} / {w[1] * 100:.3f} / {w[2] * 1e6:.2f}"
+        for n, w in zip(names, worst.values(), strict=True)))
     print(lines[-1])
     Path(args.out).write_text("\n".join(lines) + "\n")
 

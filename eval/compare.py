@@ -12,9 +12,9 @@ Every policy meets the same objects: episode ``k`` of every policy is reset with
 from the run's ``config.yaml`` beside it. Everything acts through SB3's ``predict(obs, state, episode_start,
 deterministic=True)``: baselines and agents share one scoring path.
 
-Writes ``<out>/objects.json`` (the objects used, replayable with ``--objects``), ``<out>/results.json`` -- per policy the mean and 95 % Student-t interval of every
-``info["metrics"]`` entry, paired differences against the reference policy (first baseline given) on the
-same objects, and the per-episode rows -- plus ``metrics.png`` (per-metric comparison) and
+Writes ``<out>/objects.json`` (the objects used, replayable with ``--objects``), ``<out>/results.json`` -- per policy
+the mean and 95 % Student-t interval of every ``info["metrics"]`` entry, paired differences against the reference policy
+(first baseline given) on the same objects, and the per-episode rows -- plus ``metrics.png`` (per-metric comparison) and
 ``time_response_<k>.png`` (the same object under every policy over time, paper style).
 """
 
@@ -57,7 +57,8 @@ class Args:
     episodes: int = field(default=1, metadata={"help": "episodes per object (seed seed + k*episodes + e)"})
     seed: int = field(default=2_000_000, metadata={"help": "first reset seed (held out: training uses 0..n_envs)"})
     env_kwargs: str = field(default="{}", metadata={"help": "YAML/JSON dict of gym.make kwargs for baselines"})
-    reference: str | None = field(default=None, metadata={"help": "policy the others are compared to (default: first baseline)"})
+    reference: str | None = field(default=None, metadata={"help": "policy the others are compared to "
+                                                                     "(default: first baseline)"})
     plot_objects: int = field(default=1, metadata={"help": "time-response figures for the first N objects"})
     out: str = field(default="reports/compare", metadata={"help": "output directory"})
     oracle: str | None = field(default=None, metadata={"help": "eval.oracle result JSON for the policies 'oracle' "
@@ -229,9 +230,9 @@ def add_derived_metrics(rows: dict[str, list], period: float, env_id: str | None
                         full_duration: float | None = None) -> None:
     """Metrics computed from the env's, in place, identically for every policy.
 
-    * ``first_impact_ratio`` = first_impact_force / target_force (the issue's "first impact / target force")
-      and ``first_impact_error`` = |ratio - 1| (how far the first impact is from the target, relative) where the
-      env does not report it (the gripper envs do: never touching scores the worst value there, not 1);
+    * ``first_impact_ratio`` = first_impact_force / target_force (how hard the first impact is relative to the grip
+      asked for) and ``first_impact_error`` = |ratio - 1| (how far the first impact is from the target, relative) where
+      the env does not report it (the gripper envs do: never touching scores the worst value there, not 1);
     * for a metric that is infinite in some episode (``settle_time`` when the force never settles, and every
       diverged episode), ``<m>_capped`` replaces inf by the full episode duration ``full_duration`` (never the
       shorter length of a diverged episode, so diverging never scores better than never settling), and
@@ -298,7 +299,7 @@ def headroom(results: dict, analog: str = "analog", oracle: str = "oracle") -> d
     names = ["composite", "success"] + [m for role in ("primary", "guards") for m, _ in crit.get(role, [])]
     names = [n for n in dict.fromkeys(names) if n in pols[analog]["summary"]]
     out = {}
-    for label, pol in pols.items():
+    for label, _pol in pols.items():
         if label in (analog, oracle):
             continue
         row = {}
@@ -387,7 +388,7 @@ def plot_metrics(results: dict, path: Path) -> None:
     cols = min(4, len(metrics))
     rows = math.ceil(len(metrics) / cols)
     fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
-    for ax, m in zip(axes.flat, metrics):
+    for ax, m in zip(axes.flat, metrics, strict=False):
         means, lo, hi = [], [], []
         for label in labels:
             s = results["policies"][label]["summary"][m]
@@ -417,7 +418,7 @@ def plot_time_response(traces: dict[str, dict], period: float, title: str, path:
     if not keys:  # a generic env: the reward
         keys = ["reward"]
     fig, axes = plt.subplots(len(keys), 1, figsize=(7, 2.2 * len(keys)), sharex=True, squeeze=False)
-    for ax, key in zip(axes[:, 0], keys):
+    for ax, key in zip(axes[:, 0], keys, strict=False):
         for i, (label, trace) in enumerate(traces.items()):
             if key not in trace:
                 continue
@@ -528,7 +529,7 @@ def compare(args: Args) -> dict:
     results = {
         "env": args.env,
         "policies": {label: {"kind": s.kind, "source": p, "summary": summarize(rows[label], metric_names),
-                             "rows": rows[label]} for label, s, p in zip(labels, specs, args.policies)},
+                             "rows": rows[label]} for label, s, p in zip(labels, specs, args.policies, strict=True)},
         "reference": reference,
         "paired_vs_reference": {label: paired(rows[label], rows[reference], metric_names)
                                 for label in labels if label != reference},
@@ -573,7 +574,8 @@ def build_parser() -> argparse.ArgumentParser:
         if f.default is dataclasses.MISSING:
             parser.add_argument(flag, type=typ, required=True, help=help_, **meta)
         else:
-            parser.add_argument(flag, type=typ, default=f.default, help=help_ if "default" in help_ else f"{help_} (default: {f.default})", **meta)
+            help_ = help_ if "default" in help_ else f"{help_} (default: {f.default})"
+            parser.add_argument(flag, type=typ, default=f.default, help=help_, **meta)
     return parser
 
 

@@ -90,16 +90,19 @@ def main(argv=None) -> dict:
     a_best = env.h_to_action(best["h_n"], best["h_t"], CORNER_HZ)
     out = {"train_seeds": train, "test_seeds": test, "grid": grid,
            "best": {"h_n": best["h_n"], "h_t": best["h_t"]}, "fixed": {"h_n": h_fix[0], "h_t": h_fix[1]},
-           "train": {"fixed": score(env, a_fix, train), "best": {k: v for k, v in best.items() if k not in ("h_n", "h_t")},
+           "train": {"fixed": score(env, a_fix, train),
+                     "best": {k: v for k, v in best.items() if k not in ("h_n", "h_t")},
                      "oracle_success_rate": oracle},
            "test": {"fixed": score(env, a_fix, test), "best": score(env, a_best, test)}}
 
-    lines = ["| policy | H_n [m/N] | H_t [m/N] | parts | success | within tol. (mean) | max error median [mm] | rms Fn [N] |",
+    lines = ["| policy | H_n [m/N] | H_t [m/N] | parts | success | within tol. (mean) | max error median [mm] "
+             "| rms Fn [N] |",
              "|---|---|---|---|---|---|---|---|"]
     for split, seeds in (("train", train), ("test", test)):
         for name, h in (("paper's fixed H", h_fix), ("best constant H", (best["h_n"], best["h_t"]))):
             r = out[split]["fixed" if name.startswith("paper") else "best"]
-            lines.append(f"| {name} ({split}) | {h[0]:.3e} | {h[1]:.2e} | {len(seeds)} (seeds {seeds[0]}-{seeds[-1]}) | "
+            lines.append(f"| {name} ({split}) | {h[0]:.3e} | {h[1]:.2e} | {len(seeds)} "
+                         f"(seeds {seeds[0]}-{seeds[-1]}) | "
                          f"{r['success_rate']:.3f} | {r['within_tolerance']:.3f} | {r['max_error_median_mm']:.3f} | "
                          f"{r['rms_normal_force']:.2f} |")
     lines.append(f"| per-part best grid H (train, oracle) | - | - | {len(train)} | {oracle:.3f} | - | - | - |")

@@ -5,8 +5,8 @@
 
 For every object (reset seed ``--seed + k``, or ``--objects``: a JSON list of reset options, seeds as
 eval.compare gives them) CMA-ES (``cma``, seeded) minimizes that object's composite score
-(the env record's ``composite`` in :mod:`impedance_envs.registry`) by evaluating the candidates on the very object -- knowledge no deployable policy
-has, so its numbers bound what a constant or two-phase gain schedule can reach:
+(the env record's ``composite`` in :mod:`impedance_envs.registry`) by evaluating the candidates on the very
+object -- knowledge no deployable policy has, so its numbers bound what a constant or two-phase gain schedule can reach:
 
 * ``constant``: one action for the whole episode; start point the shipped tuned action (``eval.tune``), and the
   analog and tuned actions are candidates too (never worse than either on that object);
@@ -55,7 +55,7 @@ def lockstep_cma(seeds: list[int], x0s: list[np.ndarray], decode, env_id: str, p
         rows, index = _rows_for(xs_per_object, seeds, decode)
         ms = evaluate(env_id, rows, options=[options_list[o] for o, _ in index])
         per = [[None] * len(xs) for xs in xs_per_object]
-        for (o, j), m in zip(index, ms):
+        for (o, j), m in zip(index, ms, strict=True):
             per[o][j] = m
             if best[o] is None or m["composite"] < best[o][1]["composite"]:
                 best[o] = (np.asarray(xs_per_object[o][j], float), m)

@@ -122,7 +122,8 @@ def mechanism_plots(out: Path, P: RccParams, quick: bool):
     ax = fig.add_subplot(projection="3d")
     A, B = np.meshgrid(degs, degs, indexing="ij")
     ax.plot_surface(A, B, W, cmap="viridis")
-    ax.set(xlabel="d theta1 [deg]", ylabel="d theta4 [deg]", zlabel="omega_d", title="Fig. 9: dynamic manipulability (2)")
+    ax.set(xlabel="d theta1 [deg]", ylabel="d theta4 [deg]", zlabel="omega_d",
+           title="Fig. 9: dynamic manipulability (2)")
     fig.tight_layout()
     fig.savefig(out / "fig09_manipulability.png", dpi=120)
     plt.close(fig)

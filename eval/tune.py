@@ -4,9 +4,9 @@
 
 CMA-ES (``cma``, fixed ``--seed``) over the env's default action box [-1, 1]^n, minimizing the mean composite
 score (the env record's ``composite``, :class:`impedance_envs.registry.EnvRecord`) over the training objects:
-reset seeds ``--first-seed`` .. ``--first-seed + --objects - 1`` (the training range; held-out evaluation uses seeds 5,000,000+). The start
-point is the analog baseline's action (the zero action of the gripper's residual mode, the paper's fixed H on the
-RCC), so the result is never worse than the baseline on these objects. Writes
+reset seeds ``--first-seed`` .. ``--first-seed + --objects - 1`` (the training range; held-out evaluation uses
+seeds 5,000,000+). The start point is the analog baseline's action (the zero action of the gripper's residual mode, the
+paper's fixed H on the RCC), so the result is never worse than the baseline on these objects. Writes
 ``impedance_envs/baselines/tuned/<EnvName>.json`` (read by :class:`impedance_envs.baselines.TunedFixedBaseline`):
 the action, its training score, the analog score on the same objects, the command, seed, budget, objects and
 wall time.
@@ -114,7 +114,7 @@ def _evaluate_single(env_id: str, rows: list[tuple[dict, int]], env_kwargs: dict
     env = gym.make(env_id, **env_kwargs)
     period = float(getattr(env.unwrapped, "dt", 1.0))
     out = []
-    for (schedule, seed), opts in zip(rows, options):
+    for (schedule, seed), opts in zip(rows, options, strict=True):
         env.reset(seed=seed, options=opts)
         ret, step = 0.0, 0
         while True:

@@ -14,7 +14,8 @@ import argparse
 import shutil
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any
+from collections.abc import Callable, Iterator
 
 #: Directories created by :func:`output_dir` during the current :func:`run_cli` call (outermost first).
 _created: list[Path] = []
@@ -31,11 +32,12 @@ class UsageError(SystemExit):
 def blame(argument: str, *types: type[BaseException]) -> Iterator[None]:
     """Turn ``types`` (default ValueError) raised inside into a :class:`UsageError` naming ``argument``:
     library validation (a ValueError naming the field) of a value that came from the command line."""
+    caught = types or (ValueError,)
     try:
         yield
     except UsageError:
         raise
-    except types or (ValueError,) as exc:
+    except caught as exc:
         raise UsageError(f"{argument}: {exc}") from exc
 
 

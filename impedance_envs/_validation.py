@@ -10,7 +10,8 @@ user must see); finite values outside the box are clipped to it.
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 

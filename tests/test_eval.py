@@ -78,7 +78,8 @@ def test_agent_comparison_is_deterministic_and_consistent(tmp_path, pendulum_age
 
 GRASP_OBJECTS = [
     {"ball": {"radius": 0.015, "mass": 0.2, "stiffness": 5e3, "damping": 1.0, "position": 0.005}, "target_force": 5.0},
-    {"ball": {"radius": 0.01, "mass": 0.5, "stiffness": 1e5, "damping": 10.0, "position": -0.003}, "target_force": 12.0},
+    {"ball": {"radius": 0.01, "mass": 0.5, "stiffness": 1e5, "damping": 10.0, "position": -0.003},
+     "target_force": 12.0},
 ]
 
 

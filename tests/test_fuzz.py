@@ -66,7 +66,8 @@ def _constructor_names(env_id) -> list[str]:
     else:
         sig = inspect.signature(task.__init__).parameters
         names = [*_COMMON_KW, "params", "hardware", "duration", "render_mode", "record",
-                 *[p for p, v in sig.items() if p not in ("self", "params", "period") and v.kind == v.POSITIONAL_OR_KEYWORD]]
+                 *[p for p, v in sig.items()
+                   if p not in ("self", "params", "period") and v.kind == v.POSITIONAL_OR_KEYWORD]]
         if any(v.kind == v.VAR_KEYWORD for p, v in sig.items() if p == "ranges"):
             names += list(DEFAULT_RANGES)
     return names

@@ -63,7 +63,7 @@ def test_core_matches_independent_model(name, device):
     ind = run_independent(name, device)
     core = run_core(CASES[name], device)
     err = trace_errors(core, ind)
-    tol = dict(zip(["F", "x", "th", "I"], TOL[name]))
+    tol = dict(zip(["F", "x", "th", "I"], TOL[name], strict=False))
     bad = {k: (err[k], tol[k]) for k in err if err[k] > tol[k]}
     assert not bad, f"{name}/{device}: (error, tolerance) {bad}"
     if CASES[name].ball is not None:

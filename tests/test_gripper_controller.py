@@ -56,11 +56,11 @@ def test_close_to_force_reaches_the_grip_force_and_centres(grip):
     it measures (Km/rg times the low-passed armature currents, Sec. II: the current's deviation from zero is
     proportional to the reactive force) to the target, so what it guarantees is the mean grip force, not an
     instantaneous sample: with a = -0.11 the static grip on the Fig. 5 ball keeps a sustained ripple (std
-    0.62-0.66 N at 5 N, 0.13-0.47 N at 20 N over 0.1 s windows; a = 0 rings down to < 1e-3 N), see the README's stability notes.
-    Fig. 5 ball, 1 cm off-centre: the mean finger force over 0.5-0.6 s is within 2 % of the target (measured
-    within 0.3 % over every 0.1 s window from 0.3 s to 1.1 s; the margin covers the 1 kHz sampling of the
-    ripple in the force estimate), the ball is within 0.5 mm of the centre, and the first impact is below
-    the step-input impact of Fig. 5a (36.8 N)."""
+    0.62-0.66 N at 5 N, 0.13-0.47 N at 20 N over 0.1 s windows; a = 0 rings down to < 1e-3 N), see the README's
+    stability notes. Fig. 5 ball, 1 cm off-centre: the mean finger force over 0.5-0.6 s is within 2 % of the target
+    (measured within 0.3 % over every 0.1 s window from 0.3 s to 1.1 s; the margin covers the 1 kHz sampling of the
+    ripple in the force estimate), the ball is within 0.5 mm of the centre, and the first impact is below the step-input
+    impact of Fig. 5a (36.8 N)."""
     tr = simulate(0.6, ball=FIG5_BALL, supervisor=CloseToForce(grip_force=grip))
     window = tr.time >= 0.5
     np.testing.assert_allclose(tr.contact_force[window].mean(axis=0), grip, rtol=0.02)

@@ -290,7 +290,8 @@ def test_env_sensor_noise_has_the_snr_level():
     action = np.zeros(env.action_space.shape, dtype=env.action_space.dtype)
     while len(noise) < 2000:
         obs, _, term, trunc, info = env.step(action)
-        noise.append(np.asarray(obs[:2], dtype=np.float64) * 0.03175 - np.asarray(info["privileged"]["finger_position"]))
+        true = np.asarray(info["privileged"]["finger_position"])
+        noise.append(np.asarray(obs[:2], dtype=np.float64) * 0.03175 - true)
         if term or trunc:
             obs, info = env.reset()
     env.close()

@@ -52,7 +52,7 @@ def test_residual_map_multiplies_b_c_and_clips_to_hardware_ranges():
     base = core.BASE[0].copy()
     # (a, b, c, e, f): c x 8**0.5, b / 8, a + 0.11 (clipped to 0), f + f_max, e unchanged
     env.step(np.array([1.0, -1.0, 0.5, 0.0, 1.0], np.float32))
-    g = dict(zip("abcdef", core.APPLIED[0, 2:]))
+    g = dict(zip("abcdef", core.APPLIED[0, 2:], strict=False))
     assert g["c"] == pytest.approx(base[4] * 8 ** 0.5, rel=1e-12)
     assert g["b"] == pytest.approx(base[3] / 8, rel=1e-12)
     assert g["a"] == 0.0

@@ -52,7 +52,7 @@ def test_dc_sensitivity_from_a_simulated_force_step(reading, axis):
 
 
 def test_kd_is_critical_damping_unless_a_bandwidth_is_asked_for():
-    for kp, kd, j in zip(GAINS.kp, GAINS.kd, GAINS.inertia):
+    for kp, kd, j in zip(GAINS.kp, GAINS.kd, GAINS.inertia, strict=True):
         assert kd == pytest.approx(2 * math.sqrt(kp * j), rel=1e-12)
     # the environments' device: kd raised to a 15 Hz bandwidth on its compliant tangential axis
     ge = C.design_gains(ENV_PARAMS)

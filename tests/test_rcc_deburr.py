@@ -91,7 +91,8 @@ def test_plunge_costs_force_and_hard_contact_is_the_contact_stiffness():
     # the law holds at every step: F_n = kappa u Q / v_s with Q the removal rate of the step and v_s
     # from the spindle speed the step started with
     q, omega = out[20:, 3], out[19:-1, 2]
-    fn_law = np.array([grinding_forces(30e9, qi, wi * DP.wheel_radius, 2.0)[1] for qi, wi in zip(q, omega)])
+    fn_law = np.array([grinding_forces(30e9, qi, wi * DP.wheel_radius, 2.0)[1]
+                       for qi, wi in zip(q, omega, strict=True)])
     np.testing.assert_allclose(fn[20:], fn_law, rtol=1e-6)
     # the gouge it leaves: the material under the wheel front is 0.1 mm (minus e) past the line
     i = int(round(x_stop / DP.cell))
@@ -158,7 +159,8 @@ def test_bad_deburr_params_raise_naming_field(field, kwargs):
     ("burrs", [[0.0, -1.0, 0.0]]), ("burrs", [[0.0, 1.0]]), ("burrs", [[0.0, 1.0, math.nan]]),
     ("fixture", (math.nan, 0.0)), ("fixture", (0.0,)), ("fixture", (0.0, 0.0, 0.0)),
     ("oscillation", (math.nan, 1.0, 0.0)), ("oscillation", (1e-3, math.inf, 0.0)), ("oscillation", (1e-3, 1.0)),
-    ("force_ratio", math.inf), ("force_ratio", 0.0), ("force_ratio", 1e-300), ("specific_energy", -1.0), ("specific_energy", "hard"),
+    ("force_ratio", math.inf), ("force_ratio", 0.0), ("force_ratio", 1e-300), ("specific_energy", -1.0),
+    ("specific_energy", "hard"),
 ])
 def test_bad_part_options_raise_naming_key(key, value):
     with pytest.raises(ValueError, match=key):

@@ -167,8 +167,8 @@ def test_malformed_actions_raise_naming_the_action(env_id):
     env = _make(env_id)
     env.reset(seed=0)
     n = env.action_space.shape[0]
-    cases = [(0.5, r"shape \(%d,\), got shape \(\)" % n), (np.zeros((1, n)), r"got shape \(1, %d\)" % n),
-             (np.zeros(n - 1), r"got shape \(%d,\)" % (n - 1)), (np.zeros(n + 1), r"got shape \(%d,\)" % (n + 1)),
+    cases = [(0.5, rf"shape \({n},\), got shape \(\)"), (np.zeros((1, n)), rf"got shape \(1, {n}\)"),
+             (np.zeros(n - 1), rf"got shape \({n - 1},\)"), (np.zeros(n + 1), rf"got shape \({n + 1},\)"),
              (np.zeros(n, complex), "dtype complex128"), ([None] + [0.0] * (n - 1), "dtype object"),
              ([True] * n, "dtype bool"), ("abc", "dtype <U3"), ([[0.0], [0.0, 1.0]], "real numeric array")]
     for action, message in cases:
@@ -224,7 +224,7 @@ def test_batched_env_names_the_row_and_the_index(env_id):
     a[2, 1] = np.nan
     with pytest.raises(ValueError, match=r"actions\[2, 1\] \(env 2, index 1, 'b'\) is nan"):
         venv.step(a)
-    with pytest.raises(ValueError, match=r"actions must have shape \(3, %d\), got shape \(%d,\)" % (n, n)):
+    with pytest.raises(ValueError, match=rf"actions must have shape \(3, {n}\), got shape \({n},\)"):
         venv.step(np.zeros(n, dtype=np.float32))  # no broadcasting of one action to every env
     with pytest.raises(ValueError, match="options must be a dict"):
         venv.reset(options="x")

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from typing import Any
+from collections.abc import Callable
 
 import gymnasium as gym
 
@@ -16,7 +17,8 @@ def has_vector_entry_point(env_id: str) -> bool:
     return getattr(spec, "vector_entry_point", None) is not None
 
 
-def make_single_env(env_id: str, env_kwargs: dict | None = None, wrappers: list | None = None, **make_kwargs) -> gym.Env:
+def make_single_env(env_id: str, env_kwargs: dict | None = None, wrappers: list | None = None,
+                    **make_kwargs) -> gym.Env:
     """``gym.make(env_id, **env_kwargs)`` wrapped by the run's observation wrappers."""
     env = gym.make(env_id, **(env_kwargs or {}), **make_kwargs)
     return apply_wrappers(env, wrappers)

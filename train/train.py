@@ -83,7 +83,8 @@ def build_parser() -> argparse.ArgumentParser:
             parser.add_argument(flag, action=argparse.BooleanOptionalAction, help=help_)
         else:
             typ = {"int": int, "int | None": int}.get(f.type, str)
-            parser.add_argument(flag, type=typ, help=help_ if "default" in help_ else f"{help_} (default: {f.default})", **meta)
+            help_ = help_ if "default" in help_ else f"{help_} (default: {f.default})"
+            parser.add_argument(flag, type=typ, help=help_, **meta)
     return parser
 
 

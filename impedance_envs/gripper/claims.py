@@ -517,7 +517,8 @@ def claim_sec5_settling() -> ClaimRow:
     ts = F.high_gain_settling(c=SETTLING_GAIN, params=p)
     return ClaimRow(f"2 % settling of a 1 cm critically damped step at c = {SETTLING_GAIN:g} A/m, hardware preset "
                     "[ms]", "'Typical step response settling times of 30 ms ... for high-position feedback gains'",
-                    f"{ts * 1e3:.1f}", "25-35 ms: 30 printed to one significant figure. Sensitivity: the paper gives no "
+                    f"{ts * 1e3:.1f}",
+                    "25-35 ms: 30 printed to one significant figure. Sensitivity: the paper gives no "
                     "gain; 34 / 25 / 22 / 19 ms at c = 1000 / 2000 / 3000 / 4177 A/m", 0.025 <= ts <= 0.035,
                     REPRODUCED, "Sec. V")
 

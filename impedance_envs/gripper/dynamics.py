@@ -308,7 +308,9 @@ def derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx):
     fo = -P * x[5] + f1r + f3
     dx[5] = (fo + _finger_extras(x[4], x[5], fo, p[P_XR0], p[P_XR1], fs, vs, mt, stops, kstop, pstop)) * iM
     # electronics (App. B dy[10]..dy[17])
-    cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _current_commands(x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC], g[0], g[1], g[2], g[3], g[4], g[5])
+    cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _current_commands(
+        x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC],
+        g[0], g[1], g[2], g[3], g[4], g[5])
     if use_hold > 0:
         cmd1 = hold1
         cmd2 = hold2
@@ -375,7 +377,9 @@ def readout(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx, out):
                                                           vmax, ra, ka, la, ila, lti)
     out[O_ACC1] = dx[1]
     out[O_ACC2] = dx[5]
-    cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _current_commands(x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC], g[0], g[1], g[2], g[3], g[4], g[5])
+    cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _current_commands(
+        x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC],
+        g[0], g[1], g[2], g[3], g[4], g[5])
     out[O_VEST1] = vel1
     out[O_AEST1] = acc1
     out[O_VEST2] = vel2
@@ -586,7 +590,9 @@ def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, re
             n2 = noise[k, 1]
         if use_hold > 0:
             if aux[A_NEXT] <= 0.0:
-                c1, c2, _, _, _, _, _, _ = _current_commands(x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC], g[0], g[1], g[2], g[3], g[4], g[5])
+                c1, c2, _, _, _, _, _, _ = _current_commands(
+        x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC],
+        g[0], g[1], g[2], g[3], g[4], g[5])
                 aux[A_HOLD1] = c1
                 aux[A_HOLD2] = c2
                 aux[A_NEXT] = hold_steps

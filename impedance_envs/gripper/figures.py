@@ -12,7 +12,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -207,8 +207,8 @@ def first_contact(gains: Gains, ball: Ball, duration: float, params: GripperPara
     """(peak force [N] of the first finger-ball contact, Sec. IV's measure :func:`metrics.first_impact`;
     touch-down speed [m/s]: the speed of that finger at its first sample in contact). ``params`` default:
     App. B's (``GripperParams()``); ``initial``: start positions, default fully open."""
-    traj = simulate(duration, gains, ball, (0.0, 0.0), GripperParams() if params is None else params, step=SWEEP_STEP, sample_interval=SWEEP_STEP,
-                    initial=initial)
+    traj = simulate(duration, gains, ball, (0.0, 0.0), GripperParams() if params is None else params,
+                    step=SWEEP_STEP, sample_interval=SWEEP_STEP, initial=initial)
     fi = first_impact(traj.time, traj.contact_force)
     if fi is None:
         raise ValueError(f"no contact within duration {duration} s (gains {gains})")
@@ -244,16 +244,22 @@ def _sweep(key, title, xlabel, xs, make, progress, notes) -> Sweep:
     return Sweep(key, title, xlabel, np.asarray(xs, dtype=float), w, a, notes)
 
 
-def sweep_ball_stiffness(values=np.logspace(2, 6, 9), progress=None) -> Sweep:
-    """Fig. 6a: ball stiffness 1e2-1e6 N/m, ball damping 1 N s/m, c = 500, b = 14.95, a = -0.11 vs 0."""
+def sweep_ball_stiffness(values=None, progress=None) -> Sweep:
+    """Fig. 6a: ball stiffness 1e2-1e6 N/m (default 9 log-spaced values), ball damping 1 N s/m, c = 500,
+    b = 14.95, a = -0.11 vs 0."""
+    values = np.logspace(2, 6, 9) if values is None else values
+
     def make(k):
         return Gains(b=PAPER_B, c=PAPER_C), dataclasses.replace(PAPER_BALL, stiffness=float(k)), 0.08
     return _sweep("fig6a", "Fig. 6a: peak impact force ratio vs ball stiffness", "ball stiffness [N/m]",
                   values, make, progress, "ball damping 1 N s/m, c = 500 A/m, b = 14.95 A s/m")
 
 
-def sweep_ball_damping(values=np.logspace(-2, 4, 7), progress=None) -> Sweep:
-    """Fig. 6b: ball damping 0.01-1e4 N s/m, stiffness 1e4 N/m, c = 500, b = 14.95."""
+def sweep_ball_damping(values=None, progress=None) -> Sweep:
+    """Fig. 6b: ball damping 0.01-1e4 N s/m (default 7 log-spaced values), stiffness 1e4 N/m, c = 500,
+    b = 14.95."""
+    values = np.logspace(-2, 4, 7) if values is None else values
+
     def make(p):
         return Gains(b=PAPER_B, c=PAPER_C), dataclasses.replace(PAPER_BALL, damping=float(p)), 0.08
     return _sweep("fig6b", "Fig. 6b: peak impact force ratio vs ball damping", "ball damping [N s/m]",
@@ -452,7 +458,7 @@ class AccelerationStudy:
         order = np.argsort(-self.mass_ratio)
         ok = self.chatter[order] == 0
         last = 1.0
-        for r, good in zip(self.mass_ratio[order], ok):
+        for r, good in zip(self.mass_ratio[order], ok, strict=False):
             if not good:
                 break
             last = float(r)
@@ -462,7 +468,7 @@ class AccelerationStudy:
         """Smallest mass ratio whose (noiseless) step response still decays (sigma > 0)."""
         order = np.argsort(-self.mass_ratio)
         last = 1.0
-        for r, s in zip(self.mass_ratio[order], self.decay[order]):
+        for r, s in zip(self.mass_ratio[order], self.decay[order], strict=False):
             if not s > 0:
                 break
             last = float(r)

@@ -186,16 +186,17 @@ class StabilityMap:
     notes: str = ""
 
 
-def stability_map(stiffness=np.logspace(2, 6, 9), force=(2.0, 5.0, 10.0, 20.0), a: float = -0.11,
+def stability_map(stiffness=None, force=(2.0, 5.0, 10.0, 20.0), a: float = -0.11,
                   params: GripperParams = GripperParams(differentiator_tau=1e-4), c: float = 500.0,
                   b: float | None = None, ball: Ball = Ball(radius=0.01, mass=0.5, damping=1.0, position=0.0),
                   max_penetration: float = 0.5) -> StabilityMap:
     """Critical acceleration gain, and the decay time and ring frequency of the grip at ``a``, over ball
     stiffness and grip force (the GripperGrasp-v0 ranges; its differentiators, 100 us, and baseline gains
     c = 500 A/m, b from eq. (29)). Grips that would press the ball deeper than ``max_penetration`` of its
-    radius (the env's cap) are NaN."""
+    radius (the env's cap) are NaN. Default stiffness: 9 log-spaced values over 1e2-1e6 N/m."""
     from impedance_envs.gripper.params import critical_velocity_gain
 
+    stiffness = np.logspace(2, 6, 9) if stiffness is None else stiffness
     b = critical_velocity_gain(c, params) if b is None else b
     ks, fs = np.asarray(stiffness, float), np.asarray(force, float)
     crit = np.full((len(fs), len(ks)), np.nan)

@@ -201,7 +201,7 @@ class GripperParams:
         return ((-FULLY_OPEN, -FULLY_OPEN + TRAVEL), (FULLY_OPEN - TRAVEL, FULLY_OPEN))
 
     @classmethod
-    def hardware(cls, sensor_snr_db: float = 90.0, dither: bool = False, **overrides) -> "GripperParams":
+    def hardware(cls, sensor_snr_db: float = 90.0, dither: bool = False, **overrides) -> GripperParams:
         """The gripper as built (Sec. V), with the effects the simulation of Sec. IV left out.
 
         Measured masses: finger + slide 137 g (translating mass M), motor + gear inertia 1.77e-6 kg m^2;
@@ -228,7 +228,7 @@ class GripperParams:
         values.update(overrides)
         return cls(**values)
 
-    def replace(self, **changes) -> "GripperParams":
+    def replace(self, **changes) -> GripperParams:
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
             raise ValueError(f"GripperParams has no field {sorted(unknown)[0]!r}")
@@ -273,13 +273,13 @@ class Gains:
     def to_array(self) -> np.ndarray:
         return np.array([self.a, self.b, self.c, self.d, self.e, self.f], dtype=np.float64)
 
-    def replace(self, **changes) -> "Gains":
+    def replace(self, **changes) -> Gains:
         unknown = set(changes) - {f.name for f in fields(self)}
         if unknown:
             raise ValueError(f"Gains has no field {sorted(unknown)[0]!r}")
         return dataclasses.replace(self, **changes)
 
-    def quantized(self, params: GripperParams) -> "Gains":
+    def quantized(self, params: GripperParams) -> Gains:
         """Round b, c, e, f to the MDAC grids (``params.gain_bits``; Sec. II). ``a`` is a trimmer (Sec. II) and
         ``d`` is not used on the hardware: both pass unchanged. Values are clipped to the MDAC range."""
         if params.gain_bits == 0:
@@ -326,7 +326,7 @@ class Ball:
                 f"fingers at +-{FULLY_OPEN} m")
 
     @classmethod
-    def from_dict(cls, d: dict) -> "Ball":
+    def from_dict(cls, d: dict) -> Ball:
         unknown = set(d) - {f.name for f in fields(cls)}
         if unknown:
             raise ValueError(f"Ball has no field {sorted(unknown)[0]!r}")

@@ -218,7 +218,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
     ug_all = np.concatenate(seg_ug)
     outs = np.empty((len(t_all), dyn.N_OUT))
     u_rec = np.empty((len(t_all), 2))
-    for i, (t, xs, q, ug) in enumerate(zip(t_all, states, q_all, ug_all)):
+    for i, (t, xs, q, ug) in enumerate(zip(t_all, states, q_all, ug_all, strict=False)):
         u = ug[:2] if inputs is not None else u_at(t)
         u_rec[i] = u
         dyn.readout(t, xs, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, ug[2:], q, scratch, outs[i])

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Union
+from collections.abc import Callable
 
 import numpy as np
 
@@ -16,8 +16,8 @@ from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.controller import Measurement, Supervisor
 from impedance_envs.gripper.params import Ball, Gains, GripperParams
 
-Reference = Union[tuple, Callable[[float], tuple]]
-GainSchedule = Union[Gains, Callable[[float], Gains]]
+Reference = tuple | Callable[[float], tuple]
+GainSchedule = Gains | Callable[[float], Gains]
 
 #: Default RK4 step [s]. The fastest poles of the default model are the RC differentiators and the current
 #: loop (1/10 us + Ra/La = 1.02e5 1/s); RK4's real-axis stability limit is 2.785/|lambda| = 27 us. 5 us is

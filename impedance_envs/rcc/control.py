@@ -105,10 +105,10 @@ def design_gains(p: RccParams = DEFAULT_PARAMS) -> ServoGains:
     jac = (float(J0[0, 0]), float(J0[1, 1]))
     inertia = (float(M0[0, 0]), float(M0[1, 1]))
     s = (p.tangential_sensitivity, p.normal_sensitivity)
-    kp = tuple(j * j / si for j, si in zip(jac, s))
-    kd = tuple(2 * p.servo_damping_ratio * math.sqrt(k * i) for k, i in zip(kp, inertia))
+    kp = tuple(j * j / si for j, si in zip(jac, s, strict=True))
+    kd = tuple(2 * p.servo_damping_ratio * math.sqrt(k * i) for k, i in zip(kp, inertia, strict=True))
     if p.servo_bandwidth is not None:
-        kd = tuple(max(d, _bandwidth_kd(i, k, p.servo_bandwidth)) for d, k, i in zip(kd, kp, inertia))
+        kd = tuple(max(d, _bandwidth_kd(i, k, p.servo_bandwidth)) for d, k, i in zip(kd, kp, inertia, strict=True))
     return ServoGains(kp=kp, kd=kd, inertia=inertia, jacobian=jac, period=p.control_period,
                       force_delay=p.physics_timestep, force_filter=2 * math.pi * p.force_filter_bandwidth,
                       tool_mass=p.tool_mass)
@@ -231,7 +231,9 @@ def bound_sampled(gains: ServoGains, axis: int, E: float, h_hi: float = 1.0, tol
                   damping: float = 0.0) -> float:
     """Largest constant H [m/N] for which :func:`sampled_loop_matrix` has spectral radius < 1
     (bisection; assumes a single stable interval [0, H*], which holds for this loop)."""
-    rho = lambda h: sampled_loop_radius(gains, axis, E, h, damping)
+    def rho(h: float) -> float:
+        return sampled_loop_radius(gains, axis, E, h, damping)
+
     if rho(0.0) >= 1.0:
         return 0.0
     lo, hi = 0.0, h_hi

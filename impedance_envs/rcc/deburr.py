@@ -178,6 +178,11 @@ def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_p
     return k_c * e, vol * cell
 
 
+def _mid(r: tuple[float, float]) -> float:
+    """Midpoint of a (low, high) range."""
+    return 0.5 * (r[0] + r[1])
+
+
 def _check_positive(owner: str, name: str, v) -> None:
     if not (isinstance(v, numbers.Real) and not isinstance(v, bool) and math.isfinite(v) and v > 0):
         raise ValueError(f"{owner}.{name} must be a finite positive number, got {v!r}")
@@ -231,14 +236,15 @@ class DeburrParams:
     """Resolution of the material profile along Xt [m]."""
 
     # ranges whose bounds must be >= 0 (False) or > 0 (True); the fixture ranges are signed
-    _POSITIVE_RANGES: ClassVar[dict[str, bool]] = {"specific_energy_range": True, "force_ratio_range": True, "burr_height_range": False,
+    _POSITIVE_RANGES: ClassVar[dict[str, bool]] = {
+                        "specific_energy_range": True, "force_ratio_range": True, "burr_height_range": False,
                         "burr_length_range": True, "burr_gap_range": False, "oscillation_amplitude_range": False,
                         "oscillation_frequency_range": True}
 
     def __post_init__(self) -> None:
         for name in ("chamfer", "pass_length", "lead_in", "feed_speed", "wheel_radius", "free_speed",
-                     "spindle_stall_torque", "spindle_inertia", "contact_stiffness", "burr_width", "normal_preload", "tolerance",
-                     "normal_force_limit", "cell"):
+                     "spindle_stall_torque", "spindle_inertia", "contact_stiffness", "burr_width", "normal_preload",
+                     "tolerance", "normal_force_limit", "cell"):
             _check_positive("DeburrParams", name, getattr(self, name))
         for name in (*self._POSITIVE_RANGES, "fixture_offset_range", "fixture_slope_range"):
             r = getattr(self, name)
@@ -295,7 +301,7 @@ class DeburrParams:
     def nominal_normal_force(self, specific_energy: float | None = None, force_ratio: float | None = None) -> float:
         """F_n [N] of cutting the edge break (no burr) at the feed speed and free wheel speed, eq. (3);
         mid-range u and kappa unless given."""
-        mid = lambda r: 0.5 * (r[0] + r[1])
+        mid = _mid
         u = mid(self.specific_energy_range) if specific_energy is None else specific_energy
         kappa = mid(self.force_ratio_range) if force_ratio is None else force_ratio
         return grinding_forces(u, self.feed_speed * self.stock_area, self.free_wheel_speed, kappa)[1]
@@ -384,7 +390,7 @@ def part_from_options(options: dict, dp: DeburrParams) -> Part:
     unknown = set(options) - set(PART_OPTION_KEYS)
     if unknown:
         raise ValueError(f"unknown reset options: {sorted(unknown)}")
-    mid = lambda r: 0.5 * (r[0] + r[1])
+    mid = _mid
     values = {"burrs": np.zeros((0, 3)), "specific_energy": mid(dp.specific_energy_range),
               "force_ratio": mid(dp.force_ratio_range), "oscillation": (0.0, 1.0, 0.0), "fixture": (0.0, 0.0)}
     values.update(options)

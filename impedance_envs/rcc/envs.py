@@ -539,7 +539,8 @@ class RccDeburrEnv(_RccEnv):
                        PROJECTION_MARGIN * C.bound_sampled(self.gains, 0, 1.0e3))
         if not self._bound[0] > 0.0:
             raise ValueError("deburr_params.contact_stiffness is too stiff for the sampled loop even at H = 0 "
-                             f"(got {self.dp.contact_stiffness!r} N/m; the default 1e5 N/m allows H_n up to 2.5e-3 m/N)")
+                             f"(got {self.dp.contact_stiffness!r} N/m; the default 1e5 N/m allows H_n up to "
+                             "2.5e-3 m/N)")
         self.nominal_force = self.dp.nominal_normal_force()  # F_nom [N]: the plain edge, mid-range u and kappa
         self._inv_f_nom = 1.0 / self.nominal_force
         self.command_depth = self.dp.normal_preload
@@ -628,7 +629,8 @@ class RccDeburrEnv(_RccEnv):
         new_final = min(max(new_final, 0), self._n_x)
         surf = 0.0
         if new_final > self._final_index and not diverged:
-            surf = -float(np.sum(np.minimum(np.abs(pr.s[self._final_index:new_final]) * self._inv_tol, 5.0))) / self._n_x
+            err = np.abs(pr.s[self._final_index:new_final]) * self._inv_tol
+            surf = -float(np.sum(np.minimum(err, 5.0))) / self._n_x
             self._final_index = new_final
         new_stalls = pr.stalls - self._stalls_seen
         self._stalls_seen = pr.stalls

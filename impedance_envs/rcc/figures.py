@@ -439,7 +439,7 @@ def claim_eq13_sufficient(p: RccParams = DEFAULT_PARAMS, axis: int = 1) -> Claim
 def claim_eq14_sufficient(p: RccParams = DEFAULT_PARAMS, axis: int = 1) -> ClaimRow:
     r = _bound_ratios(p, axis, C.bound_eq14)
     worst = int(np.argmax(r))
-    over = [E for E, x in zip(SWEEP_E, r) if x >= 1.0]
+    over = [E for E, x in zip(SWEEP_E, r, strict=False) if x >= 1.0]
     where = f"; > 1 from E = {over[0]:.2g} N/m" if over else ""
     return ClaimRow(f"(14) guarantees stability (below the exact sampled-loop boundary), {AXES[axis]}",
                     "H must satisfy (14) (G ~ 1 in band)", f"(14)/exact = {min(r):.2f}..{max(r):.2f}; worst at "
@@ -462,8 +462,8 @@ def claim_eq14_vs_simulated(p: RccParams = DEFAULT_PARAMS, axis: int = 1) -> Cla
     g = C.design_gains(p)
     Es = SWEEP_E[::2]
     sim_b = [stability_boundary(p, E, axis, h_hi=0.1, iterations=9) for E in Es]
-    r14 = [C.bound_eq14(g, axis, E) / b for E, b in zip(Es, sim_b)]
-    r13 = [C.bound_eq13(g, axis, E) / b for E, b in zip(Es, sim_b)]
+    r14 = [C.bound_eq14(g, axis, E) / b for E, b in zip(Es, sim_b, strict=False)]
+    r13 = [C.bound_eq13(g, axis, E) / b for E, b in zip(Es, sim_b, strict=False)]
     return ClaimRow(f"(14) guarantees stability against the simulated (MuJoCo) boundary, {AXES[axis]}",
                     "H must satisfy (14)", f"(14)/simulated = {min(r14):.2f}..{max(r14):.2f}; (13)/simulated = "
                     f"{min(r13):.2f}..{max(r13):.2f}", "(14)/simulated < 1 at every E (the simulated boundary "

@@ -17,8 +17,8 @@ way MuJoCo represents a kinematic loop in a tree of bodies). Its solref time con
 ``params.closure_timeconst`` (>= 2 physics steps, MuJoCo's guidance for a stable soft constraint) and
 its solimp impedance 0.9999, so the steady violation under load, (1-d) a0 / (d k), is ~1e-8 m;
 :func:`closure_violation` reads it for logging (measured: 7e-7 m at most during the Fig. 18 step,
-below 1e-5 m under random H schedules; one resolver count moves the endpoint 6.6e-5 m). Integrator: semi-implicit Euler; the model has no
-velocity-dependent passive forces for implicit integration to treat, and the controller and the
+below 1e-5 m under random H schedules; one resolver count moves the endpoint 6.6e-5 m). Integrator: semi-implicit
+Euler; the model has no velocity-dependent passive forces for implicit integration to treat, and the controller and the
 environment force are evaluated once per step anyway (see ``control.py``).
 """
 
@@ -125,7 +125,8 @@ def mjcf(p: RccParams = DEFAULT_PARAMS) -> str:
     <light pos="0.05 0 0.4" dir="0 0 -1"/>
     <camera name="top" pos="{l5 / 2!r} {(l1 - l3) / 2!r} 0.28" xyaxes="1 0 0 0 1 0"/>
     <geom name="motor1_housing" type="cylinder" pos="0 0 -0.03" size="{MOTOR_RADIUS!r} 0.025" material="motor"/>
-    <geom name="motor2_housing" type="cylinder" pos="{o2[0]!r} {o2[1]!r} -0.03" size="{MOTOR_RADIUS!r} 0.025" material="motor"/>
+    <geom name="motor2_housing" type="cylinder" pos="{o2[0]!r} {o2[1]!r} -0.03" size="{MOTOR_RADIUS!r} 0.025"
+          material="motor"/>
     <site name="nominal_endpoint" pos="{l5!r} {l1!r} 0" size="0.0015" rgba="0 1 0 1"/>
     <body name="link1" euler="0 0 {half_pi!r}">
       <joint name="motor1" armature="{p.rotor_inertia!r}"/>
@@ -139,7 +140,8 @@ def mjcf(p: RccParams = DEFAULT_PARAMS) -> str:
         <site name="endpoint" pos="{l5!r} 0 0" size="0.002"/>
         <body name="tool" pos="{l5!r} 0 0">
           <inertial pos="0 0 0" mass="{p.tool_mass!r}" diaginertia="{tool_ixy!r} {tool_ixy!r} {tool_i!r}"/>
-          <geom name="tool" type="cylinder" pos="0 0 {-TOOL_LENGTH / 2!r}" size="{TOOL_RADIUS!r} {TOOL_LENGTH / 2!r}" material="tool"/>
+          <geom name="tool" type="cylinder" pos="0 0 {-TOOL_LENGTH / 2!r}" size="{TOOL_RADIUS!r} {TOOL_LENGTH / 2!r}"
+                material="tool"/>
           <site name="force_sensor" pos="0 0 0" size="0.002"/>
         </body>
       </body>
@@ -284,8 +286,12 @@ def manipulability_eq2(J0: np.ndarray, M0: np.ndarray) -> float:
 # ---------------------------------------------------------------------------------------------
 
 def _ids(m: mujoco.MjModel):
-    body = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)
-    site = lambda n: mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)
+    def body(n: str) -> int:
+        return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, n)
+
+    def site(n: str) -> int:
+        return mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, n)
+
     return body("link2"), body("link3"), site("joint_b"), site("endpoint")
 
 

@@ -156,7 +156,7 @@ class RccParams:
     def __post_init__(self) -> None:
         if not isinstance(self.sh_reading, str) or self.sh_reading not in SH_READINGS:
             raise ValueError(f"RccParams.sh_reading must be one of {sorted(SH_READINGS)}, got {self.sh_reading!r}")
-        for name, value in zip(_SH_FIELDS, SH_READINGS[self.sh_reading]):
+        for name, value in zip(_SH_FIELDS, SH_READINGS[self.sh_reading], strict=True):
             if getattr(self, name) is None:
                 object.__setattr__(self, name, value * IN_PER_LBF)
         if self.servo_bandwidth is not None and not (isinstance(self.servo_bandwidth, (int, float))

@@ -1,4 +1,4 @@
-"""Gymnasium environments of Brown's gripper (issue 3): GripperGrasp-v0, GripperTransport-v0,
+"""Gymnasium environments of Brown's (1985) gripper: GripperGrasp-v0, GripperTransport-v0,
 GripperPosition-v0, their batched VectorEnvs and an SB3 VecEnv adapter (:class:`GripperSB3VecEnv`)."""
 
 import os

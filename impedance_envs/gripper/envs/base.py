@@ -133,9 +133,10 @@ def check_baseline(params: GripperParams, stiffness: float, acceleration_gain: f
 
     The stiffness c*Km/rg must lie in [c_max/255, c_max]*Km/rg: the position-gain MDAC's range (Sec. II: 8 bits,
     "0-23,000 N/m in 90.2 N/m steps", c_max = 4177 A/m with the paper's Km/rg), from its smallest nonzero step
-    (a servo softer than that holds nothing: the Transport baseline's commands would sit metres away). ``a`` must lie in [a_min, 0], the range the action map
-    applies (:func:`acceleration_gain_limit`: below a_min the effective mass of (17) falls under 3 % of
-    M + m/rg^2 and turns negative soon after; a > 0 only adds mass, which the paper never uses).
+    (a servo softer than that holds nothing: the Transport baseline's commands would sit metres away). ``a`` must
+    lie in [a_min, 0], the range the action map applies (:func:`acceleration_gain_limit`: below a_min the effective mass
+    of (17) falls under 3 % of M + m/rg^2 and turns negative soon after; a > 0 only adds mass, which the paper never
+    uses).
     """
     s_max = params.max_position_gain * params.force_per_amp
     stiffness = check_number(stiffness_name, stiffness, low=s_max / 255.0, high=s_max)
@@ -170,7 +171,7 @@ class Task:
     def sample(self, rng: np.random.Generator, options: dict | None) -> dict:
         raise NotImplementedError
 
-    def setup(self, core: "GripperCore", i: int, episode: dict) -> None:
+    def setup(self, core: GripperCore, i: int, episode: dict) -> None:
         raise NotImplementedError
 
     def metrics(self, hist: np.ndarray, task: np.ndarray, n: int) -> dict:
@@ -254,7 +255,7 @@ class GripperCore:
         k[kn.K_POS_SCALE] = 0.01
         k[kn.K_CENTER_SCALE] = 0.01 if task.task_id == kn.TASK_GRASP else 0.001
         # slot by slot: reward_terms and default_weights both have N_REWARD entries (None = unused slot)
-        weights = {t: w for t, w in zip(task.reward_terms, task.default_weights) if t}
+        weights = {t: w for t, w in zip(task.reward_terms, task.default_weights, strict=False) if t}
         if reward_weights:
             unknown = set(reward_weights) - set(weights)
             if unknown:
@@ -322,7 +323,7 @@ class GripperCore:
         self.P[:] = dyn.pack_params(params, None)
         self.ACT_CFG = np.array([self.slots, self.kinds, self.p0, self.p1], dtype=np.float64).reshape(4, self.n_act)
         self.U = np.zeros((n, self.nsub_max, 2))
-        nh = max(-(-m // self._noise_hold(h)) for m, h in zip(nsubs, hs))  # noise samples per period
+        nh = max(-(-m // self._noise_hold(h)) for m, h in zip(nsubs, hs, strict=False))  # noise samples per period
         self.noise_rows = nh * self.n_steps + 1
         has_noise = params.sensor_noise_rms > 0
         self.NOISE_EP = np.zeros((n, self.noise_rows if has_noise else 1, 2))
@@ -419,7 +420,7 @@ class GripperCore:
                              "action_mode='residual' (there the analog baseline is the zero action)")
         values = np.atleast_2d(values)
         out = np.empty((values.shape[0], self.n_act), dtype=np.float32)
-        for j, (s, kind) in enumerate(zip(self.slots, self.kinds)):
+        for j, (s, kind) in enumerate(zip(self.slots, self.kinds, strict=False)):
             v = values[:, s]
             if kind == kn.KIND_ABS_LOG:
                 x = 2.0 * np.log(np.maximum(v, self.p0[j]) / self.p0[j]) / self.p1[j] - 1.0
@@ -450,7 +451,7 @@ class GripperCore:
         params[~ball] = np.nan
         return {"contact_force": self.OUT[:, [dyn.O_FL, dyn.O_FR]].copy(), "finger_position": self.X[:, [0, 4]].copy(),
                 "ball_position": self.X[:, 8].copy(), "ball_velocity": self.X[:, 9].copy(),
-                "ball": dict(zip(("radius", "mass", "stiffness", "damping"), params.T))}
+                "ball": dict(zip(("radius", "mass", "stiffness", "damping"), params.T, strict=False))}
 
     def privileged(self, i: int) -> dict:
         """True quantities the hardware does not sense (for asymmetric critics and analysis)."""

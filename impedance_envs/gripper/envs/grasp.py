@@ -15,7 +15,7 @@ from impedance_envs.gripper.envs.base import (GripperEnv, GripperVectorEnv, Task
 from impedance_envs.gripper.metrics import settle_time
 from impedance_envs.gripper.params import FULLY_OPEN, Ball, GripperParams
 
-#: Object distribution of issue 3: radius 0.5-2.5 cm, mass 0.05-1 kg, stiffness log-uniform 1e2-1e6 N/m,
+#: Object distribution of the grasp tasks (unknown objects to grip): radius 0.5-2.5 cm, mass 0.05-1 kg, stiffness log-uniform 1e2-1e6 N/m,
 #: damping log-uniform 0.01-100 N s/m, off centre by up to 1 cm (the Fig. 5 ball sits at +1 cm).
 DEFAULT_RANGES = dict(radius_range=(0.005, 0.025), mass_range=(0.05, 1.0), stiffness_range=(1e2, 1e6),
                       damping_range=(0.01, 100.0), position_range=(-0.01, 0.01), target_force_range=(2.0, 20.0))
@@ -196,7 +196,7 @@ def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3, force_toleran
 
 
 class GripperGraspEnv(GripperEnv):
-    """Close Brown's gripper on an unknown object and hold it at a target grip force (Brown 1985; issue 3).
+    """Close Brown's gripper on an unknown object and hold it at a target grip force (Brown 1985).
 
     ## Description
     The two-fingered controlled-impedance gripper of M. K. Brown (AT&T Tech. J. 1985) starts fully open

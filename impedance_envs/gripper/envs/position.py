@@ -75,14 +75,14 @@ class PositionTask(Task):
         return {"start": start, "target": target, "ball_dict": None}
 
     def setup(self, core, i, episode):
-        (l, r), (t1, t2) = episode["start"], episode["target"]
+        (left, r), (t1, t2) = episode["start"], episode["target"]
         core.P[i] = dyn.pack_params(self.params, None)
-        core.X[i] = dyn.initial_state(self.params, None, l, r)
+        core.X[i] = dyn.initial_state(self.params, None, left, r)
         # "move finger" (Sec. V): a step of the commands, critical damping, high velocity gain for 50 ms only
         cfg = CloseToForce(close_target=(t1, t2), **self.baseline).config(force_phase=False)
         cfg[C_TAU] = 0.0  # a step input, not the closing exponential
         core.SC[i] = cfg
-        close_to_force_reset(core.SS[i], cfg, 0.0, l, r)
+        close_to_force_reset(core.SS[i], cfg, 0.0, left, r)
         core.TASK[i, kn.T_TARGET1] = t1
         core.TASK[i, kn.T_TARGET2] = t2
 

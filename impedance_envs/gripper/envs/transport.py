@@ -129,7 +129,8 @@ class TransportTask(Task):
             "max_centering_error": float(np.abs(xb).max()) if n else 0.0,
             "contact_lost_time": float(lost.sum() * (hist[1, kn.H_TIME] - hist[0, kn.H_TIME])) if n else 0.0,
             "chatter": _holding_chatter(hist[: n + 1]),
-            "success": bool(not dropped and cerr <= self.success_centering and err / target <= self.success_force_error),
+            "success": bool(not dropped and cerr <= self.success_centering
+                            and err / target <= self.success_force_error),
         }
 
     def worst_metrics(self, m: dict) -> dict:
