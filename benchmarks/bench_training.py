@@ -24,7 +24,6 @@ thread count). Speed is measured, never asserted: report the output with the mac
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
 import platform
@@ -32,7 +31,6 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 
 
 class _Timer:

@@ -3,10 +3,10 @@
     python -m eval.tune --env impedance_envs/GripperGrasp-v0 --objects 24 --popsize 10 --generations 20
 
 CMA-ES (``cma``, fixed ``--seed``) over the env's default action box [-1, 1]^n, minimizing the mean composite
-score (:data:`eval.compare.COMPOSITE`) over the training objects: reset seeds ``--first-seed`` ..
-``--first-seed + --objects - 1`` (the training range; held-out evaluation uses seeds 5,000,000+). The start
-point is the analog baseline's action (the zero action of the gripper's residual mode, the paper's fixed H on the
-RCC), so the result is never worse than the baseline on these objects. Writes
+score (the env record's ``composite``, :class:`impedance_envs.registry.EnvRecord`) over the training objects:
+reset seeds ``--first-seed`` .. ``--first-seed + --objects - 1`` (the training range; held-out evaluation uses
+seeds 5,000,000+). The start point is the analog baseline's action (the zero action of the gripper's residual mode, the
+paper's fixed H on the RCC), so the result is never worse than the baseline on these objects. Writes
 ``impedance_envs/baselines/tuned/<EnvName>.json`` (read by :class:`impedance_envs.baselines.TunedFixedBaseline`):
 the action, its training score, the analog score on the same objects, the command, seed, budget, objects and
 wall time.
@@ -31,9 +31,10 @@ import gymnasium as gym
 import numpy as np
 
 import impedance_envs  # noqa: F401  (registers the ids)
-from eval.compare import COMPOSITE, composite_score
+from eval.compare import composite_score
 from impedance_envs._cli import UsageError, int_at_least, output_dir, run_cli
 from impedance_envs.baselines.tuned import TUNED_DIR
+from impedance_envs.registry import ENVS, record
 
 # --- schedules -----------------------------------------------------------------------------------------
 
@@ -114,7 +115,7 @@ def _evaluate_single(env_id: str, rows: list[tuple[dict, int]], env_kwargs: dict
     env = gym.make(env_id, **env_kwargs)
     period = float(getattr(env.unwrapped, "dt", 1.0))
     out = []
-    for (schedule, seed), opts in zip(rows, options):
+    for (schedule, seed), opts in zip(rows, options, strict=True):
         env.reset(seed=seed, options=opts)
         ret, step = 0.0, 0
         while True:
@@ -200,7 +201,7 @@ def tune(env_id: str, objects: int, first_seed: int, popsize: int, generations: 
     env.close()
     return {
         "env": env_id, "action": [float(v) for v in best_x], "action_names": names,
-        "env_kwargs": {}, "composite": COMPOSITE[env_id][0],
+        "env_kwargs": {}, "composite": record(env_id).composite[0],
         "training_score": float(best_f), "analog_training_score": float(np.mean([m["composite"] for m in analog])),
         "training_success": float(np.mean([m.get("success", 0.0) for m in tuned])),
         "analog_training_success": float(np.mean([m.get("success", 0.0) for m in analog])),
@@ -238,8 +239,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def run(a: argparse.Namespace) -> None:
-    if a.env not in COMPOSITE:
-        raise UsageError(f"--env {a.env}: no composite score for it; known: {sorted(COMPOSITE)}")
+    r = record(a.env)
+    if r is None or r.composite is None:
+        raise UsageError(f"--env {a.env}: no composite score for it; known: "
+                         f"{sorted(e.id for e in ENVS if e.composite)}")
     if a.first_seed + a.objects > 5_000_000:
         raise UsageError("--first-seed/--objects: training seeds must stay below 5,000,000 (held-out evaluation seeds)")
     out = Path(a.out) if a.out else tuned_path(a.env)
