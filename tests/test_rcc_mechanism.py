@@ -8,21 +8,10 @@ import pytest
 
 from impedance_envs.rcc import model as M
 from impedance_envs.rcc.control import RccSim
+from impedance_envs.rcc.figures import _endpoint, _posed  # the claim rows' posed linkage
 from impedance_envs.rcc.params import DEFAULT_PARAMS, INCH, RccParams
 
 P = DEFAULT_PARAMS
-
-
-def _posed(p: RccParams, dtheta1: float, dtheta4: float):
-    m = M.build_model(p)
-    d = mujoco.MjData(m)
-    d.qpos[:] = M.qpos_from_motors(dtheta1, dtheta4, p)
-    mujoco.mj_forward(m, d)
-    return m, d
-
-
-def _endpoint(m, d) -> np.ndarray:
-    return d.site_xpos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "endpoint")][:2].copy()
 
 
 def test_l5_from_watt_condition_eq4():

@@ -157,25 +157,27 @@ def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_p
     lo, hi = 0.0, dmax
     for _ in range(48):
         e = 0.5 * (lo + hi)
-        vol = 0.0
-        for k in range(n_ov):
-            y = env[k] - e
-            j = idx[k]
-            if y > s[j]:
-                vol += _cum_area(y, apex, fin_top[j], fin_w) - _cum_area(s[j], apex, fin_top[j], fin_w)
-        if vol * cell > c_rhs * e:
+        if _removed_area(s, fin_top, apex, fin_w, env, idx, n_ov, e, False) * cell > c_rhs * e:
             lo = e
         else:
             hi = e
     e = hi
-    vol = 0.0
+    return k_c * e, _removed_area(s, fin_top, apex, fin_w, env, idx, n_ov, e, True) * cell
+
+
+@numba.njit(cache=True, inline="always")
+def _removed_area(s, fin_top, apex, fin_w, env, idx, n_ov, e, commit):  # pragma: no cover
+    """Sum over the overlapped cells of the cross-section the wheel's envelope, pulled back by the contact
+    interference ``e``, cuts below the surface ``s`` [m^2 per cell width]; ``commit``: also lower ``s`` to it."""
+    area = 0.0
     for k in range(n_ov):
         y = env[k] - e
         j = idx[k]
         if y > s[j]:
-            vol += _cum_area(y, apex, fin_top[j], fin_w) - _cum_area(s[j], apex, fin_top[j], fin_w)
-            s[j] = y
-    return k_c * e, vol * cell
+            area += _cum_area(y, apex, fin_top[j], fin_w) - _cum_area(s[j], apex, fin_top[j], fin_w)
+            if commit:
+                s[j] = y
+    return area
 
 
 def _mid(r: tuple[float, float]) -> float:
