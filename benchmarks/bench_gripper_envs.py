@@ -2,7 +2,7 @@
 InvertedPendulum-v5 in the same run (a MuJoCo env of similar size as the yardstick for the step rate).
 
     python -m benchmarks.bench_gripper_envs [--steps 10000] [--batch 64] [--batch-steps 1000] [--repeats 3]
-                                            [--physics-step auto,2e-5]
+        [--physics-step auto,2e-5] [--json out/bench_envs.json]
 
 Single env: ``gym.make(id)`` (TimeLimit, OrderEnforcing, PassiveEnvChecker wrappers, as users get it),
 actions sampled beforehand so that the sampler is not timed. Batched: ``gym.make_vec(id, num_envs=N,
@@ -15,15 +15,17 @@ physics steps per agent period of the run is printed beside.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import numba
 import numpy as np
 
 import impedance_envs  # noqa: F401
-from benchmarks.common import single_env_steps_per_second
+from benchmarks.common import checked_json_path, single_env_steps_per_second
 from impedance_envs._cli import blame, int_at_least, run_cli
 from impedance_envs.gripper.envs import kernel as kn
 
@@ -67,6 +69,7 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--batch-steps", type=int_at_least(2), default=1000, help="batched steps per env id")
     ap.add_argument("--repeats", type=int_at_least(1), default=3, help="report the best of this many runs")
     ap.add_argument("--physics-step", default="auto", help="comma-separated: 'auto' and/or steps [s]")
+    ap.add_argument("--json", type=Path, default=None, help="also write the results here")
     return ap
 
 
@@ -77,11 +80,14 @@ def main(argv: list[str] | None = None) -> None:
 def bench(args: argparse.Namespace) -> None:
     import impedance_envs.gripper.envs  # noqa: F401  (sets OMP_WAIT_POLICY before numba starts its threads)
 
+    json_path = checked_json_path(args.json)
+
     print(f"numba threads: {numba.get_num_threads()}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}, "
           f"load average {os.getloadavg()[0]:.1f}")
     r = args.repeats
     ref = best_of(r, bench_single, "InvertedPendulum-v5", args.steps)
     print(f"{'InvertedPendulum-v5':36s} single {ref:9,.0f} steps/s")
+    rows = [dict(env="InvertedPendulum-v5", single_steps_per_s=ref, load_average=os.getloadavg()[0])]
     threads = numba.get_num_threads()
     steps = args.physics_step.split(",")
     with blame("--physics-step"):
@@ -97,7 +103,13 @@ def bench(args: argparse.Namespace) -> None:
             print(f"{env_id:36s} step {str(step):>5s} ({mean_substeps(env_id, **kw):5.1f} substeps) single {s:9,.0f} "
                   f"steps/s ({s / ref:4.2f}x InvertedPendulum-v5)   batched x{args.batch}: {b:9,.0f} env-steps/s "
                   f"({threads} threads), {b1:9,.0f} (1 thread)", flush=True)
+            rows.append(dict(env=env_id, physics_step=step, mean_substeps=mean_substeps(env_id, **kw),
+                             single_steps_per_s=s, vs_inverted_pendulum=s / ref, batch=args.batch,
+                             batched_env_steps_per_s=b, batched_threads=threads, batched_1_thread=b1,
+                             load_average=os.getloadavg()[0]))
         print(f"load average {os.getloadavg()[0]:.1f}")
+    if json_path is not None:
+        json_path.write_text(json.dumps(rows, indent=1))
 
 
 if __name__ == "__main__":

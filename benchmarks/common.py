@@ -4,6 +4,7 @@ are timed the same way)."""
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import gymnasium as gym
 
@@ -31,3 +32,16 @@ def single_env_steps_per_second(env_id: str, steps: int, repeats: int = 3, warmu
         best = max(best, steps / (time.perf_counter() - t0))
     env.close()
     return best
+
+
+def checked_json_path(path: Path | None) -> Path | None:
+    """The ``--json`` argument of a benchmark: a file name (not a directory) whose folder is created now, so a
+    bad path fails before the timing runs."""
+    from impedance_envs._cli import UsageError, output_dir
+
+    if path is None:
+        return None
+    if path.is_dir():
+        raise UsageError(f"--json {path}: is a directory, expected a file name")
+    output_dir(path.parent, "--json")
+    return path

@@ -186,9 +186,10 @@ def test_benchmarks_bad_arguments(capsys, module, argv, word):
     _exit2(main, argv, capsys, word)
 
 
-def test_benchmark_json_must_be_a_file(tmp_path, capsys):
-    from benchmarks.bench_gripper_core import main
-
+@pytest.mark.parametrize("module", ["benchmarks.bench_gripper_core", "benchmarks.bench_gripper_envs",
+                                    "benchmarks.bench_rcc"])
+def test_benchmark_json_must_be_a_file(tmp_path, capsys, module):
+    main = __import__(module, fromlist=["main"]).main
     _exit2(main, ["--json", str(tmp_path)], capsys, "--json", "directory")
 
 
