@@ -237,9 +237,10 @@ def test_analog_baseline_is_the_same_in_residual_and_absolute_mode(env_id):
 
 
 def test_papers_acceleration_gain_is_at_the_stability_edge_of_the_model():
-    """a = -0.11 leaves 3 % of the finger mass: the analog baseline limit-cycles while holding (gear chatter,
-    grip force beyond +-5 %); a = -0.105 (4.7 % left) holds steadily. Measured: chatter 363 vs 18 /s, grip error
-    13 % vs 1.8 % on the Fig. 5 ball at 10 N."""
+    """a = -0.11 leaves 3 % of the finger mass and, with the envs' 100 us differentiators, the Fig. 5 ball's grip
+    is linearly unstable (critical a -0.107 at 1e4 N/m, linearize.stability_map): the analog baseline
+    limit-cycles while holding (gear chatter, grip force beyond +-5 %); a = -0.105 (4.7 % left) holds steadily.
+    Measured (App. B current device, per-object step): chatter 355 vs 18 /s, grip error 12 % vs 1.7 % at 10 N."""
     out = {}
     for a in (-0.11, -0.105):
         env = GripperGraspEnv(baseline_acceleration_gain=a)
