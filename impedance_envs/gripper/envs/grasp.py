@@ -285,7 +285,7 @@ class GripperGraspEnv(GripperEnv):
     ``success_centering`` (2 mm) and not diverged. Calibration: the 5 % / 80 % criterion the settle time
     reports was out of reach on stiff balls even for a per-object oracle (67.5 %); with 10 % / 90 % the
     privileged two-phase oracle of ``eval.oracle`` (gain schedules searched on each object itself) succeeds on
-    27 of 30 training objects (90 %; constant gains 86.7 %) and 17 of 20 held-out ones (85 %); the analog
+    27 of 30 training objects (90 %; constant gains 80 %) and 17 of 20 held-out ones (85 %); the analog
     baseline on 8 % and the tuned constant action on 54 % of 24 training objects (measured with the App. B
     current device). A diverged episode scores the worst value of every error metric: first_impact_error 10,
     settle_time inf, grip_force_error 2 F_target (relative 2), centering_error 3.175 cm, chatter 1000 /s,

@@ -161,7 +161,7 @@ class GripperPositionEnv(GripperEnv):
     (0.15 s) and chatter <= ``success_chatter`` (20 /s). Calibration: with 0.1 s a per-object oracle
     (``eval.oracle``) succeeded on 17 of 20 training targets, the long moves needing longer at a chatter-free
     gain; with 0.15 s its two-phase schedules succeed on 20 of 20 training and 20 of 20 held-out targets
-    (constant gains 95 % and 90 %), the tuned constant action on 54 % of 24 training targets and the analog
+    (constant gains the same), the tuned constant action on 88 % of 24 training targets and the analog
     baseline on none (its high-gain hold chatters at ~130 /s). A diverged episode never settles (settle_time
     inf) and scores final_position_error 3.8 cm (the travel), overshoot 2 and chatter 1000 /s, no success.
 
