@@ -86,7 +86,7 @@ def test_listing_hybrid_is_the_limit_of_the_literal_listing():
         errs.append((np.abs(x - hybrid.finger_position).max(), np.abs(i - hybrid.current).max()))
     (x2, i2), (x1, i1) = errs
     assert x1 < 3e-8 and i1 < 0.02
-    assert 1.6 < x2 / x1 < 2.5 and 1.6 < i2 / i1 < 2.5  # first order
+    assert x2 / x1 == pytest.approx(2.05, abs=0.45) and i2 / i1 == pytest.approx(2.05, abs=0.45)  # first order
 
 
 def test_backlash_case_rattles_in_the_band():

@@ -71,7 +71,7 @@ def test_steady_cut_force_at_handbook_energy_in_device_range(height):
     assert ft == pytest.approx(fn / kappa, rel=1e-9)
     # handbook energy, no scaling: the nominal burr (0.125 mm) needs 1-3 N, the plain edge about 1 N
     if height == 0.125e-3:
-        assert 1.0 < fn < 3.0
+        assert fn == pytest.approx(2.0, abs=1.0)
     assert 0.8 < fn < 3.0
     # the cut surface sits e behind the wheel front
     i = int(round((x_tool - 2e-3) / DP.cell))
