@@ -235,3 +235,33 @@ def test_hyperparams_are_parsed_structurally():
         parse_policy_kwargs({"activation_fn": "__import__('os').system('true')"})
     kwargs, _ = split_hyperparams({"learning_rate": "lin_1e-3"})
     assert kwargs["learning_rate"](0.5) == pytest.approx(5e-4)
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_init_action_starts_the_policy_at_that_action(tmp_path, algo):
+    """``init_action`` puts the deterministic action of the new model at the given point (residual learning around
+    a baseline), resolves ``tuned`` to the shipped tuned action, and saves the numbers in config.yaml."""
+    from impedance_envs.baselines.tuned import tuned_values
+
+    target = [0.5, -0.25] if algo == "ppo" else [0.5]
+    env = "impedance_envs/RccContact-v0" if algo == "ppo" else "Pendulum-v1"
+    spec = "tuned" if algo == "ppo" else "[0.5]"
+    argv = ["--env", env, "--algo", algo, "--run-dir", str(tmp_path), "--no-progress-bar", "--total-timesteps", "1",
+            "--vectorization", "dummy", *TINY[algo], f"init_action={spec}"]
+    if algo == "ppo":
+        target = tuned_values(env)["action"]
+    args, given = parse_args(argv)
+    from train.train import build_model, resolve_config
+
+    config = resolve_config(args)
+    model = build_model(config, tmp_path)
+    assert config["hyperparams"]["init_action"] == pytest.approx(target)
+    obs = model.get_env().reset()
+    action, _ = model.predict(obs, deterministic=True)
+    low, high = model.action_space.low, model.action_space.high
+    scaled = (action[0] - (high + low) / 2) / ((high - low) / 2)  # SAC/TD3 predict in env units
+    assert scaled == pytest.approx(np.asarray(target), abs=0.03)
+    with pytest.raises(ValueError, match="init_action"):
+        from train.hyperparams import resolve_init_action
+
+        resolve_init_action([2.0], "Pendulum-v1", 1)

@@ -34,6 +34,8 @@ from train.hyperparams import (
     META_KEYS,
     load_hyperparams,
     make_action_noise,
+    resolve_init_action,
+    set_initial_action,
     split_hyperparams,
 )
 
@@ -253,8 +255,14 @@ def build_model(config: dict[str, Any], run_dir: Path):
     env = wrap_normalize(build_env(config), hp)
     if "action_noise" in meta:
         kwargs["action_noise"] = make_action_noise(meta["action_noise"], env.action_space.shape[0])
-    return algo_class(a["algo"])(meta["policy"], env, seed=a["seed"], tensorboard_log=str(run_dir / "tb"),
-                                 verbose=a["verbose"], device="cpu", **kwargs)
+    model = algo_class(a["algo"])(meta["policy"], env, seed=a["seed"], tensorboard_log=str(run_dir / "tb"),
+                                  verbose=a["verbose"], device="cpu", **kwargs)
+    if "init_action" in meta:
+        # saved as numbers, so the run's config.yaml says where it started even if the baseline is re-tuned
+        init = resolve_init_action(meta["init_action"], a["env"], env.action_space.shape[0])
+        hp["init_action"] = init
+        set_initial_action(model, init)
+    return model
 
 
 # --- the callback: checkpoints at rollout boundaries, best model on held-out seeds ---------------------
