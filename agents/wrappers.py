@@ -58,7 +58,8 @@ class ForceBandBonus(gym.Wrapper):
 
     The env's own force term, -|F - F_t|/F_t, is almost as happy with 10 % as with 1 % error, while the ``settle_time``
     metric counts settling only within 5 % (from then on); this bonus rewards exactly being inside the band. It reads
-    the true contact force from ``info["privileged"]`` -- reward only, never the observation -- and leaves
+    the true contact force from ``info["privileged"]`` (gripper; RccContact: the measured normal force
+    ``info["contact_force"]`` against ``env.target_force``) -- reward only, never the observation -- and leaves
     ``info["metrics"]`` untouched, so evaluation is unaffected.
     """
 
@@ -68,9 +69,11 @@ class ForceBandBonus(gym.Wrapper):
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        episode = getattr(self.env.unwrapped, "episode", None) or {}
-        target = episode.get("target_force")
-        force = info.get("privileged", {}).get("contact_force")
+        u = self.env.unwrapped
+        episode = getattr(u, "episode", None) or {}
+        # the gripper's episode dict and privileged force; RccContact's target_force and measured force
+        target = episode.get("target_force", getattr(u, "target_force", None))
+        force = info.get("privileged", {}).get("contact_force", info.get("contact_force"))
         bonus = 0.0
         if target and force is not None:
             f = float(np.mean(force))
@@ -79,8 +82,31 @@ class ForceBandBonus(gym.Wrapper):
         return obs, reward + bonus, terminated, truncated, info
 
 
+class RewardTermWeights(gym.Wrapper):
+    """Training-time reweighting of the env's named reward terms: ``reward + sum_k (w_k - 1) info[k]``.
+
+    The envs report each term of their reward in ``info`` (``reward_force``, ``reward_success``, ...). A sparse
+    term with a large weight -- RccContact's -1 paid once at the end of an episode that missed ``success`` --
+    dominates the variance of the return and hides the dense per-step terms from the value function; a weight
+    of 0 removes it from training (a dense bonus such as :class:`ForceBandBonus` can stand in for it). Terms
+    not listed keep weight 1; ``info["metrics"]`` is untouched, so evaluation is unaffected.
+    """
+
+    def __init__(self, env: gym.Env, weights: dict | None = None):
+        super().__init__(env)
+        self.weights = {str(k): float(v) for k, v in (weights or {}).items()}
+        for k, w in self.weights.items():
+            if not k.startswith("reward_") or not np.isfinite(w):
+                raise ValueError(f"weights: expected reward_<term>: finite number, got {k}: {w}")
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        delta = sum((w - 1.0) * float(info.get(k, 0.0)) for k, w in self.weights.items())
+        return obs, reward + delta, terminated, truncated, info
+
+
 #: name in a hyperparameter file -> wrapper class (constructed as ``cls(env, **kwargs)``).
-WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus}
+WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus, "reward_terms": RewardTermWeights}
 
 
 def apply_wrappers(env: gym.Env, specs: list | None) -> gym.Env:
