@@ -46,6 +46,33 @@ def test_force_band_bonus_adds_its_term_and_leaves_metrics_alone():
     assert i0["metrics"] == i1["metrics"]
 
 
+def test_rcc_contact_band_bonus_and_reward_term_weights():
+    """On RccContact the band bonus counts the steps whose measured force is within 5 % of the target, and a zero
+    weight on ``reward_success`` removes exactly the end-of-episode success penalty; metrics are untouched."""
+    env_id = "impedance_envs/RccContact-v0"
+    plain = gym.make(env_id)
+    shaped = apply_wrappers(gym.make(env_id), [{"force_band_bonus": {"band": 0.05, "weight": 0.01}},
+                                               {"reward_terms": {"weights": {"reward_success": 0.0}}}])
+    action = np.array([-0.5, -0.6, 0.97], np.float32)
+    for seed in (0, 2):  # seed 0 misses success under this constant H, seed 2 meets it
+        plain.reset(seed=seed)
+        shaped.reset(seed=seed)
+        in_band = 0
+        while True:
+            _, r0, te, tr, i0 = plain.step(action)
+            _, r1, _, _, i1 = shaped.step(action)
+            ok = abs(i0["contact_force"] - plain.unwrapped.target_force) <= 0.05 * plain.unwrapped.target_force
+            in_band += ok
+            assert r1 == pytest.approx(r0 + 0.01 * ok - i0["reward_success"])
+            if te or tr:
+                break
+        assert i0["metrics"] == i1["metrics"]
+        assert (i0["reward_success"] == 0.0) == i0["metrics"]["success"]
+        assert in_band > 0
+    with pytest.raises(ValueError, match="weights"):
+        apply_wrappers(gym.make(env_id), [{"reward_terms": {"weights": {"success": 0.0}}}])
+
+
 @pytest.mark.parametrize("where", ["run", "shipped"])
 def test_loaded_agent_acts_as_the_trained_model(tmp_path, where):
     """The loaded agent (run dir, or shipped with agents.ship) gives the in-memory model's deterministic
