@@ -105,8 +105,36 @@ class RewardTermWeights(gym.Wrapper):
         return obs, reward + delta, terminated, truncated, info
 
 
+class NormalForcePenalty(gym.Wrapper):
+    """Training-time penalty on the RCC's measured normal force above ``limit`` [N]:
+    ``-weight * min((Fn - limit) / limit, 5) / N`` per step (N = the env's ``n_steps``), the form of RccDeburr's own
+    ``reward_force`` (whose limit is 3 N) at a lower limit, logged as ``info["reward_force_penalty"]``.
+
+    RccDeburr's reward scores the surface only and tolerates any force below 3 N, while its report guards the peak
+    normal force; this term makes pressing harder than ``limit`` cost return during training. It reads the force
+    sensor (``env.unwrapped.sim.force_reading``, what the agent observes too) and leaves ``info["metrics"]`` alone.
+    """
+
+    def __init__(self, env: gym.Env, limit: float = 1.3, weight: float = 1.0):
+        super().__init__(env)
+        if not (np.isfinite(limit) and limit > 0 and np.isfinite(weight)):
+            raise ValueError(f"limit must be > 0 and weight finite, got limit={limit}, weight={weight}")
+        self.limit, self.weight = float(limit), float(weight)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        u = self.env.unwrapped
+        fn = float(u.sim.force_reading[1])
+        pen = 0.0
+        if np.isfinite(fn) and fn > self.limit:
+            pen = -self.weight * min((fn - self.limit) / self.limit, 5.0) / u.n_steps
+        info["reward_force_penalty"] = pen
+        return obs, reward + pen, terminated, truncated, info
+
+
 #: name in a hyperparameter file -> wrapper class (constructed as ``cls(env, **kwargs)``).
-WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus, "reward_terms": RewardTermWeights}
+WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus, "reward_terms": RewardTermWeights,
+            "normal_force_penalty": NormalForcePenalty}
 
 
 def apply_wrappers(env: gym.Env, specs: list | None) -> gym.Env:
