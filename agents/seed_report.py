@@ -1,0 +1,92 @@
+"""Markdown tables for a zoo README from one ``eval.compare`` report holding several training seeds' agents.
+
+    python -m agents.seed_report agents/zoo/RccContact-v0/report/results.json
+
+Per policy: the composite score, success and the env's criteria metrics (mean [95 % interval]); the headroom
+captured on the composite and each criteria metric against ``analog`` and ``oracle``,
+(analog - policy) / (analog - oracle) on the means; for every policy but the reference, the paired differences
+against the report's reference (``--reference`` of eval.compare) and the verdict of ``eval.compare.CRITERIA``;
+and the mean over the agents (the seeds) of each per-seed number.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from impedance_envs._cli import UsageError, run_cli
+
+
+def _cell(s: dict) -> str:
+    if s.get("mean") is None:
+        return "-"
+    return f"{s['mean']:.4g} [{s['ci95'][0]:.4g}, {s['ci95'][1]:.4g}]"
+
+
+def _headroom(pols: dict, label: str, metric: str) -> float | None:
+    if "analog" not in pols or "oracle" not in pols:
+        return None
+    a, o, v = (pols[x]["summary"].get(metric, {}).get("mean") for x in ("analog", "oracle", label))
+    return None if None in (a, o, v) or abs(a - o) < 1e-12 else (a - v) / (a - o)
+
+
+def report(results: dict) -> str:
+    from eval.compare import CRITERIA
+
+    pols, ref = results["policies"], results["reference"]
+    crit = CRITERIA.get(results["env"], {})
+    checks = [(m if m in results["metric_names"] else m.replace("_capped", ""), role)
+              for role in ("primary", "guards") for m, _ in crit.get(role, [])]
+    metrics = ["composite", "success"] + [m for m, _ in checks]
+    agents = [k for k, v in pols.items() if v["kind"] == "agent"]
+    lines = [f"{results['n_episodes']} episodes ({results['objects_source']}); mean [95 % interval]; headroom = "
+             "(analog - policy) / (analog - oracle) on the means:", "",
+             "| policy | " + " | ".join(metrics) + " | headroom: " + " / ".join(["composite"] + [m for m, _ in checks])
+             + " |", "|---|" + "---|" * (len(metrics) + 1)]
+    for label, p in pols.items():
+        hr = [_headroom(pols, label, m) for m in ["composite"] + [m for m, _ in checks]]
+        lines.append(f"| {label} | " + " | ".join(_cell(p["summary"][m]) for m in metrics) + " | "
+                     + " / ".join("-" if h is None else f"{h:.2f}" for h in hr) + " |")
+    if agents:
+        means = [np.mean([pols[a]["summary"][m]["mean"] for a in agents]) for m in metrics]
+        hr = [np.mean([_headroom(pols, a, m) for a in agents]) if "oracle" in pols else None
+              for m in ["composite"] + [m for m, _ in checks]]
+        lines.append(f"| **mean of the {len(agents)} seeds** | " + " | ".join(f"{v:.4g}" for v in means) + " | "
+                     + " / ".join("-" if h is None else f"{h:.2f}" for h in hr) + " |")
+    lines += ["", f"Paired differences against `{ref}` on the same objects (policy - {ref}, 95 % interval) and the "
+              "verdict of `eval.compare.CRITERIA` (primary significantly better, no guard significantly worse):", "",
+              "| policy | " + " | ".join(f"{m} ({role})" for m, role in checks) + " | composite | beats "
+              f"{ref} |", "|---|" + "---|" * (len(checks) + 2)]
+    for label, diffs in results["paired_vs_reference"].items():
+        v = (results.get("verdict_vs_reference") or {}).get(label, {})
+        cells = []
+        for m, _ in checks + [("composite", "")]:
+            d = diffs.get(m, {})
+            cells.append("-" if d.get("mean") is None else
+                         f"{d['mean']:+.4g} [{d['ci95'][0]:+.4g}, {d['ci95'][1]:+.4g}]")
+        lines.append(f"| {label} | " + " | ".join(cells) + f" | {'yes' if v.get('beats_reference') else 'no'} |")
+    return "\n".join(lines) + "\n"
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("results", help="results.json written by eval.compare")
+    return p
+
+
+def run(a: argparse.Namespace) -> None:
+    path = Path(a.results)
+    if not path.is_file():
+        raise UsageError(f"results {path}: no such file")
+    print(report(json.loads(path.read_text())), end="")
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(build_parser(), run, argv)
+
+
+if __name__ == "__main__":
+    main()
