@@ -2,16 +2,21 @@ args:
   env: impedance_envs/RccContact-v0
   algo: ppo
   seed: 0
-  total_timesteps: 800000
+  total_timesteps: 300000
   n_envs: 8
   vectorization: auto
   hyperparams: null
-  hp: null
-  run_dir: runs/rcc_contact_ppo_s0
+  hp:
+  - init_action=tuned
+  - 'policy_kwargs={log_std_init: -2.0, net_arch: {pi: [64, 64], vf: [64, 64]}, activation_fn:
+    tanh}'
+  - 'wrappers=[{force_band_bonus: {band: 0.05, weight: 0.01}}, {reward_terms: {weights:
+    {reward_success: 0.0}}}]'
+  run_dir: runs/contact_final_s0
   resume: null
-  checkpoint_freq: 100000
-  keep_checkpoints: 2
-  eval_freq: 100000
+  checkpoint_freq: 50000
+  keep_checkpoints: 20
+  eval_freq: 50000
   eval_episodes: 20
   eval_seed: 1000000
   torch_threads: 1
@@ -33,6 +38,7 @@ hyperparams:
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs:
+    log_std_init: -2.0
     net_arch:
       pi:
       - 64
@@ -41,4 +47,14 @@ hyperparams:
       - 64
       - 64
     activation_fn: tanh
-    log_std_init: -1.0
+  init_action:
+  - -0.5068010644404312
+  - -0.6434573462339768
+  - 0.9686685072694495
+  wrappers:
+  - force_band_bonus:
+      band: 0.05
+      weight: 0.01
+  - reward_terms:
+      weights:
+        reward_success: 0.0
