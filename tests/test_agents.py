@@ -73,6 +73,56 @@ def test_rcc_contact_band_bonus_and_reward_term_weights():
         apply_wrappers(gym.make(env_id), [{"reward_terms": {"weights": {"success": 0.0}}}])
 
 
+def test_normal_force_penalty_charges_exactly_the_force_above_its_limit():
+    """RccDeburr with a 0.9 N limit (below the ~1 N of the plain edge): the penalty is -weight * min((Fn - limit) /
+    limit, 5) / n_steps on the sensor's normal force in every step, and nothing else changes."""
+    env_id = "impedance_envs/RccDeburr-v0"
+    plain = gym.make(env_id, frame_skip=25)
+    shaped = apply_wrappers(gym.make(env_id, frame_skip=25), [{"normal_force_penalty": {"limit": 0.9, "weight": 2.0}}])
+    for env in (plain, shaped):
+        env.reset(seed=4)
+    action = np.array([-0.3, -1.0, 0.95], np.float32)
+    charged = 0
+    while True:
+        _, r0, te, tr, i0 = plain.step(action)
+        _, r1, _, _, i1 = shaped.step(action)
+        fn = float(plain.unwrapped.sim.force_reading[1])
+        expected = -2.0 * min((fn - 0.9) / 0.9, 5.0) / plain.unwrapped.n_steps if fn > 0.9 else 0.0
+        assert i1["reward_force_penalty"] == pytest.approx(expected, rel=1e-12, abs=0.0)
+        assert r1 == pytest.approx(r0 + expected)
+        charged += expected < 0
+        if te or tr:
+            break
+    assert charged > 0 and i0["metrics"] == i1["metrics"]
+    with pytest.raises(ValueError, match="limit"):
+        apply_wrappers(gym.make(env_id), [{"normal_force_penalty": {"limit": 0.0}}])
+
+
+def test_seed_report_tables_per_seed_mean_and_verdict():
+    """agents.seed_report: headroom (analog - policy) / (analog - oracle) per policy, the mean over the agents, and
+    the paired differences and verdict copied from the report."""
+    from agents.seed_report import report
+
+    def pol(kind, comp, rms, settle, succ):
+        return {"kind": kind, "summary": {"composite": {"mean": comp, "ci95": [comp, comp]},
+                                          "success": {"mean": succ, "ci95": [succ, succ]},
+                                          "rms_force_error": {"mean": rms, "ci95": [rms, rms]},
+                                          "settle_time_capped": {"mean": settle, "ci95": [settle, settle]}}}
+
+    d = {"mean": -0.1, "ci95": [-0.12, -0.08]}
+    results = {"env": "impedance_envs/RccContact-v0", "reference": "tuned", "n_episodes": 4, "objects_source": "x",
+               "metric_names": ["composite", "success", "rms_force_error", "settle_time_capped"],
+               "policies": {"tuned": pol("baseline", 1.8, 0.2, 0.5, 0.2), "analog": pol("baseline", 2.0, 0.2, 0.5, 0.2),
+                            "oracle": pol("oracle", 0.4, 0.1, 0.2, 1.0), "s0": pol("agent", 0.8, 0.1, 0.3, 0.8),
+                            "s1": pol("agent", 1.2, 0.1, 0.3, 0.6)},
+               "paired_vs_reference": {"s0": {"rms_force_error": d, "settle_time_capped": d, "composite": d}},
+               "verdict_vs_reference": {"s0": {"beats_reference": True}}}
+    text = report(results)
+    assert "| s0 | 0.8 [0.8, 0.8] |" in text and "| 0.75 / 1.00 / 0.67 |" in text  # (2 - 0.8) / (2 - 0.4)
+    assert "| **mean of the 2 seeds** | 1 | 0.7 | 0.1 | 0.3 | 0.62 / 1.00 / 0.67 |" in text
+    assert "| s0 | -0.1 [-0.12, -0.08] | -0.1 [-0.12, -0.08] | -0.1 [-0.12, -0.08] | yes |" in text
+
+
 @pytest.mark.parametrize("where", ["run", "shipped"])
 def test_loaded_agent_acts_as_the_trained_model(tmp_path, where):
     """The loaded agent (run dir, or shipped with agents.ship) gives the in-memory model's deterministic
