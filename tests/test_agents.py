@@ -123,6 +123,32 @@ def test_seed_report_tables_per_seed_mean_and_verdict():
     assert "| s0 | -0.1 [-0.12, -0.08] | -0.1 [-0.12, -0.08] | -0.1 [-0.12, -0.08] | yes |" in text
 
 
+def test_learning_curve_scores_every_kept_checkpoint(tmp_path):
+    """agents.learning_curve: one held-out composite per kept checkpoint (the checkpoint's own policy and frozen
+    statistics), the training return from TensorBoard, and baselines scored on the same objects."""
+    from agents.learning_curve import checkpoint_agents, composite_of, curves
+    from eval.compare import composite_score
+    from eval.tune import analog_action, evaluate
+
+    env_id = "impedance_envs/RccContact-v0"
+    argv = ["--env", env_id, "--algo", "ppo", "--run-dir", str(tmp_path / "run"), "--total-timesteps", "600",
+            "--no-progress-bar", "--n-envs", "1", "--vectorization", "dummy", "--checkpoint-freq", "300",
+            "--keep-checkpoints", "5", "--hp", "n_steps=300", "batch_size=100", "n_epochs=1",
+            "policy_kwargs={net_arch: [8]}"]
+    train(*parse_args(argv))
+    result = curves([tmp_path / "run"], 7_000_000, 2, ["analog"])
+    run = result["runs"][str(tmp_path / "run")]
+    assert [s for s, _ in run["heldout"]] == [300, 600] and run["train_steps"] and len(run["train_return"])
+    _, agents = checkpoint_agents(tmp_path / "run")
+    env = agents[-1][1].make_env()
+    seeds = [7_000_000, 7_000_001]
+    assert run["heldout"][-1][1] == pytest.approx(composite_of(agents[-1][1], env, env_id, seeds))
+    # the baseline line through eval.tune's independent rollout loop
+    rows = [({"kind": "constant", "action": list(map(float, analog_action(env_id)))}, s) for s in seeds]
+    expected = np.mean([composite_score(env_id, m) for m in evaluate(env_id, rows)])
+    assert result["baselines"]["analog"] == pytest.approx(expected)
+
+
 @pytest.mark.parametrize("where", ["run", "shipped"])
 def test_loaded_agent_acts_as_the_trained_model(tmp_path, where):
     """The loaded agent (run dir, or shipped with agents.ship) gives the in-memory model's deterministic
