@@ -20,11 +20,10 @@ the mean and 95 % Student-t interval of every ``info["metrics"]`` entry, paired 
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -50,19 +49,30 @@ TRACE_KEYS = ("privileged.contact_force", "privileged.finger_position", "privile
 
 @dataclass
 class Args:
-    env: str = field(metadata={"help": "registered Gymnasium id"})
-    policies: list[str] = field(metadata={"help": "baseline names and/or paths to SB3 zips", "nargs": "+"})
-    objects: str | None = field(default=None, metadata={"help": "JSON list of reset options (fixed objects)"})
-    n_objects: int = field(default=20, metadata={"help": "objects drawn by the held-out sampler without --objects"})
-    episodes: int = field(default=1, metadata={"help": "episodes per object (seed seed + k*episodes + e)"})
-    seed: int = field(default=2_000_000, metadata={"help": "first reset seed (held out: training uses 0..n_envs)"})
-    env_kwargs: str = field(default="{}", metadata={"help": "YAML/JSON dict of gym.make kwargs for baselines"})
-    reference: str | None = field(default=None, metadata={"help": "policy the others are compared to "
-                                                                     "(default: first baseline)"})
-    plot_objects: int = field(default=1, metadata={"help": "time-response figures for the first N objects"})
-    out: str = field(default="reports/compare", metadata={"help": "output directory"})
-    oracle: str | None = field(default=None, metadata={"help": "eval.oracle result JSON for the policies 'oracle' "
-                                                                  "and 'oracle_constant' (same seeds/objects)"})
+    """Compare saved agents with the analog baselines on one fixed set of objects, and write a report."""
+
+    env: str
+    """registered Gymnasium id"""
+    policies: list[str]
+    """baseline names (analog, naive, tuned, oracle, ...) and/or paths to SB3 zips"""
+    objects: str | None = None
+    """JSON list of reset options (fixed objects); without it --n-objects are drawn by the env's sampler"""
+    n_objects: int = 20
+    """objects drawn by the held-out sampler without --objects"""
+    episodes: int = 1
+    """episodes per object (seed seed + k*episodes + e)"""
+    seed: int = 2_000_000
+    """first reset seed (held out: training uses 0..n_envs)"""
+    env_kwargs: str = "{}"
+    """YAML/JSON dict of gym.make kwargs for the baselines"""
+    reference: str | None = None
+    """policy the others are compared to (default: the first baseline)"""
+    plot_objects: int = 1
+    """time-response figures for the first N objects"""
+    out: str = "reports/compare"
+    """output directory"""
+    oracle: str | None = None
+    """eval.oracle result JSON for the policies 'oracle' and 'oracle_constant' (same seeds/objects)"""
 
 
 # --- policies ----------------------------------------------------------------------------------------
@@ -464,6 +474,8 @@ def load_objects(path: str) -> list:
 
 def check_args(args: Args) -> None:
     """Counts and ids a comparison cannot run with (UsageError naming the argument)."""
+    if not args.policies:
+        raise UsageError("--policies: give at least one policy (a baseline name or an SB3 zip)")
     for name, low in (("n_objects", 1), ("episodes", 1), ("plot_objects", 0)):
         if getattr(args, name) < low:
             raise UsageError(f"--{name.replace('_', '-')} must be >= {low}, got {getattr(args, name)}")
@@ -562,23 +574,6 @@ def _json_default(o):
     return str(o)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    import dataclasses
-
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    for f in dataclasses.fields(Args):
-        meta = dict(f.metadata)
-        help_ = meta.pop("help")
-        flag = "--" + f.name.replace("_", "-")
-        typ = int if f.type == "int" else str
-        if f.default is dataclasses.MISSING:
-            parser.add_argument(flag, type=typ, required=True, help=help_, **meta)
-        else:
-            help_ = help_ if "default" in help_ else f"{help_} (default: {f.default})"
-            parser.add_argument(flag, type=typ, default=f.default, help=help_, **meta)
-    return parser
-
-
 def markdown_summary(results: dict) -> str:
     """The report as markdown: mean [95 % interval] per metric and policy, headroom captured, verdicts."""
     labels = list(results["policies"])
@@ -635,14 +630,13 @@ def print_verdicts(results: dict) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    def body(ns: argparse.Namespace) -> None:
-        args = Args(**vars(ns))
+    def body(args: Args) -> None:
         results = compare(args)
         print_summary(results)
         print_verdicts(results)
         print(f"\nwrote {Path(args.out) / 'results.json'}")
 
-    run_cli(build_parser(), body, argv)
+    run_cli(Args, body, argv, description=__doc__)
 
 
 if __name__ == "__main__":

@@ -17,12 +17,13 @@ Writes ``results.json`` (grid, per-part rows, summary) and ``table.md``.
 
 from __future__ import annotations
 
-import argparse
 import json
-from pathlib import Path
+from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
 
+from impedance_envs._cli import at_least, output_dir, run_cli
 from impedance_envs.baselines import RccFixedHBaseline
 from impedance_envs.rcc.envs import RccDeburrEnv
 
@@ -63,14 +64,28 @@ def grid_actions(env: RccDeburrEnv):
             yield (h_n, h_t), env.h_to_action(h_n, h_t, CORNER_HZ)
 
 
-def main(argv=None) -> dict:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--n-train", type=int, default=32, help="training parts (seeds train_seed ...)")
-    ap.add_argument("--n-test", type=int, default=96, help="held-out parts (seeds test_seed ...)")
-    ap.add_argument("--train-seed", type=int, default=1000)
-    ap.add_argument("--test-seed", type=int, default=2000)
-    ap.add_argument("--out", default="out/deburr_h_search")
-    args = ap.parse_args(argv)
+@dataclass
+class Args:
+    """Search for the best constant compensator H on RccDeburr-v0 and compare it with the paper's fixed H."""
+
+    n_train: Annotated[int, at_least(1)] = 32
+    """training parts (part seeds train-seed ...)"""
+    n_test: Annotated[int, at_least(1)] = 96
+    """held-out parts (part seeds test-seed ...)"""
+    train_seed: Annotated[int, at_least(0)] = 1000
+    """first training part seed"""
+    test_seed: Annotated[int, at_least(0)] = 2000
+    """first held-out part seed"""
+    out: str = "out/deburr_h_search"
+    """output directory (results.json, table.md)"""
+
+
+def main(argv: list[str] | None = None) -> dict:
+    return run_cli(Args, search, argv, description=__doc__)
+
+
+def search(args: Args) -> dict:
+    path = output_dir(args.out, "--out")
     env = RccDeburrEnv()
     train = list(range(args.train_seed, args.train_seed + args.n_train))
     test = list(range(args.test_seed, args.test_seed + args.n_test))
@@ -108,8 +123,6 @@ def main(argv=None) -> dict:
     lines.append(f"| per-part best grid H (train, oracle) | - | - | {len(train)} | {oracle:.3f} | - | - | - |")
     table = "\n".join(lines)
     print(table)
-    path = Path(args.out)
-    path.mkdir(parents=True, exist_ok=True)
     (path / "results.json").write_text(json.dumps(out, indent=1))
     (path / "table.md").write_text(table + "\n")
     return out

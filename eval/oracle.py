@@ -22,16 +22,17 @@ headroom captured = (analog - policy) / (analog - oracle) in its report.
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
 
 from eval.tune import _git_commit, analog_action, env_timing, evaluate
-from impedance_envs._cli import UsageError, blame, int_at_least, output_dir, run_cli
+from impedance_envs._cli import UsageError, at_least, blame, output_dir, run_cli
 
 
 def _rows_for(xs_per_object, seeds, decode):
@@ -127,25 +128,33 @@ def oracle(env_id: str, seeds: list[int], options_list: list | None, popsize: in
             "command": "python -m eval.oracle " + " ".join(sys.argv[1:]), "git_commit": _git_commit()}
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--env", required=True)
-    p.add_argument("--seed", type=int_at_least(0), default=5_000_000,
-                   help="first reset seed (default 5,000,000: held out)")
-    p.add_argument("--n-objects", type=int_at_least(1), default=20, help="objects (seeds seed..seed+n-1; default 20)")
-    p.add_argument("--objects", default=None, help="JSON list of reset options (seed + k for object k)")
-    p.add_argument("--popsize", type=int_at_least(2), default=8, help="CMA-ES population per object (default 8)")
-    p.add_argument("--generations", type=int_at_least(1), default=12, help="generations, constant search (default 12)")
-    p.add_argument("--generations-two-phase", type=int_at_least(1), default=16,
-                   help="generations, two-phase (default 16)")
-    p.add_argument("--search-seed", type=int_at_least(0), default=0, help="CMA-ES seed (object k: seed + k; default 0)")
-    p.add_argument("--switch-range", type=float, nargs=2, default=(0.02, 0.8),
-                   help="switch time range as fractions of the episode (default 0.02 0.8)")
-    p.add_argument("--out", required=True, help="output JSON")
-    return p
+@dataclass
+class Args:
+    """Privileged per-object oracle: the best constant and two-phase schedules searched on each object itself."""
+
+    env: str
+    """registered id (impedance_envs/...)"""
+    out: str
+    """output JSON"""
+    seed: Annotated[int, at_least(0)] = 5_000_000
+    """first reset seed (5,000,000: held out)"""
+    n_objects: Annotated[int, at_least(1)] = 20
+    """objects (seeds seed..seed+n-1)"""
+    objects: str | None = None
+    """JSON list of reset options (seed + k for object k)"""
+    popsize: Annotated[int, at_least(2)] = 8
+    """CMA-ES population per object"""
+    generations: Annotated[int, at_least(1)] = 12
+    """generations of the constant search"""
+    generations_two_phase: Annotated[int, at_least(1)] = 16
+    """generations of the two-phase search"""
+    search_seed: Annotated[int, at_least(0)] = 0
+    """CMA-ES seed (object k: seed + k)"""
+    switch_range: tuple[float, float] = (0.02, 0.8)
+    """switch time range as fractions of the episode: LOW HIGH"""
 
 
-def run(a: argparse.Namespace) -> None:
+def run(a: Args) -> None:
     lo, hi = a.switch_range
     if not 0.0 < lo < hi < 1.0:
         raise UsageError(f"--switch-range: expected 0 < low < high < 1, got {lo} {hi}")
@@ -168,7 +177,7 @@ def run(a: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), run, argv)
+    run_cli(Args, run, argv, description=__doc__)
 
 
 if __name__ == "__main__":

@@ -12,7 +12,6 @@ the slow rows (Fig. 7 over start perturbations) and their figure; every other ro
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import time
@@ -21,29 +20,23 @@ from dataclasses import dataclass
 import numpy as np
 from tqdm import tqdm
 
-from impedance_envs._cli import output_dir, run_cli
+from impedance_envs._cli import output_dir, parse, run_cli
 from impedance_envs.gripper import claims as K
 from impedance_envs.gripper import figures as F
 
 
 @dataclass
 class Args:
+    """Reproduce the figures and numbers of Brown (1985)."""
+
     out: str = "out/brown1985"
     """directory for the PNGs and the table"""
     quick: bool = False
     """leave out the slow claims (Fig. 7) and their figure; the other rows are the full ones"""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", default=Args.out, help="output directory")
-    p.add_argument("--quick", action="store_true", help="leave out the slow claims (Fig. 7)")
-    return p
-
-
 def parse_args(argv: list[str] | None = None) -> Args:
-    a = build_parser().parse_args(argv)
-    return Args(out=a.out, quick=a.quick)
+    return parse(Args, argv, description=__doc__)
 
 
 def fmt_cell(x) -> str:
@@ -169,7 +162,7 @@ def reproduce(args: Args) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), lambda a: reproduce(Args(out=a.out, quick=a.quick)), argv)
+    run_cli(Args, reproduce, argv, description=__doc__)
 
 
 if __name__ == "__main__":

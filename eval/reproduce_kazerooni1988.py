@@ -16,12 +16,12 @@ input), followed by the count of Section VI's printed numbers each S/H reading k
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Literal
 
 import matplotlib
 
@@ -30,7 +30,7 @@ import matplotlib.pyplot as plt
 import mujoco
 import numpy as np
 
-from impedance_envs._cli import output_dir, run_cli
+from impedance_envs._cli import output_dir, parse, run_cli
 from impedance_envs.baselines.rcc import RccFixedHBaseline
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc import figures as F
@@ -41,28 +41,24 @@ from impedance_envs.rcc.params import IN_PER_LBF, INCH, LBF, SH_READINGS, RccPar
 AXES = F.AXES
 
 
+#: The readings of Section VI's S/H sentences (:data:`impedance_envs.rcc.params.SH_READINGS`).
+ShReading = Literal[tuple(sorted(SH_READINGS))]
+
+
 @dataclass
 class Args:
+    """Reproduce the figures and numbers of Kazerooni (1988)."""
+
     out: str = "out/kazerooni1988"
     """directory for the PNGs and the table"""
     quick: bool = False
     """coarse sweeps and no slow claim rows (smoke run)"""
-    sh_reading: str = "printed_axes"
+    sh_reading: ShReading = "printed_axes"
     """reading of Section VI's S/H sentences (RccParams.sh_reading)"""
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    p.add_argument("--out", default=Args.out, help="output directory")
-    p.add_argument("--quick", action="store_true", help="coarse sweeps, slow claim rows skipped")
-    p.add_argument("--sh-reading", default=Args.sh_reading, choices=sorted(SH_READINGS),
-                   help="reading of Section VI's S and H sentences")
-    return p
-
-
 def parse_args(argv: list[str] | None = None) -> Args:
-    a = build_parser().parse_args(argv)
-    return Args(out=a.out, quick=a.quick, sh_reading=a.sh_reading)
+    return parse(Args, argv, description=__doc__)
 
 
 def write_table(out: Path, p, rows, scorecards, include_slow: bool) -> None:
@@ -282,7 +278,7 @@ def reproduce(args: Args) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), lambda a: reproduce(Args(out=a.out, quick=a.quick, sh_reading=a.sh_reading)), argv)
+    run_cli(Args, reproduce, argv, description=__doc__)
 
 
 if __name__ == "__main__":

@@ -19,20 +19,21 @@ envs loop over one env. A schedule is ``{"kind": "constant", "action": [...]}`` 
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated
 
 import gymnasium as gym
 import numpy as np
 
 import impedance_envs  # noqa: F401  (registers the ids)
 from eval.compare import composite_score
-from impedance_envs._cli import UsageError, int_at_least, output_dir, run_cli
+from impedance_envs._cli import UsageError, at_least, output_dir, run_cli
 from impedance_envs.baselines.tuned import TUNED_DIR
 from impedance_envs.registry import ENVS, record
 
@@ -225,20 +226,27 @@ def tuned_path(env_id: str) -> Path:
     return TUNED_DIR / (env_id.split("/")[-1] + ".json")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--env", required=True, help="registered id (impedance_envs/...)")
-    p.add_argument("--objects", type=int_at_least(1), default=24,
-                   help="training objects: reset seeds first-seed.. (default 24)")
-    p.add_argument("--first-seed", type=int_at_least(0), default=0, help="first training reset seed (default 0)")
-    p.add_argument("--popsize", type=int_at_least(2), default=10, help="CMA-ES population (default 10)")
-    p.add_argument("--generations", type=int_at_least(1), default=20, help="CMA-ES generations (default 20)")
-    p.add_argument("--seed", type=int_at_least(0), default=0, help="CMA-ES seed (default 0)")
-    p.add_argument("--out", default=None, help="output JSON (default impedance_envs/baselines/tuned/<EnvName>.json)")
-    return p
+@dataclass
+class Args:
+    """Tune the best constant action of an env on its training distribution (the tuned fixed-gain baseline)."""
+
+    env: str
+    """registered id (impedance_envs/...)"""
+    objects: Annotated[int, at_least(1)] = 24
+    """training objects: reset seeds first-seed.."""
+    first_seed: Annotated[int, at_least(0)] = 0
+    """first training reset seed"""
+    popsize: Annotated[int, at_least(2)] = 10
+    """CMA-ES population"""
+    generations: Annotated[int, at_least(1)] = 20
+    """CMA-ES generations"""
+    seed: Annotated[int, at_least(0)] = 0
+    """CMA-ES seed"""
+    out: str | None = None
+    """output JSON (default impedance_envs/baselines/tuned/<EnvName>.json)"""
 
 
-def run(a: argparse.Namespace) -> None:
+def run(a: Args) -> None:
     r = record(a.env)
     if r is None or r.composite is None:
         raise UsageError(f"--env {a.env}: no composite score for it; known: "
@@ -255,7 +263,7 @@ def run(a: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), run, argv)
+    run_cli(Args, run, argv, description=__doc__)
 
 
 if __name__ == "__main__":

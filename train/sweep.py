@@ -16,14 +16,14 @@ hyperparameters; otherwise the space of ``train/hyperparams/search.yml`` for the
 
 from __future__ import annotations
 
-import argparse
 import pickle
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import yaml
 
-from impedance_envs._cli import UsageError, blame, int_at_least, output_dir, run_cli
+from impedance_envs._cli import REMAINDER, UsageError, at_least, blame, output_dir, run_cli
 from train.envs import make_vec_env
 from train.train import parse_args, resolve_config, train
 
@@ -65,24 +65,36 @@ def score(run_dir: Path, n_episodes: int, seed: int) -> float:
     return float(mean)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("--env", required=True)
-    p.add_argument("--algo", default="ppo", choices=("ppo", "sac", "td3"))
-    p.add_argument("--total-timesteps", type=int_at_least(1), default=None, help="per trial (default: the YAML's)")
-    p.add_argument("--n-trials", type=int_at_least(1), default=10, help="trials this worker runs")
-    p.add_argument("--seeds", type=int, nargs="*", default=None, help="grid over these seeds, no search")
-    p.add_argument("--storage", default=None, help="optuna storage URL, e.g. sqlite:///runs/sweeps/x.db")
-    p.add_argument("--study", default=None, help="study name (default <env>-<algo>)")
-    p.add_argument("--sweep-dir", default=None, help="trial runs go here (default runs/sweeps/<study>)")
-    p.add_argument("--eval-episodes", type=int_at_least(1), default=10)
-    p.add_argument("--eval-seed", type=int, default=3_000_000)
-    p.add_argument("--train-args", nargs=argparse.REMAINDER, default=[], help="passed on to train.train")
-    return p
+@dataclass
+class Args:
+    """Seeds and hyperparameter sweeps over train.train, on Optuna with a database storage."""
+
+    env: str
+    """registered Gymnasium id"""
+    algo: Literal["ppo", "sac", "td3"] = "ppo"
+    """the SB3 algorithm"""
+    total_timesteps: Annotated[int | None, at_least(1)] = None
+    """env steps per trial (default: the YAML's)"""
+    n_trials: Annotated[int, at_least(1)] = 10
+    """trials this worker runs"""
+    seeds: list[int] | None = None
+    """grid over these seeds with the YAML's hyperparameters, no search"""
+    storage: str | None = None
+    """optuna storage URL, e.g. sqlite:///runs/sweeps/x.db"""
+    study: str | None = None
+    """study name (default <env>-<algo>)"""
+    sweep_dir: str | None = None
+    """trial runs go here (default runs/sweeps/<study>)"""
+    eval_episodes: Annotated[int, at_least(1)] = 10
+    """held-out episodes that score a trial's final model"""
+    eval_seed: int = 3_000_000
+    """first reset seed of the scoring episodes"""
+    train_args: Annotated[list[str], REMAINDER] = field(default_factory=list)
+    """the rest of the command line, passed on to train.train (e.g. --train-args --hp n_steps=256)"""
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), sweep, argv)
+    run_cli(Args, sweep, argv, description=__doc__)
 
 
 def _open_study(optuna, args, study_name: str, sampler):
@@ -101,7 +113,7 @@ def _open_study(optuna, args, study_name: str, sampler):
                                    direction="maximize", load_if_exists=True)
 
 
-def sweep(args: argparse.Namespace) -> None:
+def sweep(args: Args) -> None:
     try:
         import optuna
     except ImportError as exc:
@@ -111,7 +123,11 @@ def sweep(args: argparse.Namespace) -> None:
         raise UsageError("--seeds: give at least one seed (or leave --seeds out to search hyperparameters)")
     # the trial command line without the sampled values: bad --env/--algo/--train-args fail here, not in a trial
     base = ["--env", args.env, "--algo", args.algo, "--no-progress-bar", *args.train_args]
-    resolve_config(parse_args(base)[0])  # argparse itself reports an unknown train.train flag (exit 2)
+    try:
+        base_args = parse_args(base)[0]
+    except UsageError as exc:
+        raise UsageError(f"--train-args: {exc}") from None
+    resolve_config(base_args)
     study_name = args.study or f"{args.env.split('/')[-1]}-{args.algo}"
     sweep_dir = Path(args.sweep_dir or f"runs/sweeps/{study_name}")
     space = (yaml.safe_load(SEARCH_SPACE.read_text()) or {}).get(args.algo, {})

@@ -12,7 +12,6 @@ that saved copy, never the (possibly edited) YAML.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import os
 import pickle
@@ -22,11 +21,11 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Literal
 
 import yaml
 
-from impedance_envs._cli import UsageError, blame, output_dir, run_cli
+from impedance_envs._cli import EXTEND, UsageError, blame, given_fields, output_dir, parse, run_cli
 from train import checkpoint as ckpt
 from train.envs import has_batched_adapter, make_vec_env
 from train.hyperparams import (
@@ -38,32 +37,46 @@ from train.hyperparams import (
 )
 
 
-def _arg(default, help: str, **kw):
-    return field(default=default, metadata={"help": help, **kw})
-
-
 @dataclass
 class Args:
-    env: str = _arg("Pendulum-v1", "registered Gymnasium id, e.g. impedance_envs/GripperGrasp-v0")
-    algo: str = _arg("ppo", "ppo, sac or td3", choices=("ppo", "sac", "td3"))
-    seed: int = _arg(0, "seeds python, numpy, torch and env i with seed + i")
-    total_timesteps: int | None = _arg(None, "env steps to train for (default: n_timesteps from the YAML)")
-    n_envs: int | None = _arg(None, "parallel envs (default: n_envs from the YAML, else 1)")
-    vectorization: str = _arg("auto", "auto, batched (the env's own VectorEnv), dummy or subproc",
-                              choices=("auto", "batched", "dummy", "subproc"))
-    hyperparams: str | None = _arg(None, "YAML file (default train/hyperparams/<algo>.yml)")
-    hp: list[str] = _arg(None, "hyperparameter overrides key=value (value parsed as YAML), repeatable",
-                         nargs="*", action="extend")
-    run_dir: str | None = _arg(None, "run directory (default runs/<env-slug>_<algo>_s<seed>)")
-    resume: str | None = _arg(None, "resume the run in this directory from its LATEST checkpoint")
-    checkpoint_freq: int = _arg(10_000, "env steps between checkpoints (taken at rollout boundaries)")
-    keep_checkpoints: int = _arg(2, "how many checkpoints to keep")
-    eval_freq: int = _arg(0, "env steps between evaluations for best.zip (0: off)")
-    eval_episodes: int = _arg(5, "episodes per evaluation")
-    eval_seed: int = _arg(1_000_000, "seed of the evaluation env (disjoint from training's seed + i)")
-    torch_threads: int = _arg(1, "torch.set_num_threads (the machine is shared)")
-    progress_bar: bool = _arg(True, "tqdm/rich progress bar")
-    verbose: int = _arg(0, "SB3 verbosity")
+    """Train an SB3 agent (PPO, SAC, TD3) on any registered Gymnasium id, with exact resume."""
+
+    env: str = "Pendulum-v1"
+    """registered Gymnasium id, e.g. impedance_envs/GripperGrasp-v0"""
+    algo: Literal["ppo", "sac", "td3"] = "ppo"
+    """the SB3 algorithm"""
+    seed: int = 0
+    """seeds python, numpy, torch and env i with seed + i"""
+    total_timesteps: int | None = None
+    """env steps to train for (default: n_timesteps from the YAML)"""
+    n_envs: int | None = None
+    """parallel envs (default: n_envs from the YAML, else 1)"""
+    vectorization: Literal["auto", "batched", "dummy", "subproc"] = "auto"
+    """auto, batched (the env's own VectorEnv), dummy or subproc"""
+    hyperparams: str | None = None
+    """YAML file (default train/hyperparams/<algo>.yml)"""
+    hp: Annotated[list[str], EXTEND] = field(default_factory=list)
+    """hyperparameter overrides key=value (value parsed as YAML), any number, repeatable"""
+    run_dir: str | None = None
+    """run directory (default runs/<env-slug>_<algo>_s<seed>)"""
+    resume: str | None = None
+    """resume the run in this directory from its LATEST checkpoint"""
+    checkpoint_freq: int = 10_000
+    """env steps between checkpoints (taken at rollout boundaries)"""
+    keep_checkpoints: int = 2
+    """how many checkpoints to keep"""
+    eval_freq: int = 0
+    """env steps between evaluations for best.zip (0: off)"""
+    eval_episodes: int = 5
+    """episodes per evaluation"""
+    eval_seed: int = 1_000_000
+    """seed of the evaluation env (disjoint from training's seed + i)"""
+    torch_threads: int = 1
+    """torch.set_num_threads (the machine is shared)"""
+    progress_bar: bool = True
+    """tqdm/rich progress bar"""
+    verbose: int = 0
+    """SB3 verbosity"""
 
 
 #: Fields that define what is trained: a resume or a checkpoint must agree on all of them.
@@ -73,25 +86,10 @@ RESUMABLE_FIELDS = ("total_timesteps", "checkpoint_freq", "keep_checkpoints", "t
                     "verbose", "resume", "eval_freq", "eval_episodes")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0], argument_default=argparse.SUPPRESS)
-    for f in dataclasses.fields(Args):
-        meta = dict(f.metadata)
-        flag = "--" + f.name.replace("_", "-")
-        help_ = meta.pop("help")
-        if f.type == "bool":
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, help=help_)
-        else:
-            typ = {"int": int, "int | None": int}.get(f.type, str)
-            help_ = help_ if "default" in help_ else f"{help_} (default: {f.default})"
-            parser.add_argument(flag, type=typ, help=help_, **meta)
-    return parser
-
-
 def parse_args(argv: list[str] | None = None) -> tuple[Args, set[str]]:
-    """``(args, names given on the command line)``."""
-    ns = vars(build_parser().parse_args(argv))
-    return Args(**ns), set(ns)
+    """``(args, names given on the command line)``; a bad argument raises
+    :class:`~impedance_envs._cli.UsageError`."""
+    return parse(Args, argv, description=__doc__), given_fields(Args, argv)
 
 
 def env_slug(env_id: str) -> str:
@@ -257,6 +255,59 @@ def build_model(config: dict[str, Any], run_dir: Path):
                                  verbose=a["verbose"], device="cpu", **kwargs)
 
 
+#: What SB3 and the envs raise while building on a value they refuse (SB3 checks some arguments by assertion).
+BUILD_ERRORS = (ValueError, TypeError, AssertionError)
+
+
+def _build_error(config: dict[str, Any], run_dir: Path) -> BaseException | None:
+    """The :data:`BUILD_ERRORS` exception :func:`build_model` raises for ``config``, or None if it builds."""
+    try:
+        model = build_model(config, run_dir)
+    except BUILD_ERRORS as exc:
+        return exc
+    model.get_env().close()
+    return None
+
+
+def _hyperparameter_culprit(config: dict[str, Any], run_dir: Path) -> str | None:
+    """The arguments whose hyperparameter values make :func:`build_model` fail, found by building without them:
+    the ``--hp`` item whose value alone breaks a build from the YAML file's values (or all ``--hp`` items if only
+    their combination does), else the file itself if a build from SB3's defaults succeeds; None if even that
+    fails (then the values are not the cause)."""
+    a = config["args"]
+    path = a["hyperparams"] or HYPERPARAMS_DIR / f"{a['algo']}.yml"
+    from_file = load_hyperparams(a["algo"], a["env"], a["hyperparams"])
+    overrides = []
+    for item in a["hp"] or []:
+        key, _, value = item.partition("=")
+        overrides.append((item, key, yaml.safe_load(value)))
+
+    def fails(hp: dict[str, Any]) -> bool:
+        return _build_error({**config, "hyperparams": hp}, run_dir) is not None
+
+    if overrides and not fails(from_file):
+        for item, key, value in overrides:
+            if fails({**from_file, key: value}):
+                return f"--hp {item}"
+        return "--hp " + " ".join(a["hp"])
+    if not fails({k: from_file[k] for k in ("policy",) if k in from_file}):
+        return f"--hyperparams {path}" + (" and --hp " + " ".join(a["hp"]) if overrides else "")
+    return None
+
+
+def build_model_or_blame(config: dict[str, Any], run_dir: Path):
+    """:func:`build_model`; a :data:`BUILD_ERRORS` exception is a :class:`UsageError` naming the hyperparameter
+    arguments when their values cause it (:func:`_hyperparameter_culprit`), otherwise it propagates: a bug, or a
+    refusal that is not about the hyperparameters, keeps its traceback."""
+    try:
+        return build_model(config, run_dir)
+    except BUILD_ERRORS as exc:
+        culprit = _hyperparameter_culprit(config, run_dir)
+        if culprit is None:
+            raise
+        raise UsageError(f"{culprit}: {exc or type(exc).__name__}") from exc
+
+
 # --- the callback: checkpoints at rollout boundaries, best model on held-out seeds ---------------------
 
 
@@ -366,8 +417,7 @@ def train(args: Args, given: set[str] | None = None, argv: list[str] | None = No
             raise UsageError(f"--run-dir {run_dir} already holds a run: --resume {run_dir}, or choose another "
                              "--run-dir")
         # the model (and its envs) first: hyperparameters or env_kwargs SB3 or the env refuse leave no run dir
-        with blame("hyperparameters (--hyperparams/--hp)", ValueError, TypeError, AssertionError):
-            model, state = build_model(config, run_dir), {}
+        model, state = build_model_or_blame(config, run_dir), {}
         output_dir(run_dir, "--run-dir")
         write_run_files(run_dir, config, argv)
 
@@ -386,14 +436,13 @@ def train(args: Args, given: set[str] | None = None, argv: list[str] | None = No
 
 
 def main(argv: list[str] | None = None) -> None:
-    def body(ns: argparse.Namespace) -> None:
-        args = Args(**vars(ns))
+    def body(args: Args) -> None:
         try:
-            train(args, set(vars(ns)), argv)
+            train(args, given_fields(Args, argv), argv)
         except ckpt.CheckpointError as exc:
             raise UsageError(f"--resume {args.resume}: refusing to resume: {exc}") from None
 
-    run_cli(build_parser(), body, argv)
+    run_cli(Args, body, argv, description=__doc__)
 
 
 if __name__ == "__main__":
