@@ -7,21 +7,25 @@ a plain scipy ``solve_ivp(method="LSODA")`` integration of the same equations at
 derivative source run by the Python interpreter (``dynamics.derivative.py_func``). "Matched accuracy": the
 loosest scipy rtol (1e-3 ... 1e-8) whose peak-force error is no larger than the RK4 run's; also reported against the
 loosest rtol within a 0.5 % peak-force error (``TOLERANCE``, the accuracy the core must reach). The reference is LSODA
-at rtol 1e-10 on the compiled derivative. A benchmark, not a test: numbers depend on the machine.
+at rtol 1e-10 on the compiled derivative. A benchmark, not a test: numbers depend on the machine. Writes
+``--json`` (with the machine and the load average) and a plot beside it, ``<json stem>.png``; ``python -m
+benchmarks.readme_tables`` renders the README's table from the JSON.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import platform
+import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from impedance_envs._cli import UsageError, int_at_least, output_dir, run_cli
+from benchmarks.common import checked_json_path, command_line, cpu_model, load_average, pyplot, write_results
+from impedance_envs._cli import at_least, run_cli
 from impedance_envs.gripper import Ball, Gains, GripperParams, simulate
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.reference import simulate_lsoda
@@ -67,23 +71,24 @@ def best_time(fn, repeat: int) -> float:
     return best
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int_at_least(1), default=5, help="timing repeats (best is reported)")
-    ap.add_argument("--json", type=Path, default=None, help="also write the results here")
-    return ap
+@dataclass
+class Args:
+    """Speed and accuracy of the compiled gripper core on the Fig. 5 closure (Brown 1985, Sec. IV)."""
+
+    repeat: Annotated[int, at_least(1)] = 5
+    """timing repeats (the best is reported)"""
+    json: Path = Path("out/bench_core.json")
+    """the results; the plot (simulated s per wall s against peak-force error) goes beside it as .png"""
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), bench, argv)
+    run_cli(Args, lambda args: bench(args, argv), argv, description=__doc__)
 
 
-def bench(args: argparse.Namespace) -> None:
-    if args.json:
-        if args.json.is_dir():
-            raise UsageError(f"--json {args.json}: is a directory, expected a file name")
-        output_dir(args.json.parent, "--json")
-
+def bench(args: Args, argv: list[str] | None = None) -> None:
+    json_path = checked_json_path(args.json)
+    load0 = load_average()
+    default_step = getattr(sys.modules[simulate.__module__], "DEFAULT_STEP", None)  # simulate's step=None
     rows = []
     for label, gains in [("Fig. 5a (a = 0)", Gains(a=0.0, b=14.95, c=500.0)),
                          ("Fig. 5b (a = -0.11)", Gains(a=-0.11, b=14.95, c=500.0))]:
@@ -99,8 +104,8 @@ def bench(args: argparse.Namespace) -> None:
                              args.repeat)
             peaks = simulate(DURATION, gains, BALL, (0.0, 0.0), PARAMS, step=step).contact_force.max(axis=0)
             err = float(np.max(np.abs(peaks / truth - 1)))
-            row = dict(case=label, solver=f"compiled RK4, h = {step * 1e6:g} us", wall_s=wall,
-                       sim_per_wall=DURATION / wall, peak_error=err)
+            row = dict(case=label, solver=f"compiled RK4, h = {step * 1e6:g} us", step_s=step,
+                       default_step=step == default_step, wall_s=wall, sim_per_wall=DURATION / wall, peak_error=err)
             # scipy at matched accuracy: the loosest rtol that is at least as accurate as this run; and at the
             # 0.5 % accuracy target
             for key, target in (("vs_scipy_matched", err), ("vs_scipy_0.5%", TOLERANCE)):
@@ -111,7 +116,7 @@ def bench(args: argparse.Namespace) -> None:
             rows.append(row)
         rows.extend(scipy_rows)
 
-    print(f"machine: {platform.processor() or platform.machine()}, python {platform.python_version()}")
+    print(f"machine: {cpu_model()}, python {platform.python_version()}")
     print(f"{'case':22s} {'solver':34s} {'wall [s]':>9s} {'sim s/wall s':>12s} {'peak err':>9s} "
           f"{'vs scipy matched':>22s} {'vs scipy @0.5%':>20s}")
     for r in rows:
@@ -119,8 +124,35 @@ def bench(args: argparse.Namespace) -> None:
         c = f"{r['vs_scipy_0.5%']:.0f}x (rtol {r['vs_scipy_0.5%_rtol']})" if "vs_scipy_0.5%" in r else ""
         print(f"{r['case']:22s} {r['solver']:34s} {r['wall_s']:9.4f} {r['sim_per_wall']:12.2f} "
               f"{100 * r['peak_error']:8.4f}% {m:>22s} {c:>20s}")
-    if args.json:
-        args.json.write_text(json.dumps(rows, indent=2))
+    write_results(json_path, command_line("benchmarks.bench_gripper_core", argv), load0, rows)
+    plot(rows, json_path.with_suffix(".png"))
+    print(f"wrote {json_path} and {json_path.with_suffix('.png')}")
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    """Simulated seconds per wall second against the peak-force error, per case: the RK4 steps and the scipy
+    rtols (speed and accuracy in one picture)."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for i, case in enumerate(dict.fromkeys(r["case"] for r in rows)):
+        for solver, marker in (("compiled RK4", "o-"), ("plain scipy", "s--")):
+            rs = [r for r in rows if r["case"] == case and r["solver"].startswith(solver)]
+            ax.plot([max(r["peak_error"], 1e-9) * 100 for r in rs], [r["sim_per_wall"] for r in rs], marker,
+                    color=f"C{i}", label=f"{case}, {solver}")
+            for r in rs:
+                ax.annotate(r["solver"].split(",")[-1].strip(), (max(r["peak_error"], 1e-9) * 100, r["sim_per_wall"]),
+                            fontsize=6, textcoords="offset points", xytext=(3, 3))
+    ax.axvline(TOLERANCE * 100, color="k", ls=":", lw=1, label="0.5 % target")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("peak contact force error against LSODA rtol 1e-10 [%]")
+    ax.set_ylabel("simulated s / wall s")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    ax.set_title("Gripper core, Fig. 5 closure (0.25 s)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

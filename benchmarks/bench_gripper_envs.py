@@ -2,31 +2,40 @@
 InvertedPendulum-v5 in the same run (a MuJoCo env of similar size as the yardstick for the step rate).
 
     python -m benchmarks.bench_gripper_envs [--steps 10000] [--batch 64] [--batch-steps 1000] [--repeats 3]
-        [--physics-step auto,2e-5] [--json out/bench_envs.json]
+        [--physics-step auto,2e-5] [--threads 2 1] [--json out/bench_envs.json]
 
 Single env: ``gym.make(id)`` (TimeLimit, OrderEnforcing, PassiveEnvChecker wrappers, as users get it),
 actions sampled beforehand so that the sampler is not timed. Batched: ``gym.make_vec(id, num_envs=N,
 vectorization_mode="vector_entry_point")`` (one compiled call per step, threads over envs). Targets: single
 >= 4x InvertedPendulum-v5, 64 batched >= 400,000 env-steps/s on 2 cores. ``--physics-step`` times the envs at
 each given step ("auto": the per-object default; a number: fixed, e.g. 2e-5, the earlier default), the mean
-physics steps per agent period of the run is printed beside.
+physics steps per agent period of the run is printed beside. Writes ``--json`` (with the machine and the load
+average, :func:`benchmarks.common.write_results`) and a plot beside it, ``<json stem>.png``: env-steps/s against
+n_envs and threads; ``python -m benchmarks.readme_tables`` renders the README's table from the JSON.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated
 
 import gymnasium as gym
 import numba
 import numpy as np
 
 import impedance_envs  # noqa: F401
-from benchmarks.common import checked_json_path, single_env_steps_per_second
-from impedance_envs._cli import blame, int_at_least, run_cli
+from benchmarks.common import (
+    checked_json_path,
+    command_line,
+    load_average,
+    pyplot,
+    single_env_steps_per_second,
+    write_results,
+)
+from impedance_envs._cli import UsageError, at_least, blame, run_cli
 from impedance_envs.gripper.envs import kernel as kn
 
 IDS = ["impedance_envs/GripperGrasp-v0", "impedance_envs/GripperTransport-v0", "impedance_envs/GripperPosition-v0"]
@@ -62,54 +71,97 @@ def bench_batched(env_id: str, n: int, steps: int, **kw) -> float:
     return n * steps / (time.perf_counter() - t0)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int_at_least(1), default=10000, help="single-env steps per env")
-    ap.add_argument("--batch", type=int_at_least(1), default=64, help="envs in the batched run")
-    ap.add_argument("--batch-steps", type=int_at_least(2), default=1000, help="batched steps per env id")
-    ap.add_argument("--repeats", type=int_at_least(1), default=3, help="report the best of this many runs")
-    ap.add_argument("--physics-step", default="auto", help="comma-separated: 'auto' and/or steps [s]")
-    ap.add_argument("--json", type=Path, default=None, help="also write the results here")
-    return ap
+@dataclass
+class Args:
+    """Steps per second of the gripper envs with random actions, single and batched, beside InvertedPendulum-v5."""
+
+    steps: Annotated[int, at_least(1)] = 10000
+    """single-env steps per env"""
+    batch: list[Annotated[int, at_least(1)]] = field(default_factory=lambda: [64])
+    """envs in the batched runs (several: one run per size, e.g. --batch 16 64 256)"""
+    batch_steps: Annotated[int, at_least(2)] = 1000
+    """batched steps per env id (half of it with 1 thread)"""
+    threads: list[Annotated[int, at_least(1)]] | None = None
+    """numba thread counts of the batched runs (default: numba's count, and 1)"""
+    repeats: Annotated[int, at_least(1)] = 3
+    """report the best of this many runs"""
+    physics_step: str = "auto"
+    """comma-separated: 'auto' and/or steps [s], e.g. auto,2e-5"""
+    json: Path = Path("out/bench_envs.json")
+    """the results; the plot (env-steps/s against n_envs and threads) goes beside it as .png"""
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), bench, argv)
+    run_cli(Args, lambda args: bench(args, argv), argv, description=__doc__)
 
 
-def bench(args: argparse.Namespace) -> None:
+def bench(args: Args, argv: list[str] | None = None) -> None:
     import impedance_envs.gripper.envs  # noqa: F401  (sets OMP_WAIT_POLICY before numba starts its threads)
 
     json_path = checked_json_path(args.json)
+    with blame("--physics-step"):
+        steps = [s if s == "auto" else float(s) for s in args.physics_step.split(",")]
+    if not args.batch:
+        raise UsageError("--batch: give at least one batch size")
+    most = numba.get_num_threads()
+    threads = list(dict.fromkeys(args.threads or [most, 1]))
+    if max(threads) > most:
+        raise UsageError(f"--threads: numba has {most} threads here, got {max(threads)}")
 
-    print(f"numba threads: {numba.get_num_threads()}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}, "
-          f"load average {os.getloadavg()[0]:.1f}")
+    load0 = load_average()
+    print(f"numba threads: {most}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}, "
+          f"load average {load0[0]:.1f}")
     r = args.repeats
     ref = best_of(r, bench_single, "InvertedPendulum-v5", args.steps)
     print(f"{'InvertedPendulum-v5':36s} single {ref:9,.0f} steps/s")
     rows = [dict(env="InvertedPendulum-v5", single_steps_per_s=ref, load_average=os.getloadavg()[0])]
-    threads = numba.get_num_threads()
-    steps = args.physics_step.split(",")
-    with blame("--physics-step"):
-        steps = [s if s == "auto" else float(s) for s in steps]
     for step in steps:
         kw = {"physics_step": step}
         for env_id in IDS:
             s = best_of(r, bench_single, env_id, args.steps, **kw)
-            b = best_of(r, bench_batched, env_id, args.batch, args.batch_steps, **kw)
-            numba.set_num_threads(1)
-            b1 = best_of(r, bench_batched, env_id, args.batch, args.batch_steps // 2, **kw)
-            numba.set_num_threads(threads)
-            print(f"{env_id:36s} step {str(step):>5s} ({mean_substeps(env_id, **kw):5.1f} substeps) single {s:9,.0f} "
-                  f"steps/s ({s / ref:4.2f}x InvertedPendulum-v5)   batched x{args.batch}: {b:9,.0f} env-steps/s "
-                  f"({threads} threads), {b1:9,.0f} (1 thread)", flush=True)
-            rows.append(dict(env=env_id, physics_step=step, mean_substeps=mean_substeps(env_id, **kw),
-                             single_steps_per_s=s, vs_inverted_pendulum=s / ref, batch=args.batch,
-                             batched_env_steps_per_s=b, batched_threads=threads, batched_1_thread=b1,
-                             load_average=os.getloadavg()[0]))
+            batched = []
+            for n in args.batch:
+                for t in threads:
+                    numba.set_num_threads(t)
+                    n_steps = args.batch_steps if t == most else args.batch_steps // 2
+                    batched.append(dict(n_envs=n, threads=t,
+                                        env_steps_per_s=best_of(r, bench_batched, env_id, n, n_steps, **kw)))
+                    numba.set_num_threads(most)
+            sub = mean_substeps(env_id, **kw)
+            cells = ", ".join(f"x{b['n_envs']} {b['threads']} thr {b['env_steps_per_s']:,.0f}" for b in batched)
+            print(f"{env_id:36s} step {str(step):>5s} ({sub:5.1f} substeps) single {s:9,.0f} "
+                  f"steps/s ({s / ref:4.2f}x InvertedPendulum-v5)   batched env-steps/s: {cells}", flush=True)
+            rows.append(dict(env=env_id, physics_step=step, mean_substeps=sub, single_steps_per_s=s,
+                             vs_inverted_pendulum=s / ref, batched=batched, load_average=os.getloadavg()[0]))
         print(f"load average {os.getloadavg()[0]:.1f}")
-    if json_path is not None:
-        json_path.write_text(json.dumps(rows, indent=1))
+    write_results(json_path, command_line("benchmarks.bench_gripper_envs", argv), load0, rows)
+    plot(rows, json_path.with_suffix(".png"))
+    print(f"wrote {json_path} and {json_path.with_suffix('.png')}")
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    """Env-steps/s against n_envs, one line per env, physics step and thread count; the single env at
+    n_envs = 1 and InvertedPendulum-v5 as a dotted line."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ref = next(r["single_steps_per_s"] for r in rows if r["env"] == "InvertedPendulum-v5")
+    ax.axhline(ref, color="k", ls=":", lw=1, label="InvertedPendulum-v5 (single)")
+    for i, r in enumerate(row for row in rows if "batched" in row):
+        name = f"{r['env'].split('/')[-1]} {r['physics_step']}"
+        for j, t in enumerate(sorted({b["threads"] for b in r["batched"]}, reverse=True)):
+            bs = sorted((b for b in r["batched"] if b["threads"] == t), key=lambda b: b["n_envs"])
+            ax.plot([1] + [b["n_envs"] for b in bs], [r["single_steps_per_s"]] + [b["env_steps_per_s"] for b in bs],
+                    ("o-", "s--", "^:")[j % 3], color=f"C{i}", label=f"{name}, {t} thread{'s' * (t > 1)}")
+    ax.set_xscale("log", base=2)
+    ax.set_yscale("log")
+    ax.set_xlabel("n_envs (1: the single env through gym.make)")
+    ax.set_ylabel("env-steps/s")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=6, ncol=2)
+    ax.set_title("Gripper envs, random actions")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

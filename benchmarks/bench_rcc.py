@@ -5,36 +5,48 @@
 Each env is made with ``gymnasium.make`` (same wrappers for all), stepped with pre-drawn uniform
 random actions, and reset whenever an episode ends (resets are counted in the time). One process,
 one env at a time; the best of three repeats is reported. The RCC envs run at their default
-frame_skip (2 control periods of 1 ms per step) and, for reference, at frame_skip=1.
+frame_skip (2 control periods of 1 ms per step) and, for reference, at frame_skip=1. Writes ``--json`` (with
+the machine and the load average) and a bar plot beside it, ``<json stem>.png``; ``python -m
+benchmarks.readme_tables`` renders the README's table from the JSON.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated
 
 import impedance_envs  # noqa: F401  (registers the ids)
-from benchmarks.common import checked_json_path, single_env_steps_per_second
-from impedance_envs._cli import int_at_least, run_cli
+from benchmarks.common import (
+    checked_json_path,
+    command_line,
+    load_average,
+    pyplot,
+    single_env_steps_per_second,
+    write_results,
+)
+from impedance_envs._cli import at_least, run_cli
 
 IDS = ["InvertedPendulum-v5", "impedance_envs/RccContact-v0", "impedance_envs/RccDeburr-v0"]
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int_at_least(1), default=20000, help="steps per repeat")
-    ap.add_argument("--json", type=Path, default=None, help="also write the results here")
-    return ap
+@dataclass
+class Args:
+    """Steps per second of RccContact-v0 and RccDeburr-v0 beside gymnasium's InvertedPendulum-v5."""
+
+    steps: Annotated[int, at_least(1)] = 20000
+    """steps per repeat"""
+    json: Path = Path("out/bench_rcc.json")
+    """the results; the plot (steps/s per env) goes beside it as .png"""
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), bench, argv)
+    run_cli(Args, lambda args: bench(args, argv), argv, description=__doc__)
 
 
-def bench(args: argparse.Namespace) -> None:
+def bench(args: Args, argv: list[str] | None = None) -> None:
     json_path = checked_json_path(args.json)
+    load0 = load_average()
     results = {i: single_env_steps_per_second(i, args.steps) for i in IDS}
     for i in IDS[1:]:
         results[f"{i} (frame_skip=1)"] = single_env_steps_per_second(i, args.steps, frame_skip=1)
@@ -42,9 +54,26 @@ def bench(args: argparse.Namespace) -> None:
     print(f"{'env':50s} {'steps/s':>10s} {'vs InvertedPendulum-v5':>24s}")
     for i, v in results.items():
         print(f"{i:50s} {v:10.0f} {v / ref:23.2f}x")
-    if json_path is not None:
-        json_path.write_text(json.dumps([dict(env=i, steps_per_s=v, vs_inverted_pendulum=v / ref,
-                                              load_average=os.getloadavg()[0]) for i, v in results.items()], indent=1))
+    rows = [dict(env=i, steps_per_s=v, vs_inverted_pendulum=v / ref) for i, v in results.items()]
+    write_results(json_path, command_line("benchmarks.bench_rcc", argv), load0, rows)
+    plot(rows, json_path.with_suffix(".png"))
+    print(f"wrote {json_path} and {json_path.with_suffix('.png')}")
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    """Steps/s of each env (a bar each), InvertedPendulum-v5 first."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    labels = [r["env"].removeprefix("impedance_envs/") for r in rows]
+    ax.barh(range(len(rows)), [r["steps_per_s"] for r in rows], color=[f"C{i}" for i in range(len(rows))])
+    ax.set_yticks(range(len(rows)), labels, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlabel("steps/s (single env, random actions)")
+    ax.grid(True, axis="x", alpha=0.3)
+    ax.set_title("RCC envs beside InvertedPendulum-v5")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

@@ -17,20 +17,23 @@ the SB3 adapter), overriding only ``n_envs`` and the rollout/minibatch sizes nam
 PPO's rollout is ``n_envs * n_steps`` with ``n_steps = --ppo-rollout // n_envs`` and minibatch
 ``--ppo-batch``; SAC does ``--sac-gradient-steps`` gradient steps of batch ``--sac-batch`` per vector step
 (so its ratio of updates to env steps falls as ``n_envs`` grows: read its numbers with that in mind).
-Writes ``<out>/results.json`` and ``<out>/training_fps.png`` (env-steps/s against n_envs per algo and torch
+Writes ``<out>/results.json`` (with the machine and the load average; ``python -m benchmarks.readme_tables``
+renders the README's table from it) and ``<out>/training_fps.png`` (env-steps/s against n_envs per algo and torch
 thread count). Speed is measured, never asserted: report the output with the machine's load.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
-import platform
 import tempfile
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated, Literal
 
+from benchmarks.common import command_line, cpu_model, load_average, write_results
+from impedance_envs._cli import UsageError, at_least, output_dir, run_cli
 
 
 class _Timer:
@@ -121,32 +124,48 @@ def _plot(results: list[dict], path: Path) -> None:
     plt.close(fig)
 
 
+@dataclass
+class Args:
+    """Training throughput of PPO and SAC on the batched gripper env, and where the time goes."""
+
+    env: str = "impedance_envs/GripperGrasp-v0"
+    """a gripper id with a batched env"""
+    algos: list[Literal["ppo", "sac"]] = field(default_factory=lambda: ["ppo", "sac"])
+    """algorithms"""
+    n_envs: list[Annotated[int, at_least(1)]] = field(default_factory=lambda: [16, 64, 256])
+    """batch sizes to time"""
+    threads: list[Annotated[int, at_least(1)]] = field(default_factory=lambda: [1, 2])
+    """torch thread counts to time"""
+    steps: Annotated[int, at_least(1)] = 65536
+    """env steps per PPO run"""
+    sac_steps: Annotated[int, at_least(1)] = 8192
+    """env steps per SAC run"""
+    ppo_rollout: Annotated[int, at_least(1)] = 8192
+    """PPO rollout size n_envs * n_steps"""
+    ppo_batch: Annotated[int, at_least(1)] = 2048
+    """PPO minibatch size"""
+    ppo_epochs: Annotated[int, at_least(1)] = 5
+    """PPO epochs per rollout"""
+    sac_batch: Annotated[int, at_least(1)] = 256
+    """SAC minibatch size"""
+    sac_gradient_steps: Annotated[int, at_least(1)] = 1
+    """SAC gradient steps per vector step"""
+    out: str = "out/bench_training"
+    """output directory (results.json, training_fps.png)"""
+
+
 def main(argv: list[str] | None = None) -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--env", default="impedance_envs/GripperGrasp-v0", help="a gripper id with a batched env")
-    ap.add_argument("--algos", nargs="+", default=["ppo", "sac"], choices=("ppo", "sac"), help="algorithms")
-    ap.add_argument("--n-envs", nargs="+", type=int, default=[16, 64, 256], help="batch sizes to time")
-    ap.add_argument("--threads", nargs="+", type=int, default=[1, 2], help="torch thread counts to time")
-    ap.add_argument("--steps", type=int, default=65536, help="env steps per PPO run")
-    ap.add_argument("--sac-steps", type=int, default=8192, help="env steps per SAC run")
-    ap.add_argument("--ppo-rollout", type=int, default=8192, help="PPO rollout size n_envs * n_steps")
-    ap.add_argument("--ppo-batch", type=int, default=2048, help="PPO minibatch size")
-    ap.add_argument("--ppo-epochs", type=int, default=5, help="PPO epochs per rollout")
-    ap.add_argument("--sac-batch", type=int, default=256, help="SAC minibatch size")
-    ap.add_argument("--sac-gradient-steps", type=int, default=1, help="SAC gradient steps per vector step")
-    ap.add_argument("--out", default="out/bench_training", help="output directory")
-    args = ap.parse_args(argv)
-    for name in ("n_envs", "threads"):
-        bad = [v for v in getattr(args, name) if v < 1]
-        if bad:
-            ap.error(f"--{name.replace('_', '-')}: values must be >= 1, got {bad[0]}")
-    for name in ("steps", "sac_steps", "ppo_rollout", "ppo_batch", "ppo_epochs", "sac_batch", "sac_gradient_steps"):
-        if getattr(args, name) < 1:
-            ap.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(args, name)}")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
+    run_cli(Args, lambda args: bench(args, argv), argv, description=__doc__)
+
+
+def bench(args: Args, argv: list[str] | None = None) -> None:
+    for name in ("algos", "n_envs", "threads"):
+        if not getattr(args, name):
+            raise UsageError(f"--{name.replace('_', '-')}: give at least one value")
+    out = output_dir(args.out, "--out")
+    load0 = load_average()
     results = []
-    print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
+    print(f"machine: {cpu_model()}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.2f}")
     print(f"{'algo':4} {'n_envs':>6} {'thr':>3} {'steps/s':>9} {'env':>6} {'policy':>6} {'buffer':>6} "
           f"{'update':>6} {'other':>6}   (fractions of wall)")
@@ -169,9 +188,7 @@ def main(argv: list[str] | None = None) -> None:
                 print(f"{algo:4} {n:6d} {threads:3d} {r['env_steps_per_s']:9.0f} {f.get('env', 0):6.2f} "
                       f"{f.get('policy', 0):6.2f} {f.get('buffer', 0):6.2f} {f.get('update', 0):6.2f} "
                       f"{f.get('other', 0):6.2f}", flush=True)
-    (out / "results.json").write_text(json.dumps({"machine": {"cpu_count": os.cpu_count(),
-                                                              "platform": platform.platform()},
-                                                  "results": results}, indent=1))
+    write_results(out / "results.json", command_line("benchmarks.bench_training", argv), load0, results)
     _plot(results, out / "training_fps.png")
     print(f"wrote {out / 'results.json'} and {out / 'training_fps.png'}")
 

@@ -36,36 +36,57 @@ GripperPosition-v0).
 
 from __future__ import annotations
 
-import argparse
 import math
 import time
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated
 
+from impedance_envs._cli import UsageError, at_least, blame, output_dir, run_cli
 from impedance_envs.gripper.envs.base import physics_step_for
 from impedance_envs.gripper.envs.step_accuracy import (ENVS, FORCE_BOUND, GRID, POSITION_BOUND, compare,
                                                        record_inputs, replay)
 from impedance_envs.gripper.reference import simulate_lsoda
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--envs", default="grasp,transport,position")
-    ap.add_argument("--steps", default="20,25,40,50,100,rule",
-                    help="candidate steps [us]; 'rule': the per-object rule of the envs (physics_step_for)")
-    ap.add_argument("--actions", default="baseline,stiff,soft")
-    ap.add_argument("--rtol", type=float, default=1e-9)
-    ap.add_argument("--limit", type=int, default=0, help="first N corners per env only (0: all)")
-    ap.add_argument("--after", type=float, default=0.02, help="GripperGrasp-v0 window after the first impact [s]")
-    ap.add_argument("--match", default="", help="only corners whose label contains this")
-    ap.add_argument("--out", default="out/gripper_step_accuracy.md")
-    args = ap.parse_args()
-    steps = [s if s == "rule" else float(s) * 1e-6 for s in args.steps.split(",")]
+@dataclass
+class Args:
+    """Accuracy of the gripper envs' physics step at the corners of their object distributions, against LSODA."""
+
+    envs: str = "grasp,transport,position"
+    """comma-separated: grasp, transport, position"""
+    steps: str = "20,25,40,50,100,rule"
+    """candidate steps [us], comma-separated; 'rule': the per-object rule of the envs (physics_step_for)"""
+    actions: str = "baseline,stiff,soft"
+    """comma-separated: baseline, stiff, soft"""
+    rtol: float = 1e-9
+    """rtol of the LSODA reference"""
+    limit: Annotated[int, at_least(0)] = 0
+    """first N corners per env only (0: all)"""
+    after: float = 0.02
+    """GripperGrasp-v0 window after the first impact [s]"""
+    match: str = ""
+    """only corners whose label contains this"""
+    out: str = "out/gripper_step_accuracy.md"
+    """the table (rewritten after every corner)"""
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(Args, run, argv, description=__doc__)
+
+
+def run(args: Args) -> None:
+    unknown = sorted(set(args.envs.split(",")) - set(ENVS))
+    if unknown:
+        raise UsageError(f"--envs: unknown {', '.join(unknown)} (known: {', '.join(ENVS)})")
+    with blame("--steps"):
+        steps = [s if s == "rule" else float(s) * 1e-6 for s in args.steps.split(",")]
     names = [f"{h * 1e6:g} us" if h != "rule" else "rule" for h in steps]
     lines = ["| env | corner | action | window [ms] | peak F [N] | rule step [us] | "
              + " | ".join(f"{n}: peak % / FI % / pos um" for n in names) + " |",
              "|" + " --- |" * (6 + len(steps))]
     worst = {h: [0.0, 0.0, 0.0] for h in steps}
-    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    output_dir(Path(args.out).parent, "--out")
     for env_name in args.envs.split(","):
         cls, corners, window = ENVS[env_name]
         cs = corners()
