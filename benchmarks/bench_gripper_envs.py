@@ -82,7 +82,7 @@ class Args:
     batch_steps: Annotated[int, at_least(2)] = 1000
     """batched steps per env id (half of it with 1 thread)"""
     threads: list[Annotated[int, at_least(1)]] | None = None
-    """numba thread counts of the batched runs (default: numba's count, and 1)"""
+    """numba thread counts of the batched runs (None: numba's count, and 1)"""
     repeats: Annotated[int, at_least(1)] = 3
     """report the best of this many runs"""
     physics_step: str = "auto"

@@ -66,7 +66,7 @@ class Args:
     env_kwargs: str = "{}"
     """YAML/JSON dict of gym.make kwargs for the baselines"""
     reference: str | None = None
-    """policy the others are compared to (default: the first baseline)"""
+    """policy the others are compared to (None: the first baseline)"""
     plot_objects: int = 1
     """time-response figures for the first N objects"""
     out: str = "reports/compare"

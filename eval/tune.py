@@ -243,7 +243,7 @@ class Args:
     seed: Annotated[int, at_least(0)] = 0
     """CMA-ES seed"""
     out: str | None = None
-    """output JSON (default impedance_envs/baselines/tuned/<EnvName>.json)"""
+    """output JSON (None: impedance_envs/baselines/tuned/<EnvName>.json)"""
 
 
 def run(a: Args) -> None:

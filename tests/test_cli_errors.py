@@ -91,6 +91,10 @@ def test_blame_names_the_argument_and_output_dir_refuses_a_file(tmp_path):
     (["--total-timesteps", "0"], ["--total-timesteps"]),
     (["--env", "impedance_envs/GripperGrasp-v0", "--hp", "env_kwargs={duration: -1}", "n_envs=1"], ["duration"]),
     (["--env", "Pendulum-v1", "--vectorization", "batched"], ["--vectorization batched"]),
+    (["--env", "CartPole-v1", "--algo", "sac"], ["--algo sac", "Box", "Discrete"]),
+    (["--algo", "dqn"], ["--algo", "dqn"]),
+    (["--seed", "x"], ["--seed", "'x'"]),
+    (["--no-such-flag"], ["--no-such-flag"]),
 ])
 def test_train_bad_arguments(tmp_path, capsys, extra, words):
     from train.train import main
@@ -99,6 +103,36 @@ def test_train_bad_arguments(tmp_path, capsys, extra, words):
     argv = ["--env", "Pendulum-v1", "--run-dir", str(run_dir), "--no-progress-bar", *extra]
     _exit2(main, argv, capsys, *words)
     assert not (tmp_path / "runs").exists()
+
+
+def test_train_blames_the_hyperparameter_whose_value_sb3_refuses(tmp_path, capsys):
+    """SB3 refuses batch_size=1 by assertion while building PPO: the --hp item is named (a build without it
+    succeeds); a YAML file with the same value is named as the file."""
+    from train.train import main
+
+    base = ["--env", "Pendulum-v1", "--no-progress-bar", "--total-timesteps", "64"]
+    _exit2(main, [*base, "--run-dir", str(tmp_path / "a"), "--hp", "n_envs=1", "batch_size=1"], capsys,
+           "--hp batch_size=1", "batch_size")
+    yml = tmp_path / "hp.yml"
+    yml.write_text("default:\n  n_envs: 1\n  n_steps: 64\n  batch_size: 1\n")
+    _exit2(main, [*base, "--run-dir", str(tmp_path / "b"), "--hyperparams", str(yml)], capsys,
+           f"--hyperparams {yml}", "batch_size")
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+def test_train_error_not_caused_by_hyperparameters_keeps_its_traceback(tmp_path, monkeypatch):
+    """A TypeError raised while the model is built that no hyperparameter value causes (here: the env factory
+    itself fails) is a bug: it propagates, it is not reported as a usage error."""
+    import train.train as tt
+
+    def broken(*args, **kwargs):
+        raise TypeError("a bug in the env factory")
+
+    monkeypatch.setattr(tt, "make_vec_env", broken)
+    with pytest.raises(TypeError, match="a bug in the env factory"):
+        tt.main(["--env", "Pendulum-v1", "--no-progress-bar", "--run-dir", str(tmp_path / "r"),
+                 "--hp", "n_envs=1"])
+    assert not (tmp_path / "r").exists()
 
 
 def test_train_bad_resume(tmp_path, capsys):

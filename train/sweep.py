@@ -74,7 +74,7 @@ class Args:
     algo: Literal["ppo", "sac", "td3"] = "ppo"
     """the SB3 algorithm"""
     total_timesteps: Annotated[int | None, at_least(1)] = None
-    """env steps per trial (default: the YAML's)"""
+    """env steps per trial (None: the YAML's)"""
     n_trials: Annotated[int, at_least(1)] = 10
     """trials this worker runs"""
     seeds: list[int] | None = None
@@ -82,9 +82,9 @@ class Args:
     storage: str | None = None
     """optuna storage URL, e.g. sqlite:///runs/sweeps/x.db"""
     study: str | None = None
-    """study name (default <env>-<algo>)"""
+    """study name (None: <env>-<algo>)"""
     sweep_dir: str | None = None
-    """trial runs go here (default runs/sweeps/<study>)"""
+    """trial runs go here (None: runs/sweeps/<study>)"""
     eval_episodes: Annotated[int, at_least(1)] = 10
     """held-out episodes that score a trial's final model"""
     eval_seed: int = 3_000_000

@@ -48,17 +48,17 @@ class Args:
     seed: int = 0
     """seeds python, numpy, torch and env i with seed + i"""
     total_timesteps: int | None = None
-    """env steps to train for (default: n_timesteps from the YAML)"""
+    """env steps to train for (None: n_timesteps from the YAML)"""
     n_envs: int | None = None
-    """parallel envs (default: n_envs from the YAML, else 1)"""
+    """parallel envs (None: n_envs from the YAML, else 1)"""
     vectorization: Literal["auto", "batched", "dummy", "subproc"] = "auto"
     """auto, batched (the env's own VectorEnv), dummy or subproc"""
     hyperparams: str | None = None
-    """YAML file (default train/hyperparams/<algo>.yml)"""
+    """YAML file (None: train/hyperparams/<algo>.yml)"""
     hp: Annotated[list[str], EXTEND] = field(default_factory=list)
-    """hyperparameter overrides key=value (value parsed as YAML), any number, repeatable"""
+    """hyperparameter overrides key=value (value parsed as YAML), any number per flag"""
     run_dir: str | None = None
-    """run directory (default runs/<env-slug>_<algo>_s<seed>)"""
+    """run directory (None: runs/<env-slug>_<algo>_s<seed>)"""
     resume: str | None = None
     """resume the run in this directory from its LATEST checkpoint"""
     checkpoint_freq: int = 10_000
@@ -295,13 +295,31 @@ def _hyperparameter_culprit(config: dict[str, Any], run_dir: Path) -> str | None
     return None
 
 
+def _unsupported_action_space(config: dict[str, Any]) -> str | None:
+    """``--algo``'s refusal of the env's action space (SAC and TD3 need a Box), as a message; else None."""
+    import gymnasium as gym
+
+    a = config["args"]
+    if a["algo"] == "ppo":
+        return None
+    env = gym.make(a["env"])
+    space = env.action_space
+    env.close()
+    if isinstance(space, gym.spaces.Box):
+        return None
+    return f"--algo {a['algo']}: needs a continuous (Box) action space; {a['env']} has {space}"
+
+
 def build_model_or_blame(config: dict[str, Any], run_dir: Path):
-    """:func:`build_model`; a :data:`BUILD_ERRORS` exception is a :class:`UsageError` naming the hyperparameter
-    arguments when their values cause it (:func:`_hyperparameter_culprit`), otherwise it propagates: a bug, or a
-    refusal that is not about the hyperparameters, keeps its traceback."""
+    """:func:`build_model`; a :data:`BUILD_ERRORS` exception is a :class:`UsageError` naming ``--algo`` when it
+    cannot act in the env's action space, or the hyperparameter arguments when their values cause it
+    (:func:`_hyperparameter_culprit`); otherwise it propagates: a bug keeps its traceback."""
     try:
         return build_model(config, run_dir)
     except BUILD_ERRORS as exc:
+        refusal = _unsupported_action_space(config)
+        if refusal is not None:
+            raise UsageError(refusal) from exc
         culprit = _hyperparameter_culprit(config, run_dir)
         if culprit is None:
             raise
