@@ -153,6 +153,8 @@ def plot(rows: list[dict], path: Path) -> None:
             ax.plot([1] + [b["n_envs"] for b in bs], [r["single_steps_per_s"]] + [b["env_steps_per_s"] for b in bs],
                     ("o-", "s--", "^:")[j % 3], color=f"C{i}", label=f"{name}, {t} thread{'s' * (t > 1)}")
     ax.set_xscale("log", base=2)
+    sizes = sorted({1} | {b["n_envs"] for r in rows for b in r.get("batched", [])})
+    ax.set_xticks(sizes, [str(n) for n in sizes])
     ax.set_yscale("log")
     ax.set_xlabel("n_envs (1: the single env through gym.make)")
     ax.set_ylabel("env-steps/s")

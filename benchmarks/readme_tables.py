@@ -100,12 +100,16 @@ def gripper_core(data: dict) -> str:
     return "\n".join(lines)
 
 
+#: The profile categories of ``benchmarks.bench_training`` in the order of the table, with their names there.
+PROFILE = {"env": "env", "policy": "policy", "buffer": "buffer", "update": "update", "other": "rest"}
+
+
 def _algo_label(rows: list[dict]) -> str:
     r = max(rows, key=lambda r: r["n_envs"])
     hp = r["hyperparams"]
     if r["algo"] == "ppo":
         return (f"PPO (rollout {r['n_envs'] * hp['n_steps']}, minibatch {hp['batch_size']}, "
-                f"{hp['n_epochs']} epochs)")
+                f"{hp['n_epochs']} epoch{'s' * (hp['n_epochs'] != 1)})")
     g = hp.get("gradient_steps", 1)
     return f"{r['algo'].upper()} (batch {hp['batch_size']}, {g} gradient step{'s' * (g != 1)} per vector step)"
 
@@ -130,9 +134,9 @@ def training(data: dict) -> str:
         if top is None:
             cells.append("-")
         else:
-            names = {"other": "rest"}
-            cells.append(", ".join(f"{names.get(k, k)} {100 * v / top['wall_s']:.0f} %"
-                                   for k, v in top["profile_s"].items()))
+            parts = top["profile_s"]
+            order = [k for k in PROFILE if k in parts] + [k for k in parts if k not in PROFILE]
+            cells.append(", ".join(f"{PROFILE.get(k, k)} {100 * parts[k] / top['wall_s']:.0f} %" for k in order))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
