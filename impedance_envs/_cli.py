@@ -56,22 +56,6 @@ def blame(argument: str, *types: type[BaseException]) -> Iterator[None]:
         raise UsageError(f"{argument}: {exc}") from exc
 
 
-def int_at_least(low: int) -> Callable[[str], int]:
-    """An argparse ``type``: an integer >= ``low`` (argparse reports anything else naming the argument)."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {text!r}") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {low}, got {value}")
-        return value
-
-    parse.__name__ = f"integer >= {low}"
-    return parse
-
-
 # --- field annotations for the dataclasses of the scripts ----------------------------------------------
 
 
@@ -162,8 +146,11 @@ def _raise_usage_error(event: Any) -> None:
         raise UsageError(message)
 
 
-def _prog() -> str:
-    """``python -m <module>`` when run as a module, else the script's file name (as argparse)."""
+def _prog(cls: type | None = None) -> str:
+    """``python -m <module>`` of the script that declares ``cls`` (or of ``__main__`` when run as a module), else
+    the script's file name (as argparse)."""
+    if cls is not None and cls.__module__ != "__main__":
+        return f"python -m {cls.__module__}"
     main = sys.modules.get("__main__")
     spec = getattr(main, "__spec__", None)
     if spec is not None and spec.name:
@@ -189,7 +176,7 @@ def parse(cls: type[T], argv: list[str] | None = None, *, prog: str | None = Non
         from contextlib import nullcontext
         hook = nullcontext()
     with hook:
-        args = tyro.cli(cls, args=argv, prog=prog or _prog(), description=description)
+        args = tyro.cli(cls, args=argv, prog=prog or _prog(cls), description=description)
     changes: dict[str, Any] = {name: [v for group in getattr(args, name) for v in group]
                                for name in _marked(cls, _Extend)}
     changes.update(rest)
@@ -237,7 +224,7 @@ def run_cli(spec: type[T] | argparse.ArgumentParser, body: Callable[[T], Any], a
     parser); a :class:`UsageError`, while parsing or from ``body``, prints ``<prog>: error: <message>`` (one
     line) and exits with status 2 after removing the directories this invocation created."""
     is_parser = isinstance(spec, argparse.ArgumentParser)
-    prog = spec.prog if is_parser else _prog()
+    prog = spec.prog if is_parser else _prog(spec)
     _created.clear()
     try:
         args = spec.parse_args(argv) if is_parser else parse(spec, argv, prog=prog, description=description)

@@ -8,11 +8,13 @@ import json
 import os
 import subprocess
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated, Literal
 
 import pytest
 
-from impedance_envs._cli import UsageError, blame, output_dir, run_cli
+from impedance_envs._cli import EXTEND, REMAINDER, UsageError, at_least, blame, given_fields, output_dir, parse, run_cli
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -75,6 +77,48 @@ def test_blame_names_the_argument_and_output_dir_refuses_a_file(tmp_path):
     (tmp_path / "file").write_text("")
     with pytest.raises(UsageError, match="--out .*cannot create"):
         output_dir(tmp_path / "file" / "sub", "--out")
+
+
+@dataclass
+class _Tool:
+    """A tool."""
+
+    env: str
+    """an id"""
+    hp: Annotated[list[str], EXTEND] = field(default_factory=list)
+    """overrides"""
+    n: Annotated[int, at_least(1)] = 3
+    """a count"""
+    algo: Literal["a", "b"] = "a"
+    """a choice"""
+    bar: bool = True
+    """a switch"""
+    rest: Annotated[list[str], REMAINDER] = field(default_factory=list)
+    """passed on"""
+
+
+def test_dataclass_cli_lists_remainder_and_given_fields():
+    argv = ["--env", "x", "--hp", "a=1", "b=2", "--no-bar", "--hp", "c", "--rest", "--hp", "z", "--n", "0"]
+    assert parse(_Tool, argv) == _Tool(env="x", hp=["a=1", "b=2", "c"], bar=False, rest=["--hp", "z", "--n", "0"])
+    assert given_fields(_Tool, argv) == {"env", "hp", "bar", "rest"}
+    assert parse(_Tool, ["--env=y", "--n", "4", "--algo", "b"]) == _Tool(env="y", n=4, algo="b")
+
+
+@pytest.mark.parametrize("argv, line", [
+    (["--env", "x", "--n", "0"], "--n: expected an integer >= 1, got 0"),
+    (["--env", "x", "--n", "two"], "--n: expected an integer >= 1, got 'two'"),
+    (["--env", "x", "--algo", "c"], "--algo: invalid choice 'c' (choose from a, b)"),
+    ([], "the following arguments are required: --env"),
+    (["--env", "x", "--zz", "1"], "unrecognized arguments: --zz 1"),
+])
+def test_dataclass_cli_parse_errors_are_one_line_naming_the_flag(capsys, argv, line):
+    def body(args):
+        raise AssertionError("not reached")
+
+    with pytest.raises(SystemExit) as info:
+        run_cli(_Tool, body, argv)
+    assert info.value.code == 2
+    assert capsys.readouterr().err == f"python -m {_Tool.__module__}: error: {line}\n"
 
 
 # --- train.train ---------------------------------------------------------------------------------------
