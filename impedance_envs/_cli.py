@@ -12,6 +12,9 @@ usage error removes it again. Field annotations from this module add what tyro d
 :func:`at_least` (an integer with a least value, checked while parsing), :data:`EXTEND` (a list option that may
 also be repeated, argparse's ``action="extend"``) and :data:`REMAINDER` (every token after the flag, argparse's
 ``nargs=REMAINDER``). ``run_cli`` also still takes an ``argparse.ArgumentParser`` in place of the dataclass.
+Two of tyro's private APIs are used (hence the pinned version in pyproject.toml): the parse-error hook
+``tyro._errors.on_parse_error``, which turns tyro's boxed messages into the one-line convention, and the append
+action of a ``PrimitiveConstructorSpec`` behind :data:`EXTEND`.
 """
 
 from __future__ import annotations
