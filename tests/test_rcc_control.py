@@ -4,11 +4,13 @@ boundary. The paper-vs-simulation claims themselves are in tests/test_rcc_reprod
 
 import math
 
+import mujoco
 import numpy as np
 import pytest
 
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc import figures as F
+from impedance_envs.rcc import sim as S
 from impedance_envs.rcc.params import (
     DEFAULT_PARAMS,
     ENV_PARAMS,
@@ -22,7 +24,7 @@ GAINS = C.design_gains(P)
 W15 = 2 * math.pi * 15.0
 
 
-class _ConstantForce(C.Environment):
+class _ConstantForce(S.Environment):
     """A force step on the tool: ``force`` [N] along ``axis`` from t = 0."""
 
     def __init__(self, force: float, axis: int):
@@ -41,7 +43,7 @@ def test_dc_sensitivity_from_a_simulated_force_step(reading, axis):
     # motor), where the linkage is linear to < 0.1 %; sensors unquantized so the resolver step does
     # not enter. 1 % covers the settling left after 1.5 s.
     p = RccParams(sh_reading=reading)
-    sim = C.RccSim(p, _ConstantForce(0.2, axis), quantize=False)
+    sim = S.RccSim(p, _ConstantForce(0.2, axis), quantize=False)
     for _ in range(1500):
         sim.tick(0.0, 0.0, 0.0, 0.0)
     x = sim.endpoint()
@@ -137,11 +139,35 @@ def test_eq8_equals_smaller_of_the_two_eq13_bounds_for_diagonal_matrices():
 
 def test_spring_wall_rejects_bad_input():
     with pytest.raises(ValueError, match="stiffness"):
-        C.SpringWall(-1.0, 0.0)
+        S.SpringWall(-1.0, 0.0)
     with pytest.raises(ValueError, match="axis"):
-        C.SpringWall(1.0, 0.0, axis=2)
+        S.SpringWall(1.0, 0.0, axis=2)
     with pytest.raises(ValueError, match="motor_limit"):
-        C.RccSim(P, motor_limit=2.0)
+        S.RccSim(P, motor_limit=2.0)
+
+
+@pytest.mark.parametrize("force", [1e301, 2e6, math.inf, math.nan])
+def test_absurd_or_non_finite_environment_force_is_flagged_not_applied(force):
+    # a force law returning 1e301 N, 2e6 N (beyond RccSim.FORCE_LIMIT = 1e6 N) or a non-finite value is
+    # flagged as divergence from the first physics step on, and not applied: the linkage stays where
+    # it was (within the few um the servo moves it in 10 ms), MuJoCo meets no bad acceleration and
+    # does not reset, and the force the sim reports is finite.
+    sim = S.RccSim(P, _ConstantForce(force, 1))
+    x0 = sim.endpoint()
+    for _ in range(10):
+        sim.tick(0.0, 0.0, 0.0, 0.0)
+    assert sim.diverged
+    assert sim.state_finite() and sim.env_force == (0.0, 0.0)
+    assert sim.endpoint() == pytest.approx(x0, abs=1e-5)
+    assert sim.data.time == pytest.approx(sim.time, abs=1e-12) and sim.time == pytest.approx(10 * P.control_period)
+    assert sim.data.warning[int(mujoco.mjtWarning.mjWARN_BADQACC)].number == 0
+
+
+def test_force_just_below_the_limit_is_applied():
+    # 0.9e6 N is below FORCE_LIMIT: applied, and the linkage leaves the workspace (flagged by the motor limit)
+    sim = S.RccSim(P, _ConstantForce(0.9e6, 1))
+    sim.tick(0.0, 0.0, 0.0, 0.0)
+    assert sim.diverged and sim.env_force == (0.0, 0.9e6)
 
 
 @pytest.mark.slow

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from impedance_envs.rcc import model as M
-from impedance_envs.rcc.control import RccSim
+from impedance_envs.rcc.sim import RccSim
 from impedance_envs.rcc.figures import _endpoint, _posed  # the claim rows' posed linkage
 from impedance_envs.rcc.params import DEFAULT_PARAMS, INCH, RccParams
 

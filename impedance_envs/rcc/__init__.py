@@ -4,11 +4,14 @@ IEEE J. Robotics Automat. 4(3), 1988.
 * :mod:`~impedance_envs.rcc.params` -- the frozen parameter record (SI) and the reading of Section VI.
 * :mod:`~impedance_envs.rcc.model` -- MJCF of the 5-bar generated from the parameters; (A1), (A2), (2),
   (3), (4) and the same quantities measured from MuJoCo.
-* :mod:`~impedance_envs.rcc.control` -- the impedance controller of Fig. 11 (G, S, H, E), the simulator
-  :class:`~impedance_envs.rcc.control.RccSim` and the stability bounds (8), (11)-(14).
+* :mod:`~impedance_envs.rcc.control` -- the impedance controller of Fig. 11 (G, S, H, E): servo design,
+  transfer functions and the stability bounds (8), (11)-(14).
+* :mod:`~impedance_envs.rcc.sim` -- the simulator :class:`~impedance_envs.rcc.sim.RccSim` (the controller
+  at 1 kHz on the MuJoCo linkage) and the environments the tool meets (:class:`~impedance_envs.rcc.sim.SpringWall`).
 * :mod:`~impedance_envs.rcc.figures` -- the experiments of Section VI and the paper-vs-simulation claims.
 * :mod:`~impedance_envs.rcc.deburr` -- the deburring process of Section III.
-* :mod:`~impedance_envs.rcc.envs` -- ``RccContact-v0`` and ``RccDeburr-v0``.
+* :mod:`~impedance_envs.rcc.envs` -- ``RccContact-v0`` (``envs.contact``) and ``RccDeburr-v0`` (``envs.deburr``) on
+  their shared base (``envs.base``).
 
 Importing this package imports MuJoCo but builds nothing.
 """

@@ -92,7 +92,7 @@ from typing import ClassVar
 import numba
 import numpy as np
 
-from impedance_envs.rcc.control import Environment
+from impedance_envs.rcc.sim import Environment
 
 RPM = 2 * math.pi / 60.0
 FORCE_RATIO_LIMITS = (0.1, 100.0)  # kappa = F_n / F_t accepted (grinding: about 1.5-5)
@@ -415,7 +415,7 @@ def burr_height(x: np.ndarray, part: Part) -> np.ndarray:
 
 
 class DeburrProcess(Environment):
-    """The part and the spindle as the environment of :class:`~impedance_envs.rcc.control.RccSim`
+    """The part and the spindle as the environment of :class:`~impedance_envs.rcc.sim.RccSim`
     (module docstring). ``dt`` [s] is the physics step at which :meth:`force` is called."""
 
     def __init__(self, dp: DeburrParams, part: Part, dt: float = 1.0e-3):

@@ -31,6 +31,7 @@ import numpy as np
 from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, ClaimRow
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc import model as M
+from impedance_envs.rcc import sim as S
 from impedance_envs.rcc.params import (
     DEFAULT_PARAMS,
     IN_PER_LBF,
@@ -60,12 +61,12 @@ BANDWIDTH_TOL = 0.20
 def contact_run(params: RccParams, stiffness: float, h: float, axis: int = 1, preload: float = 2e-4,
                 duration: float = 0.4, other_h: float | None = None, command=None,
                 quantize: bool = True) -> dict:
-    """Press the tool into a :class:`~impedance_envs.rcc.control.SpringWall` of stiffness E [N/m]
+    """Press the tool into a :class:`~impedance_envs.rcc.sim.SpringWall` of stiffness E [N/m]
     along ``axis`` with the command r = ``preload`` [m] beyond the wall (the wall face at the nominal
     endpoint) and constant H = ``h`` [m/N] along that axis (``other_h`` on the other axis, default the
     paper's). Returns time series of the measured force and the endpoint."""
-    wall = C.SpringWall(stiffness, 0.0, axis=axis, side=1)
-    sim = C.RccSim(params, wall, quantize=quantize)
+    wall = S.SpringWall(stiffness, 0.0, axis=axis, side=1)
+    sim = S.RccSim(params, wall, quantize=quantize)
     if other_h is None:
         other_h = params.paper_tangential_compensator if axis == 1 else params.paper_normal_compensator
     hs = (h, other_h) if axis == 0 else (other_h, h)
@@ -122,7 +123,7 @@ def stability_boundary(params: RccParams, stiffness: float, axis: int = 1, h_lo:
     return math.sqrt(lo * hi)
 
 
-class SinusoidalForce(C.Environment):
+class SinusoidalForce(S.Environment):
     """The eccentric rotating mass of Fig. 13: a sinusoidal force on the tool along ``axis``."""
 
     def __init__(self, amplitude: float, frequency: float, axis: int):
@@ -146,10 +147,10 @@ def measure_response(params: RccParams, axis: int, frequency: float, kind: str =
     w = 2 * math.pi * frequency
     if kind == "G":
         amp = 1e-3 if amplitude is None else amplitude
-        sim = C.RccSim(params, quantize=quantize)
+        sim = S.RccSim(params, quantize=quantize)
     else:
         amp = 0.25 if amplitude is None else amplitude
-        sim = C.RccSim(params, SinusoidalForce(amp, frequency, axis), quantize=quantize)
+        sim = S.RccSim(params, SinusoidalForce(amp, frequency, axis), quantize=quantize)
     T = params.control_period
     n_settle = round(settle_periods / frequency / T)
     n = round(periods / frequency / T)
@@ -185,7 +186,7 @@ def g_bandwidth(params: RccParams, axis: int, f_lo: float = 3.0, f_hi: float = 8
     return math.sqrt(lo * hi)
 
 
-class MovingWall(C.Environment):
+class MovingWall(S.Environment):
     """A frictionless spring wall along ``axis`` whose face starts at the nominal endpoint and moves
     ``travel`` [m] into it (towards -axis) over ``ramp`` [s] on a cosine profile, then holds: the
     housing of the end effector, carried by the robot, moving ``travel`` beyond the edge of a part
@@ -222,7 +223,7 @@ def edge_run(params: RccParams, axis: int, travel: float = 0.5 * INCH, stiffness
     ``travel`` (0.5 in: 17 deg of theta4 or 32 deg of theta1, beyond the +-5 deg design range), so
     the divergence flag is raised to 60 deg of motor angle. Returns time series and the final force."""
     wall = MovingWall(stiffness, travel, ramp, axis)
-    sim = C.RccSim(params, wall, motor_limit=math.radians(60.0))
+    sim = S.RccSim(params, wall, motor_limit=math.radians(60.0))
     h = [figs16_17_compensator(params, 0), figs16_17_compensator(params, 1)]
     if other_h is not None:
         h[1 - axis] = other_h
@@ -411,7 +412,7 @@ def claim_edge_other_axis(p: RccParams = DEFAULT_PARAMS, axis: int = 1) -> Claim
 
 
 def claim_fig18(p: RccParams = DEFAULT_PARAMS) -> ClaimRow:
-    sim = C.RccSim(p)
+    sim = S.RccSim(p)
     dev = 0.0
     for k in range(600):
         sim.tick(2e-3 if 100 <= k < 400 else 0.0, 0.0, p.paper_tangential_compensator, p.paper_normal_compensator)

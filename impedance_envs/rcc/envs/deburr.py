@@ -1,0 +1,319 @@
+"""``RccDeburr-v0``: one deburring pass along an edge (Kazerooni 1988, Section III, Figs. 5-6), the process
+of :mod:`impedance_envs.rcc.deburr`. The shared action, its H maps and the stability projection:
+:mod:`~impedance_envs.rcc.envs.base`."""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+from gymnasium import spaces
+
+from impedance_envs._validation import check_options
+from impedance_envs.rcc import control as C
+from impedance_envs.rcc.deburr import DeburrParams, DeburrProcess, part_from_options, random_part
+from impedance_envs.rcc.envs.base import (
+    H_N_MAX,
+    H_T_MAX,
+    PROJECTION_MARGIN,
+    _add_box,
+    _finite_clip,
+    _RccEnv,
+    _rms,
+)
+from impedance_envs.rcc.model import TOOL_RADIUS
+from impedance_envs.rcc.params import RccParams
+from impedance_envs.rcc.sim import RccSim
+
+
+class RccDeburrEnv(_RccEnv):
+    """## Description
+    One deburring pass along an edge (Kazerooni 1988, Section III, Figs. 5-6). The robot carries the
+    active RCC along a 16 mm edge of a mild-steel part at 10 mm/s with low-frequency oscillation and a
+    fixturing error; the air pencil grinder (6 mm mounted point, 60,000 rpm, 100 W) must remove the
+    burrs and break the edge to a 0.25 mm x 45 deg chamfer, ending within 0.07 mm of the commanded line.
+    The process (:mod:`impedance_envs.rcc.deburr`): handbook specific grinding energy u in
+    [20, 40] J/mm^3 (unknown per part), F_t = u Q / v_s and F_n = kappa F_t, a wheel-part contact of
+    stiffness 1e5 N/m so that plunging costs force, and the spindle speed as a state on the air motor's
+    torque-speed line (it stalls only if the load torque exceeds the stall torque, F_t > 21 N, which
+    the device cannot press). The plain edge of a mid-range part takes F_n = 1.0 N at 10 mm/s.
+
+    The robot program presses the tool a fixed ``normal_preload`` r_n = 2 mm past the line (ramped in
+    over the first 0.5 mm of the edge and out over the last 0.5 mm, from the wheel front's position),
+    so the compensator sets the cutting force, F_n ~ r_n / (S_n + H_n) (eq. (10): the cut is far
+    stiffer than the device). The agent schedules H: the normal compliance (force level and thus depth
+    for the part's unknown hardness; compliant at the robot oscillation frequencies, stiff at the burr
+    frequencies through the low-pass corner) and the tangential compliance (slow down on large burrs).
+    With the paper's fixed H, F_n = 0.90 N. ``python -m eval.deburr_h_search`` compares constant H
+    values (README).
+
+    ## Action Space
+    ``Box(-1, 1, (3,), float32)``: H_n, H_t and the corner of the normal H low-pass (module docstring).
+
+    ## Action validation
+    ``step`` raises ValueError, naming the action and the offending index, for an action that is not a real
+    numeric array of exactly ``action_space.shape`` (no broadcast scalar, no extra axis, no complex, bool or
+    object entries) or that holds a NaN or infinite element: Gymnasium's passive checker only warns, and an
+    agent emitting NaN is a bug the user must see. Finite values outside [-1, 1] are clipped to the box.
+    (:func:`impedance_envs._validation.check_action`, shared by every env of the package.)
+
+    ## Observation Space
+    ``Box(-10, 10, (12,), float32)``:
+
+    | idx | observation                                  | min | max | unit (scale)   |
+    |-----|----------------------------------------------|-----|-----|----------------|
+    | 0   | endpoint deflection Xt                       | -10 | 10  | mm             |
+    | 1   | endpoint deflection Xn                       | -10 | 10  | mm             |
+    | 2   | endpoint velocity dXt/dt                     | -10 | 10  | 0.02 m/s       |
+    | 3   | endpoint velocity dXn/dt                     | -10 | 10  | 0.02 m/s       |
+    | 4   | measured tangential force Ft                 | -10 | 10  | F_nom / 2      |
+    | 5   | measured normal force Fn                     | -10 | 10  | F_nom          |
+    | 6   | progress of the base along the pass          | 0   | 1.5 | 1              |
+    | 7   | spindle speed / free speed                   | 0   | 1   | 1              |
+    | 8   | applied H_n / H_N_MAX                        | 0   | 1   | 1              |
+    | 9   | applied H_t / H_T_MAX                        | 0   | 1   | 1              |
+    | 10  | previous action a2 (corner)                  | -1  | 1   | 1              |
+    | 11  | low-passed normal force on the H path        | -10 | 10  | F_nom          |
+
+    F_nom = 1.0 N (``env.nominal_force``): the normal force of the plain edge break of a mid-range
+    part at the feed speed, from the process's grinding law.
+
+    ## Rewards
+    ``reward = reward_surface + reward_stall + reward_force + reward_diverged`` (each in ``info``):
+    ``reward_surface = -sum(min(|s| / tol, 5)) / n_cells`` over the profile cells the wheel has left
+    behind in this step (the episode sum is minus the mean normalized surface error);
+    ``reward_stall = -1`` per spindle stall; ``reward_force = -min(max(Fn - F_lim, 0) / F_lim, 5) / N``
+    (F_lim = 3 N); ``reward_diverged = -10`` once if the simulation diverges.
+
+    ## Starting State
+    Linkage at the nominal pose at rest, the wheel's front 3 mm (one wheel radius) before the part,
+    spindle at free speed. Per episode a random part: burrs (fins 0.1 mm wide, 0-0.25 mm high,
+    0.5-3 mm long, gaps 1-5 mm), specific energy, force ratio, robot oscillation (0-0.1 mm at 1-3 Hz),
+    fixturing offset (+-0.1 mm) and slope (+-0.2 deg).
+
+    ## Episode End
+    Terminated when the pass is complete (the wheel's front has passed the part's end by 3 mm, so it
+    has left the part) or the simulation diverges (``info["diverged"] = True``, finite observation:
+    any non-finite value in the linkage, the force reading or the process counts). Truncated by the
+    time limit (1.5x the base's pass duration, 3.3 s). ``info["metrics"]`` at the end:
+    surface_error_max [mm], surface_error_rms [mm], within_tolerance (fraction of the edge with
+    |s| <= tol), success (see below), stalls, peak_normal_force [N], rms_normal_force [N],
+    min_spindle_speed (fraction of free speed), time [s], completed, diverged,
+    oscillation_transmission (amplitude of the surface error at the robot oscillation over its
+    amplitude A_r, floored at 0.02 mm: 1 = copied, 0 = compensated), closure_violation [m] (the 5-bar's
+    ``connect`` equality residual at the end).
+
+    ``success``: the pass completed without divergence or stall and at least 95 % of the edge lies
+    within the tolerance (|s| <= 0.07 mm; ``SUCCESS_FRACTION``). Measured (``eval.deburr_h_search``,
+    96 held-out parts, seeds 2000-2095): the paper's fixed H 83 %, the best constant H of a grid on 32
+    training parts (H_n = 8.65e-4 m/N, H_t = 0) 89 %; the failures are the hardest parts (cut short)
+    and, for the best H, the softest (over-cut).
+
+    ## Arguments
+    ``render_mode``, ``frame_skip`` (2), ``stability`` ("project" | "report"), ``params``,
+    ``deburr_params`` (:class:`DeburrParams`), ``width``, ``height``. ``reset(options=...)`` fixes the
+    part: ``part_seed`` (a non-negative int) or the explicit keys of :meth:`Part.as_options` (``burrs``
+    as rows (start, length, height) [m], ``specific_energy`` [J/m^3], ``force_ratio``, ``oscillation``
+    (amplitude [m], frequency [Hz], phase), ``fixture`` (offset [m], slope [rad])); bad values raise
+    ValueError naming the key.
+
+    ## Version History
+    * v0: initial version, then revised in place: handbook grinding energies on a light edge break
+      instead of scaled energies on a 1 mm chamfer, wheel envelope and contact stiffness, spindle
+      state, fixed program preload, reachable success (same spaces; observations 4, 5, 7, 11 changed
+      meaning or scale). Agents trained on the earlier process need retraining.
+    """
+
+    SUCCESS_FRACTION = 0.95
+    FINAL_MARGIN = 0.1e-3  # [m] cells this far behind the wheel's rear edge are final
+
+    def __init__(self, render_mode=None, frame_skip: int = 2, stability: str = "project",
+                 params: RccParams | None = None, deburr_params: DeburrParams | None = None,
+                 width: int = 480, height: int = 360):
+        super().__init__(render_mode, frame_skip, stability, params, width, height)
+        if deburr_params is not None and not isinstance(deburr_params, DeburrParams):
+            raise ValueError(f"deburr_params must be a DeburrParams, got {type(deburr_params).__name__}")
+        self.dp = deburr_params if deburr_params is not None else DeburrParams()
+        self.pass_time = (self.dp.pass_length + 2 * self.dp.lead_in) / self.dp.feed_speed
+        self.n_steps = int(math.ceil(self.pass_time / self.dt))
+        self.max_steps = int(math.ceil(1.5 * self.n_steps))
+        self.observation_space = spaces.Box(-10.0, 10.0, shape=(12,), dtype=np.float32)
+        self._bound = (PROJECTION_MARGIN * C.bound_sampled(self.gains, 1, self.dp.contact_stiffness),
+                       PROJECTION_MARGIN * C.bound_sampled(self.gains, 0, 1.0e3))
+        if not self._bound[0] > 0.0:
+            raise ValueError("deburr_params.contact_stiffness is too stiff for the sampled loop even at H = 0 "
+                             f"(got {self.dp.contact_stiffness!r} N/m; the default 1e5 N/m allows H_n up to "
+                             "2.5e-3 m/N)")
+        self.nominal_force = self.dp.nominal_normal_force()  # F_nom [N]: the plain edge, mid-range u and kappa
+        self._inv_f_nom = 1.0 / self.nominal_force
+        self.command_depth = self.dp.normal_preload
+        self.process = DeburrProcess(self.dp, random_part(np.random.default_rng(0), self.dp),
+                                     dt=self.params.physics_timestep)
+        self.sim = RccSim(self.params, self.process)
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        options = check_options(options)
+        if "part_seed" in options:
+            seed_p = options.pop("part_seed")
+            if options:
+                raise ValueError(f"part_seed excludes other options, got {sorted(options)}")
+            if not (isinstance(seed_p, numbers.Integral) and not isinstance(seed_p, bool) and seed_p >= 0):
+                raise ValueError(f"options['part_seed'] must be a non-negative int, got {seed_p!r}")
+            part = random_part(np.random.default_rng(int(seed_p)), self.dp)
+        elif options:
+            part = part_from_options(options, self.dp)
+        else:
+            part = random_part(self.np_random, self.dp)
+        self.process = DeburrProcess(self.dp, part, dt=self.params.physics_timestep)
+        self.sim.environment = self.process
+        self.sim.reset()
+        self._reset_schedule()
+        self._final_index = 0
+        self._stalls_seen = 0
+        self._fn = []
+        self._w_min = 1.0
+        self._n_x = len(self.process.x)
+        self._inv_tol = 1.0 / self.dp.tolerance
+        return self._obs(), {"diverged": False}
+
+    def _obs(self) -> np.ndarray:
+        sim, pr = self.sim, self.process
+        xt, xn = sim.endpoint()
+        vt, vn = sim.tachometer_velocity()
+        ft, fn = sim.force_reading
+        progress = (pr.base[0] + self.dp.lead_in) / (self.dp.pass_length + 2 * self.dp.lead_in)
+        f = self._inv_f_nom
+        return _finite_clip([xt / 1e-3, xn / 1e-3, vt / 0.02, vn / 0.02, 2.0 * ft * f, fn * f, progress,
+                             pr.spindle_speed_ratio, self.h_n / H_N_MAX, self.h_t / H_T_MAX,
+                             self._a2, sim.force_filtered_n * f])
+
+    PROGRAM_RAMP = 0.5e-3  # [m] of the wheel front's travel on the part over which r_n ramps in
+    EXIT_RAMP = 0.5e-3     # [m] before the part's end over which r_n ramps out
+
+    def _program(self) -> float:
+        """The robot program's scale of the normal command (0..1), from the wheel front's position
+        (base plus the measured deflection Xt): 0 before the part, so the tool meets the part's end
+        face at the line instead of preloaded 2 mm into it; ramps to 1 over the first 0.5 mm of the
+        edge; 0 again once the front has passed the part's end (no roll-over of the exit corner)."""
+        x = self.process.tool[0]
+        L = self.dp.pass_length
+        if x >= L:
+            return 0.0
+        rho_out = min((L - x) / self.EXIT_RAMP, 1.0) if self.EXIT_RAMP > 0 else 1.0
+        return min(max(x / self.PROGRAM_RAMP, 0.0), 1.0, rho_out)
+
+    def _state_finite(self) -> bool:
+        """Every physics quantity the step reads is finite (else the step is flagged as divergence)."""
+        sim, pr = self.sim, self.process
+        ft, fn = sim.force_reading
+        return (not pr.faulted and math.isfinite(ft) and math.isfinite(fn) and math.isfinite(sim.force_filtered_n)
+                and math.isfinite(pr.omega) and sim.state_finite())
+
+    def step(self, action):
+        self._apply_action(action)
+        self._advance(self._program() * self.command_depth)  # the robot program's preload (Section III)
+        self.step_count += 1
+        sim, pr, dp = self.sim, self.process, self.dp
+        fn = sim.force_reading[1]
+        diverged = sim.diverged or not self._state_finite()
+        completed = (not diverged) and pr.tool_x_max >= dp.pass_length + dp.lead_in
+        reward, terms = self._get_rew(fn, diverged, completed)
+        if not diverged:
+            self._fn.append(fn)
+            self._w_min = min(self._w_min, pr.spindle_speed_ratio)
+        terminated = diverged or completed
+        truncated = (not terminated) and self.step_count >= self.max_steps
+        obs = np.zeros(12, dtype=np.float32) if diverged else self._obs()
+        info = {**terms, "diverged": diverged, "stalled": pr.stalled, "h_n": self.h_n, "h_t": self.h_t,
+                **self._stability_info((1.0e3, dp.contact_stiffness))}
+        if terminated or truncated:
+            info["metrics"] = self._metrics(completed, diverged)
+        return obs, reward, terminated, truncated, info
+
+    def _advance(self, r_n: float) -> None:
+        """``frame_skip`` control periods at the normal command ``r_n`` [m] (stops on divergence or a fault
+        of the process)."""
+        sim, pr = self.sim, self.process
+        for _ in range(self.frame_skip):
+            sim.tick(0.0, r_n, self.h_t, self.h_n, self.corner)
+            if sim.diverged or pr.faulted:
+                break
+
+    def _get_rew(self, fn: float, diverged: bool, completed: bool) -> tuple[float, dict]:
+        """The reward and its terms (class docstring, ## Rewards) of a step that ended with normal force
+        ``fn`` [N]. Consumes what the step finished: the profile cells now behind the wheel's rear edge
+        (at its furthest; all remaining cells once the pass is ``completed``) and the new stalls."""
+        pr, dp = self.process, self.dp
+        new_final = int(math.floor((pr.tool_x_max - dp.wheel_radius - self.FINAL_MARGIN) / dp.cell)) + 1
+        new_final = min(max(new_final, 0), self._n_x)
+        surf = 0.0
+        if new_final > self._final_index and not diverged:
+            err = np.abs(pr.s[self._final_index:new_final]) * self._inv_tol
+            surf = -float(np.sum(np.minimum(err, 5.0))) / self._n_x
+            self._final_index = new_final
+        if completed and self._final_index < self._n_x:
+            # the wheel has left the part: every remaining cell is final
+            surf -= float(np.sum(np.minimum(np.abs(pr.s[self._final_index:]) * self._inv_tol, 5.0))) / self._n_x
+            self._final_index = self._n_x
+        r_stall = -1.0 * (pr.stalls - self._stalls_seen)
+        self._stalls_seen = pr.stalls
+        lim = dp.normal_force_limit
+        if diverged:
+            r_force, r_div = 0.0, -10.0
+        else:
+            r_force = -min(max(fn - lim, 0.0) / lim, 5.0) / self.n_steps if fn > lim else 0.0
+            r_div = 0.0
+        terms = {"reward_surface": surf, "reward_stall": r_stall, "reward_force": r_force, "reward_diverged": r_div}
+        return surf + r_stall + r_force + r_div, terms
+
+    OSCILLATION_FLOOR = 0.02e-3  # [m] A_r below this is normalized by it (small A_r: noise dominates)
+
+    def _oscillation_transmission(self) -> float:
+        """|surface error at the robot oscillation| / max(A_r, 0.02 mm) over the edge (0 without
+        oscillation): how much of the robot's oscillation the cut copies (Section III: compensated
+        when small)."""
+        pr = self.process
+        amp, freq, phase = pr.part.oscillation
+        if amp <= 0.0 or len(pr.x) < 4:
+            return 0.0
+        x, e = pr.x, pr.s
+        t = (x + self.dp.lead_in) / self.dp.feed_speed  # when the base passed x
+        ph = 2 * np.pi * freq * t + phase
+        A = np.column_stack([np.sin(ph), np.cos(ph), np.ones_like(ph)])
+        coef, *_ = np.linalg.lstsq(A, e, rcond=None)
+        return float(np.hypot(coef[0], coef[1]) / max(amp, self.OSCILLATION_FLOOR))
+
+    def _metrics(self, completed: bool, diverged: bool) -> dict:
+        pr, tol = self.process, self.dp.tolerance
+        err = np.abs(pr.surface_error())
+        if not np.all(np.isfinite(err)):
+            err = np.abs(pr.s0)  # a non-finite profile (never expected) reports the raw stock
+        fn = np.asarray(self._fn, dtype=float) if self._fn else np.zeros(1)
+        within = float(np.mean(err <= tol))
+        e_max = float(err.max())
+        e_rms = e_max * float(np.sqrt(np.mean((err / e_max) ** 2))) if e_max > 0 else 0.0  # no overflow
+        return {"surface_error_max": e_max * 1e3, "surface_error_rms": e_rms * 1e3,
+                "within_tolerance": within,
+                "success": bool(completed and not diverged and pr.stalls == 0 and within >= self.SUCCESS_FRACTION),
+                "stalls": int(pr.stalls), "peak_normal_force": float(fn.max()),
+                "rms_normal_force": _rms(fn), "min_spindle_speed": float(self._w_min),
+                "time": float(self.sim.time), "completed": bool(completed), "diverged": bool(diverged),
+                "oscillation_transmission": self._oscillation_transmission() if not diverged else 0.0,
+                "closure_violation": self.sim.closure_violation() if not diverged else 0.0}
+
+    def _decorate_scene(self, scene) -> None:
+        # the material profile near the tool, drawn in the world frame of the linkage
+        pr, nom = self.process, self.sim.nominal
+        bx, by = pr.base
+        i0 = int(np.searchsorted(pr.x, bx - 0.02))
+        i1 = int(np.searchsorted(pr.x, bx + 0.02))
+        if i1 <= i0:
+            return
+        idx = np.linspace(i0, i1 - 1, 60).astype(int)
+        for i in idx:
+            x = nom[0] + pr.x[i] - bx
+            y = nom[1] + pr.s[i] - by
+            _add_box(scene, pos=(x, y + 0.004 + TOOL_RADIUS, 0.0), size=(0.0004, 0.004, 0.002),
+                     rgba=(0.35, 0.45, 0.6, 1.0))
