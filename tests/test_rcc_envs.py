@@ -16,6 +16,7 @@ from stable_baselines3.common.evaluation import evaluate_policy
 import impedance_envs  # noqa: F401  (registers the ids)
 from impedance_envs.baselines import RccContactModelBaseline, RccFixedHBaseline
 from impedance_envs.rcc import control as C
+from impedance_envs.rcc import deburr as rcc_deburr
 from impedance_envs.rcc.deburr import DeburrParams
 from impedance_envs.rcc.model import driving_map
 from impedance_envs.rcc.envs import H_N_MAX, RccContactEnv, RccDeburrEnv, action_to_h, h_to_action
@@ -272,15 +273,16 @@ def test_deburr_degenerate_burr_ranges_raise_instead_of_hanging():
                  deburr_params=DeburrParams(burr_length_range=(0, 0), burr_gap_range=(0, 0)))
 
 
-@pytest.mark.parametrize("attr", ["_e0", "_amp", "_u"])
-def test_deburr_nan_in_the_physics_is_flagged_as_divergence(attr):
-    # a NaN that got past validation (set on the process directly): the step is flagged, the episode
-    # ends, reward and metrics stay finite
+@pytest.mark.parametrize("const", ["C_E0", "C_AMP", "C_U"])
+def test_deburr_nan_in_the_physics_is_flagged_as_divergence(const):
+    # a NaN that got past validation (set in the process's packed constants directly: fixture offset,
+    # oscillation amplitude, specific energy): the step is flagged, the episode ends, reward and metrics
+    # stay finite
     env = RccDeburrEnv(deburr_params=SHORT_DEBURR)
     env.reset(seed=0, options={"part_seed": 3})
     for _ in range(300):  # into the cut, where every attribute is read
         env.step(np.zeros(3, np.float32))
-    setattr(env.process, attr, math.nan)
+    env.process._c[getattr(rcc_deburr, const)] = math.nan
     obs, reward, term, _, info = env.step(np.zeros(3, np.float32))
     assert info["diverged"] and term and math.isfinite(reward) and np.all(np.isfinite(obs))
     assert info["reward_diverged"] == -10.0

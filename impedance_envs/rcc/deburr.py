@@ -92,7 +92,7 @@ from typing import ClassVar
 import numba
 import numpy as np
 
-from impedance_envs.rcc.sim import Environment
+from impedance_envs.rcc.environment import Environment
 
 RPM = 2 * math.pi / 60.0
 FORCE_RATIO_LIMITS = (0.1, 100.0)  # kappa = F_n / F_t accepted (grinding: about 1.5-5)
@@ -414,9 +414,78 @@ def burr_height(x: np.ndarray, part: Part) -> np.ndarray:
     return h
 
 
+# the packed constants (C_*) and state (S_*) of _process_force; DeburrProcess names them
+(C_XB0, C_VF, C_E0, C_E1, C_AMP, C_W, C_PHASE, C_R, C_KC, C_CELL, C_WB, C_TS, C_WF, C_J, C_KAPPA, C_U, C_APEX, C_DT,
+ N_CONST) = range(19)
+(S_OMEGA, S_STALLS, S_STALLED, S_FAULTED, S_TOOL_X, S_TOOL_Y, S_BASE_X, S_BASE_Y, S_TOOL_X_MAX, S_REMOVAL, S_FT, S_FN,
+ N_STATE) = range(13)
+
+
+@numba.njit(cache=True)
+def _base_position(c, t):  # pragma: no cover
+    """Eq. (2) [m]: the robot's base in the part frame at time t [s]."""
+    xb = c[C_XB0] + c[C_VF] * t
+    return xb, c[C_E0] + c[C_E1] * xb + c[C_AMP] * math.sin(c[C_W] * t + c[C_PHASE])
+
+
+@numba.njit(cache=True)
+def _fault(st):  # pragma: no cover
+    st[S_FAULTED] = 1.0
+    st[S_FT] = st[S_FN] = 0.0
+    return 0.0, 0.0
+
+
+@numba.njit(cache=True)
+def _process_force(c, st, s, fin_top, x, y, t):  # pragma: no cover
+    """One physics step of the process (the only implementation; :meth:`DeburrProcess.force` and the
+    simulator's compiled loop): the tool at endpoint (x, y) [m] at time t [s], eqs. (2)-(5) of the module
+    docstring. Updates the state ``st`` and the profile ``s``; returns the force on the tool [N]. A
+    non-finite tool position, law or result sets the fault flag and returns no force."""
+    xb, yb = _base_position(c, t)
+    xt, yt = xb + x, yb + y
+    st[S_BASE_X], st[S_BASE_Y], st[S_TOOL_X], st[S_TOOL_Y] = xb, yb, xt, yt
+    st[S_REMOVAL] = 0.0
+    if not (math.isfinite(xt) and math.isfinite(yt)):
+        return _fault(st)
+    if xt > st[S_TOOL_X_MAX]:
+        st[S_TOOL_X_MAX] = xt
+    omega = st[S_OMEGA]
+    if omega > 0.0:
+        # force per unit removal rate: eq. (3) at Q = 1 m^3/s (the law is linear in Q)
+        fn_per_q = grinding_forces(c[C_U], 1.0, omega * c[C_R], c[C_KAPPA])[1]
+    else:
+        fn_per_q = math.inf
+    if not fn_per_q > 0.0:  # NaN (or a non-positive law): never treated as a stalled wheel
+        return _fault(st)
+    fn, vol = _contact_kernel(s, fin_top, c[C_APEX], c[C_WB], c[C_CELL], xt, yt, c[C_R], c[C_KC], c[C_DT], fn_per_q)
+    ft = fn / c[C_KAPPA]
+    st[S_REMOVAL] = vol / c[C_DT]
+    # eq. (5), semi-implicit in the motor's speed term
+    Ts, J, dt = c[C_TS], c[C_J], c[C_DT]
+    w_new = (omega + dt / J * (Ts - ft * c[C_R])) / (1.0 + dt * Ts / (J * c[C_WF]))
+    if w_new <= 0.0:
+        w_new = 0.0
+        if st[S_STALLED] == 0.0:
+            st[S_STALLS] += 1.0
+        st[S_STALLED] = 1.0
+    else:
+        st[S_STALLED] = 0.0
+    st[S_OMEGA] = w_new
+    if not (math.isfinite(fn) and math.isfinite(ft) and math.isfinite(w_new)):
+        return _fault(st)
+    st[S_FT], st[S_FN] = ft, fn
+    return -ft, -fn                      # on the tool: against the feed, away from the part
+
+
+def _state_property(index: int, kind: type, doc: str) -> property:
+    return property(lambda self: kind(self._st[index]), doc=doc)
+
+
 class DeburrProcess(Environment):
     """The part and the spindle as the environment of :class:`~impedance_envs.rcc.sim.RccSim`
-    (module docstring). ``dt`` [s] is the physics step at which :meth:`force` is called."""
+    (module docstring). ``dt`` [s] is the physics step at which :meth:`force` is called. The process
+    state is one packed array (``_st``, read through the properties below) and the profile ``s``, both
+    advanced by :func:`_process_force`."""
 
     def __init__(self, dp: DeburrParams, part: Part, dt: float = 1.0e-3):
         _check_positive("DeburrProcess", "dt", dt)
@@ -427,81 +496,58 @@ class DeburrProcess(Environment):
         self.x = np.arange(n) * dp.cell
         self.fin_top = initial_surface(self.x, part, dp)
         self.s0 = self.fin_top.copy()
+        c = np.zeros(N_CONST)
+        amp, freq, phase = part.oscillation
+        c[[C_XB0, C_VF, C_E0, C_E1, C_AMP, C_W, C_PHASE]] = (-dp.lead_in, dp.feed_speed, *part.fixture, amp,
+                                                              2 * math.pi * freq, phase)
+        c[[C_R, C_KC, C_CELL, C_WB, C_TS, C_WF, C_J]] = (dp.wheel_radius, dp.contact_stiffness, dp.cell, dp.burr_width,
+                                                         dp.spindle_stall_torque, dp.free_speed, dp.spindle_inertia)
+        c[[C_KAPPA, C_U, C_APEX, C_DT]] = (part.force_ratio, part.specific_energy, -dp.apex_depth, self.dt)
+        self._c = c
+        self._st = np.zeros(N_STATE)
         self.reset()
 
     def reset(self) -> None:
-        dp, part = self.dp, self.part
+        dp = self.dp
         self.s = self.s0.copy()
-        self.omega = dp.free_speed
-        self.stalls = 0
-        self.stalled = False
-        self.faulted = False  # a non-finite state reached the process (flagged as divergence by the env)
-        self.tool = (-dp.lead_in, 0.0)
-        self.base = (-dp.lead_in, 0.0)
-        self.tool_x_max = -dp.lead_in
-        self.removal_rate = 0.0
-        self.forces = (0.0, 0.0)
-        self._apex = -dp.apex_depth
-        self._kappa, self._u = part.force_ratio, part.specific_energy
-        self._xb0, self._vf = -dp.lead_in, dp.feed_speed
-        amp, freq, phase = part.oscillation
-        self._amp, self._w, self._phase = amp, 2 * math.pi * freq, phase
-        self._e0, self._e1 = part.fixture
-        self._R, self._kc, self._cell, self._wb = dp.wheel_radius, dp.contact_stiffness, dp.cell, dp.burr_width
-        self._Ts, self._wf, self._J = dp.spindle_stall_torque, dp.free_speed, dp.spindle_inertia
+        st = self._st
+        st[:] = 0.0
+        st[S_OMEGA] = dp.free_speed
+        st[S_TOOL_X] = st[S_BASE_X] = st[S_TOOL_X_MAX] = -dp.lead_in
+
+    omega = _state_property(S_OMEGA, float, "Spindle speed omega [rad/s].")
+    stalls = _state_property(S_STALLS, int, "Number of stalls so far (omega reached 0).")
+    stalled = _state_property(S_STALLED, bool, "Whether the spindle is stalled now.")
+    faulted = _state_property(S_FAULTED, bool, "A non-finite state reached the process (the env flags divergence).")
+    tool_x_max = _state_property(S_TOOL_X_MAX, float, "Furthest position of the tool point along the edge [m].")
+    removal_rate = _state_property(S_REMOVAL, float, "Q of the last physics step [m^3/s].")
+
+    @property
+    def tool(self) -> tuple[float, float]:
+        """The tool point (the wheel's front) in the part frame [m], at the last physics step."""
+        return float(self._st[S_TOOL_X]), float(self._st[S_TOOL_Y])
+
+    @property
+    def base(self) -> tuple[float, float]:
+        """The robot's base in the part frame [m], eq. (2), at the last physics step."""
+        return float(self._st[S_BASE_X]), float(self._st[S_BASE_Y])
+
+    @property
+    def forces(self) -> tuple[float, float]:
+        """(F_t, F_n) [N] the tool exerts on the part at the last physics step (0 on a fault)."""
+        return float(self._st[S_FT]), float(self._st[S_FN])
 
     def base_position(self, t: float) -> tuple[float, float]:
         """Eq. (2) [m]."""
-        xb = self._xb0 + self._vf * t
-        return xb, self._e0 + self._e1 * xb + self._amp * math.sin(self._w * t + self._phase)
+        return _base_position(self._c, t)
 
     @property
     def spindle_speed_ratio(self) -> float:
         """omega / omega_f."""
-        return self.omega / self._wf
+        return self.omega / self.dp.free_speed
 
     def force(self, x, y, vx, vy, t):
-        xb, yb = self.base_position(t)
-        xt, yt = xb + x, yb + y
-        self.base, self.tool = (xb, yb), (xt, yt)
-        self.removal_rate = 0.0
-        if not (math.isfinite(xt) and math.isfinite(yt)):
-            self.faulted = True
-            self.forces = (0.0, 0.0)
-            return 0.0, 0.0
-        if xt > self.tool_x_max:
-            self.tool_x_max = xt
-        omega = self.omega
-        if omega > 0.0:
-            # force per unit removal rate: eq. (3) at Q = 1 m^3/s (the law is linear in Q)
-            fn_per_q = grinding_forces(self._u, 1.0, omega * self._R, self._kappa)[1]
-        else:
-            fn_per_q = math.inf
-        if not fn_per_q > 0.0:  # NaN (or a non-positive law): never treated as a stalled wheel
-            self.faulted = True
-            self.forces = (0.0, 0.0)
-            return 0.0, 0.0
-        fn, vol = _contact_kernel(self.s, self.fin_top, self._apex, self._wb, self._cell, xt, yt, self._R,
-                                  self._kc, self.dt, fn_per_q)
-        ft = fn / self._kappa
-        self.removal_rate = vol / self.dt
-        # eq. (5), semi-implicit in the motor's speed term
-        Ts, J, dt = self._Ts, self._J, self.dt
-        w_new = (omega + dt / J * (Ts - ft * self._R)) / (1.0 + dt * Ts / (J * self._wf))
-        if w_new <= 0.0:
-            w_new = 0.0
-            if not self.stalled:
-                self.stalls += 1
-            self.stalled = True
-        else:
-            self.stalled = False
-        self.omega = w_new
-        if not (math.isfinite(fn) and math.isfinite(ft) and math.isfinite(w_new)):
-            self.faulted = True
-            self.forces = (0.0, 0.0)
-            return 0.0, 0.0
-        self.forces = (ft, fn)
-        return -ft, -fn                      # on the tool: against the feed, away from the part
+        return _process_force(self._c, self._st, self.s, self.fin_top, x, y, t)
 
     # -- evaluation ----------------------------------------------------------------------------
     def surface_error(self) -> np.ndarray:

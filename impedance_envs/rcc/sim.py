@@ -1,67 +1,115 @@
 """The simulator of the active RCC: the MuJoCo 5-bar linkage (:mod:`~impedance_envs.rcc.model`) run by the
-digital impedance controller of Fig. 11 (Kazerooni 1988), and the environments the tool meets.
+digital impedance controller of Fig. 11 (Kazerooni 1988) against an environment force.
 
-* :class:`Environment` -- the force law of the world on the tool (E of Fig. 11), :class:`SpringWall` the
-  flat stiff surface of Figs. 8 and 16-17; the deburring process (:mod:`~impedance_envs.rcc.deburr`) is
-  another.
 * :func:`_controller_kernel` -- the controller arithmetic of one period (force reading, H path, servo
   torques, saturation), the only implementation.
-* :class:`RccSim` -- one control period per :meth:`RccSim.tick`: the controller, then the physics steps
-  with the environment force re-evaluated at each.
+* :class:`RccSim` -- one control period per :meth:`RccSim.tick` (or ``n`` of them per :meth:`RccSim.run`):
+  the controller, then the physics steps with the environment force re-evaluated at each.
+* The environments the tool meets, :class:`~impedance_envs.rcc.environment.Environment` and
+  :class:`~impedance_envs.rcc.environment.SpringWall` (re-exported here), and the deburring process
+  (:mod:`~impedance_envs.rcc.deburr`).
+
+Two loops run the same periods. The compiled loop (:func:`_periods_kernel`, the default) calls MuJoCo's
+C functions ``mj_step1`` / ``mj_step2`` from numba, so a whole agent step runs without Python; it
+evaluates the compiled laws of :class:`SpringWall`, the deburring process and free space. The Python
+loop (``RccSim(compiled=False)``, and always for any other :class:`Environment` subclass) makes the same
+calls through the MuJoCo bindings; the two give the same trajectories bit for bit (tested).
 
 Conventions (endpoint coordinates, force sign, the inner loop G, the compensator): the module docstring
-of :mod:`~impedance_envs.rcc.control`, which also designs the gains (:func:`~impedance_envs.rcc.control.design_gains`).
+of :mod:`~impedance_envs.rcc.control`, which also designs the gains
+(:func:`~impedance_envs.rcc.control.design_gains`).
 """
 
 from __future__ import annotations
 
+import glob
 import math
+import os
 
+import llvmlite.binding as llvm
 import mujoco
 import numba
 import numpy as np
+from numba import types
+from numba.extending import intrinsic
 
+from impedance_envs.rcc import deburr as rcc_deburr
 from impedance_envs.rcc import model as rcc_model
 from impedance_envs.rcc.control import design_gains
+from impedance_envs.rcc.environment import Environment, SpringWall, _wall_force
 from impedance_envs.rcc.params import DEFAULT_PARAMS, RccParams
 
-# ---------------------------------------------------------------------------------------------
-# Environments seen by the tool
-# ---------------------------------------------------------------------------------------------
-
-class Environment:
-    """Force law of the world on the tool. ``force(x, v, t)`` gets the endpoint position and velocity
-    (Xt, Xn) [m, m/s] relative to the nominal endpoint and the time [s]; returns the force ON THE TOOL
-    (world x, y) [N]. Called once per physics step, so it may integrate its own state."""
-
-    def reset(self) -> None:
-        pass
-
-    def force(self, x: float, y: float, vx: float, vy: float, t: float) -> tuple[float, float]:
-        return 0.0, 0.0
+__all__ = ["Environment", "RccSim", "SpringWall", "native_stepping_available", "ramp_command"]
 
 
-class SpringWall(Environment):
-    """A stiff flat surface, the E of Fig. 11: a unilateral spring of stiffness E [N/m] (and optional
-    damping [N s/m]) whose face is at ``position`` along ``axis`` (0 = Xt, 1 = Xn), the tool pressing
-    towards +axis when ``side`` = +1. Figs. 8, 16-17: the edge of a part."""
+def _load_mujoco_library() -> bool:
+    """Open the MuJoCo shared library of the ``mujoco`` package with global symbols, so the compiled loop
+    can call ``mj_step1`` / ``mj_step2`` / ``mj_getState`` (the library the bindings already loaded: the
+    same instance). False when it is not found (the Python loop then runs)."""
+    here = os.path.dirname(mujoco.__file__)
+    for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco*.dll"):
+        for path in sorted(glob.glob(os.path.join(here, pattern))):
+            try:
+                llvm.load_library_permanently(path)
+                return True
+            except RuntimeError:
+                continue
+    return False
 
-    def __init__(self, stiffness: float, position: float, axis: int = 1, side: int = 1,
-                 damping: float = 0.0):
-        if not (math.isfinite(stiffness) and stiffness > 0):
-            raise ValueError(f"stiffness must be finite and positive, got {stiffness!r}")
-        if axis not in (0, 1) or side not in (-1, 1):
-            raise ValueError(f"axis must be 0 or 1 and side +-1, got axis={axis!r}, side={side!r}")
-        self.stiffness, self.position, self.axis, self.side, self.damping = stiffness, position, axis, side, damping
 
-    def force(self, x, y, vx, vy, t):
-        s = self.side
-        pen = s * ((y if self.axis else x) - self.position)
-        if pen <= 0.0:
-            return 0.0, 0.0
-        f = self.stiffness * pen + self.damping * s * (vy if self.axis else vx)
-        f = -s * max(f, 0.0)
-        return (0.0, f) if self.axis else (f, 0.0)
+_NATIVE = _load_mujoco_library()
+
+
+def native_stepping_available() -> bool:
+    """Whether the compiled loop can call MuJoCo (the shared library was found)."""
+    return _NATIVE
+
+
+# MuJoCo's C API (mujoco.h): void mj_step1(const mjModel*, mjData*), mj_step2 likewise, and
+# void mj_getState(const mjModel*, const mjData*, mjtNum* state, int sig); pointers passed as addresses
+_mj_step1 = types.ExternalFunction("mj_step1", types.void(types.intp, types.intp))
+_mj_step2 = types.ExternalFunction("mj_step2", types.void(types.intp, types.intp))
+_mj_getState = types.ExternalFunction("mj_getState", types.void(types.intp, types.intp, types.intp, types.intc))
+
+# environment laws the compiled loop evaluates
+ENV_PYTHON, ENV_FREE, ENV_WALL, ENV_DEBURR = -1, 0, 1, 2
+_NO_ARRAY = np.zeros(1)
+
+# The simulator's numbers the compiled loop reads and writes, packed in one float64 vector (RccSim._f):
+# the controller constants and state of _controller_kernel (layouts there), the physics constants (P_*)
+# and the simulator state (S_*), at these offsets
+N_PR, N_ST = 11, 6
+(P_NX, P_NY, P_DT, P_INV_DT, P_NSUB, P_MOTOR_LIMIT, P_FORCE_LIMIT, P_PERIOD, P_WARN0, P_WARN1, P_WARN2, P_STATE_TIME,
+ N_PHYS) = range(13)
+S_TIME, S_X_PREV, S_Y_PREV, S_FX, S_FY, S_SATURATED, S_DIVERGED, N_SIM = range(8)
+O_PR, O_ST = 0, N_PR
+O_PP = O_ST + N_ST
+O_SS = O_PP + N_PHYS
+N_F = O_SS + N_SIM
+# ... and the addresses of the MuJoCo structs and of the mjData arrays it reads and writes (RccSim._ptr),
+# with their lengths; the arrays live in mjData's buffer, allocated once with the mjData
+(A_MODEL, A_DATA, A_QPOS, A_NQ, A_QVEL, A_NV, A_CTRL, A_NU, A_SENS, A_NSENS, A_XMAT_F, A_XPOS_E, A_XFRC, A_WARN,
+ A_NWARN, A_TIME, N_PTR) = range(17)
+
+
+def _pointer_codegen(ptr_type):
+    def codegen(context, builder, signature, args):
+        return builder.inttoptr(args[0], context.get_value_type(ptr_type))
+    return codegen
+
+
+@intrinsic
+def _f64_ptr(typingctx, addr):
+    """The memory address ``addr`` as a float64 pointer (for numba.carray)."""
+    ptr_type = types.CPointer(types.float64)
+    return ptr_type(types.intp), _pointer_codegen(ptr_type)
+
+
+@intrinsic
+def _i32_ptr(typingctx, addr):
+    """The memory address ``addr`` as an int32 pointer (for numba.carray)."""
+    ptr_type = types.CPointer(types.int32)
+    return ptr_type(types.intp), _pointer_codegen(ptr_type)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -118,16 +166,104 @@ def _controller_kernel(qpos, qvel, sens, xmat, st, pr, ctrl, r_t, r_n, h_t, h_n,
     return abs(t1) > lim or abs(t2) > lim
 
 
+@numba.njit(cache=True)
+def ramp_command(rate: float, t: float, r_max: float) -> float:  # pragma: no cover
+    """A command ramping at ``rate`` [m/s] from 0 at t = 0 to ``r_max`` [m], at time t [s]."""
+    return min(rate * t, r_max)
+
+
+@numba.njit(cache=True)
+def _environment_force(kind, env_p, env_s, prof_s, prof_fin, x, y, vx, vy, t):  # pragma: no cover
+    """The compiled environment laws: free space, :func:`~impedance_envs.rcc.environment._wall_force`,
+    the deburring process (:func:`~impedance_envs.rcc.deburr._process_force`)."""
+    if kind == ENV_WALL:
+        return _wall_force(env_p, x, y, vx, vy)
+    if kind == ENV_DEBURR:
+        return rcc_deburr._process_force(env_p, env_s, prof_s, prof_fin, x, y, t)
+    return 0.0, 0.0
+
+
+@numba.njit(cache=True)
+def _mjdata_views(ptr):  # pragma: no cover
+    """The mjData arrays at the addresses of ``ptr`` (A_*): qpos, qvel, ctrl, sensordata, the force sensor's
+    site_xmat, the endpoint's site_xpos, the tool's xfrc_applied, the warning counters (int32, stride 2)."""
+    return (numba.carray(_f64_ptr(ptr[A_QPOS]), ptr[A_NQ]), numba.carray(_f64_ptr(ptr[A_QVEL]), ptr[A_NV]),
+            numba.carray(_f64_ptr(ptr[A_CTRL]), ptr[A_NU]), numba.carray(_f64_ptr(ptr[A_SENS]), ptr[A_NSENS]),
+            numba.carray(_f64_ptr(ptr[A_XMAT_F]), 9), numba.carray(_f64_ptr(ptr[A_XPOS_E]), 3),
+            numba.carray(_f64_ptr(ptr[A_XFRC]), 6), numba.carray(_i32_ptr(ptr[A_WARN]), 2 * ptr[A_NWARN]))
+
+
+@numba.njit(cache=True)
+def _physics_kernel(ptr, qpos, qvel, xpos_e, xfrc, warn, pp, ss, kind, env_p, env_s, prof_s,
+                    prof_fin):  # pragma: no cover
+    """The physics steps of one control period, as :meth:`RccSim.step_physics` (the Python loop) makes
+    them: per step ``mj_step1``, the environment force at the new endpoint (velocity from the change of
+    the endpoint over the last step), ``xfrc_applied``, ``mj_step2``; then the divergence checks.
+    ``ptr``: the addresses (A_*); constants ``pp`` and state ``ss`` (P_*, S_*)."""
+    mp, dp = ptr[A_MODEL], ptr[A_DATA]
+    dt, inv_dt, nx, ny, f_lim = pp[P_DT], pp[P_INV_DT], pp[P_NX], pp[P_NY], pp[P_FORCE_LIMIT]
+    x0, y0 = ss[S_X_PREV], ss[S_Y_PREV]
+    fx = fy = 0.0
+    for _ in range(int(pp[P_NSUB])):
+        _mj_step1(mp, dp)
+        x, y = xpos_e[0] - nx, xpos_e[1] - ny
+        fx, fy = _environment_force(kind, env_p, env_s, prof_s, prof_fin, x, y, (x - x0) * inv_dt,
+                                    (y - y0) * inv_dt, ss[S_TIME])
+        if not (abs(fx) < f_lim and abs(fy) < f_lim):  # also catches NaN
+            ss[S_DIVERGED] = 1.0
+            fx = fy = 0.0
+        x0, y0 = x, y
+        xfrc[0] = fx
+        xfrc[1] = fy
+        _mj_step2(mp, dp)
+        ss[S_TIME] += dt
+    ss[S_X_PREV], ss[S_Y_PREV], ss[S_FX], ss[S_FY] = x0, y0, fx, fy
+    _mj_getState(mp, dp, ptr[A_TIME], int(pp[P_STATE_TIME]))
+    d_time = numba.carray(_f64_ptr(ptr[A_TIME]), 1)[0]
+    lim = pp[P_MOTOR_LIMIT]
+    bad = warn[2 * int(pp[P_WARN0])] + warn[2 * int(pp[P_WARN1])] + warn[2 * int(pp[P_WARN2])]
+    # MuJoCo resets the data (time -> 0) when it meets a non-finite state: that is divergence too
+    if not (abs(qpos[0]) < lim and abs(qpos[2]) < lim and math.isfinite(qvel[0]) and math.isfinite(qvel[2])
+            and abs(d_time - ss[S_TIME]) < 1e-6 and bad == 0):
+        ss[S_DIVERGED] = 1.0
+
+
+@numba.njit(cache=True)
+def _periods_kernel(ptr, f, kind, env_p, env_s, prof_s, prof_fin, n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n,
+                    a_corner):  # pragma: no cover
+    """``n`` control periods (:meth:`RccSim.run`) of the simulator packed in ``ptr`` (A_*) and ``f``
+    (O_*): per period the command r_n (``r_n``, or :func:`ramp_command` at the period's end when
+    ``r_n_rate`` != 0), the controller (:func:`_controller_kernel`) and :func:`_physics_kernel`; stops
+    after the period that diverged or in which the deburring process faulted. Returns the number of
+    periods run."""
+    qpos, qvel, ctrl, sens, xmat_f, xpos_e, xfrc, warn = _mjdata_views(ptr)
+    pr, st, pp, ss = f[O_PR:O_ST], f[O_ST:O_PP], f[O_PP:O_SS], f[O_SS:N_F]
+    for k in range(n):
+        rn = ramp_command(r_n_rate, ss[S_TIME] + pp[P_PERIOD], r_n_max) if r_n_rate != 0.0 else r_n
+        sat = _controller_kernel(qpos, qvel, sens, xmat_f, st, pr, ctrl, r_t, rn, h_t, h_n, a_corner)
+        ss[S_SATURATED] = 1.0 if sat else 0.0
+        _physics_kernel(ptr, qpos, qvel, xpos_e, xfrc, warn, pp, ss, kind, env_p, env_s, prof_s, prof_fin)
+        if ss[S_DIVERGED] != 0.0 or (kind == ENV_DEBURR and env_s[rcc_deburr.S_FAULTED] != 0.0):
+            return k + 1
+    return n
+
+
 class RccSim:
     """The linkage in MuJoCo with the digital impedance controller of Fig. 11.
 
     One :meth:`tick` is one control period: sample the resolvers (quantized), tachometers and force
     sensor (quantized), form ``e = r - H F``, command the PD torques (saturated, zero-order hold),
     then advance ``physics_substeps`` MuJoCo steps, the environment force re-evaluated each step.
+    :meth:`run` runs several periods in one call.
 
     Divergence is flagged (:attr:`diverged`), never returned as NaN: a motor beyond :attr:`MOTOR_LIMIT`, a
     non-finite joint rate, a state MuJoCo had to reset, or an environment force that is not finite or
     exceeds :attr:`FORCE_LIMIT` (that force is not applied: the step runs with zero environment force).
+
+    ``compiled`` (default: when :func:`native_stepping_available`): run the periods in the compiled loop
+    (:func:`_periods_kernel`) for the environments it knows (free space, :class:`SpringWall`,
+    :class:`~impedance_envs.rcc.deburr.DeburrProcess`, exactly those classes); False: always the Python
+    loop, the reference the compiled one is tested against.
     """
 
     MOTOR_LIMIT = math.radians(25.0)  # beyond this the linkage is far outside Fig. 8: flag divergence
@@ -136,7 +272,7 @@ class RccSim:
     FORCE_LIMIT = 1.0e6
 
     def __init__(self, params: RccParams = DEFAULT_PARAMS, environment: Environment | None = None,
-                 quantize: bool = True, motor_limit: float | None = None):
+                 quantize: bool = True, motor_limit: float | None = None, compiled: bool | None = None):
         """``motor_limit`` [rad]: joint deflection flagged as divergence (default MOTOR_LIMIT); the
         Figs. 16-17 runs deflect the linkage 0.5 in and raise it."""
         self.params = params
@@ -144,10 +280,15 @@ class RccSim:
             if not (math.isfinite(motor_limit) and 0 < motor_limit < math.pi / 2):
                 raise ValueError(f"motor_limit must be in (0, pi/2) rad, got {motor_limit!r}")
             self.MOTOR_LIMIT = motor_limit
+        if compiled is not None and not isinstance(compiled, bool):
+            raise ValueError(f"compiled must be None or a bool, got {compiled!r}")
+        if compiled and not _NATIVE:
+            raise ValueError("compiled=True needs MuJoCo's shared library, which was not found beside the "
+                             "mujoco package")
+        self.compiled = _NATIVE if compiled is None else compiled
         self.gains = design_gains(params)
         self.model = rcc_model.build_model(params)
         self.data = mujoco.MjData(self.model)
-        self.environment = environment if environment is not None else Environment()
         self.quantize = quantize
         m = self.model
         self._tool = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "tool")
@@ -155,21 +296,26 @@ class RccSim:
         self._site_f = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, "force_sensor")
         self._nominal = np.array(rcc_model.endpoint_position(math.pi / 2, math.pi, params))
         self._vel6 = np.zeros(6)
-        self._tlim = params.torque_limit
-        self._kp, self._kd = self.gains.kp, self.gains.kd
         self._jac = self.gains.jacobian
-        self._a_force = 1.0 - math.exp(-2 * math.pi * params.force_filter_bandwidth * params.control_period)
-        self._inv_period = 1.0 / params.control_period
-        self._dt_phys = params.physics_timestep
-        self._inv_dt_phys = 1.0 / params.physics_timestep
-        self._n_sub = params.physics_substeps
         self._nominal_xy = (float(self._nominal[0]), float(self._nominal[1]))
-        # controller constants and state for _controller_kernel (layouts documented there)
-        self._pr = np.array([params.force_resolution if quantize else 0.0, self._a_force,
-                             params.resolver_step if quantize else 0.0, self._jac[0], self._jac[1],
-                             self._inv_period, self._kp[0], self._kp[1], self._kd[0], self._kd[1],
-                             self._tlim], dtype=np.float64)
-        self._st = np.zeros(6)
+        kp, kd = self.gains.kp, self.gains.kd
+        a_force = 1.0 - math.exp(-2 * math.pi * params.force_filter_bandwidth * params.control_period)
+        # one packed vector (O_*): controller constants and state for _controller_kernel (layouts
+        # documented there), physics constants and simulator state of _physics_kernel (P_*, S_*)
+        self._f = np.zeros(N_F)
+        self._pr, self._st = self._f[O_PR:O_ST], self._f[O_ST:O_PP]
+        self._pp, self._ss = self._f[O_PP:O_SS], self._f[O_SS:N_F]
+        self._pr[:] = (params.force_resolution if quantize else 0.0, a_force, params.resolver_step if quantize else 0.0,
+                       self._jac[0], self._jac[1], 1.0 / params.control_period, kp[0], kp[1], kd[0], kd[1],
+                       params.torque_limit)
+        W = mujoco.mjtWarning
+        self._pp[[P_NX, P_NY, P_DT, P_INV_DT, P_NSUB, P_MOTOR_LIMIT, P_FORCE_LIMIT, P_PERIOD]] = (
+            *self._nominal_xy, params.physics_timestep, 1.0 / params.physics_timestep, params.physics_substeps,
+            self.MOTOR_LIMIT, self.FORCE_LIMIT, params.control_period)
+        self._pp[[P_WARN0, P_WARN1, P_WARN2]] = (int(W.mjWARN_BADQPOS), int(W.mjWARN_BADQVEL), int(W.mjWARN_BADQACC))
+        self._pp[P_STATE_TIME] = int(mujoco.mjtState.mjSTATE_TIME)
+        self._time_buf = np.zeros(1)
+        self.environment = environment if environment is not None else Environment()
         self._bind_views()
         self.reset()
 
@@ -179,18 +325,50 @@ class RccSim:
         self._xmat_f = d.site_xmat[self._site_f]
         self._xpos_e = d.site_xpos[self._site_e]
         self._xfrc = d.xfrc_applied[self._tool]
-        self._warn = tuple(d.warning[int(k)] for k in (mujoco.mjtWarning.mjWARN_BADQPOS,
-                                                         mujoco.mjtWarning.mjWARN_BADQVEL,
-                                                         mujoco.mjtWarning.mjWARN_BADQACC))
+        self._warn = d.warning.number  # a view of the warning counters in mjData (int32, stride 8 bytes)
+        ptr = np.zeros(N_PTR, dtype=np.intp)
+        ptr[[A_MODEL, A_DATA, A_TIME]] = self.model._address, d._address, self._time_buf.ctypes.data
+        for a, n, view in ((A_QPOS, A_NQ, self._qpos), (A_QVEL, A_NV, self._qvel), (A_CTRL, A_NU, self._ctrl),
+                           (A_SENS, A_NSENS, self._sens), (A_XMAT_F, None, self._xmat_f),
+                           (A_XPOS_E, None, self._xpos_e), (A_XFRC, None, self._xfrc), (A_WARN, A_NWARN, self._warn)):
+            ptr[a] = view.ctypes.data
+            if n is not None:
+                ptr[n] = view.shape[0]
+        if not (self._warn.strides == (8,) and self._xmat_f.flags.c_contiguous and self._xfrc.flags.c_contiguous):
+            raise RuntimeError("unexpected mjData layout: the compiled loop cannot run")  # pragma: no cover
+        self._ptr = ptr
 
-    _VIEWS = ("_qpos", "_qvel", "_ctrl", "_sens", "_xmat_f", "_xpos_e", "_xfrc", "_warn")
+    _VIEWS = ("_qpos", "_qvel", "_ctrl", "_sens", "_xmat_f", "_xpos_e", "_xfrc", "_warn", "_ptr", "_pr", "_st", "_pp",
+              "_ss")
 
     def __getstate__(self):
         return {k: v for k, v in self.__dict__.items() if k not in self._VIEWS}
 
     def __setstate__(self, state):
         self.__dict__.update(state)
+        f = self._f
+        self._pr, self._st, self._pp, self._ss = f[O_PR:O_ST], f[O_ST:O_PP], f[O_PP:O_SS], f[O_SS:N_F]
         self._bind_views()
+
+    @property
+    def environment(self) -> Environment:
+        """The force law of the world on the tool (assignable; the loop follows it)."""
+        return self._environment
+
+    @environment.setter
+    def environment(self, env: Environment) -> None:
+        self._environment = env
+        kind = {Environment: ENV_FREE, SpringWall: ENV_WALL, rcc_deburr.DeburrProcess: ENV_DEBURR}.get(type(env))
+        self._env_kind = ENV_PYTHON if kind is None else kind
+
+    def _env_arrays(self):
+        """The packed arrays of the environment law the compiled loop evaluates (unused entries: a dummy)."""
+        env, kind = self._environment, self._env_kind
+        if kind == ENV_WALL:
+            return env._p, _NO_ARRAY, _NO_ARRAY, _NO_ARRAY
+        if kind == ENV_DEBURR:
+            return env._c, env._st, env.s, env.fin_top
+        return _NO_ARRAY, _NO_ARRAY, _NO_ARRAY, _NO_ARRAY
 
     # -- state -------------------------------------------------------------------------------
     def reset(self, dtheta=(0.0, 0.0)) -> None:
@@ -198,14 +376,21 @@ class RccSim:
         self.data.qpos[:] = rcc_model.qpos_from_motors(dtheta[0], dtheta[1], self.params)
         mujoco.mj_forward(self.model, self.data)
         self.environment.reset()
-        self._p_prev = self.endpoint()
-        self.time = 0.0
         self._st[:] = 0.0
+        self._ss[:] = 0.0
+        self._ss[S_X_PREV], self._ss[S_Y_PREV] = self.endpoint()
         self._corner_cached = None
         self._a_corner = 1.0
-        self.env_force = (0.0, 0.0)
-        self.saturated = False
-        self.diverged = False
+
+    time = property(lambda self: float(self._ss[S_TIME]), doc="Simulated time [s] (sum of the physics steps).")
+    saturated = property(lambda self: bool(self._ss[S_SATURATED]),
+                         doc="Whether a motor torque saturated in the last period.")
+    diverged = property(lambda self: bool(self._ss[S_DIVERGED]), doc="Divergence flag (class docstring).")
+
+    @property
+    def env_force(self) -> tuple[float, float]:
+        """Force of the environment on the tool at the last physics step [N] (0 where not applied)."""
+        return float(self._ss[S_FX]), float(self._ss[S_FY])
 
     def endpoint(self) -> tuple[float, float]:
         """(Xt, Xn) [m] relative to the nominal endpoint."""
@@ -238,21 +423,41 @@ class RccSim:
         f_t, f_n = _sensor_world(self._sens, self._xmat_f, self._pr[0])
         return float(f_t), float(f_n)
 
-    # -- control period ----------------------------------------------------------------------
+    # -- control periods ---------------------------------------------------------------------
+    def _corner_coefficient(self, normal_corner: float | None) -> float:
+        """The per-period coefficient of the normal H-path low-pass (1: no low-pass)."""
+        if normal_corner is None:
+            return 1.0
+        if normal_corner != self._corner_cached:
+            self._corner_cached = normal_corner
+            self._a_corner = 1.0 - math.exp(-normal_corner * self.params.control_period)
+        return self._a_corner
+
     def tick(self, r_t: float, r_n: float, h_t: float, h_n: float, normal_corner: float | None = None) -> None:
         """One control period with command r = (r_t, r_n) [m] and compensator H = diag(h_t, h_n)
         [m/N]; ``normal_corner`` [rad/s] low-passes the normal H path (None: constant H). The
         controller arithmetic is :func:`_controller_kernel`; then the physics steps."""
-        if normal_corner is None:
-            a_c = 1.0
-        else:
-            if normal_corner != self._corner_cached:
-                self._corner_cached = normal_corner
-                self._a_corner = 1.0 - math.exp(-normal_corner * self.params.control_period)
-            a_c = self._a_corner
-        self.saturated = _controller_kernel(self._qpos, self._qvel, self._sens, self._xmat_f, self._st,
-                                            self._pr, self._ctrl, r_t, r_n, h_t, h_n, a_c)
-        self.step_physics()
+        self.run(1, r_t, r_n, h_t, h_n, normal_corner)
+
+    def run(self, n: int, r_t: float, r_n: float, h_t: float, h_n: float, normal_corner: float | None = None,
+            r_n_rate: float = 0.0, r_n_max: float = math.inf) -> int:
+        """Up to ``n`` control periods as :meth:`tick`, stopping after the period that diverged or in which
+        the environment faulted; returns the number run. ``r_n_rate`` [m/s] != 0 replaces the constant
+        normal command by :func:`ramp_command` at the period's end, t + T (t the time at its start)."""
+        a_c = self._corner_coefficient(normal_corner)
+        if self.compiled and self._env_kind != ENV_PYTHON:
+            return _periods_kernel(self._ptr, self._f, self._env_kind, *self._env_arrays(), n, r_t, r_n, r_n_rate,
+                                   r_n_max, h_t, h_n, a_c)
+        ss, T = self._ss, self.params.control_period
+        for k in range(n):
+            rn = ramp_command(r_n_rate, ss[S_TIME] + T, r_n_max) if r_n_rate != 0.0 else r_n
+            sat = _controller_kernel(self._qpos, self._qvel, self._sens, self._xmat_f, self._st, self._pr,
+                                     self._ctrl, r_t, rn, h_t, h_n, a_c)
+            ss[S_SATURATED] = 1.0 if sat else 0.0
+            self.step_physics()
+            if ss[S_DIVERGED] != 0.0 or self._environment.faulted:
+                return k + 1
+        return n
 
     @property
     def force_reading(self) -> tuple[float, float]:
@@ -270,44 +475,42 @@ class RccSim:
         return float(self._ctrl[0]), float(self._ctrl[1])
 
     def step_physics(self) -> None:
-        """``physics_substeps`` MuJoCo steps; the environment force is evaluated at each step's
-        state (endpoint velocity from the change of the endpoint over the last step, which for
-        semi-implicit Euler is J0 v at the current velocity up to O(dt))."""
-        m, d, force = self.model, self.data, self.environment.force
-        dt, inv_dt = self._dt_phys, self._inv_dt_phys
+        """The physics steps of one period in Python, the reference of :func:`_physics_kernel`:
+        ``physics_substeps`` MuJoCo steps; the environment force is evaluated at each step's state
+        (endpoint velocity from the change of the endpoint over the last step, which for semi-implicit
+        Euler is J0 v at the current velocity up to O(dt))."""
+        m, d, force = self.model, self.data, self._environment.force
+        ss, pp = self._ss, self._pp
+        dt, inv_dt = pp[P_DT], pp[P_INV_DT]
         xfrc, pe = self._xfrc, self._xpos_e
         nx, ny = self._nominal_xy
-        x0, y0 = self._p_prev
-        f_lim = self.FORCE_LIMIT
+        x0, y0 = float(ss[S_X_PREV]), float(ss[S_Y_PREV])
+        f_lim = pp[P_FORCE_LIMIT]
         fx = fy = 0.0
-        for _ in range(self._n_sub):
+        for _ in range(self.params.physics_substeps):
             mujoco.mj_step1(m, d)
             px, py, _ = pe.tolist()
             x, y = px - nx, py - ny
-            fx, fy = force(x, y, (x - x0) * inv_dt, (y - y0) * inv_dt, self.time)
+            fx, fy = force(x, y, (x - x0) * inv_dt, (y - y0) * inv_dt, float(ss[S_TIME]))
             if not (abs(fx) < f_lim and abs(fy) < f_lim):  # also catches NaN
-                self.diverged = True
+                ss[S_DIVERGED] = 1.0
                 fx = fy = 0.0
             x0, y0 = x, y
             xfrc[0] = fx
             xfrc[1] = fy
             mujoco.mj_step2(m, d)
-            self.time += dt
-        self._p_prev = (x0, y0)
-        self.env_force = (fx, fy)
+            ss[S_TIME] += dt
+        ss[S_X_PREV], ss[S_Y_PREV], ss[S_FX], ss[S_FY] = x0, y0, fx, fy
         q1, _, q4, _ = self._qpos.tolist()
         v1, _, v4, _ = self._qvel.tolist()
-        lim = self.MOTOR_LIMIT
+        lim = pp[P_MOTOR_LIMIT]
+        w = self._warn
+        bad = int(w[int(pp[P_WARN0])]) + int(w[int(pp[P_WARN1])]) + int(w[int(pp[P_WARN2])])
         # MuJoCo resets the data (time -> 0) when it meets a non-finite state: that is divergence too
         if not (abs(q1) < lim and abs(q4) < lim and math.isfinite(v1) and math.isfinite(v4)
-                and abs(d.time - self.time) < 1e-6 and self._bad_state_warnings() == 0):
-            self.diverged = True
-
-    def _bad_state_warnings(self) -> int:
-        a, b, c = self._warn
-        return a.number + b.number + c.number
+                and abs(d.time - ss[S_TIME]) < 1e-6 and bad == 0):
+            ss[S_DIVERGED] = 1.0
 
     def closure_violation(self) -> float:
         """Residual [m] of the 5-bar's ``connect`` equality now (:func:`.model.closure_violation`)."""
         return rcc_model.closure_violation(self.model, self.data)
-

@@ -22,7 +22,7 @@ from impedance_envs.rcc.envs.base import (
 )
 from impedance_envs.rcc.model import TOOL_RADIUS
 from impedance_envs.rcc.params import RccParams
-from impedance_envs.rcc.sim import RccSim, SpringWall
+from impedance_envs.rcc.sim import RccSim, SpringWall, ramp_command
 
 
 class RccContactEnv(_RccEnv):
@@ -169,7 +169,8 @@ class RccContactEnv(_RccEnv):
         return self._obs(), {"diverged": False}
 
     def _command(self, t: float) -> float:
-        return min(self.APPROACH_SPEED * t, self.COMMAND_MAX)
+        """The normal command r_n [m] at time t [s]: the approach ramp."""
+        return float(ramp_command(self.APPROACH_SPEED, t, self.COMMAND_MAX))
 
     def _obs(self) -> np.ndarray:
         sim = self.sim
@@ -202,12 +203,10 @@ class RccContactEnv(_RccEnv):
         return obs, reward, terminated, truncated, info
 
     def _advance(self) -> None:
-        """``frame_skip`` control periods, the command r_n of each period taken at its end (stops on divergence)."""
-        sim, T = self.sim, self.params.control_period
-        for _ in range(self.frame_skip):
-            sim.tick(0.0, self._command(sim.time + T), self.h_t, self.h_n, self.corner)
-            if sim.diverged:
-                break
+        """``frame_skip`` control periods on the approach ramp (:meth:`_command` at each period's end; stops on
+        divergence)."""
+        self.sim.run(self.frame_skip, 0.0, 0.0, self.h_t, self.h_n, self.corner, r_n_rate=self.APPROACH_SPEED,
+                     r_n_max=self.COMMAND_MAX)
 
     def _track_contact(self, fn: float) -> bool:
         """Record the step's normal force and the contact state; True when contact was lost in this step

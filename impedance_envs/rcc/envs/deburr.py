@@ -235,11 +235,7 @@ class RccDeburrEnv(_RccEnv):
     def _advance(self, r_n: float) -> None:
         """``frame_skip`` control periods at the normal command ``r_n`` [m] (stops on divergence or a fault
         of the process)."""
-        sim, pr = self.sim, self.process
-        for _ in range(self.frame_skip):
-            sim.tick(0.0, r_n, self.h_t, self.h_n, self.corner)
-            if sim.diverged or pr.faulted:
-                break
+        self.sim.run(self.frame_skip, 0.0, r_n, self.h_t, self.h_n, self.corner)
 
     def _get_rew(self, fn: float, diverged: bool, completed: bool) -> tuple[float, dict]:
         """The reward and its terms (class docstring, ## Rewards) of a step that ended with normal force
