@@ -74,6 +74,7 @@ _RCC_BASELINES = {
     "tuned": ("impedance_envs.baselines:TunedFixedBaseline", {}),
 }
 _GRIPPER_SB3 = "impedance_envs.gripper.envs.sb3:make_sb3_vec_env"
+_RCC_SB3 = "impedance_envs.rcc.envs.sb3:make_sb3_vec_env"
 
 ENVS: tuple[EnvRecord, ...] = (
     # --- Brown (1985) gripper: 1 ms agent period, physics step 20 us ---
@@ -127,6 +128,7 @@ ENVS: tuple[EnvRecord, ...] = (
     EnvRecord(
         id=f"{NAMESPACE}/RccContact-v0",
         entry_point="impedance_envs.rcc.envs:RccContactEnv",
+        vector_entry_point="impedance_envs.rcc.envs:RccContactVectorEnv",
         max_episode_steps=300,
         baselines=_RCC_BASELINES,
         criteria={"primary": [("rms_force_error", -1)], "guards": [("settle_time_capped", -1)]},
@@ -134,10 +136,12 @@ ENVS: tuple[EnvRecord, ...] = (
             "rms_force_error + settle_time/0.6 s + force_ripple + separations/5 (cap 1) + (1 - success)",
             [("rms_force_error", 1.0, 2.0), ("settle_time", 0.6, 1.0), ("force_ripple", 1.0, 2.0),
              ("separations", 5.0, 1.0), ("1-success", 1.0, 1.0)]),
+        batched_adapter=_RCC_SB3,
     ),
     EnvRecord(
         id=f"{NAMESPACE}/RccDeburr-v0",
         entry_point="impedance_envs.rcc.envs:RccDeburrEnv",
+        vector_entry_point="impedance_envs.rcc.envs:RccDeburrVectorEnv",
         max_episode_steps=1650,
         baselines=_RCC_BASELINES,
         criteria={"primary": [("surface_error_rms", -1)], "guards": [("peak_normal_force", -1)]},
@@ -146,6 +150,7 @@ ENVS: tuple[EnvRecord, ...] = (
             "+ (1 - success)",
             [("surface_error_rms", 0.07, 10.0), ("1-within_tolerance", 1.0, 1.0), ("stalls", 1.0, 5.0),
              ("1-completed", 0.2, 5.0), ("1-success", 1.0, 1.0)]),
+        batched_adapter=_RCC_SB3,
     ),
 )
 

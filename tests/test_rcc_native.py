@@ -83,3 +83,93 @@ def test_spring_wall_sim_compiled_equals_python_loop():
 def test_compiled_option_is_validated():
     with pytest.raises(ValueError, match="compiled"):
         RccSim(DEFAULT_PARAMS, compiled="yes")
+
+
+# --- the batched envs: env i equals the single env reset with seed s + i, bit for bit -----------------------
+
+def _vector_vs_single(vec_cls, env_cls, kw, n=3, steps=700, seed=10):
+    """Step the batched env and n single envs (gymnasium's NEXT_STEP autoreset done by hand) with the same
+    random actions; every observation, reward, flag and reward term must agree. Returns the episode ends seen."""
+    venv = vec_cls(n, **kw)
+    singles = [env_cls(**kw) for _ in range(n)]
+    obs, _ = venv.reset(seed=seed)
+    for i, s in enumerate(singles):
+        np.testing.assert_array_equal(obs[i], s.reset(seed=seed + i)[0])
+    rng = np.random.default_rng(0)
+    pending, ends = [False] * n, 0
+    for _ in range(steps):
+        a = rng.uniform(-1, 1, (n, 3)).astype(np.float32)
+        o, r, te, tr, info = venv.step(a)
+        for i, s in enumerate(singles):
+            if pending[i]:
+                oi, _ = s.reset()
+                ri, tei, tri, ii = 0.0, False, False, {}
+                pending[i] = False
+            else:
+                oi, ri, tei, tri, ii = s.step(a[i])
+                pending[i] = tei or tri
+                ends += pending[i]
+            np.testing.assert_array_equal(o[i], oi)
+            assert (r[i], te[i], tr[i]) == (ri, tei, tri)
+            for key in (k for k in ii if k.startswith("reward_")):
+                assert info[f"_{key}"][i] and info[key][i] == ii[key]
+            if "metrics" in ii:
+                assert info["_metrics"][i] and info["metrics"]["success"][i] == ii["metrics"]["success"]
+    return ends
+
+
+def test_contact_batched_equals_single_envs():
+    from impedance_envs.rcc.envs import RccContactVectorEnv
+    assert _vector_vs_single(RccContactVectorEnv, RccContactEnv, {"stability": "report"}) >= 3  # 300-step episodes
+
+
+def test_deburr_batched_equals_single_envs():
+    from impedance_envs.rcc.envs import RccDeburrVectorEnv
+    assert _vector_vs_single(RccDeburrVectorEnv, RccDeburrEnv, {"deburr_params": SHORT_DEBURR}) >= 3
+
+
+def test_batched_same_step_autoreset_and_sb3_adapter():
+    import gymnasium as gym
+    from gymnasium.vector import AutoresetMode
+
+    import impedance_envs  # noqa: F401  (registers the ids)
+    from impedance_envs.rcc.envs.sb3 import make_sb3_vec_env
+
+    venv = gym.make_vec("impedance_envs/RccContact-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                        autoreset_mode=AutoresetMode.SAME_STEP, duration=0.01)  # 5-step episodes
+    single = RccContactEnv(duration=0.01)
+    venv.reset(seed=4)
+    single.reset(seed=4)
+    for _ in range(5):
+        obs, _, _, trunc, info = venv.step(np.zeros((2, 3), np.float32))
+        o1, *_ = single.step(np.zeros(3, np.float32))
+    assert trunc.all() and info["_final_obs"].all()
+    np.testing.assert_array_equal(info["final_obs"][0], o1)  # the last observation of the episode
+    np.testing.assert_array_equal(obs[0], single.reset()[0])  # the reset observation (the env's own RNG)
+    assert info["final_info"]["_metrics"].all()
+    assert info["final_info"]["metrics"]["time"][0] == pytest.approx(0.01)
+    sb3 = make_sb3_vec_env("impedance_envs/RccContact-v0", n_envs=2, seed=4, duration=0.01)
+    sb3.reset()
+    for _ in range(5):
+        _, rew, done, infos = sb3.step(np.zeros((2, 3), np.float32))
+    assert done.all() and infos[0]["TimeLimit.truncated"] and "terminal_observation" in infos[0]
+    assert set(infos[0]["metrics"]) >= {"rms_force_error", "success"} and "reward_force" in infos[0]
+    assert rew[0] == pytest.approx(sum(v for k, v in infos[0].items() if k.startswith("reward_")))
+
+
+def test_batched_env_pickles_and_continues_identically():
+    import pickle
+
+    from impedance_envs.rcc.envs import RccDeburrVectorEnv
+    venv = RccDeburrVectorEnv(2, deburr_params=SHORT_DEBURR)
+    venv.reset(seed=1)
+    a = np.zeros((2, 3), np.float32)
+    for _ in range(200):  # into the cut
+        venv.step(a)
+    copy = pickle.loads(pickle.dumps(venv))
+    assert not np.array_equal(copy._ptrs, venv._ptrs)  # its own simulators
+    for _ in range(50):
+        o1, r1, *_ = venv.step(a)
+        o2, r2, *_ = copy.step(a)
+        np.testing.assert_array_equal(o1, o2)
+        np.testing.assert_array_equal(r1, r2)

@@ -217,12 +217,14 @@ VECTOR_IDS = [i for i in ENV_IDS if getattr(gym.spec(i), "vector_entry_point", N
 
 @pytest.mark.parametrize("env_id", VECTOR_IDS)
 def test_batched_env_names_the_row_and_the_index(env_id):
-    venv = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", duration=0.01)
+    short = {"duration": 0.01} if env_id.startswith(f"{NAMESPACE}/Gripper") else {}  # the RCC envs: full length
+    venv = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point", **short)
     venv.reset(seed=0)
     n = venv.single_action_space.shape[0]
     a = np.zeros((3, n), dtype=np.float32)
     a[2, 1] = np.nan
-    with pytest.raises(ValueError, match=r"actions\[2, 1\] \(env 2, index 1, 'b'\) is nan"):
+    label = "H_t" if "/Rcc" in env_id else "b"  # the action's second entry
+    with pytest.raises(ValueError, match=rf"actions\[2, 1\] \(env 2, index 1, '{label}'\) is nan"):
         venv.step(a)
     with pytest.raises(ValueError, match=rf"actions must have shape \(3, {n}\), got shape \({n},\)"):
         venv.step(np.zeros(n, dtype=np.float32))  # no broadcasting of one action to every env

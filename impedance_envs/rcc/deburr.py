@@ -496,6 +496,7 @@ class DeburrProcess(Environment):
         self.x = np.arange(n) * dp.cell
         self.fin_top = initial_surface(self.x, part, dp)
         self.s0 = self.fin_top.copy()
+        self._s = self.s0.copy()
         c = np.zeros(N_CONST)
         amp, freq, phase = part.oscillation
         c[[C_XB0, C_VF, C_E0, C_E1, C_AMP, C_W, C_PHASE]] = (-dp.lead_in, dp.feed_speed, *part.fixture, amp,
@@ -507,9 +508,15 @@ class DeburrProcess(Environment):
         self._st = np.zeros(N_STATE)
         self.reset()
 
+    @property
+    def s(self) -> np.ndarray:
+        """The profile: the cut level s(x) [m] at the cells ``x`` (one array for the process's life; the
+        simulator's compiled loop writes into it)."""
+        return self._s
+
     def reset(self) -> None:
         dp = self.dp
-        self.s = self.s0.copy()
+        self._s[:] = self.s0
         st = self._st
         st[:] = 0.0
         st[S_OMEGA] = dp.free_speed

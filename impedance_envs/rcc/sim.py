@@ -39,7 +39,7 @@ from impedance_envs.rcc.control import design_gains
 from impedance_envs.rcc.environment import Environment, SpringWall, _wall_force
 from impedance_envs.rcc.params import DEFAULT_PARAMS, RccParams
 
-__all__ = ["Environment", "RccSim", "SpringWall", "native_stepping_available", "ramp_command"]
+__all__ = ["Environment", "RccSim", "SpringWall", "native_stepping_available", "ramp_command", "run_batch"]
 
 
 def _load_mujoco_library() -> bool:
@@ -86,10 +86,13 @@ O_PR, O_ST = 0, N_PR
 O_PP = O_ST + N_ST
 O_SS = O_PP + N_PHYS
 N_F = O_SS + N_SIM
-# ... and the addresses of the MuJoCo structs and of the mjData arrays it reads and writes (RccSim._ptr),
-# with their lengths; the arrays live in mjData's buffer, allocated once with the mjData
+# ... and one row of addresses (RccSim._ptr) from which the compiled loop finds everything of one simulator:
+# the MuJoCo structs, the mjData arrays it reads and writes (they live in mjData's buffer, allocated once with
+# the mjData), the packed vector above, and the environment law's kind and packed arrays, with their lengths.
+# The row holds the owners' arrays, which the simulator keeps alive (RccSim._keep).
 (A_MODEL, A_DATA, A_QPOS, A_NQ, A_QVEL, A_NV, A_CTRL, A_NU, A_SENS, A_NSENS, A_XMAT_F, A_XPOS_E, A_XFRC, A_WARN,
- A_NWARN, A_TIME, N_PTR) = range(17)
+ A_NWARN, A_TIME, A_F, A_KIND, A_ENV_P, A_N_ENV_P, A_ENV_S, A_N_ENV_S, A_PROF_S, A_PROF_FIN, A_N_PROF,
+ N_PTR) = range(26)
 
 
 def _pointer_codegen(ptr_type):
@@ -229,15 +232,19 @@ def _physics_kernel(ptr, qpos, qvel, xpos_e, xfrc, warn, pp, ss, kind, env_p, en
 
 
 @numba.njit(cache=True)
-def _periods_kernel(ptr, f, kind, env_p, env_s, prof_s, prof_fin, n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n,
-                    a_corner):  # pragma: no cover
-    """``n`` control periods (:meth:`RccSim.run`) of the simulator packed in ``ptr`` (A_*) and ``f``
-    (O_*): per period the command r_n (``r_n``, or :func:`ramp_command` at the period's end when
-    ``r_n_rate`` != 0), the controller (:func:`_controller_kernel`) and :func:`_physics_kernel`; stops
-    after the period that diverged or in which the deburring process faulted. Returns the number of
-    periods run."""
+def _periods_kernel(ptr, n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n, a_corner):  # pragma: no cover
+    """``n`` control periods (:meth:`RccSim.run`) of the simulator whose address row is ``ptr`` (A_*): per
+    period the command r_n (``r_n``, or :func:`ramp_command` at the period's end when ``r_n_rate`` != 0),
+    the controller (:func:`_controller_kernel`) and :func:`_physics_kernel`; stops after the period that
+    diverged or in which the deburring process faulted. Returns the number of periods run."""
     qpos, qvel, ctrl, sens, xmat_f, xpos_e, xfrc, warn = _mjdata_views(ptr)
+    f = numba.carray(_f64_ptr(ptr[A_F]), N_F)
     pr, st, pp, ss = f[O_PR:O_ST], f[O_ST:O_PP], f[O_PP:O_SS], f[O_SS:N_F]
+    kind = ptr[A_KIND]
+    env_p = numba.carray(_f64_ptr(ptr[A_ENV_P]), ptr[A_N_ENV_P])
+    env_s = numba.carray(_f64_ptr(ptr[A_ENV_S]), ptr[A_N_ENV_S])
+    prof_s = numba.carray(_f64_ptr(ptr[A_PROF_S]), ptr[A_N_PROF])
+    prof_fin = numba.carray(_f64_ptr(ptr[A_PROF_FIN]), ptr[A_N_PROF])
     for k in range(n):
         rn = ramp_command(r_n_rate, ss[S_TIME] + pp[P_PERIOD], r_n_max) if r_n_rate != 0.0 else r_n
         sat = _controller_kernel(qpos, qvel, sens, xmat_f, st, pr, ctrl, r_t, rn, h_t, h_n, a_corner)
@@ -246,6 +253,26 @@ def _periods_kernel(ptr, f, kind, env_p, env_s, prof_s, prof_fin, n, r_t, r_n, r
         if ss[S_DIVERGED] != 0.0 or (kind == ENV_DEBURR and env_s[rcc_deburr.S_FAULTED] != 0.0):
             return k + 1
     return n
+
+
+@numba.njit(cache=True, parallel=True)
+def _periods_batch(ptrs, commands, done):  # pragma: no cover
+    """:func:`_periods_kernel` for every row of ``ptrs`` with the arguments of the same row of ``commands``
+    (n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n, a_corner), threads over the rows; the periods run into
+    ``done``. The same function per row as the single simulator, so a row equals it bit for bit."""
+    for i in numba.prange(ptrs.shape[0]):
+        c = commands[i]
+        done[i] = _periods_kernel(ptrs[i], int(c[0]), c[1], c[2], c[3], c[4], c[5], c[6], c[7])
+
+
+def run_batch(ptrs: np.ndarray, commands: np.ndarray) -> np.ndarray:
+    """Run the periods of several compiled simulators in one call (threads over them): ``ptrs`` stacks their
+    address rows (:attr:`RccSim.address_row`), ``commands`` their :meth:`RccSim.command` rows. Returns the
+    number of periods each ran. The rows must belong to live simulators whose environments are compiled
+    laws (:attr:`RccSim.native`)."""
+    done = np.zeros(ptrs.shape[0], dtype=np.int64)
+    _periods_batch(ptrs, commands, done)
+    return done
 
 
 class RccSim:
@@ -315,8 +342,8 @@ class RccSim:
         self._pp[[P_WARN0, P_WARN1, P_WARN2]] = (int(W.mjWARN_BADQPOS), int(W.mjWARN_BADQVEL), int(W.mjWARN_BADQACC))
         self._pp[P_STATE_TIME] = int(mujoco.mjtState.mjSTATE_TIME)
         self._time_buf = np.zeros(1)
-        self.environment = environment if environment is not None else Environment()
         self._bind_views()
+        self.environment = environment if environment is not None else Environment()
         self.reset()
 
     def _bind_views(self) -> None:
@@ -327,7 +354,8 @@ class RccSim:
         self._xfrc = d.xfrc_applied[self._tool]
         self._warn = d.warning.number  # a view of the warning counters in mjData (int32, stride 8 bytes)
         ptr = np.zeros(N_PTR, dtype=np.intp)
-        ptr[[A_MODEL, A_DATA, A_TIME]] = self.model._address, d._address, self._time_buf.ctypes.data
+        ptr[[A_MODEL, A_DATA, A_TIME, A_F]] = self.model._address, d._address, self._time_buf.ctypes.data, \
+            self._f.ctypes.data
         for a, n, view in ((A_QPOS, A_NQ, self._qpos), (A_QVEL, A_NV, self._qvel), (A_CTRL, A_NU, self._ctrl),
                            (A_SENS, A_NSENS, self._sens), (A_XMAT_F, None, self._xmat_f),
                            (A_XPOS_E, None, self._xpos_e), (A_XFRC, None, self._xfrc), (A_WARN, A_NWARN, self._warn)):
@@ -337,9 +365,11 @@ class RccSim:
         if not (self._warn.strides == (8,) and self._xmat_f.flags.c_contiguous and self._xfrc.flags.c_contiguous):
             raise RuntimeError("unexpected mjData layout: the compiled loop cannot run")  # pragma: no cover
         self._ptr = ptr
+        if "_environment" in self.__dict__:
+            self.environment = self._environment
 
     _VIEWS = ("_qpos", "_qvel", "_ctrl", "_sens", "_xmat_f", "_xpos_e", "_xfrc", "_warn", "_ptr", "_pr", "_st", "_pp",
-              "_ss")
+              "_ss", "_keep")
 
     def __getstate__(self):
         return {k: v for k, v in self.__dict__.items() if k not in self._VIEWS}
@@ -360,15 +390,30 @@ class RccSim:
         self._environment = env
         kind = {Environment: ENV_FREE, SpringWall: ENV_WALL, rcc_deburr.DeburrProcess: ENV_DEBURR}.get(type(env))
         self._env_kind = ENV_PYTHON if kind is None else kind
-
-    def _env_arrays(self):
-        """The packed arrays of the environment law the compiled loop evaluates (unused entries: a dummy)."""
-        env, kind = self._environment, self._env_kind
         if kind == ENV_WALL:
-            return env._p, _NO_ARRAY, _NO_ARRAY, _NO_ARRAY
-        if kind == ENV_DEBURR:
-            return env._c, env._st, env.s, env.fin_top
-        return _NO_ARRAY, _NO_ARRAY, _NO_ARRAY, _NO_ARRAY
+            arrays = (env._p, _NO_ARRAY, _NO_ARRAY, _NO_ARRAY)
+        elif kind == ENV_DEBURR:
+            arrays = (env._c, env._st, env.s, env.fin_top)
+        else:
+            arrays = (_NO_ARRAY,) * 4
+        if not (all(a.dtype == np.float64 and a.flags.c_contiguous for a in arrays)
+                and arrays[2].shape == arrays[3].shape):
+            raise ValueError("the environment's packed arrays must be contiguous float64 (profile and fin alike)")
+        ptr = self._ptr
+        ptr[A_KIND] = self._env_kind
+        ptr[[A_ENV_P, A_ENV_S, A_PROF_S, A_PROF_FIN]] = [a.ctypes.data for a in arrays]
+        ptr[[A_N_ENV_P, A_N_ENV_S, A_N_PROF]] = arrays[0].size, arrays[1].size, arrays[2].size
+        self._keep = arrays  # the row points into them
+
+    @property
+    def native(self) -> bool:
+        """Whether :meth:`run` takes the compiled loop (``compiled`` and an environment law it knows)."""
+        return self.compiled and self._env_kind != ENV_PYTHON
+
+    @property
+    def address_row(self) -> np.ndarray:
+        """The row of addresses the compiled loop reads this simulator from (A_*; for :func:`run_batch`)."""
+        return self._ptr
 
     # -- state -------------------------------------------------------------------------------
     def reset(self, dtheta=(0.0, 0.0)) -> None:
@@ -439,6 +484,12 @@ class RccSim:
         controller arithmetic is :func:`_controller_kernel`; then the physics steps."""
         self.run(1, r_t, r_n, h_t, h_n, normal_corner)
 
+    def command(self, n: int, r_t: float, r_n: float, h_t: float, h_n: float, normal_corner: float | None = None,
+                r_n_rate: float = 0.0, r_n_max: float = math.inf) -> tuple:
+        """The arguments of :meth:`run` as the compiled loop takes them (n, r_t, r_n, r_n_rate, r_n_max, h_t,
+        h_n, the low-pass coefficient of ``normal_corner``): one row of :func:`run_batch`."""
+        return n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n, self._corner_coefficient(normal_corner)
+
     def run(self, n: int, r_t: float, r_n: float, h_t: float, h_n: float, normal_corner: float | None = None,
             r_n_rate: float = 0.0, r_n_max: float = math.inf) -> int:
         """Up to ``n`` control periods as :meth:`tick`, stopping after the period that diverged or in which
@@ -446,8 +497,7 @@ class RccSim:
         normal command by :func:`ramp_command` at the period's end, t + T (t the time at its start)."""
         a_c = self._corner_coefficient(normal_corner)
         if self.compiled and self._env_kind != ENV_PYTHON:
-            return _periods_kernel(self._ptr, self._f, self._env_kind, *self._env_arrays(), n, r_t, r_n, r_n_rate,
-                                   r_n_max, h_t, h_n, a_c)
+            return _periods_kernel(self._ptr, n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n, a_c)
         ss, T = self._ss, self.params.control_period
         for k in range(n):
             rn = ramp_command(r_n_rate, ss[S_TIME] + T, r_n_max) if r_n_rate != 0.0 else r_n

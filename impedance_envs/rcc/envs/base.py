@@ -113,7 +113,10 @@ class _RccEnv(gym.Env):
 
     # -- H schedule ----------------------------------------------------------------------------
     def _apply_action(self, action) -> None:
-        a0, a1, a2 = check_action(action, (3,), labels=ACTION_NAMES).tolist()
+        self._set_action(*check_action(action, (3,), labels=ACTION_NAMES).tolist())
+
+    def _set_action(self, a0: float, a1: float, a2: float) -> None:
+        """Apply a checked action (clipped to [-1, 1]): the compensator H and its corner (module docstring)."""
         h_n, h_t, corner = _h_of(a0, a1, a2, self.h_max)
         self.h_n, self.h_t, self.corner = h_n, h_t, corner
         self._a2 = a2

@@ -184,7 +184,16 @@ class RccContactEnv(_RccEnv):
 
     def step(self, action):
         self._apply_action(action)
-        self._advance()
+        self.sim.run(*self._periods())
+        return self._finish_step()
+
+    def _periods(self) -> tuple:
+        """The arguments of :meth:`RccSim.run` for this step: ``frame_skip`` control periods on the approach ramp
+        (:meth:`_command` at each period's end; the run stops on divergence)."""
+        return (self.frame_skip, 0.0, 0.0, self.h_t, self.h_n, self.corner, self.APPROACH_SPEED, self.COMMAND_MAX)
+
+    def _finish_step(self):
+        """The rest of :meth:`step` once the periods ran: (obs, reward, terminated, truncated, info)."""
         self.step_count += 1
         fn = self.sim.force_reading[1]
         diverged = self.sim.diverged or not math.isfinite(fn)
@@ -201,12 +210,6 @@ class RccContactEnv(_RccEnv):
         if metrics is not None:
             info["metrics"] = metrics
         return obs, reward, terminated, truncated, info
-
-    def _advance(self) -> None:
-        """``frame_skip`` control periods on the approach ramp (:meth:`_command` at each period's end; stops on
-        divergence)."""
-        self.sim.run(self.frame_skip, 0.0, 0.0, self.h_t, self.h_n, self.corner, r_n_rate=self.APPROACH_SPEED,
-                     r_n_max=self.COMMAND_MAX)
 
     def _track_contact(self, fn: float) -> bool:
         """Record the step's normal force and the contact state; True when contact was lost in this step

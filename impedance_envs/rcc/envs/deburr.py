@@ -213,7 +213,16 @@ class RccDeburrEnv(_RccEnv):
 
     def step(self, action):
         self._apply_action(action)
-        self._advance(self._program() * self.command_depth)  # the robot program's preload (Section III)
+        self.sim.run(*self._periods())
+        return self._finish_step()
+
+    def _periods(self) -> tuple:
+        """The arguments of :meth:`RccSim.run` for this step: ``frame_skip`` control periods at the robot
+        program's normal preload (Section III; the run stops on divergence or a fault of the process)."""
+        return self.frame_skip, 0.0, self._program() * self.command_depth, self.h_t, self.h_n, self.corner
+
+    def _finish_step(self):
+        """The rest of :meth:`step` once the periods ran: (obs, reward, terminated, truncated, info)."""
         self.step_count += 1
         sim, pr, dp = self.sim, self.process, self.dp
         fn = sim.force_reading[1]
@@ -231,11 +240,6 @@ class RccDeburrEnv(_RccEnv):
         if terminated or truncated:
             info["metrics"] = self._metrics(completed, diverged)
         return obs, reward, terminated, truncated, info
-
-    def _advance(self, r_n: float) -> None:
-        """``frame_skip`` control periods at the normal command ``r_n`` [m] (stops on divergence or a fault
-        of the process)."""
-        self.sim.run(self.frame_skip, 0.0, r_n, self.h_t, self.h_n, self.corner)
 
     def _get_rew(self, fn: float, diverged: bool, completed: bool) -> tuple[float, dict]:
         """The reward and its terms (class docstring, ## Rewards) of a step that ended with normal force
