@@ -169,10 +169,13 @@ def _controller_kernel(qpos, qvel, sens, xmat, st, pr, ctrl, r_t, r_n, h_t, h_n,
     return abs(t1) > lim or abs(t2) > lim
 
 
-@numba.njit(cache=True)
-def ramp_command(rate: float, t: float, r_max: float) -> float:  # pragma: no cover
-    """A command ramping at ``rate`` [m/s] from 0 at t = 0 to ``r_max`` [m], at time t [s]."""
+def ramp_command(rate: float, t: float, r_max: float) -> float:
+    """A command ramping at ``rate`` [m/s] from 0 at t = 0 to ``r_max`` [m], at time t [s] (plain Python for
+    callers in Python; the compiled loop calls its compiled twin :func:`_ramp_command`)."""
     return min(rate * t, r_max)
+
+
+_ramp_command = numba.njit(cache=True)(ramp_command)
 
 
 @numba.njit(cache=True)
@@ -246,7 +249,7 @@ def _periods_kernel(ptr, n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n, a_corner):  #
     prof_s = numba.carray(_f64_ptr(ptr[A_PROF_S]), ptr[A_N_PROF])
     prof_fin = numba.carray(_f64_ptr(ptr[A_PROF_FIN]), ptr[A_N_PROF])
     for k in range(n):
-        rn = ramp_command(r_n_rate, ss[S_TIME] + pp[P_PERIOD], r_n_max) if r_n_rate != 0.0 else r_n
+        rn = _ramp_command(r_n_rate, ss[S_TIME] + pp[P_PERIOD], r_n_max) if r_n_rate != 0.0 else r_n
         sat = _controller_kernel(qpos, qvel, sens, xmat_f, st, pr, ctrl, r_t, rn, h_t, h_n, a_corner)
         ss[S_SATURATED] = 1.0 if sat else 0.0
         _physics_kernel(ptr, qpos, qvel, xpos_e, xfrc, warn, pp, ss, kind, env_p, env_s, prof_s, prof_fin)
@@ -455,7 +458,7 @@ class RccSim:
 
     def state_finite(self) -> bool:
         """Whether every joint position and velocity is finite."""
-        return bool(np.all(np.isfinite(self._qpos))) and bool(np.all(np.isfinite(self._qvel)))
+        return all(map(math.isfinite, self._qpos.tolist())) and all(map(math.isfinite, self._qvel.tolist()))
 
     def endpoint_velocity(self) -> tuple[float, float]:
         """(dXt/dt, dXn/dt) [m/s] of the endpoint site (MuJoCo's site velocity, world frame)."""

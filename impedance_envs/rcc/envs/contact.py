@@ -170,7 +170,7 @@ class RccContactEnv(_RccEnv):
 
     def _command(self, t: float) -> float:
         """The normal command r_n [m] at time t [s]: the approach ramp."""
-        return float(ramp_command(self.APPROACH_SPEED, t, self.COMMAND_MAX))
+        return ramp_command(self.APPROACH_SPEED, t, self.COMMAND_MAX)
 
     def _obs(self) -> np.ndarray:
         sim = self.sim
