@@ -7,11 +7,12 @@ IEEE J. Robotics Automat. 4(3), 1988.
 * :mod:`~impedance_envs.rcc.control` -- the impedance controller of Fig. 11 (G, S, H, E): servo design,
   transfer functions and the stability bounds (8), (11)-(14).
 * :mod:`~impedance_envs.rcc.sim` -- the simulator :class:`~impedance_envs.rcc.sim.RccSim` (the controller
-  at 1 kHz on the MuJoCo linkage) and the environments the tool meets (:class:`~impedance_envs.rcc.sim.SpringWall`).
+  at 1 kHz on the MuJoCo linkage; a compiled loop calling MuJoCo from numba, the Python loop as its reference).
+* :mod:`~impedance_envs.rcc.environment` -- the environments the tool meets (:class:`.environment.SpringWall`).
 * :mod:`~impedance_envs.rcc.figures` -- the experiments of Section VI and the paper-vs-simulation claims.
 * :mod:`~impedance_envs.rcc.deburr` -- the deburring process of Section III.
 * :mod:`~impedance_envs.rcc.envs` -- ``RccContact-v0`` (``envs.contact``) and ``RccDeburr-v0`` (``envs.deburr``) on
-  their shared base (``envs.base``).
+  their shared base (``envs.base``), batched (``envs.vector``, SB3 adapter ``envs.sb3``).
 
 Importing this package imports MuJoCo but builds nothing.
 """
