@@ -5,16 +5,20 @@
 Each env is made with ``gymnasium.make`` (same wrappers for all), stepped with pre-drawn uniform
 random actions, and reset whenever an episode ends (resets are counted in the time). One process,
 one env at a time; the best of three repeats is reported. The RCC envs run at their default
-frame_skip (2 control periods of 1 ms per step) and, for reference, at frame_skip=1. Writes ``--json`` (with
-the machine and the load average) and a bar plot beside it, ``<json stem>.png``; ``python -m
-benchmarks.readme_tables`` renders the README's table from the JSON.
+frame_skip (2 control periods of 1 ms per step) and, for reference, at frame_skip=1, and batched
+(``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, ``--n-envs``, env-steps/s with the
+numba threads available). Writes ``--json`` (with the machine and the load average) and a bar plot beside it,
+``<json stem>.png``; ``python -m benchmarks.readme_tables`` renders the README's table from the JSON.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated
+
+import gymnasium as gym
 
 import impedance_envs  # noqa: F401  (registers the ids)
 from benchmarks.common import (
@@ -25,7 +29,7 @@ from benchmarks.common import (
     single_env_steps_per_second,
     write_results,
 )
-from impedance_envs._cli import at_least, run_cli
+from impedance_envs._cli import UsageError, at_least, run_cli
 
 IDS = ["InvertedPendulum-v5", "impedance_envs/RccContact-v0", "impedance_envs/RccDeburr-v0"]
 
@@ -38,6 +42,27 @@ class Args:
     """steps per repeat"""
     json: Path = Path("out/bench_rcc.json")
     """the results; the plot (steps/s per env) goes beside it as .png"""
+    n_envs: list[int] = field(default_factory=lambda: [16, 64])
+    """batch sizes of the batched envs (none: skip them)"""
+
+
+def batched_env_steps_per_second(env_id: str, n_envs: int, steps: int, repeats: int = 3) -> float:
+    """Env-steps per second of the batched env (random actions, seeded; autoreset), best of ``repeats``."""
+    venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point")
+    venv.reset(seed=0)
+    venv.action_space.seed(0)
+    n = max(steps // n_envs, 20)
+    actions = [venv.action_space.sample() for _ in range(n)]
+    for a in actions[:10]:
+        venv.step(a)
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for a in actions:
+            venv.step(a)
+        best = max(best, n * n_envs / (time.perf_counter() - t0))
+    venv.close()
+    return best
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -50,6 +75,11 @@ def bench(args: Args, argv: list[str] | None = None) -> None:
     results = {i: single_env_steps_per_second(i, args.steps) for i in IDS}
     for i in IDS[1:]:
         results[f"{i} (frame_skip=1)"] = single_env_steps_per_second(i, args.steps, frame_skip=1)
+    for i in IDS[1:]:
+        for n in args.n_envs:
+            if n < 1:
+                raise UsageError(f"--n-envs: batch sizes must be >= 1, got {n}")
+            results[f"{i} ({n} batched, env-steps/s)"] = batched_env_steps_per_second(i, n, args.steps)
     ref = results[IDS[0]]
     print(f"{'env':50s} {'steps/s':>10s} {'vs InvertedPendulum-v5':>24s}")
     for i, v in results.items():
