@@ -75,7 +75,8 @@ def test_readme_blocks_are_replaced_in_place(tmp_path):
                       "  <!-- /readme_tables:gripper_envs -->\n\n  after\n")
     data = tmp_path / "envs.json"
     data.write_text(json.dumps(_envs_json()))
-    rt.main(["--readme", str(readme), "--envs", str(data), "--rcc", str(tmp_path / "none.json")])
+    missing = str(tmp_path / "none.json")  # every other table's JSON absent: those blocks are left alone
+    rt.main(["--readme", str(readme), "--envs", str(data), "--rcc", missing, "--core", missing, "--training", missing])
     text = readme.read_text()
     assert "| old |" not in text and text.startswith("intro\n- Speed:\n\n  <!-- readme_tables:gripper_envs -->\n  `")
     assert "\n  | GripperGrasp-v0 | auto (26.5) | 68,551 |" in text
