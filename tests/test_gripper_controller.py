@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from impedance_envs.gripper import FULLY_OPEN, Ball, simulate
-from impedance_envs.gripper.controller import (
+from impedance_envs.gripper.control import (
     CloseToForce,
     critical_gains,
     exponential_reference,

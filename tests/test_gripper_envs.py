@@ -16,7 +16,7 @@ import impedance_envs  # noqa: F401
 from impedance_envs.baselines import AnalogBaseline, NaiveBaseline
 from impedance_envs.gripper import Ball, Gains, GripperParams, simulate
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.controller import CloseToForce
+from impedance_envs.gripper.control import CloseToForce
 from impedance_envs.gripper.envs import (GripperGraspEnv, GripperPositionEnv, GripperSB3VecEnv,
                                          GripperTransportEnv, make_sb3_vec_env)
 from impedance_envs.gripper.envs.base import acceleration_gain_limit, contact_frequency, physics_step_for

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from impedance_envs.gripper.controller import naive_gains
+from impedance_envs.gripper.control import naive_gains
 from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.envs.base import GripperEnv, GripperVectorEnv
 from impedance_envs.gripper.envs.sb3 import GripperSB3VecEnv
@@ -46,7 +46,7 @@ class AnalogBaseline(_Policy):
     GripperGrasp-v0: critical damping by (29) at c = 500 A/m, acceleration feedback a = -0.11 A s^2/m (scaled
     to the effective mass for other parameters), 50 ms exponential closing, the high velocity gain only for the
     first 50 ms (and while moving), then close-to-force
-    (:class:`~impedance_envs.gripper.controller.CloseToForce`). GripperTransport-v0: the same in its holding
+    (:class:`~impedance_envs.gripper.control.CloseToForce`). GripperTransport-v0: the same in its holding
     phase plus common-mode feedback (Fig. 9). GripperPosition-v0: "move finger" (step, c = 2000 A/m, b by
     (29) for 50 ms, then b/4). The env itself runs that schedule; in residual mode (the default) this policy
     is the zero action, in absolute mode it encodes the schedule's gains and commands for the next period

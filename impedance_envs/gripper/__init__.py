@@ -9,7 +9,7 @@ from impedance_envs.gripper.params import (
     critical_damping_constants,
     critical_velocity_gain,
 )
-from impedance_envs.gripper.simulate import SimulationDiverged, Trajectory, simulate
+from impedance_envs.gripper.sim import SimulationDiverged, Trajectory, simulate
 
 __all__ = [
     "FULLY_OPEN", "TRAVEL", "Ball", "Gains", "GripperParams", "SimulationDiverged", "Trajectory",

@@ -87,6 +87,37 @@ CURRENT_MODELS = {"first_order": 0.0, "listing": 1.0}
 DIVERGENCE_LIMIT = 1e6
 
 
+def steps_per_period(period: float, step: float, period_name: str = "period",
+                     step_name: str = "physics_step") -> int:
+    """Fixed integration steps per ``period`` (an agent period, a supervisor period, a control sample): the
+    one place the ratio is taken. Refuses a period that is not an integer multiple of the step (relative
+    tolerance 1e-9), naming both arguments."""
+    for name, v in ((period_name, period), (step_name, step)):
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+    ratio = period / step
+    if not math.isfinite(ratio):
+        raise ValueError(f"{step_name} = {step!r} s is too small for {period_name} = {period!r} s")
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
+        raise ValueError(f"{period_name} = {period!r} s is not an integer multiple of the step "
+                         f"({step_name} = {step!r} s)")
+    return n
+
+
+def hold_steps_for(params: GripperParams, step: float) -> int:
+    """Control sample period of ``params.control_sample_rate`` in integration steps (0 = analog control)."""
+    rate = params.control_sample_rate
+    if rate <= 0:
+        return 0
+    return steps_per_period(1.0 / rate, step, "1/GripperParams.control_sample_rate", "step")
+
+
+def noise_hold_steps(params: GripperParams, step: float) -> int:
+    """Integration steps each position-sensor noise sample is held (``params.sensor_noise_hold``), >= 1."""
+    return max(1, int(round(params.sensor_noise_hold / step)))
+
+
 def pack_params(params: GripperParams, ball: Ball | None) -> np.ndarray:
     """Pack the dataclasses into the float64 vector :func:`derivative` reads."""
     p = np.zeros(N_PARAMS)

@@ -16,10 +16,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-from impedance_envs.gripper.controller import exponential_reference
+from impedance_envs.gripper.control import exponential_reference
 from impedance_envs.gripper.metrics import first_impact, settle_time
 from impedance_envs.gripper.params import (FULLY_OPEN, Ball, Gains, GripperParams, critical_velocity_gain)
-from impedance_envs.gripper.simulate import Trajectory, simulate
+from impedance_envs.gripper.sim import Trajectory, simulate
 
 # --- settings given by the paper (Sec. IV) ---
 #: Fig. 5 / 6 / 7 ball: "a 2-cm diameter ball weighing 0.5 kg", "positioned 1 cm off-center toward the right

@@ -20,7 +20,7 @@ from scipy.optimize import root
 
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.params import Ball, Gains, GripperParams
-from impedance_envs.gripper.simulate import simulate
+from impedance_envs.gripper.sim import simulate
 
 #: Finite-difference scales per state (1 cm, 1 m/s, their angular equivalents at rg = 8.1 mm, 1 A); the
 #: Jacobian's central differences step 1e-7 of these.

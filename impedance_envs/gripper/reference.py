@@ -20,7 +20,7 @@ from scipy.integrate import solve_ivp
 
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.params import Ball, Gains, GripperParams
-from impedance_envs.gripper.simulate import Reference, Trajectory, reference_samples
+from impedance_envs.gripper.sim import Reference, Trajectory, reference_samples
 
 #: Most driver switches (tracking <-> slewing) one reference run may take.
 MAX_SEGMENTS = 100000

@@ -9,8 +9,8 @@ import os
 # Read by libgomp when numba first starts its thread pool; set OMP_WAIT_POLICY yourself to override.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
-from impedance_envs.gripper.envs.base import (DEFAULT_PERIOD, DEFAULT_PHYSICS_STEP, GripperEnv, GripperVectorEnv,
-                                              steps_per_period)
+from impedance_envs.gripper.dynamics import steps_per_period
+from impedance_envs.gripper.envs.base import DEFAULT_PERIOD, DEFAULT_PHYSICS_STEP, GripperEnv, GripperVectorEnv
 from impedance_envs.gripper.envs.grasp import GripperGraspEnv, GripperGraspVectorEnv
 from impedance_envs.gripper.envs.position import GripperPositionEnv, GripperPositionVectorEnv
 from impedance_envs.gripper.envs.sb3 import GripperSB3VecEnv, make_sb3_vec_env

@@ -20,7 +20,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 from impedance_envs._validation import check_action, check_bool, check_number, check_options
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.controller import N_CTF_CONFIG, N_CTF_STATE, PAPER_ACCELERATION_GAIN
+from impedance_envs.gripper.dynamics import steps_per_period
+from impedance_envs.gripper.control import N_CTF_CONFIG, N_CTF_STATE, PAPER_ACCELERATION_GAIN
 from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.params import TRAVEL, Gains, GripperParams
 
@@ -53,21 +54,6 @@ MAX_EPISODE_PERIODS = 100_000
 #: Most physics steps per agent period (the per-period input and recording buffers are preallocated, ~16 MB per
 #: env at the limit): 10 ns at the 1 ms default period, or a 2 s period at the 20 us default step.
 MAX_SUBSTEPS = 100_000
-
-
-def steps_per_period(period: float, step: float) -> int:
-    """Physics substeps per agent period; refuses a period that is not an integer multiple of the step."""
-    for name, v in (("period", period), ("physics_step", step)):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
-            raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
-    ratio = period / step
-    if not math.isfinite(ratio):
-        raise ValueError(f"physics_step = {step!r} s is too small for period = {period!r} s")
-    n = int(round(ratio))
-    if n < 1 or abs(ratio - n) > 1e-9 * ratio:
-        raise ValueError(f"period = {period!r} s is not an integer multiple of the physics step (physics_step = "
-                         f"{step!r} s)")
-    return n
 
 
 def contact_frequency(params: GripperParams, stiffness: float, mass: float) -> float:
@@ -323,7 +309,8 @@ class GripperCore:
         self.P[:] = dyn.pack_params(params, None)
         self.ACT_CFG = np.array([self.slots, self.kinds, self.p0, self.p1], dtype=np.float64).reshape(4, self.n_act)
         self.U = np.zeros((n, self.nsub_max, 2))
-        nh = max(-(-m // self._noise_hold(h)) for m, h in zip(nsubs, hs, strict=False))  # noise samples per period
+        # noise samples per period
+        nh = max(-(-m // dyn.noise_hold_steps(self.params, h)) for m, h in zip(nsubs, hs, strict=False))
         self.noise_rows = nh * self.n_steps + 1
         has_noise = params.sensor_noise_rms > 0
         self.NOISE_EP = np.zeros((n, self.noise_rows if has_noise else 1, 2))
@@ -340,17 +327,12 @@ class GripperCore:
         self._step_fn = kn.step_parallel if parallel else kn.step_serial
         self._bind()
 
-    def _noise_hold(self, h: float) -> int:
-        """Sensor-noise samples are held this many physics steps (``params.sensor_noise_hold``)."""
-        return max(1, int(round(self.params.sensor_noise_hold / h)))
-
     def set_physics_step(self, i: int, h: float) -> None:
         """Row ``i``'s physics step, substeps per period, control and noise holds (kernel.T_H ...)."""
         self.TASK[i, kn.T_H] = h
         self.TASK[i, kn.T_NSUB] = steps_per_period(self.period, h)
-        rate = self.params.control_sample_rate
-        self.TASK[i, kn.T_HOLD] = steps_per_period(1.0 / rate, h) if rate > 0 else 0
-        self.TASK[i, kn.T_NOISE_HOLD] = self._noise_hold(h)
+        self.TASK[i, kn.T_HOLD] = dyn.hold_steps_for(self.params, h)
+        self.TASK[i, kn.T_NOISE_HOLD] = dyn.noise_hold_steps(self.params, h)
 
     @property
     def h(self) -> float:

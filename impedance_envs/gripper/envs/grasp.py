@@ -8,7 +8,7 @@ import numpy as np
 
 from impedance_envs._validation import check_options
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.controller import (PAPER_POSITION_GAIN, CloseToForce, close_to_force_reset)
+from impedance_envs.gripper.control import (PAPER_POSITION_GAIN, CloseToForce, close_to_force_reset)
 from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.envs.base import (GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit,
                                               check_baseline, check_positive)

@@ -3,7 +3,7 @@
 One agent period of one gripper is :func:`_step_one`: map the action to gains and commands around the analog
 baseline's schedule, integrate with :func:`impedance_envs.gripper.dynamics.advance` (the one copy of the
 physics), read the sensors with :func:`~impedance_envs.gripper.dynamics.readout`, run the baseline schedule
-(:func:`~impedance_envs.gripper.controller.close_to_force_step`) for the next period, then write the
+(:func:`~impedance_envs.gripper.control.close_to_force_step`) for the next period, then write the
 observation, the reward terms and one row of the episode history. :func:`step_serial` (single env) and
 :func:`step_parallel` (batched, threads over envs) both loop over that one function, so a row of the batch and
 a single env with the same seed step bit for bit alike (tested). Each row integrates with its own physics step
@@ -20,7 +20,7 @@ import math
 import numba as nb
 
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.controller import close_to_force_step
+from impedance_envs.gripper.control import close_to_force_step
 from impedance_envs.gripper.params import FULLY_OPEN
 from impedance_envs.gripper.quantize import dac_round, mdac_round
 

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.controller import C_TAU, CloseToForce, close_to_force_reset
+from impedance_envs.gripper.control import C_TAU, CloseToForce, close_to_force_reset
 from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs._validation import check_number, check_options
 from impedance_envs.gripper.envs.base import (ENV_DIFFERENTIATOR_TAU, POSITION_MAX_PHYSICS_STEP, GripperEnv,

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.controller import (C_C, PAPER_POSITION_GAIN, CloseToForce, close_to_force_hold)
+from impedance_envs.gripper.control import (C_C, PAPER_POSITION_GAIN, CloseToForce, close_to_force_hold)
 from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs._validation import check_number, check_options
 from impedance_envs.gripper.envs.base import (GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit,

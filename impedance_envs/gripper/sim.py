@@ -13,7 +13,7 @@ from collections.abc import Callable
 import numpy as np
 
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.controller import Measurement, Supervisor
+from impedance_envs.gripper.control import Measurement, Supervisor
 from impedance_envs.gripper.params import Ball, Gains, GripperParams
 
 Reference = tuple | Callable[[float], tuple]
@@ -146,23 +146,10 @@ def sensor_noise(params: GripperParams, n_steps: int, step: float, rng: np.rando
     sigma = params.sensor_noise_rms
     if sigma == 0.0:
         return np.zeros((0, 2))
-    hold = max(1, int(round(params.sensor_noise_hold / step)))
+    hold = dyn.noise_hold_steps(params, step)
     n_samples = -(-n_steps // hold)
     samples = rng.normal(0.0, sigma, size=(n_samples, 2))
     return np.repeat(samples, hold, axis=0)[:n_steps]
-
-
-def hold_steps_for(params: GripperParams, step: float) -> int:
-    """Control sample period in integration steps (0 = analog); refuses a non-integer ratio."""
-    if params.control_sample_rate <= 0:
-        return 0
-    ratio = 1.0 / (params.control_sample_rate * step)
-    n = int(round(ratio))
-    if n < 1 or abs(ratio - n) > 1e-6 * ratio:
-        raise ValueError(
-            f"GripperParams.control_sample_rate {params.control_sample_rate} Hz is not an integer divisor of "
-            f"the integration rate 1/step = {1.0 / step:.6g} Hz")
-    return n
 
 
 def simulate(duration: float, gains: GainSchedule = Gains(), ball: Ball | None = None,
@@ -179,7 +166,7 @@ def simulate(duration: float, gains: GainSchedule = Gains(), ball: Ball | None =
     every integration step). params: :class:`GripperParams`. step: RK4 step (default 5 us). integrator:
     "rk4" (compiled fixed step) or "adaptive" (App. A step-size rule, eq. (36), ``adaptive_alpha``,
     ``adaptive_bound``; continuous models only). initial: start positions (left, right), default fully open.
-    supervisor: a :class:`~impedance_envs.gripper.controller.Supervisor` called every ``supervisor.period`` with
+    supervisor: a :class:`~impedance_envs.gripper.control.Supervisor` called every ``supervisor.period`` with
     the measurement, returning commands and gains (overrides ``gains`` and ``reference``; e.g. CloseToForce).
     seed: sensor-noise seed. on_divergence: "raise" (SimulationDiverged) or "flag" (trajectory truncated,
     ``diverged=True``). Gains are rounded to the MDAC grid when ``params.gain_bits`` > 0.
@@ -225,9 +212,9 @@ def simulate(duration: float, gains: GainSchedule = Gains(), ball: Ball | None =
     n_steps = int(math.ceil(duration / h - 1e-9))
     rec_every = max(1, int(math.floor(sample_interval / h + 1e-9)))
     noise = sensor_noise(params, n_steps, h, np.random.default_rng(seed))
-    hold = hold_steps_for(params, h)
+    hold = dyn.hold_steps_for(params, h)
     if supervisor is not None:
-        chunk = _steps_per(supervisor.period, h, "supervisor.period")
+        chunk = dyn.steps_per_period(supervisor.period, h, "supervisor.period", "step")
         u = np.empty((n_steps, 2))
     else:
         u = reference_samples(reference, np.arange(n_steps) * h, params)
@@ -279,14 +266,6 @@ def simulate(duration: float, gains: GainSchedule = Gains(), ball: Ball | None =
                       reference=u[np.minimum(rec_k[:j], n_steps - 1)], params=params, ball=ball,
                       diverged=diverged, gear_face_switches=aux[[dyn.A_SW1, dyn.A_SW2]].copy(), aux=aux.copy(),
                       steps=k0)
-
-
-def _steps_per(period: float, h: float, name: str) -> int:
-    ratio = period / h
-    n = int(round(ratio))
-    if n < 1 or abs(ratio - n) > 1e-6 * ratio:
-        raise ValueError(f"{name} = {period} s is not an integer multiple of the integration step {h} s")
-    return n
 
 
 def measure(x: np.ndarray, noise, t: float, params: GripperParams) -> Measurement:
