@@ -27,7 +27,7 @@ import numpy as np
 import impedance_envs  # noqa: F401
 from benchmarks.common import checked_json_path, single_env_steps_per_second
 from impedance_envs._cli import blame, int_at_least, run_cli
-from impedance_envs.gripper.envs import kernel as kn
+from impedance_envs.gripper.layout import T
 
 IDS = ["impedance_envs/GripperGrasp-v0", "impedance_envs/GripperTransport-v0", "impedance_envs/GripperPosition-v0"]
 
@@ -45,7 +45,7 @@ def mean_substeps(env_id: str, n: int = 256, **kw) -> float:
     """Mean physics steps per agent period over ``n`` resets (the per-object rule varies it)."""
     venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
     venv.reset(seed=0)
-    return float(venv.unwrapped.core.TASK[:, kn.T_NSUB].mean())
+    return float(venv.unwrapped.core.TASK[:, T.NSUB].mean())
 
 
 def bench_batched(env_id: str, n: int, steps: int, **kw) -> float:

@@ -25,7 +25,7 @@ import impedance_envs  # noqa: F401  (registers the ids)
 from impedance_envs.registry import ENVS
 from impedance_envs.gripper import GripperParams
 from impedance_envs.gripper.envs.base import _COMMON_KW
-from impedance_envs.gripper.envs.grasp import DEFAULT_RANGES
+from impedance_envs.gripper.envs.objects import DEFAULT_RANGES
 
 ENV_IDS = sorted(r.id for r in ENVS)
 VECTOR_IDS = sorted(r.id for r in ENVS if r.vector_entry_point)

@@ -33,7 +33,8 @@ from impedance_envs.baselines import (
     RccFixedHBaseline,
     TunedFixedBaseline,
 )
-from impedance_envs.gripper.envs import kernel as kn
+from impedance_envs.gripper.envs.grasp import FIRST_IMPACT_ERROR_CAP, first_impact_error
+from impedance_envs.gripper.envs.terms import FORCE_ERROR_CAP
 from impedance_envs.gripper.params import FULLY_OPEN
 from impedance_envs.rcc.model import driving_map
 from impedance_envs.registry import ENVS, record
@@ -135,15 +136,15 @@ def test_never_touch_do_nothing_and_diverging_lose_to_analog_on_grasp():
     rows = _score(GRASP, policies, SEEDS)
     for r in rows["never_touch"] + rows["do_nothing"]:
         m = r["metrics"]
-        assert not m["touched"] and m["first_impact_error"] == kn.FIRST_IMPACT_ERROR_CAP
+        assert not m["touched"] and m["first_impact_error"] == FIRST_IMPACT_ERROR_CAP
         assert m["settle_time"] == math.inf and m["settle_time_capped"] == pytest.approx(0.5)
     for r in rows["diverging"]:
         m = r["metrics"]
         assert m["diverged"] and m["episode_steps"] == 50
         # worst on every metric: it never settles (capped at the full 0.5 s, not its 50 ms), worst impact
         assert m["settle_time"] == math.inf and m["settle_time_capped"] == pytest.approx(0.5)
-        assert m["first_impact_error"] == kn.FIRST_IMPACT_ERROR_CAP
-        assert m["grip_force_error_relative"] == kn.FORCE_ERROR_CAP and not m["success"]
+        assert m["first_impact_error"] == FIRST_IMPACT_ERROR_CAP
+        assert m["grip_force_error_relative"] == FORCE_ERROR_CAP and not m["success"]
         assert m["composite"] == sum(cap for _, _, cap in record(GRASP).composite[1])
         assert m["return"] < -100.0
     assert all(r["metrics"]["touched"] for r in rows["analog"])
@@ -169,8 +170,8 @@ def test_untouched_first_impact_is_worse_than_any_touch():
     """The cap: a touch clipped at the cap ties, nothing scores worse than never touching."""
     base = {"grip_force_error_relative": 0.0, "settle_time": 0.1, "centering_error": 0.0, "chatter": 0.0,
             "success": 0.0}
-    touched = composite_score(GRASP, {**base, "first_impact_error": float(kn.first_impact_error(1e6, 1.0))})
-    never = composite_score(GRASP, {**base, "first_impact_error": kn.FIRST_IMPACT_ERROR_CAP})
+    touched = composite_score(GRASP, {**base, "first_impact_error": float(first_impact_error(1e6, 1.0))})
+    never = composite_score(GRASP, {**base, "first_impact_error": FIRST_IMPACT_ERROR_CAP})
     assert touched == never == pytest.approx(11.2)
     assert composite_score(GRASP, {**base, "first_impact_error": 0.5, "diverged": True}) == pytest.approx(16.0)
 

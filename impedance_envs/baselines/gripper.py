@@ -9,9 +9,11 @@ from __future__ import annotations
 import numpy as np
 
 from impedance_envs.gripper.control import naive_gains
-from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.envs.base import GripperEnv, GripperVectorEnv
+from impedance_envs.gripper.envs.position import PositionTask
 from impedance_envs.gripper.envs.sb3 import GripperSB3VecEnv
+from impedance_envs.gripper.envs.transport import TransportTask
+from impedance_envs.gripper.layout import SLOT
 from impedance_envs.gripper.params import FULLY_OPEN
 
 
@@ -67,8 +69,9 @@ class NaiveBaseline(_Policy):
 
     It sets the commands, so the env must be built with ``action_mode="absolute", control_reference=True``
     (ValueError otherwise): Grasp steps the commands to the closed position (0, 0); Position steps them to
-    the targets of the observation (indices 18, 19), with c = 2000 A/m and b by (29) throughout;
-    Transport keeps the commands of the observation (indices 10, 11), i.e. the held equilibrium.
+    the targets of the observation (``position.OBS.TARGET1``, ``TARGET2``), with c = 2000 A/m and b by (29)
+    throughout; Transport keeps the commands of the observation (``OBS.U1``, ``OBS.U2``), i.e. the held
+    equilibrium.
     """
 
     def __init__(self, env, position_gain: float | None = None):
@@ -77,18 +80,19 @@ class NaiveBaseline(_Policy):
         if core.action_mode != "absolute" or "u1" not in core.action_names:
             raise ValueError("NaiveBaseline sets gains and commands directly: build the env with "
                              "action_mode='absolute', control_reference=True")
-        self.task_id = int(core.k[kn.K_TASK])
+        self.task = core.task
         if position_gain is None:
-            position_gain = 2000.0 if self.task_id == kn.TASK_POSITION else 500.0
+            position_gain = 2000.0 if isinstance(self.task, PositionTask) else 500.0
         self.gains = naive_gains(position_gain, core.params)
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         obs = np.atleast_2d(np.asarray(observation, dtype=np.float64))
-        values = np.zeros((obs.shape[0], 8))
-        values[:, 2:] = self.gains.to_array()
-        if self.task_id == kn.TASK_POSITION:
-            values[:, :2] = obs[:, kn.N_OBS_COMMON:kn.N_OBS_COMMON + 2] * FULLY_OPEN
-        elif self.task_id == kn.TASK_TRANSPORT:
-            values[:, :2] = obs[:, 10:12] * FULLY_OPEN
+        values = np.zeros((obs.shape[0], len(SLOT)))
+        values[:, SLOT.A:] = self.gains.to_array()
+        o = self.task.OBS
+        if isinstance(self.task, PositionTask):
+            values[:, [SLOT.U1, SLOT.U2]] = obs[:, [o.TARGET1, o.TARGET2]] * FULLY_OPEN
+        elif isinstance(self.task, TransportTask):
+            values[:, [SLOT.U1, SLOT.U2]] = obs[:, [o.U1, o.U2]] * FULLY_OPEN
         action = self.core.encode(values)
         return self._shape(observation, action)

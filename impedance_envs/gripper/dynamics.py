@@ -49,11 +49,10 @@ import math
 import numba as nb
 import numpy as np
 
+from impedance_envs.gripper.layout import S
 from impedance_envs.gripper.params import Ball, GripperParams
 
-N_STATE = 20
-#: named state indices of the driver (see the module docstring)
-S_CMD1, S_CMD2, S_SLEW1, S_SLEW2 = 16, 17, 18, 19
+N_STATE = len(S)
 #: values of GripperParams.current_model, as packed into P_CURMODEL
 CURRENT_MODELS = {"first_order": 0.0, "listing": 1.0}
 
@@ -177,10 +176,10 @@ def initial_state(params: GripperParams, ball: Ball | None,
     backlash), differentiators at their steady state for those positions, currents zero (tracking), ball at
     rest."""
     x = np.zeros(N_STATE)
-    x[0], x[4] = left, right
-    x[2], x[6] = left / params.pinion_radius, right / params.pinion_radius
-    x[8] = ball.position if ball is not None else 0.0
-    x[10], x[12], x[14] = left, right, left + right
+    x[S.X1], x[S.X2] = left, right
+    x[S.TH1], x[S.TH2] = left / params.pinion_radius, right / params.pinion_radius
+    x[S.XB] = ball.position if ball is not None else 0.0
+    x[S.RC_V1], x[S.RC_V2], x[S.RC_VC] = left, right, left + right
     return x
 
 
@@ -215,6 +214,13 @@ def _contact_forces(x1, v1, x2, v2, xb, vb, has_ball, R, k3, p3):
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
+def _contacts(x, p):
+    """:func:`_contact_forces` (left, right) at state ``x`` with packed params ``p``."""
+    return _contact_forces(x[S.X1], x[S.V1], x[S.X2], x[S.V2], x[S.XB], x[S.VB], p[P_BALL], p[P_R], p[P_K3],
+                           p[P_P3])
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def _current_commands(x1, x2, r10, r11, r12, r13, r14, r15, u1, u2, n1, n2, irc, a, b, c, d, e, f):
     """App. B dy[16], dy[17]: the Fig. 2 feedback on the measured positions x + n and the RC estimates.
 
@@ -232,6 +238,13 @@ def _current_commands(x1, x2, r10, r11, r12, r13, r14, r15, u1, u2, n1, n2, irc,
     cmd1 = -a * acc1 - b * vel1 + (c + f) * (u1 - y1) + cm + f * (u2 - y2)
     cmd2 = -a * acc2 - b * vel2 + (c + f) * (u2 - y2) + cm + f * (u1 - y1)
     return cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _feedback(x, u1, u2, n1, n2, g, p):
+    """:func:`_current_commands` at state ``x`` with gains ``g`` = (a, b, c, d, e, f) and packed params ``p``."""
+    return _current_commands(x[S.X1], x[S.X2], x[S.RC_V1], x[S.RC_A1], x[S.RC_V2], x[S.RC_A2], x[S.RC_VC],
+                             x[S.RC_AC], u1, u2, n1, n2, p[P_INV_RC], g[0], g[1], g[2], g[3], g[4], g[5])
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -283,11 +296,11 @@ def _armature(x16, dx16, e, w, slewdir, model, imax, vmax, ra, ka, la, ila, la_o
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def armature_currents(x, imax):
     """(Ia1, Ia2) [A] at state ``x``: the clipped command plus the slew deficit (states 16-19)."""
-    i1 = x[S_CMD1] if x[S_CMD1] < imax else imax
+    i1 = x[S.CMD1] if x[S.CMD1] < imax else imax
     i1 = i1 if i1 > -imax else -imax
-    i2 = x[S_CMD2] if x[S_CMD2] < imax else imax
+    i2 = x[S.CMD2] if x[S.CMD2] < imax else imax
     i2 = i2 if i2 > -imax else -imax
-    return i1 + x[S_SLEW1], i2 + x[S_SLEW2]
+    return i1 + x[S.SLEW1], i2 + x[S.SLEW2]
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
@@ -325,23 +338,21 @@ def derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx):
     """
     P, rg, H, kg, pg = p[P_P], p[P_RG], p[P_H], p[P_KG], p[P_PG]
     # gear forces, left and right (App. B "gear force")
-    f1l = _gear_force(rg * x[2] - x[0], rg * x[3] - x[1], H, kg, pg)
-    f1r = _gear_force(rg * x[6] - x[4], rg * x[7] - x[5], H, kg, pg)
+    f1l = _gear_force(rg * x[S.TH1] - x[S.X1], rg * x[S.W1] - x[S.V1], H, kg, pg)
+    f1r = _gear_force(rg * x[S.TH2] - x[S.X2], rg * x[S.W2] - x[S.V2], H, kg, pg)
     # ball contacts, one-sided (App. B "rubber ball force"; f2 left, f3 right)
-    f2, f3 = _contact_forces(x[0], x[1], x[4], x[5], x[8], x[9], p[P_BALL], p[P_R], p[P_K3], p[P_P3])
+    f2, f3 = _contacts(x, p)
     # fingers (App. B dy[1], dy[5]) with the optional Sec. V slide effects
-    dx[0] = x[1]
+    dx[S.X1] = x[S.V1]
     iM = p[P_INV_M]
     fs, vs, mt, stops, kstop, pstop = p[P_FS], p[P_VS], p[P_M_OVER_TAU], p[P_STOPS], p[P_KSTOP], p[P_PSTOP]
-    fo = -P * x[1] + f1l - f2
-    dx[1] = (fo + _finger_extras(x[0], x[1], fo, p[P_XL0], p[P_XL1], fs, vs, mt, stops, kstop, pstop)) * iM
-    dx[4] = x[5]
-    fo = -P * x[5] + f1r + f3
-    dx[5] = (fo + _finger_extras(x[4], x[5], fo, p[P_XR0], p[P_XR1], fs, vs, mt, stops, kstop, pstop)) * iM
+    fo = -P * x[S.V1] + f1l - f2
+    dx[S.V1] = (fo + _finger_extras(x[S.X1], x[S.V1], fo, p[P_XL0], p[P_XL1], fs, vs, mt, stops, kstop, pstop)) * iM
+    dx[S.X2] = x[S.V2]
+    fo = -P * x[S.V2] + f1r + f3
+    dx[S.V2] = (fo + _finger_extras(x[S.X2], x[S.V2], fo, p[P_XR0], p[P_XR1], fs, vs, mt, stops, kstop, pstop)) * iM
     # electronics (App. B dy[10]..dy[17])
-    cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _current_commands(
-        x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC],
-        g[0], g[1], g[2], g[3], g[4], g[5])
+    cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _feedback(x, u1, u2, n1, n2, g, p)
     if use_hold > 0:
         cmd1 = hold1
         cmd2 = hold2
@@ -349,45 +360,45 @@ def derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx):
         dith = p[P_DITH_A] * math.sin(p[P_DITH_W] * t)
         cmd1 += dith
         cmd2 += dith
-    dx[10] = vel1
-    dx[11] = acc1
-    dx[12] = vel2
-    dx[13] = acc2
-    dx[14] = velc
-    dx[15] = accc
+    dx[S.RC_V1] = vel1
+    dx[S.RC_A1] = acc1
+    dx[S.RC_V2] = vel2
+    dx[S.RC_A2] = acc2
+    dx[S.RC_VC] = velc
+    dx[S.RC_AC] = accc
     itd = p[P_INV_TD]
-    dx[16] = (cmd1 - x[16]) * itd
-    dx[17] = (cmd2 - x[17]) * itd
+    dx[S.CMD1] = (cmd1 - x[S.CMD1]) * itd
+    dx[S.CMD2] = (cmd2 - x[S.CMD2]) * itd
     # motors: armature current (App. B "compute left motor current and voltage"), torque Km*Ia (dy[3], dy[7])
     iLa, Ra, Ka, Km, iJm, bm = p[P_INV_LA], p[P_RA], p[P_KA], p[P_KM], p[P_INV_JM], p[P_BM]
     imax, vmax, lti, La, model = p[P_IMAX], p[P_VMAX], p[P_LA_OVER_TI], p[P_LA], p[P_CURMODEL]
-    ia1, _, dx[18], _, _ = _armature(x[16], dx[16], x[18], x[3], p[P_SLEWDIR1], model, imax, vmax, Ra, Ka, La,
-                                     iLa, lti)
-    ia2, _, dx[19], _, _ = _armature(x[17], dx[17], x[19], x[7], p[P_SLEWDIR2], model, imax, vmax, Ra, Ka, La,
-                                     iLa, lti)
+    ia1, _, dx[S.SLEW1], _, _ = _armature(x[S.CMD1], dx[S.CMD1], x[S.SLEW1], x[S.W1], p[P_SLEWDIR1], model,
+                                          imax, vmax, Ra, Ka, La, iLa, lti)
+    ia2, _, dx[S.SLEW2], _, _ = _armature(x[S.CMD2], dx[S.CMD2], x[S.SLEW2], x[S.W2], p[P_SLEWDIR2], model,
+                                          imax, vmax, Ra, Ka, La, iLa, lti)
     tq1 = 0.0
     tq2 = 0.0
     if p[P_DET] > 0.0:
         # detent wells every detent_period of finger travel: force -F*sin(2*pi*x/period) at the rack
         k = 2.0 * math.pi / p[P_DETP]
-        tq1 = -p[P_DET] * math.sin(k * rg * x[2]) * rg
-        tq2 = -p[P_DET] * math.sin(k * rg * x[6]) * rg
-    dx[2] = x[3]
-    dx[3] = (Km * ia1 - bm * x[3] - f1l * rg + tq1) * iJm
-    dx[6] = x[7]
-    dx[7] = (Km * ia2 - bm * x[7] - f1r * rg + tq2) * iJm
+        tq1 = -p[P_DET] * math.sin(k * rg * x[S.TH1]) * rg
+        tq2 = -p[P_DET] * math.sin(k * rg * x[S.TH2]) * rg
+    dx[S.TH1] = x[S.W1]
+    dx[S.W1] = (Km * ia1 - bm * x[S.W1] - f1l * rg + tq1) * iJm
+    dx[S.TH2] = x[S.W2]
+    dx[S.W2] = (Km * ia2 - bm * x[S.W2] - f1r * rg + tq2) * iJm
     # ball (App. B dy[8], dy[9])
-    dx[8] = x[9]
-    dx[9] = (f2 - f3) * p[P_INV_M3]
+    dx[S.XB] = x[S.VB]
+    dx[S.VB] = (f2 - f3) * p[P_INV_M3]
     if p[P_ARM_A] != 0.0:
         # The coordinates move with the gripper body; an arm acceleration alpha(t) of the body is a pseudo-force
         # -m*alpha on every translating mass (fingers with slides, the held ball). The armatures only rotate
         # about axes fixed in the body and feel none.
         alpha = p[P_ARM_A] * math.sin(p[P_ARM_W] * t)
-        dx[1] -= alpha
-        dx[5] -= alpha
+        dx[S.V1] -= alpha
+        dx[S.V2] -= alpha
         if p[P_BALL] > 0.0:
-            dx[9] -= alpha
+            dx[S.VB] -= alpha
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
@@ -396,21 +407,18 @@ def readout(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx, out):
     armature currents, gear forces, true accelerations and the differentiator estimates. ``dx`` is scratch."""
     derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, dx)
     rg, H, kg, pg = p[P_RG], p[P_H], p[P_KG], p[P_PG]
-    out[O_GEAR1] = _gear_force(rg * x[2] - x[0], rg * x[3] - x[1], H, kg, pg)
-    out[O_GEAR2] = _gear_force(rg * x[6] - x[4], rg * x[7] - x[5], H, kg, pg)
-    out[O_FL], out[O_FR] = _contact_forces(x[0], x[1], x[4], x[5], x[8], x[9], p[P_BALL], p[P_R], p[P_K3],
-                                           p[P_P3])
+    out[O_GEAR1] = _gear_force(rg * x[S.TH1] - x[S.X1], rg * x[S.W1] - x[S.V1], H, kg, pg)
+    out[O_GEAR2] = _gear_force(rg * x[S.TH2] - x[S.X2], rg * x[S.W2] - x[S.V2], H, kg, pg)
+    out[O_FL], out[O_FR] = _contacts(x, p)
     model, imax, vmax, ra, ka, la, ila, lti = (p[P_CURMODEL], p[P_IMAX], p[P_VMAX], p[P_RA], p[P_KA], p[P_LA],
                                                p[P_INV_LA], p[P_LA_OVER_TI])
-    out[O_IA1], _, _, out[O_V1], out[O_VREQ1] = _armature(x[16], dx[16], x[18], x[3], p[P_SLEWDIR1], model, imax,
-                                                          vmax, ra, ka, la, ila, lti)
-    out[O_IA2], _, _, out[O_V2], out[O_VREQ2] = _armature(x[17], dx[17], x[19], x[7], p[P_SLEWDIR2], model, imax,
-                                                          vmax, ra, ka, la, ila, lti)
-    out[O_ACC1] = dx[1]
-    out[O_ACC2] = dx[5]
-    cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _current_commands(
-        x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC],
-        g[0], g[1], g[2], g[3], g[4], g[5])
+    out[O_IA1], _, _, out[O_V1], out[O_VREQ1] = _armature(x[S.CMD1], dx[S.CMD1], x[S.SLEW1], x[S.W1],
+                                                          p[P_SLEWDIR1], model, imax, vmax, ra, ka, la, ila, lti)
+    out[O_IA2], _, _, out[O_V2], out[O_VREQ2] = _armature(x[S.CMD2], dx[S.CMD2], x[S.SLEW2], x[S.W2],
+                                                          p[P_SLEWDIR2], model, imax, vmax, ra, ka, la, ila, lti)
+    out[O_ACC1] = dx[S.V1]
+    out[O_ACC2] = dx[S.V2]
+    cmd1, cmd2, vel1, acc1, vel2, acc2, velc, accc = _feedback(x, u1, u2, n1, n2, g, p)
     out[O_VEST1] = vel1
     out[O_AEST1] = acc1
     out[O_VEST2] = vel2
@@ -446,33 +454,33 @@ def _rk4_raw(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
     k3 = k[2]
     k4 = k[3]
     hh = 0.5 * h
-    e1 = x[18]
-    e2 = x[19]
-    c1 = x[16]
-    c2 = x[17]
+    e1 = x[S.SLEW1]
+    e2 = x[S.SLEW2]
+    c1 = x[S.CMD1]
+    c2 = x[S.CMD2]
     imax = p[P_IMAX]
     model = p[P_CURMODEL]
     derivative(t, x, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k1)
     for i in range(N_STATE):
         xt[i] = x[i] + hh * k1[i]
-    s1 = _switched(e1, xt[18], c1, xt[16], imax, model)
-    s2 = _switched(e2, xt[19], c2, xt[17], imax, model)
+    s1 = _switched(e1, xt[S.SLEW1], c1, xt[S.CMD1], imax, model)
+    s2 = _switched(e2, xt[S.SLEW2], c2, xt[S.CMD2], imax, model)
     derivative(t + hh, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k2)
     for i in range(N_STATE):
         xt[i] = x[i] + hh * k2[i]
-    s1 = s1 if s1 > 0 else _switched(e1, xt[18], c1, xt[16], imax, model)
-    s2 = s2 if s2 > 0 else _switched(e2, xt[19], c2, xt[17], imax, model)
+    s1 = s1 if s1 > 0 else _switched(e1, xt[S.SLEW1], c1, xt[S.CMD1], imax, model)
+    s2 = s2 if s2 > 0 else _switched(e2, xt[S.SLEW2], c2, xt[S.CMD2], imax, model)
     derivative(t + hh, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k3)
     for i in range(N_STATE):
         xt[i] = x[i] + h * k3[i]
-    s1 = s1 if s1 > 0 else _switched(e1, xt[18], c1, xt[16], imax, model)
-    s2 = s2 if s2 > 0 else _switched(e2, xt[19], c2, xt[17], imax, model)
+    s1 = s1 if s1 > 0 else _switched(e1, xt[S.SLEW1], c1, xt[S.CMD1], imax, model)
+    s2 = s2 if s2 > 0 else _switched(e2, xt[S.SLEW2], c2, xt[S.CMD2], imax, model)
     derivative(t + h, xt, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k4)
     h6 = h / 6.0
     for i in range(N_STATE):
         x[i] += h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    s1 = s1 if s1 > 0 else _switched(e1, x[18], c1, x[16], imax, model)
-    s2 = s2 if s2 > 0 else _switched(e2, x[19], c2, x[17], imax, model)
+    s1 = s1 if s1 > 0 else _switched(e1, x[S.SLEW1], c1, x[S.CMD1], imax, model)
+    s2 = s2 if s2 > 0 else _switched(e2, x[S.SLEW2], c2, x[S.CMD2], imax, model)
     return s1, s2
 
 
@@ -514,15 +522,15 @@ def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
         w1, w2 = _rk4_raw(tt, x, left, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
         if w1 == 0 and w2 == 0:
             return split
-        t1 = _switch_time(w1, x0[18], k[0, 18], x0[16], k[0, 16], imax, left) if w1 > 0 else left
-        t2 = _switch_time(w2, x0[19], k[0, 19], x0[17], k[0, 17], imax, left) if w2 > 0 else left
+        t1 = _switch_time(w1, x0[S.SLEW1], k[0, S.SLEW1], x0[S.CMD1], k[0, S.CMD1], imax, left) if w1 > 0 else left
+        t2 = _switch_time(w2, x0[S.SLEW2], k[0, S.SLEW2], x0[S.CMD2], k[0, S.CMD2], imax, left) if w2 > 0 else left
         s = t1 if t1 < t2 else t2
         if s >= left * (1.0 - 1e-9):
             # the switch falls at the end of the piece
             if w1 == 1:
-                x[18] = 0.0
+                x[S.SLEW1] = 0.0
             if w2 == 1:
-                x[19] = 0.0
+                x[S.SLEW2] = 0.0
             return split
         split = True
         for i in range(N_STATE):
@@ -534,10 +542,10 @@ def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
             b2 = 0
         # at the estimated catch-up the deficit left is O(s^2): project it if it crossed or is within 1e-9 of
         # where it started, else the next piece (a Newton step on the catch-up time) takes it the rest
-        if b1 == 1 or (w1 == 1 and abs(x[18]) <= 1e-9 * abs(x0[18])):
-            x[18] = 0.0
-        if b2 == 1 or (w2 == 1 and abs(x[19]) <= 1e-9 * abs(x0[19])):
-            x[19] = 0.0
+        if b1 == 1 or (w1 == 1 and abs(x[S.SLEW1]) <= 1e-9 * abs(x0[S.SLEW1])):
+            x[S.SLEW1] = 0.0
+        if b2 == 1 or (w2 == 1 and abs(x[S.SLEW2]) <= 1e-9 * abs(x0[S.SLEW2])):
+            x[S.SLEW2] = 0.0
         if s <= 0.0 and (w1 == 2 or w2 == 2):
             # a clip crossing right at the start of the piece: nothing to split, integrate the rest
             break
@@ -546,9 +554,9 @@ def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
     # pieces exhausted, or a switch at the start of the piece: integrate the rest and project
     w1, w2 = _rk4_raw(tt, x, left, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
     if w1 == 1:
-        x[18] = 0.0
+        x[S.SLEW1] = 0.0
     if w2 == 1:
-        x[19] = 0.0
+        x[S.SLEW2] = 0.0
     return True
 
 
@@ -557,7 +565,7 @@ def _bookkeeping(t, x, p, aux):
     """Per-step counters: gear-face switches (chatter), peak contact forces, first impact, divergence."""
     rg, H = p[P_RG], p[P_H]
     for side in range(2):
-        slip = rg * x[2 + 4 * side] - x[4 * side]
+        slip = rg * x[S.TH1 + side * (S.TH2 - S.TH1)] - x[S.X1 + side * (S.X2 - S.X1)]
         face = 1.0 if slip > H else (-1.0 if slip < -H else 0.0)
         if face != 0.0:
             last = aux[A_FACE1 + side]
@@ -565,7 +573,7 @@ def _bookkeeping(t, x, p, aux):
                 aux[A_SW1 + side] += 1.0
             aux[A_FACE1 + side] = face
     if p[P_BALL] > 0.0:
-        fl, fr = _contact_forces(x[0], x[1], x[4], x[5], x[8], x[9], p[P_BALL], p[P_R], p[P_K3], p[P_P3])
+        fl, fr = _contacts(x, p)
         if fl > aux[A_PK1]:
             aux[A_PK1] = fl
         if fr > aux[A_PK2]:
@@ -621,9 +629,7 @@ def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, re
             n2 = noise[k, 1]
         if use_hold > 0:
             if aux[A_NEXT] <= 0.0:
-                c1, c2, _, _, _, _, _, _ = _current_commands(
-        x[0], x[4], x[10], x[11], x[12], x[13], x[14], x[15], u1, u2, n1, n2, p[P_INV_RC],
-        g[0], g[1], g[2], g[3], g[4], g[5])
+                c1, c2, _, _, _, _, _, _ = _feedback(x, u1, u2, n1, n2, g, p)
                 aux[A_HOLD1] = c1
                 aux[A_HOLD2] = c2
                 aux[A_NEXT] = hold_steps

@@ -19,6 +19,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.layout import S
 from impedance_envs.gripper.params import Ball, Gains, GripperParams
 from impedance_envs.gripper.sim import Reference, Trajectory, reference_samples
 
@@ -76,7 +77,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
     listing = params.current_model == "listing"
     vmax = params.voltage_limit
     # mode per motor: 0 tracking (e held at 0), +-1 slewing with V = +-Vmax (V = +Vmax while e < 0)
-    modes = [0 if x0[dyn.S_SLEW1 + s] == 0.0 else (1 if x0[dyn.S_SLEW1 + s] < 0.0 else -1) for s in range(2)]
+    modes = [0 if x0[S.SLEW1 + s] == 0.0 else (1 if x0[S.SLEW1 + s] < 0.0 else -1) for s in range(2)]
     dx = np.empty(dyn.N_STATE)
     out = np.empty(dyn.N_OUT)
     scratch = np.empty(dyn.N_STATE)
@@ -92,12 +93,12 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
             xx = x.copy()
             for s in range(2):
                 if listing and modes[s] == 0:
-                    xx[dyn.S_SLEW1 + s] = 0.0
+                    xx[S.SLEW1 + s] = 0.0
             dyn.derivative(t, xx, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, dx)
             r = dx.copy()
             for s in range(2):
                 if listing and modes[s] == 0:
-                    r[dyn.S_SLEW1 + s] = 0.0
+                    r[S.SLEW1 + s] = 0.0
             return r
         return fun
 
@@ -111,17 +112,17 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
                 def margin(t, x, s=s):
                     u = u_at(t)
                     xx = x.copy()
-                    xx[dyn.S_SLEW1 + s] = 0.0
+                    xx[S.SLEW1 + s] = 0.0
                     dyn.readout(t, xx, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, out)
                     return vmax - abs(out[dyn.O_VREQ1 + s])
             else:
                 def margin(t, x, s=s):
-                    return x[dyn.S_SLEW1 + s]
+                    return x[S.SLEW1 + s]
             fs.append(margin)
 
             # the +-Imax clip of the command makes dIc/dt (and V_req) jump: a segment ends there too
             def clip(t, x, s=s):
-                return abs(x[dyn.S_CMD1 + s]) - imax
+                return abs(x[S.CMD1 + s]) - imax
             fs.append(clip)
         return fs
 
@@ -148,7 +149,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
         q = seg_params()
         f0 = make_fun(q)(t, x)
         for s in range(2):
-            i = dyn.S_SLEW1 + s
+            i = S.SLEW1 + s
             # slewing with V = +Vmax means e < 0: e >= 0 now or just after is a catch-up
             if modes[s] != 0 and (x[i] * modes[s] >= 0.0 or (x[i] + PROBE * f0[i]) * modes[s] >= 0.0):
                 x[i] = 0.0
@@ -157,7 +158,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
         probe = x + PROBE * make_fun(q)(t, x)
         for s in range(2):
             if modes[s] == 0:
-                probe[dyn.S_SLEW1 + s] = 0.0
+                probe[S.SLEW1 + s] = 0.0
                 u = u_at(t + PROBE)
                 dyn.readout(t + PROBE, probe, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, out)
                 if abs(out[dyn.O_VREQ1 + s]) > vmax:
@@ -201,7 +202,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
             s = i // 2
             if i % 2 == 0 and modes[s] != 0:
                 # caught up with the command: track it again
-                x[dyn.S_SLEW1 + s] = 0.0
+                x[S.SLEW1 + s] = 0.0
                 modes[s] = 0
             elif i % 2 == 0:
                 # the command needs the voltage limit: slew at +-Vmax

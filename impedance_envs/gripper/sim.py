@@ -14,6 +14,7 @@ import numpy as np
 
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.control import Measurement, Supervisor
+from impedance_envs.gripper.layout import S
 from impedance_envs.gripper.params import Ball, Gains, GripperParams
 
 Reference = tuple | Callable[[float], tuple]
@@ -63,27 +64,27 @@ class Trajectory:
 
     @property
     def finger_position(self) -> np.ndarray:
-        return self.state[:, [0, 4]]
+        return self.state[:, [S.X1, S.X2]]
 
     @property
     def finger_velocity(self) -> np.ndarray:
-        return self.state[:, [1, 5]]
+        return self.state[:, [S.V1, S.V2]]
 
     @property
     def motor_angle(self) -> np.ndarray:
-        return self.state[:, [2, 6]]
+        return self.state[:, [S.TH1, S.TH2]]
 
     @property
     def ball_position(self) -> np.ndarray:
-        return self.state[:, 8]
+        return self.state[:, S.XB]
 
     @property
     def ball_velocity(self) -> np.ndarray:
-        return self.state[:, 9]
+        return self.state[:, S.VB]
 
     @property
     def current_command(self) -> np.ndarray:
-        return self.state[:, [16, 17]]
+        return self.state[:, [S.CMD1, S.CMD2]]
 
     @property
     def motor_current(self) -> np.ndarray:
@@ -271,8 +272,8 @@ def simulate(duration: float, gains: GainSchedule = Gains(), ball: Ball | None =
 def measure(x: np.ndarray, noise, t: float, params: GripperParams) -> Measurement:
     """What the hardware senses at state ``x``: positions with sensor noise, the RC velocity estimates
     (App. B dy[10], dy[12]) and the armature currents."""
-    y = np.array([x[0] + noise[0], x[4] + noise[1]])
-    vel = (y - x[[10, 12]]) / params.differentiator_tau
+    y = np.array([x[S.X1] + noise[0], x[S.X2] + noise[1]])
+    vel = (y - x[[S.RC_V1, S.RC_V2]]) / params.differentiator_tau
     return Measurement(t=t, position=y, velocity=vel,
                        current=np.array(dyn.armature_currents(x, params.current_limit)))
 

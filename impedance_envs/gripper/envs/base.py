@@ -22,7 +22,8 @@ from impedance_envs._validation import check_action, check_bool, check_number, c
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.dynamics import steps_per_period
 from impedance_envs.gripper.control import N_CTF_CONFIG, N_CTF_STATE, PAPER_ACCELERATION_GAIN
-from impedance_envs.gripper.envs import kernel as kn
+from impedance_envs.gripper.layout import (ACT, KIND, N_OBS_COMMON, N_PRIVILEGED, N_REWARD, SLOT, H, K, R, S, T,
+                                            pack)
 from impedance_envs.gripper.params import TRAVEL, Gains, GripperParams
 
 #: Physics step of the envs: "auto" chooses it per episode from the object (:func:`physics_step_for`); a
@@ -131,20 +132,51 @@ def check_baseline(params: GripperParams, stiffness: float, acceleration_gain: f
     return stiffness, a
 
 
+def check_range(name: str, r, positive: bool = True) -> tuple[float, float]:
+    """``r`` as a pair (low, high) of finite floats with low <= high (and low > 0 if ``positive``)."""
+    try:
+        if isinstance(r, (str, bytes)) or len(r) != 2 or any(isinstance(v, (bool, str, bytes)) for v in r):
+            raise TypeError
+        lo, hi = float(r[0]), float(r[1])
+    except (TypeError, ValueError, IndexError):
+        raise ValueError(f"{name} must be a pair of numbers (low, high), got {r!r}") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi) or (positive and lo <= 0):
+        raise ValueError(f"{name} must be finite with low <= high{' and low > 0' if positive else ''}, got {r!r}")
+    return lo, hi
+
+
+def _check_action_map(action_mode: str, residual_scale: float, reference_scale: float) -> None:
+    if action_mode not in ("residual", "absolute"):
+        raise ValueError(f"action_mode must be 'residual' or 'absolute', got {action_mode!r}")
+    for name, v in (("residual_scale", residual_scale), ("reference_scale", reference_scale)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
+    if residual_scale <= 1:
+        raise ValueError(f"residual_scale must be > 1, got {residual_scale!r}")
+
+
 def check_positive(**values) -> list[float]:
     """Each keyword's value as a float, finite and > 0 (ValueError naming the keyword)."""
     return [check_number(name, v, low=0.0, low_open=True) for name, v in values.items()]
 
 
 class Task:
-    """Reset distribution, baseline schedule, reward and metrics of one environment (subclasses)."""
+    """Reset distribution, baseline schedule, reward and metrics of one environment (subclasses).
 
-    task_id: int
+    The task's module holds its compiled ``reward`` and ``observe`` helpers, which the compiled step calls
+    for rows of its ``task_id``, and publishes ``OBS`` (observation layout) and ``REW`` (reward slots)."""
+
+    task_id: int  # layout.TASK_*: the compiled step's dispatch to the task module's helpers
     default_duration: float
-    reward_terms: tuple  # names of the kernel's N_REWARD slots (None = unused)
+    reward_terms: tuple  # names of the N_REWARD reward slots (None = unused; the last one "diverged")
     default_weights: tuple
-    task_obs: tuple  # (name, meaning) of the task entries after the common 18
+    task_obs: tuple  # names of the task entries after the common 18 (the last one "time")
     option_keys: tuple = ()  # the keys reset(options=...) accepts
+    #: scale of the contact forces in the observation (the task's own target force and the privileged forces)
+    force_scale: float = 20.0
+    #: scales of the position and centring reward terms [m] (``K.POS_SCALE``, ``K.CENTER_SCALE``)
+    position_scale: float = 0.01
+    centering_scale: float = 0.001
     #: cap of the per-object physics step [s] (:func:`physics_step_for`)
     max_physics_step: float = MAX_PHYSICS_STEP
 
@@ -175,11 +207,24 @@ class GripperCore:
                  action_mode: str, control_reference: bool, common_mode_acceleration: bool,
                  residual_scale: float, reference_scale: float, privileged_obs: bool,
                  reward_weights: dict | None, parallel: bool):
-        params = task.params
         self.task = task
         self.n = n
-        self.params = params
+        self.params = task.params
         self.period = float(period)
+        hs, nsubs = self._physics_steps(physics_step, duration)
+        _check_action_map(action_mode, residual_scale, reference_scale)
+        self.action_mode = action_mode
+        self.parallel = parallel
+        self.k = self._config(hs[0], common_mode_acceleration, privileged_obs, reward_weights)
+        self._action_table(action_mode, control_reference, common_mode_acceleration, residual_scale,
+                           reference_scale)
+        self._allocate(hs, nsubs, privileged_obs)
+        self._bind()
+
+    def _physics_steps(self, physics_step, duration: float) -> tuple[list[float], list[int]]:
+        """Validates the timing and sets the episode length; returns every physics step an episode can get
+        (one if fixed, else each step the per-object rule can choose) and its substeps per agent period."""
+        params, period, task = self.params, self.period, self.task
         check_number("duration", duration, low=0.0, low_open=True)
         if duration < period:
             raise ValueError(f"duration = {duration!r} s is shorter than one agent period (period = {period!r} s)")
@@ -200,7 +245,7 @@ class GripperCore:
         else:
             hs = [float(physics_step)]
         nsubs = [steps_per_period(period, h) for h in hs]
-        #: substeps of the largest per-episode count (array sizes); per row: TASK[:, T_NSUB]
+        #: substeps of the largest per-episode count (array sizes); per row: TASK[:, T.NSUB]
         self.nsub_max = max(nsubs)
         if self.nsub_max > MAX_SUBSTEPS:
             raise ValueError(f"physics_step = {physics_step!r} s gives {self.nsub_max:.3g} steps per period = "
@@ -208,38 +253,13 @@ class GripperCore:
         self.n_steps = int(round(duration / period))
         self.duration = self.n_steps * self.period
         task.duration = self.duration  # the worst-case metrics of a diverged episode need it
-        if action_mode not in ("residual", "absolute"):
-            raise ValueError(f"action_mode must be 'residual' or 'absolute', got {action_mode!r}")
-        for name, v in (("residual_scale", residual_scale), ("reference_scale", reference_scale)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise ValueError(f"{name} must be a finite number > 0, got {v!r}")
-        if residual_scale <= 1:
-            raise ValueError(f"residual_scale must be > 1, got {residual_scale!r}")
-        self.action_mode = action_mode
-        self.parallel = parallel
+        self._fixed_step = None if self.auto_step else hs[0]
+        return hs, nsubs
 
-        # --- shared configuration vector ---
-        k = np.zeros(kn.N_K)
-        k[kn.K_H] = hs[0]
-        k[kn.K_NSUB] = self.nsub_max
-        k[kn.K_TASK] = task.task_id
-        k[kn.K_GAIN_BITS] = params.gain_bits
-        k[kn.K_CMD_LSB] = TRAVEL / (2 ** params.command_bits - 1) if params.command_bits else 0.0
-        k[kn.K_BMAX] = params.max_velocity_gain
-        k[kn.K_CMAX] = params.max_position_gain
-        k[kn.K_EMAX] = params.max_cm_velocity_gain
-        k[kn.K_FMAX] = params.max_cm_position_gain
-        k[kn.K_AMIN] = acceleration_gain_limit(params)
-        k[kn.K_DMAX] = MAX_CM_ACCELERATION_GAIN if common_mode_acceleration else 0.0
-        (k[kn.K_U1LO], k[kn.K_U1HI]), (k[kn.K_U2LO], k[kn.K_U2HI]) = params.finger_limits
-        k[kn.K_NOISE] = 1.0 if params.sensor_noise_rms > 0 else 0.0
-        k[kn.K_VSCALE] = VELOCITY_SCALE
-        k[kn.K_ASCALE] = ACCELERATION_SCALE
-        k[kn.K_FSCALE] = getattr(task, "force_scale", 20.0)
-        k[kn.K_DURATION] = self.duration
-        k[kn.K_PRIV] = 1.0 if privileged_obs else 0.0
-        k[kn.K_POS_SCALE] = 0.01
-        k[kn.K_CENTER_SCALE] = 0.01 if task.task_id == kn.TASK_GRASP else 0.001
+    def _reward_weights(self, reward_weights: dict | None) -> list[float]:
+        """The weight of each reward slot (the task's defaults updated by ``reward_weights``; 0 for an unused
+        slot); sets ``reward_weights`` (term -> weight) and ``term_slots`` (info key, slot)."""
+        task = self.task
         # slot by slot: reward_terms and default_weights both have N_REWARD entries (None = unused slot)
         weights = {t: w for t, w in zip(task.reward_terms, task.default_weights, strict=False) if t}
         if reward_weights:
@@ -248,101 +268,124 @@ class GripperCore:
                 raise ValueError(f"reward_weights has no term {sorted(unknown)[0]!r}; terms: {sorted(weights)}")
             weights.update(reward_weights)
         self.reward_weights = weights
+        by_slot = [0.0] * N_REWARD
         for slot, name in enumerate(task.reward_terms):
             if name:
                 w = weights[name]
                 if not (isinstance(w, (int, float)) and math.isfinite(w)):
                     raise ValueError(f"reward_weights[{name!r}] must be a finite number, got {w!r}")
-                k[kn.K_W0 + slot] = w
-        self.k = k
+                by_slot[slot] = w
         self.term_slots = [(f"reward_{name}", slot) for slot, name in enumerate(task.reward_terms) if name]
+        return by_slot
 
-        # --- action layout ---
-        slots, kinds, p0, p1, names = [], [], [], [], []
-        bmax, cmax = params.max_velocity_gain, params.max_position_gain
-        gain_slots = [kn.SLOT_A, kn.SLOT_B, kn.SLOT_C] + ([kn.SLOT_D] if common_mode_acceleration else []) + \
-            [kn.SLOT_E, kn.SLOT_F]
+    def _config(self, h0: float, common_mode_acceleration: bool, privileged_obs: bool,
+                reward_weights: dict | None) -> np.ndarray:
+        """The shared configuration vector (layout ``K``) from the parameters, the task and the options."""
+        params, task = self.params, self.task
+        (u1lo, u1hi), (u2lo, u2hi) = params.finger_limits
+        w = self._reward_weights(reward_weights)
+        return pack(K, H=h0, NSUB=self.nsub_max, TASK=task.task_id, GAIN_BITS=params.gain_bits,
+                    CMD_LSB=TRAVEL / (2 ** params.command_bits - 1) if params.command_bits else 0.0,
+                    BMAX=params.max_velocity_gain, CMAX=params.max_position_gain,
+                    EMAX=params.max_cm_velocity_gain, FMAX=params.max_cm_position_gain,
+                    AMIN=acceleration_gain_limit(params),
+                    DMAX=MAX_CM_ACCELERATION_GAIN if common_mode_acceleration else 0.0,
+                    U1LO=u1lo, U1HI=u1hi, U2LO=u2lo, U2HI=u2hi, VSCALE=VELOCITY_SCALE, ASCALE=ACCELERATION_SCALE,
+                    FSCALE=task.force_scale, DURATION=self.duration, PRIV=1.0 if privileged_obs else 0.0,
+                    W0=w[0], W1=w[1], W2=w[2], W3=w[3], W4=w[4], POS_SCALE=task.position_scale,
+                    CENTER_SCALE=task.centering_scale, NOISE=1.0 if params.sensor_noise_rms > 0 else 0.0)
+
+    def _action_table(self, action_mode: str, control_reference: bool, common_mode_acceleration: bool,
+                      residual_scale: float, reference_scale: float) -> None:
+        """The action map: which slot (layout ``SLOT``) each action dimension drives and how (``KIND``,
+        parameters p0, p1), as the rows of ``ACT_CFG`` (layout ``ACT``); sets ``action_names``, ``n_act``."""
+        k = self.k
+        bmax, cmax = self.params.max_velocity_gain, self.params.max_position_gain
+        gain_slots = [SLOT.A, SLOT.B, SLOT.C] + ([SLOT.D] if common_mode_acceleration else []) + [SLOT.E, SLOT.F]
         absolute = {
-            kn.SLOT_A: (kn.KIND_ABS_LIN, k[kn.K_AMIN], -k[kn.K_AMIN]),
-            kn.SLOT_B: (kn.KIND_ABS_LOG, bmax / 255.0, math.log(255.0)),
-            kn.SLOT_C: (kn.KIND_ABS_LOG, cmax / 255.0, math.log(255.0)),
-            kn.SLOT_D: (kn.KIND_ABS_LIN, -k[kn.K_DMAX], 2 * k[kn.K_DMAX]),
-            kn.SLOT_E: (kn.KIND_ABS_LIN, -k[kn.K_EMAX], 2 * k[kn.K_EMAX]),
-            kn.SLOT_F: (kn.KIND_ABS_LIN, -k[kn.K_FMAX], 2 * k[kn.K_FMAX]),
-            kn.SLOT_U1: (kn.KIND_ABS_LIN, k[kn.K_U1LO], k[kn.K_U1HI] - k[kn.K_U1LO]),
-            kn.SLOT_U2: (kn.KIND_ABS_LIN, k[kn.K_U2LO], k[kn.K_U2HI] - k[kn.K_U2LO]),
+            SLOT.A: (KIND.ABS_LIN, k[K.AMIN], -k[K.AMIN]),
+            SLOT.B: (KIND.ABS_LOG, bmax / 255.0, math.log(255.0)),
+            SLOT.C: (KIND.ABS_LOG, cmax / 255.0, math.log(255.0)),
+            SLOT.D: (KIND.ABS_LIN, -k[K.DMAX], 2 * k[K.DMAX]),
+            SLOT.E: (KIND.ABS_LIN, -k[K.EMAX], 2 * k[K.EMAX]),
+            SLOT.F: (KIND.ABS_LIN, -k[K.FMAX], 2 * k[K.FMAX]),
+            SLOT.U1: (KIND.ABS_LIN, k[K.U1LO], k[K.U1HI] - k[K.U1LO]),
+            SLOT.U2: (KIND.ABS_LIN, k[K.U2LO], k[K.U2HI] - k[K.U2LO]),
         }
         ls = math.log(residual_scale)
         residual = {
-            kn.SLOT_A: (kn.KIND_RES_ADD, -k[kn.K_AMIN], 0.0),
-            kn.SLOT_B: (kn.KIND_RES_LOG, ls, 0.0),
-            kn.SLOT_C: (kn.KIND_RES_LOG, ls, 0.0),
-            kn.SLOT_D: (kn.KIND_RES_ADD, k[kn.K_DMAX], 0.0),
-            kn.SLOT_E: (kn.KIND_RES_ADD, k[kn.K_EMAX], 0.0),
-            kn.SLOT_F: (kn.KIND_RES_ADD, k[kn.K_FMAX], 0.0),
-            kn.SLOT_U1: (kn.KIND_RES_ADD, reference_scale, 0.0),
-            kn.SLOT_U2: (kn.KIND_RES_ADD, reference_scale, 0.0),
+            SLOT.A: (KIND.RES_ADD, -k[K.AMIN], 0.0),
+            SLOT.B: (KIND.RES_LOG, ls, 0.0),
+            SLOT.C: (KIND.RES_LOG, ls, 0.0),
+            SLOT.D: (KIND.RES_ADD, k[K.DMAX], 0.0),
+            SLOT.E: (KIND.RES_ADD, k[K.EMAX], 0.0),
+            SLOT.F: (KIND.RES_ADD, k[K.FMAX], 0.0),
+            SLOT.U1: (KIND.RES_ADD, reference_scale, 0.0),
+            SLOT.U2: (KIND.RES_ADD, reference_scale, 0.0),
         }
         table = absolute if action_mode == "absolute" else residual
-        for s in gain_slots + ([kn.SLOT_U1, kn.SLOT_U2] if control_reference else []):
-            kind, a0, a1 = table[s]
-            slots.append(s)
-            kinds.append(kind)
-            p0.append(a0)
-            p1.append(a1)
-            names.append(("u1", "u2", "a", "b", "c", "d", "e", "f")[s])
-        self.action_names = tuple(names)
-        self.slots = np.array(slots, dtype=np.int64)
-        self.kinds = np.array(kinds, dtype=np.int64)
-        self.p0 = np.array(p0)
-        self.p1 = np.array(p1)
+        slots = gain_slots + ([SLOT.U1, SLOT.U2] if control_reference else [])
+        self.action_names = tuple(SLOT._fields[s].lower() for s in slots)
         self.n_act = len(slots)
+        cfg = np.zeros((len(ACT), self.n_act))
+        for j, s in enumerate(slots):
+            cfg[ACT.SLOT, j] = s
+            cfg[ACT.KIND, j], cfg[ACT.P0, j], cfg[ACT.P1, j] = table[s]
+        self.ACT_CFG = cfg
+        self.slots = cfg[ACT.SLOT].astype(np.int64)
+        self.kinds = cfg[ACT.KIND].astype(np.int64)
+        self.p0 = cfg[ACT.P0].copy()
+        self.p1 = cfg[ACT.P1].copy()
 
-        # --- per-env arrays: the vectors share one (n, width) array (see kernel.R_*), the rest are 3-D ---
-        self.n_obs = kn.N_OBS_COMMON + len(task.task_obs) + (kn.N_PRIVILEGED if privileged_obs else 0)
-        widths = [dyn.N_STATE, dyn.N_AUX, dyn.N_PARAMS, N_CTF_STATE, N_CTF_CONFIG, 8, 8, self.n_act, kn.N_T,
-                  self.n_obs, kn.N_REWARD, dyn.N_STATE, dyn.N_STATE, dyn.N_OUT]
-        assert len(widths) == kn.N_ROW_BLOCKS
-        self.OFF = np.concatenate([[0], np.cumsum(widths)]).astype(np.int64)
+    def _allocate(self, hs: list[float], nsubs: list[int], privileged_obs: bool) -> None:
+        """The per-env arrays: the vectors share one (n, width) array ``ROWS`` (blocks: layout ``R``), the
+        per-substep buffers, the noise sequence and the episode history are 3-D."""
+        # the compiled step calls the task modules' reward and observation helpers, and the task modules
+        # subclass this module's classes: imported here, not at the top, so that the import order is free
+        from impedance_envs.gripper.envs import kernel
+
+        n, params = self.n, self.params
+        self.n_obs = N_OBS_COMMON + len(self.task.task_obs) + (N_PRIVILEGED if privileged_obs else 0)
+        widths = dict(X=dyn.N_STATE, AUX=dyn.N_AUX, P=dyn.N_PARAMS, SS=N_CTF_STATE, SC=N_CTF_CONFIG,
+                      BASE=len(SLOT), APPLIED=len(SLOT), ACT=self.n_act, TASK=len(T), OBS=self.n_obs,
+                      REW=N_REWARD, XBAK=dyn.N_STATE, SCRATCH=dyn.N_STATE, OUT=dyn.N_OUT)
+        self.OFF = np.concatenate([[0], np.cumsum([widths[b] for b in R._fields])]).astype(np.int64)
         self.ROWS = np.zeros((n, int(self.OFF[-1])))
         self._views()
         self.P[:] = dyn.pack_params(params, None)
-        self.ACT_CFG = np.array([self.slots, self.kinds, self.p0, self.p1], dtype=np.float64).reshape(4, self.n_act)
         self.U = np.zeros((n, self.nsub_max, 2))
         # noise samples per period
-        nh = max(-(-m // dyn.noise_hold_steps(self.params, h)) for m, h in zip(nsubs, hs, strict=False))
+        nh = max(-(-m // dyn.noise_hold_steps(params, h)) for m, h in zip(nsubs, hs, strict=True))
         self.noise_rows = nh * self.n_steps + 1
-        has_noise = params.sensor_noise_rms > 0
-        self.NOISE_EP = np.zeros((n, self.noise_rows if has_noise else 1, 2))
+        self.NOISE_EP = np.zeros((n, self.noise_rows if params.sensor_noise_rms > 0 else 1, 2))
         self.NOISE = np.zeros((n, self.nsub_max, 2))
         self.record_every_substep = False
         self.REC_X = np.zeros((n, self.nsub_max, dyn.N_STATE))
         self.REC_O = np.zeros((n, self.nsub_max, dyn.N_OUT))
-        self._fixed_step = None if self.auto_step else hs[0]
-        self.HIST = np.zeros((n, self.n_steps + 1, kn.N_H))
+        self.HIST = np.zeros((n, self.n_steps + 1, len(H)))
         self.DONE = np.zeros(n, dtype=np.bool_)
         self.episodes: list[dict | None] = [None] * n
         #: a TimeLimit shorter than ``duration`` ends the episode there (so that metrics are still reported)
         self.step_cap: int | None = None
-        self._step_fn = kn.step_parallel if parallel else kn.step_serial
-        self._bind()
+        self._step_fn = kernel.step_parallel if self.parallel else kernel.step_serial
+        self._observe_reset = kernel.observe_reset
 
     def set_physics_step(self, i: int, h: float) -> None:
-        """Row ``i``'s physics step, substeps per period, control and noise holds (kernel.T_H ...)."""
-        self.TASK[i, kn.T_H] = h
-        self.TASK[i, kn.T_NSUB] = steps_per_period(self.period, h)
-        self.TASK[i, kn.T_HOLD] = dyn.hold_steps_for(self.params, h)
-        self.TASK[i, kn.T_NOISE_HOLD] = dyn.noise_hold_steps(self.params, h)
+        """Row ``i``'s physics step, substeps per period, control and noise holds (layout T.H ...)."""
+        self.TASK[i, T.H] = h
+        self.TASK[i, T.NSUB] = steps_per_period(self.period, h)
+        self.TASK[i, T.HOLD] = dyn.hold_steps_for(self.params, h)
+        self.TASK[i, T.NOISE_HOLD] = dyn.noise_hold_steps(self.params, h)
 
     @property
     def h(self) -> float:
-        """Physics step of row 0 [s] (per row: ``TASK[:, kernel.T_H]``)."""
-        return float(self.TASK[0, kn.T_H])
+        """Physics step of row 0 [s] (per row: ``TASK[:, T.H]``)."""
+        return float(self.TASK[0, T.H])
 
     @property
     def nsub(self) -> int:
-        """Physics steps per agent period of row 0 (per row: ``TASK[:, kernel.T_NSUB]``)."""
-        return int(self.TASK[0, kn.T_NSUB])
+        """Physics steps per agent period of row 0 (per row: ``TASK[:, T.NSUB]``)."""
+        return int(self.TASK[0, T.NSUB])
 
     # --- reset and step ---
     def reset_row(self, i: int, rng: np.random.Generator, options: dict | None) -> None:
@@ -350,7 +393,7 @@ class GripperCore:
         self.episodes[i] = episode
         self.AUX[i] = 0.0
         self.TASK[i] = 0.0
-        self.TASK[i, kn.T_DONE] = self.n_steps if self.step_cap is None else min(self.n_steps, self.step_cap)
+        self.TASK[i, T.DONE] = self.n_steps if self.step_cap is None else min(self.n_steps, self.step_cap)
         self.HIST[i] = 0.0
         self.BASE[i] = 0.0
         self.task.setup(self, i, episode)  # sets P, X, SC, SS, TASK targets
@@ -360,7 +403,7 @@ class GripperCore:
         if self.params.sensor_noise_rms > 0:
             sigma = self.params.sensor_noise_rms
             self.NOISE_EP[i] = rng.normal(0.0, sigma, size=(self.noise_rows, 2))
-        kn.observe_reset(self.X[i], self.AUX[i], self.P[i], self.SS[i], self.SC[i], self.BASE[i], self.APPLIED[i],
+        self._observe_reset(self.X[i], self.AUX[i], self.P[i], self.SS[i], self.SC[i], self.BASE[i], self.APPLIED[i],
                          self.k, self.TASK[i], self.NOISE_EP[i], self.HIST[i], self.OBS[i], self.SCRATCH[i],
                          self.OUT[i])
 
@@ -370,7 +413,7 @@ class GripperCore:
             self.ACT[:] = actions
         self._step_fn(*self._args)
 
-    _BLOCKS = ("X", "AUX", "P", "SS", "SC", "BASE", "APPLIED", "ACT", "TASK", "OBS", "REW", "XBAK", "SCRATCH", "OUT")
+    _BLOCKS = R._fields
 
     def _views(self) -> None:
         """Named (n, width) views of the blocks of ``ROWS`` (``self.X`` etc.)."""
@@ -404,7 +447,7 @@ class GripperCore:
         out = np.empty((values.shape[0], self.n_act), dtype=np.float32)
         for j, (s, kind) in enumerate(zip(self.slots, self.kinds, strict=False)):
             v = values[:, s]
-            if kind == kn.KIND_ABS_LOG:
+            if kind == KIND.ABS_LOG:
                 x = 2.0 * np.log(np.maximum(v, self.p0[j]) / self.p0[j]) / self.p1[j] - 1.0
             else:
                 x = 2.0 * (v - self.p0[j]) / self.p1[j] - 1.0 if self.p1[j] > 0 else np.zeros_like(v)
@@ -418,9 +461,9 @@ class GripperCore:
         return self.encode(self.BASE)
 
     def metrics(self, i: int) -> dict:
-        n = int(self.TASK[i, kn.T_STEP])
+        n = int(self.TASK[i, T.STEP])
         m = self.task.metrics(self.HIST[i, : n + 1], self.TASK[i], n)
-        m["diverged"] = bool(self.TASK[i, kn.T_DIVERGED] > 0)
+        m["diverged"] = bool(self.TASK[i, T.DIVERGED] > 0)
         if m["diverged"]:  # diverging never scores better than any finished episode
             m.update(self.task.worst_metrics(m))
             m["success"] = False
@@ -431,8 +474,9 @@ class GripperCore:
         ball = self.P[:, dyn.P_BALL] > 0
         params = self.P[:, [dyn.P_R, dyn.P_M3, dyn.P_K3, dyn.P_P3]].copy()
         params[~ball] = np.nan
-        return {"contact_force": self.OUT[:, [dyn.O_FL, dyn.O_FR]].copy(), "finger_position": self.X[:, [0, 4]].copy(),
-                "ball_position": self.X[:, 8].copy(), "ball_velocity": self.X[:, 9].copy(),
+        return {"contact_force": self.OUT[:, [dyn.O_FL, dyn.O_FR]].copy(),
+                "finger_position": self.X[:, [S.X1, S.X2]].copy(),
+                "ball_position": self.X[:, S.XB].copy(), "ball_velocity": self.X[:, S.VB].copy(),
                 "ball": dict(zip(("radius", "mass", "stiffness", "damping"), params.T, strict=False))}
 
     def privileged(self, i: int) -> dict:
@@ -440,8 +484,8 @@ class GripperCore:
         o = self.OUT[i].tolist()
         x = self.X[i].tolist()
         ball = self.episodes[i].get("ball_dict")
-        return {"contact_force": (o[dyn.O_FL], o[dyn.O_FR]), "finger_position": (x[0], x[4]),
-                "ball_position": x[8], "ball_velocity": x[9], "ball": dict(ball) if ball else None}
+        return {"contact_force": (o[dyn.O_FL], o[dyn.O_FR]), "finger_position": (x[S.X1], x[S.X2]),
+                "ball_position": x[S.XB], "ball_velocity": x[S.VB], "ball": dict(ball) if ball else None}
 
 
 _COMMON_KW = dict(physics_step=DEFAULT_PHYSICS_STEP, period=DEFAULT_PERIOD, action_mode="residual",
@@ -535,7 +579,7 @@ class GripperEnv(_Common, gym.Env):
                                 core.APPLIED[0].copy()))
         rew = core.REW[0].tolist()
         done = bool(core.DONE[0])
-        terminated = bool(core.TASK[0, kn.T_DIVERGED] > 0)
+        terminated = bool(core.TASK[0, T.DIVERGED] > 0)
         info = {name: rew[slot] for name, slot in self._names}
         info["privileged"] = core.privileged(0)
         if done:
@@ -639,7 +683,7 @@ class GripperVectorEnv(_Common, VectorEnv):
         core.step(check_action(actions, (self.num_envs, core.n_act), name="actions", labels=core.action_names))
         rewards = core.REW.sum(axis=1)
         done = core.DONE.copy()
-        terminated = core.TASK[:, kn.T_DIVERGED] > 0
+        terminated = core.TASK[:, T.DIVERGED] > 0
         truncated = done & ~terminated
         info: dict[str, Any] = {name: core.REW[:, slot].copy() for name, slot in self._names}
         info["privileged"] = core.privileged_batch()

@@ -6,103 +6,65 @@ import math
 
 import numpy as np
 
-from impedance_envs._validation import check_options
+import numba as nb
+
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.control import (PAPER_POSITION_GAIN, CloseToForce, close_to_force_reset)
-from impedance_envs.gripper.envs import kernel as kn
+from impedance_envs.gripper.control import PAPER_POSITION_GAIN, CloseToForce, close_to_force_reset
 from impedance_envs.gripper.envs.base import (GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit,
                                               check_baseline, check_positive)
+from impedance_envs.gripper.envs.objects import OBS, ObjectDistribution, observe_target_force
+from impedance_envs.gripper.envs.terms import (CHATTER_CAP, FORCE_ERROR_CAP, centering_term, chatter_term,
+                                               grip_force_term, holding_chatter)
+from impedance_envs.gripper.layout import TASK_GRASP, H, K, S, T, reward_slots
 from impedance_envs.gripper.metrics import settle_time
-from impedance_envs.gripper.params import FULLY_OPEN, Ball, GripperParams
+from impedance_envs.gripper.params import FULLY_OPEN, GripperParams
 
-#: Object distribution of the grasp tasks (unknown objects to grip): radius 0.5-2.5 cm, mass 0.05-1 kg, stiffness log-uniform 1e2-1e6 N/m,
-#: damping log-uniform 0.01-100 N s/m, off centre by up to 1 cm (the Fig. 5 ball sits at +1 cm).
-DEFAULT_RANGES = dict(radius_range=(0.005, 0.025), mass_range=(0.05, 1.0), stiffness_range=(1e2, 1e6),
-                      damping_range=(0.01, 100.0), position_range=(-0.01, 0.01), target_force_range=(2.0, 20.0))
-#: A target grip force is feasible only if each finger presses the ball by at most this fraction of its radius.
-MAX_PENETRATION_FRACTION = 0.5
-_LOG = ("stiffness_range", "damping_range")
+#: Worst first-impact error |first impact / target - 1|: touched results are clipped to it, and an episode that
+#: never touches the object (or diverges) scores it -- so never touching is never better than any touch.
+FIRST_IMPACT_ERROR_CAP = 10.0
 
-
-def _check_range(name, r, positive=True):
-    try:
-        if isinstance(r, (str, bytes)) or len(r) != 2 or any(isinstance(v, (bool, str, bytes)) for v in r):
-            raise TypeError
-        lo, hi = float(r[0]), float(r[1])
-    except (TypeError, ValueError, IndexError):
-        raise ValueError(f"{name} must be a pair of numbers (low, high), got {r!r}") from None
-    if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi) or (positive and lo <= 0):
-        raise ValueError(f"{name} must be finite with low <= high{' and low > 0' if positive else ''}, got {r!r}")
-    return lo, hi
+REWARD_TERMS = ("force", "impact", "centering", "chatter", "diverged")
+#: Reward slots of GripperGrasp-v0 (``REW.FORCE`` ...).
+REW = reward_slots(REWARD_TERMS)
+#: The task entry of the observation, the target force, is the object tasks' (``OBS.TARGET_FORCE``).
+observe = observe_target_force
 
 
-class ObjectDistribution:
-    """Samples the grasped ball and the target grip force; ``options`` fix any of them (reset options)."""
+@nb.njit(cache=True, error_model="numpy")
+def first_impact_error(peak, target):
+    """min(|peak / target - 1|, FIRST_IMPACT_ERROR_CAP): how far the first impact is from the target force."""
+    e = abs(peak / target - 1.0)
+    return e if e < FIRST_IMPACT_ERROR_CAP else FIRST_IMPACT_ERROR_CAP
 
-    def __init__(self, max_force: float = math.inf, **ranges):
-        #: the largest grip force the drivers can hold, I_max * Km/rg (44 N with Sec. IV's data)
-        self.max_force = max_force
-        unknown = set(ranges) - set(DEFAULT_RANGES)
-        if unknown:
-            raise ValueError(f"unknown argument {sorted(unknown)[0]!r}")
-        self.ranges = {}
-        for name, default in DEFAULT_RANGES.items():
-            self.ranges[name] = _check_range(name, ranges.get(name, default), positive=name != "position_range")
-        if self.ranges["target_force_range"][1] > max_force:
-            raise ValueError(f"target_force_range {self.ranges['target_force_range']!r}: the upper end must be <= "
-                             f"{max_force:.4g} N, the drivers' current limit times Km/rg")
-        r_max = FULLY_OPEN - 1e-3  # a sampled ball is kept 1 mm inside the open fingers
-        if self.ranges["radius_range"][1] >= r_max:
-            raise ValueError(f"radius_range {self.ranges['radius_range']!r}: the upper end must be < {r_max} m "
-                             f"(the open fingers are +-{FULLY_OPEN} m apart from the centre; 1 mm margin)")
 
-    def sample(self, rng: np.random.Generator, options: dict | None, centered: bool = False) -> tuple[Ball, float]:
-        options = check_options(options)
-        unknown = set(options) - {"ball", "target_force"}
-        if unknown:
-            raise ValueError(f"unknown reset option {sorted(unknown)[0]!r}; known: 'ball', 'target_force'")
-        values = {}
-        for field in ("radius", "mass", "stiffness", "damping", "position"):
-            lo, hi = self.ranges[f"{field}_range"]
-            if f"{field}_range" in _LOG:
-                values[field] = float(math.exp(rng.uniform(math.log(lo), math.log(hi))))
-            else:
-                values[field] = float(rng.uniform(lo, hi))
-        if centered:
-            values["position"] = 0.0
-        given = options.get("ball")
-        if isinstance(given, Ball):
-            given = given.to_dict()
-        if given is not None:
-            if not isinstance(given, dict):
-                raise ValueError(f"options['ball'] must be a dict of Ball fields or a Ball, got {given!r}")
-            Ball.from_dict(dict(given))  # validates names and values
-            values.update({key: float(v) for key, v in given.items()})
-        # keep a sampled (not a given) position inside the open fingers
-        if given is None or "position" not in given:
-            room = FULLY_OPEN - values["radius"] - 1e-3
-            values["position"] = float(np.clip(values["position"], -room, room))
-        ball = Ball(**values)
-        target = options.get("target_force")
-        if target is None:
-            target = float(rng.uniform(*self.ranges["target_force_range"]))
-            target = min(target, MAX_PENETRATION_FRACTION * ball.stiffness * ball.radius)
-        elif isinstance(target, bool) or not isinstance(target, (int, float)) or not math.isfinite(target) \
-                or target <= 0:
-            raise ValueError(f"options['target_force'] must be a finite number > 0, got {target!r}")
-        elif target > self.max_force:
-            raise ValueError(f"options['target_force'] = {target!r} N exceeds {self.max_force:.4g} N, the largest "
-                             "grip the drivers can hold (current limit times Km/rg)")
-        return ball, float(target)
+@nb.njit(cache=True, error_model="numpy")
+def reward(x, task, k, fl, fr, peak, switches, fi_before, done, diverged, inv_n, rew):
+    """GripperGrasp-v0's reward terms of one step (the env docstring's Rewards) into their slots of ``rew``."""
+    ft = task[T.TARGET_FORCE]
+    rew[REW.FORCE] = grip_force_term(k[K.W0 + REW.FORCE], fl, fr, ft, inv_n)
+    # the first impact, scored once: when it ends (the finger separates), else at the episode end (peak so far);
+    # never touched by the end scores the cap (the worst first-impact error)
+    if not diverged:
+        state = task[T.FI_STATE]
+        if (fi_before < 2.0 and state == 2.0) or (done and state == 1.0):
+            rew[REW.IMPACT] = -k[K.W0 + REW.IMPACT] * first_impact_error(task[T.FI_PEAK], ft)
+        elif done and state == 0.0:
+            rew[REW.IMPACT] = -k[K.W0 + REW.IMPACT] * FIRST_IMPACT_ERROR_CAP
+    rew[REW.CENTERING] = centering_term(k[K.W0 + REW.CENTERING], x[S.XB], k[K.CENTER_SCALE], inv_n)
+    rew[REW.CHATTER] = chatter_term(k[K.W0 + REW.CHATTER], switches)
 
 
 class GraspTask(Task):
-    task_id = kn.TASK_GRASP
+    task_id = TASK_GRASP
     default_duration = 0.5
-    reward_terms = ("force", "impact", "centering", "chatter", "diverged")
+    reward_terms = REWARD_TERMS
     default_weights = (1.0, 1.0, 1.0, 0.002, 100.0)
     task_obs = ("target_force", "time")
     option_keys = ("ball", "target_force")  # reset(options=...) keys
+    centering_scale = 0.01
+    #: the observation layout and the reward slots (this module's)
+    OBS = OBS
+    REW = REW
 
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
                  baseline_acceleration_gain: float | None = None,
@@ -133,8 +95,8 @@ class GraspTask(Task):
         core.P[i] = dyn.pack_params(self.params, ball)
         core.X[i] = dyn.initial_state(self.params, ball)
         core.SC[i] = CloseToForce(grip_force=episode["target_force"], **self.baseline).config()
-        close_to_force_reset(core.SS[i], core.SC[i], 0.0, core.X[i, 0], core.X[i, 4])
-        core.TASK[i, kn.T_TARGET_FORCE] = episode["target_force"]
+        close_to_force_reset(core.SS[i], core.SC[i], 0.0, core.X[i, S.X1], core.X[i, S.X2])
+        core.TASK[i, T.TARGET_FORCE] = episode["target_force"]
 
     def metrics(self, hist, task, n):
         return grasp_metrics(hist, task, n, self.success_impact_ratio, self.success_centering,
@@ -143,53 +105,43 @@ class GraspTask(Task):
     def worst_metrics(self, m: dict) -> dict:
         """A diverged episode scores the worst value of every error metric (and no success)."""
         target = m["target_force"]
-        return {"first_impact_error": kn.FIRST_IMPACT_ERROR_CAP, "settle_time": math.inf,
-                "grip_force_error": kn.FORCE_ERROR_CAP * target, "grip_force_error_relative": kn.FORCE_ERROR_CAP,
-                "centering_error": FULLY_OPEN, "chatter": kn.CHATTER_CAP, "success": False}
-
-
-def _holding_chatter(hist) -> float:
-    """Gear-face switches per second over the steps in which both fingers touch the object (clipped to
-    ``kernel.CHATTER_CAP``)."""
-    held = (hist[1:, kn.H_FL] > 0) & (hist[1:, kn.H_FR] > 0)
-    if not held.any():
-        return 0.0
-    dt = float(np.diff(hist[:, kn.H_TIME])[0])
-    return min(float(hist[1:, kn.H_SWITCHES][held].sum() / (held.sum() * dt)), kn.CHATTER_CAP)
+        return {"first_impact_error": FIRST_IMPACT_ERROR_CAP, "settle_time": math.inf,
+                "grip_force_error": FORCE_ERROR_CAP * target, "grip_force_error_relative": FORCE_ERROR_CAP,
+                "centering_error": FULLY_OPEN, "chatter": CHATTER_CAP, "success": False}
 
 
 def grasp_metrics(hist, task, n, impact_ratio=1.5, centering=2e-3, force_tolerance=0.1,
                   settle_fraction=0.9) -> dict:
     """Episode metrics of GripperGrasp-v0 (the env docstring's table). Conventions that keep the task from being
     gamed: an episode that never touches the object scores ``first_impact_error`` = the cap
-    (:data:`~impedance_envs.gripper.envs.kernel.FIRST_IMPACT_ERROR_CAP`, 10; touched results are clipped to it);
+    (:data:`FIRST_IMPACT_ERROR_CAP`, 10; touched results are clipped to it);
     ``settle_time`` is inf when the force never settles; ``grip_force_error`` clips each sample's error to
     ``FORCE_ERROR_CAP`` (2) x target. (A diverged episode is overwritten by :meth:`GraspTask.worst_metrics`.)"""
-    target = float(task[kn.T_TARGET_FORCE])
-    time = hist[:, kn.H_TIME]
-    force = 0.5 * (hist[:, kn.H_FL] + hist[:, kn.H_FR])
+    target = float(task[T.TARGET_FORCE])
+    time = hist[:, H.TIME]
+    force = 0.5 * (hist[:, H.FL] + hist[:, H.FR])
     tail = slice(max(1, n - max(1, n // 5) + 1), n + 1)  # last 20 % of the steps
-    touched = task[kn.T_FI_STATE] >= 1.0
+    touched = task[T.FI_STATE] >= 1.0
     st = settle_time(time[1:], force[1:], target, 0.05 * target) if n > 0 else math.inf
     # success: within force_tolerance of the target from settle_fraction of the episode on (and touched, ...)
     st_success = settle_time(time[1:], force[1:], target, force_tolerance * target) if n > 0 else math.inf
     deadline = time[0] + settle_fraction * (time[n] - time[0]) if n > 0 else 0.0
-    err = float(np.mean(np.minimum(np.abs(force[tail] - target), kn.FORCE_ERROR_CAP * target)))
-    cerr = float(np.mean(np.abs(hist[tail, kn.H_XB])))
-    first = float(task[kn.T_FI_PEAK]) if touched else 0.0
-    fie = float(kn.first_impact_error(first, target)) if touched else kn.FIRST_IMPACT_ERROR_CAP
+    err = float(np.mean(np.minimum(np.abs(force[tail] - target), FORCE_ERROR_CAP * target)))
+    cerr = float(np.mean(np.abs(hist[tail, H.XB])))
+    first = float(task[T.FI_PEAK]) if touched else 0.0
+    fie = float(first_impact_error(first, target)) if touched else FIRST_IMPACT_ERROR_CAP
     return {
         "first_impact_force": first,
-        "first_impact_time": float(task[kn.T_FI_TIME]) if touched else math.inf,
+        "first_impact_time": float(task[T.FI_TIME]) if touched else math.inf,
         "first_impact_error": fie,
         "touched": bool(touched),
-        "peak_force": float(hist[1:, kn.H_PEAK].max()) if n > 0 else 0.0,
+        "peak_force": float(hist[1:, H.PEAK].max()) if n > 0 else 0.0,
         "target_force": target,
         "settle_time": float(st),
         "grip_force_error": err,
         "grip_force_error_relative": err / target,
         "centering_error": cerr,
-        "chatter": _holding_chatter(hist),
+        "chatter": holding_chatter(hist),
         "success": bool(touched and st_success <= deadline + 1e-12 and first <= impact_ratio * target
                         and cerr <= centering),
     }

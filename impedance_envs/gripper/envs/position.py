@@ -4,17 +4,44 @@ from __future__ import annotations
 
 import math
 
+import numba as nb
 import numpy as np
 
+from impedance_envs._validation import check_number, check_options
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.control import C_TAU, CloseToForce, close_to_force_reset
-from impedance_envs.gripper.envs import kernel as kn
-from impedance_envs._validation import check_number, check_options
 from impedance_envs.gripper.envs.base import (ENV_DIFFERENTIATOR_TAU, POSITION_MAX_PHYSICS_STEP, GripperEnv,
-                                              GripperVectorEnv, Task, check_positive)
-from impedance_envs.gripper.envs.grasp import _check_range
+                                              GripperVectorEnv, Task, check_positive, check_range)
+from impedance_envs.gripper.envs.terms import CHATTER_CAP, FORCE_ERROR_CAP, chatter_term
+from impedance_envs.gripper.layout import TASK_POSITION, H, K, S, T, observation_layout, reward_slots
 from impedance_envs.gripper.metrics import settle_time
 from impedance_envs.gripper.params import FULLY_OPEN, TRAVEL, GripperParams
+
+REWARD_TERMS = ("position", "chatter", None, None, "diverged")
+#: Reward slots of GripperPosition-v0 (``REW.POSITION``, ``REW.CHATTER``, ``REW.DIVERGED``).
+REW = reward_slots(REWARD_TERMS)
+#: Observation of GripperPosition-v0: the common entries, the two target positions, the time, the privileged.
+OBS = observation_layout("TARGET1", "TARGET2")
+
+
+@nb.njit(cache=True, error_model="numpy")
+def observe(task, k, obs):
+    """The task entries of the observation (target positions over the open position); returns the index of
+    the time entry that follows."""
+    ifo = 1.0 / FULLY_OPEN
+    obs[OBS.TARGET1] = task[T.TARGET1] * ifo
+    obs[OBS.TARGET2] = task[T.TARGET2] * ifo
+    return OBS.TIME
+
+
+@nb.njit(cache=True, error_model="numpy")
+def reward(x, task, k, fl, fr, peak, switches, fi_before, done, diverged, inv_n, rew):
+    """GripperPosition-v0's reward terms of one step (the env docstring's Rewards) into their slots of
+    ``rew``."""
+    err = (abs(x[S.X1] - task[T.TARGET1]) + abs(x[S.X2] - task[T.TARGET2])) / k[K.POS_SCALE]
+    rew[REW.POSITION] = -k[K.W0 + REW.POSITION] * min(err, FORCE_ERROR_CAP) * inv_n
+    rew[REW.CHATTER] = chatter_term(k[K.W0 + REW.CHATTER], switches)
+
 
 #: Position gain of the baseline [A/m]: "high position gain" of Sec. V (about 11,000 N/m), critically damped
 #: by (29) with b = 30 A s/m, which under sensor noise makes the gears chatter unless lowered after 50 ms.
@@ -22,12 +49,15 @@ BASELINE_POSITION_GAIN = 2000.0
 
 
 class PositionTask(Task):
-    task_id = kn.TASK_POSITION
+    task_id = TASK_POSITION
     default_duration = 0.2
-    reward_terms = ("position", "chatter", None, None, "diverged")
+    reward_terms = REWARD_TERMS
     default_weights = (1.0, 0.01, 0.0, 0.0, 100.0)
     task_obs = ("target_left", "target_right", "time")
     option_keys = ("start", "target")  # reset(options=...) keys
+    #: the observation layout and the reward slots (this module's)
+    OBS = OBS
+    REW = REW
     max_physics_step = POSITION_MAX_PHYSICS_STEP
 
     def __init__(self, params: GripperParams, period: float, baseline_position_gain: float = BASELINE_POSITION_GAIN,
@@ -36,8 +66,8 @@ class PositionTask(Task):
                  **unknown):
         if unknown:
             raise ValueError(f"unknown argument {sorted(unknown)[0]!r}")
-        self.start_range = _check_range("start_range", start_range, positive=False)
-        self.target_range = _check_range("target_range", target_range, positive=False)
+        self.start_range = check_range("start_range", start_range, positive=False)
+        self.target_range = check_range("target_range", target_range, positive=False)
         for name, r in (("start_range", self.start_range), ("target_range", self.target_range)):
             if r[0] < -FULLY_OPEN or r[1] > 0:
                 raise ValueError(f"{name} (left finger; the right one mirrors it) must lie in [-{FULLY_OPEN}, 0], "
@@ -83,26 +113,26 @@ class PositionTask(Task):
         cfg[C_TAU] = 0.0  # a step input, not the closing exponential
         core.SC[i] = cfg
         close_to_force_reset(core.SS[i], cfg, 0.0, left, r)
-        core.TASK[i, kn.T_TARGET1] = t1
-        core.TASK[i, kn.T_TARGET2] = t2
+        core.TASK[i, T.TARGET1] = t1
+        core.TASK[i, T.TARGET2] = t2
 
     def metrics(self, hist, task, n):
-        time = hist[1:, kn.H_TIME]
-        target = np.array([task[kn.T_TARGET1], task[kn.T_TARGET2]])
-        x = hist[1:, [kn.H_X1, kn.H_X2]]
+        time = hist[1:, H.TIME]
+        target = np.array([task[T.TARGET1], task[T.TARGET2]])
+        x = hist[1:, [H.X1, H.X2]]
         err = np.abs(x - target).max(axis=1)
         st = settle_time(time, err, 0.0, self.settle_tolerance) if n else math.inf
-        move = np.abs(hist[0, [kn.H_X1, kn.H_X2]] - target)
+        move = np.abs(hist[0, [H.X1, H.X2]] - target)
         # past the target in the direction of the move
-        direction = np.sign(target - hist[0, [kn.H_X1, kn.H_X2]])
+        direction = np.sign(target - hist[0, [H.X1, H.X2]])
         over = np.maximum(0.0, ((x - target) * direction).max(axis=0)) if n else np.zeros(2)
         tail = slice(max(0, n - max(1, n // 5)), n)
-        dt = float(hist[1, kn.H_TIME] - hist[0, kn.H_TIME]) if n else 1.0
+        dt = float(hist[1, H.TIME] - hist[0, H.TIME]) if n else 1.0
         holding = time >= st if math.isfinite(st) else np.zeros(n, dtype=bool)
         if not holding.any():
             holding = np.zeros(n, dtype=bool)
             holding[tail] = True
-        chatter = min(float(hist[1:, kn.H_SWITCHES][holding].sum() / (holding.sum() * dt)), kn.CHATTER_CAP) \
+        chatter = min(float(hist[1:, H.SWITCHES][holding].sum() / (holding.sum() * dt)), CHATTER_CAP) \
             if n else 0.0
         return {
             "target_left": float(target[0]), "target_right": float(target[1]),
@@ -115,8 +145,8 @@ class PositionTask(Task):
 
     def worst_metrics(self, m: dict) -> dict:
         """A diverged episode scores the worst value of every error metric (and no success)."""
-        return {"settle_time": math.inf, "final_position_error": TRAVEL, "overshoot": kn.FORCE_ERROR_CAP,
-                "chatter": kn.CHATTER_CAP, "success": False}
+        return {"settle_time": math.inf, "final_position_error": TRAVEL, "overshoot": FORCE_ERROR_CAP,
+                "chatter": CHATTER_CAP, "success": False}
 
 
 class GripperPositionEnv(GripperEnv):

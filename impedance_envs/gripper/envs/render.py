@@ -12,7 +12,7 @@ import os
 import numpy as np
 
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.envs import kernel as kn
+from impedance_envs.gripper.layout import K, S
 from impedance_envs.gripper.params import FULLY_OPEN
 
 #: Scene: table, gripper body, two fingers on slides (x), the ball on the table (x). Metres.
@@ -106,7 +106,7 @@ def _prefer_headless_gl() -> None:
 def render_frame(renderer: GripperRenderer, core, i: int) -> np.ndarray:
     x = core.X[i]
     has_ball = core.P[i, dyn.P_BALL] > 0
-    return renderer.render(x[0], x[4], x[8] if has_ball else None, core.P[i, dyn.P_R])
+    return renderer.render(x[S.X1], x[S.X2], x[S.XB] if has_ball else None, core.P[i, dyn.P_R])
 
 
 def plot_episode(env, trace: list, path=None):
@@ -128,10 +128,10 @@ def plot_episode(env, trace: list, path=None):
     time = np.arange(len(xs)) * h
     tk = (np.arange(len(trace)) + 0.5) * core.period
     fig, ax = plt.subplots(5, 1, figsize=(7.5, 10), sharex=True)
-    ax[0].plot(time, xs[:, 0] * 100, label="left finger")
-    ax[0].plot(time, xs[:, 4] * 100, label="right finger")
+    ax[0].plot(time, xs[:, S.X1] * 100, label="left finger")
+    ax[0].plot(time, xs[:, S.X2] * 100, label="right finger")
     if core.P[0, dyn.P_BALL] > 0:
-        ax[0].plot(time, xs[:, 8] * 100, label="ball", color="g")
+        ax[0].plot(time, xs[:, S.XB] * 100, label="ball", color="g")
     ax[0].plot(tk, gains[:, 0] * 100, "--", lw=0.8, label="command left")
     ax[0].plot(tk, gains[:, 1] * 100, "--", lw=0.8, label="command right")
     ax[0].set_ylabel("position [cm]")
@@ -148,8 +148,8 @@ def plot_episode(env, trace: list, path=None):
     ax[3].set_ylabel("contact force [N]")
     for j, name in enumerate("abcdef"):
         k = core.k
-        full = {"a": -k[kn.K_AMIN], "b": k[kn.K_BMAX], "c": k[kn.K_CMAX], "d": k[kn.K_DMAX] or 1.0,
-                "e": k[kn.K_EMAX], "f": k[kn.K_FMAX]}[name]
+        full = {"a": -k[K.AMIN], "b": k[K.BMAX], "c": k[K.CMAX], "d": k[K.DMAX] or 1.0,
+                "e": k[K.EMAX], "f": k[K.FMAX]}[name]
         ax[4].step(tk, gains[:, 2 + j] / full, where="mid", label=name)
     ax[4].set_ylabel("gain / full scale")
     ax[4].set_xlabel("time [s]")

@@ -15,10 +15,10 @@ import math
 import numpy as np
 
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs.gripper.envs.grasp import GripperGraspEnv
 from impedance_envs.gripper.envs.position import GripperPositionEnv
 from impedance_envs.gripper.envs.transport import GripperTransportEnv
+from impedance_envs.gripper.layout import T
 from impedance_envs.gripper.metrics import first_impact
 from impedance_envs.gripper.params import Ball
 
@@ -102,8 +102,8 @@ def record_inputs(cls, opts, action_kind, window, after=0.02):
     for k in range(n):
         env.step(act)
         rows.append(core.APPLIED[0].copy())
-        if window is None and t_fi is None and core.TASK[0, kn.T_FI_STATE] >= 1.0:
-            t_fi = core.TASK[0, kn.T_FI_TIME]
+        if window is None and t_fi is None and core.TASK[0, T.FI_STATE] >= 1.0:
+            t_fi = core.TASK[0, T.FI_TIME]
         if window is None and t_fi is not None and (k + 1) * period >= t_fi + after:
             break
     applied = np.array(rows)

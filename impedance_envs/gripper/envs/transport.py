@@ -4,16 +4,37 @@ from __future__ import annotations
 
 import math
 
+import numba as nb
 import numpy as np
 
-from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.control import (C_C, PAPER_POSITION_GAIN, CloseToForce, close_to_force_hold)
-from impedance_envs.gripper.envs import kernel as kn
 from impedance_envs._validation import check_number, check_options
+from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.control import C_C, PAPER_POSITION_GAIN, CloseToForce, close_to_force_hold
 from impedance_envs.gripper.envs.base import (GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit,
-                                              check_baseline, check_positive)
-from impedance_envs.gripper.envs.grasp import ObjectDistribution, _check_range, _holding_chatter
+                                              check_baseline, check_positive, check_range)
+from impedance_envs.gripper.envs.objects import OBS, ObjectDistribution, observe_target_force
+from impedance_envs.gripper.envs.terms import (CHATTER_CAP, FORCE_ERROR_CAP, centering_term, chatter_term,
+                                               grip_force_term, holding_chatter)
+from impedance_envs.gripper.layout import TASK_TRANSPORT, H, K, S, T, reward_slots
 from impedance_envs.gripper.params import FULLY_OPEN, Ball, Gains, GripperParams, critical_velocity_gain
+
+REWARD_TERMS = ("force", "overshoot", "centering", "chatter", "diverged")
+#: Reward slots of GripperTransport-v0 (``REW.FORCE`` ...).
+REW = reward_slots(REWARD_TERMS)
+#: The task entry of the observation, the target force, is the object tasks' (``OBS.TARGET_FORCE``).
+observe = observe_target_force
+
+
+@nb.njit(cache=True, error_model="numpy")
+def reward(x, task, k, fl, fr, peak, switches, fi_before, done, diverged, inv_n, rew):
+    """GripperTransport-v0's reward terms of one step (the env docstring's Rewards) into their slots of
+    ``rew``."""
+    ft = task[T.TARGET_FORCE]
+    rew[REW.FORCE] = grip_force_term(k[K.W0 + REW.FORCE], fl, fr, ft, inv_n)
+    over = peak - ft if peak > ft else 0.0
+    rew[REW.OVERSHOOT] = -k[K.W0 + REW.OVERSHOOT] * min(over / ft, FORCE_ERROR_CAP) * inv_n
+    rew[REW.CENTERING] = centering_term(k[K.W0 + REW.CENTERING], x[S.XB], k[K.CENTER_SCALE], inv_n)
+    rew[REW.CHATTER] = chatter_term(k[K.W0 + REW.CHATTER], switches)
 
 
 def held_state(params: GripperParams, ball: Ball, force: float, c: float) -> tuple[np.ndarray, tuple]:
@@ -22,26 +43,29 @@ def held_state(params: GripperParams, ball: Ball, force: float, c: float) -> tup
     backlash by force/kg (the face that pushes inward); armature current and driver pole at force/(Km/rg);
     commands off the fingers by force/(c*Km/rg) (symmetric, so f cancels: App. B dy[16]); filters at rest."""
     kf = params.force_per_amp
-    rg, H, kg = params.pinion_radius, params.backlash, params.gear_stiffness
+    rg, Hb, kg = params.pinion_radius, params.backlash, params.gear_stiffness
     d = force / ball.stiffness
     x1 = ball.position - ball.radius + d
     x2 = ball.position + ball.radius - d
     x = dyn.initial_state(params, ball, x1, x2)
-    x[2] = (x1 + H + force / kg) / rg
-    x[6] = (x2 - H - force / kg) / rg
+    x[S.TH1] = (x1 + Hb + force / kg) / rg
+    x[S.TH2] = (x2 - Hb - force / kg) / rg
     i = force / kf
-    x[dyn.S_CMD1], x[dyn.S_CMD2] = i, -i  # the armature currents track them: slew deficits 0
+    x[S.CMD1], x[S.CMD2] = i, -i  # the armature currents track them: slew deficits 0
     delta = force / (c * kf)
     return x, (x1 + delta, x2 - delta)
 
 
 class TransportTask(Task):
-    task_id = kn.TASK_TRANSPORT
+    task_id = TASK_TRANSPORT
     default_duration = 0.5
-    reward_terms = ("force", "overshoot", "centering", "chatter", "diverged")
+    reward_terms = REWARD_TERMS
     default_weights = (1.0, 1.0, 0.1, 0.002, 100.0)
     task_obs = ("target_force", "time")
     option_keys = ("ball", "target_force", "acceleration", "frequency")  # reset(options=...) keys
+    #: the observation layout and the reward slots (this module's)
+    OBS = OBS
+    REW = REW
 
     def __init__(self, params: GripperParams, period: float, baseline_stiffness: float | None = None,
                  baseline_acceleration_gain: float | None = None,
@@ -50,8 +74,8 @@ class TransportTask(Task):
         ranges.setdefault("position_range", (0.0, 0.0))
         self.objects = ObjectDistribution(max_force=params.current_limit * params.force_per_amp, **ranges)
         self.force_scale = self.objects.ranges["target_force_range"][1]
-        self.acceleration_range = _check_range("acceleration_range", acceleration_range, positive=False)
-        self.frequency_range = _check_range("frequency_range", frequency_range)
+        self.acceleration_range = check_range("acceleration_range", acceleration_range, positive=False)
+        self.frequency_range = check_range("frequency_range", frequency_range)
         if self.acceleration_range[0] < 0:
             raise ValueError(f"acceleration_range must be >= 0, got {acceleration_range!r}")
         if baseline_stiffness is not None or baseline_acceleration_gain is not None:
@@ -106,15 +130,15 @@ class TransportTask(Task):
         core.X[i] = x
         core.SC[i] = cfg
         close_to_force_hold(core.SS[i], cfg, 0.0, u1, u2, *dyn.armature_currents(x, params.current_limit))
-        core.TASK[i, kn.T_TARGET_FORCE] = force
+        core.TASK[i, T.TARGET_FORCE] = force
 
     def metrics(self, hist, task, n):
-        target = float(task[kn.T_TARGET_FORCE])
+        target = float(task[T.TARGET_FORCE])
         rows = slice(1, n + 1)
-        force = 0.5 * (hist[rows, kn.H_FL] + hist[rows, kn.H_FR])
-        xb = hist[rows, kn.H_XB]
-        lost = (hist[rows, kn.H_FL] <= 0) | (hist[rows, kn.H_FR] <= 0)
-        err = float(np.mean(np.minimum(np.abs(force - target), kn.FORCE_ERROR_CAP * target))) if n else 0.0
+        force = 0.5 * (hist[rows, H.FL] + hist[rows, H.FR])
+        xb = hist[rows, H.XB]
+        lost = (hist[rows, H.FL] <= 0) | (hist[rows, H.FR] <= 0)
+        err = float(np.mean(np.minimum(np.abs(force - target), FORCE_ERROR_CAP * target))) if n else 0.0
         cerr = float(np.sqrt(np.mean(xb ** 2))) if n else 0.0
         dropped = bool(lost.any())
         return {
@@ -123,12 +147,12 @@ class TransportTask(Task):
             "grip_force_error_relative": err / target,
             "grip_force_std": float(force.std()) if n else 0.0,
             "grip_force_std_relative": float(force.std()) / target if n else 0.0,
-            "min_grip_force": float(np.minimum(hist[rows, kn.H_FL], hist[rows, kn.H_FR]).min()) if n else 0.0,
-            "peak_force": float(hist[rows, kn.H_PEAK].max()) if n else 0.0,
+            "min_grip_force": float(np.minimum(hist[rows, H.FL], hist[rows, H.FR]).min()) if n else 0.0,
+            "peak_force": float(hist[rows, H.PEAK].max()) if n else 0.0,
             "centering_error": cerr,
             "max_centering_error": float(np.abs(xb).max()) if n else 0.0,
-            "contact_lost_time": float(lost.sum() * (hist[1, kn.H_TIME] - hist[0, kn.H_TIME])) if n else 0.0,
-            "chatter": _holding_chatter(hist[: n + 1]),
+            "contact_lost_time": float(lost.sum() * (hist[1, H.TIME] - hist[0, H.TIME])) if n else 0.0,
+            "chatter": holding_chatter(hist[: n + 1]),
             "success": bool(not dropped and cerr <= self.success_centering
                             and err / target <= self.success_force_error),
         }
@@ -136,10 +160,10 @@ class TransportTask(Task):
     def worst_metrics(self, m: dict) -> dict:
         """A diverged episode scores the worst value of every error metric (and no success)."""
         target = m["target_force"]
-        return {"grip_force_error": kn.FORCE_ERROR_CAP * target, "grip_force_error_relative": kn.FORCE_ERROR_CAP,
-                "grip_force_std": kn.FORCE_ERROR_CAP * target, "grip_force_std_relative": kn.FORCE_ERROR_CAP,
+        return {"grip_force_error": FORCE_ERROR_CAP * target, "grip_force_error_relative": FORCE_ERROR_CAP,
+                "grip_force_std": FORCE_ERROR_CAP * target, "grip_force_std_relative": FORCE_ERROR_CAP,
                 "min_grip_force": 0.0, "centering_error": FULLY_OPEN,
-                "max_centering_error": FULLY_OPEN, "contact_lost_time": self.duration, "chatter": kn.CHATTER_CAP,
+                "max_centering_error": FULLY_OPEN, "contact_lost_time": self.duration, "chatter": CHATTER_CAP,
                 "success": False}
 
 
