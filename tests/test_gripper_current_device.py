@@ -7,6 +7,7 @@ import pytest
 
 from impedance_envs.gripper import Ball, Gains, GripperParams, simulate
 from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.layout import S
 from impedance_envs.gripper.metrics import first_impact
 from impedance_envs.gripper.reference import simulate_lsoda
 
@@ -31,7 +32,7 @@ def test_listing_device_tracks_the_clipped_command_or_slews_at_the_voltage_limit
     tr = fig5(-0.11, sample_interval=5e-6)
     p = GripperParams()
     ic = np.clip(tr.current_command, -p.current_limit, p.current_limit)
-    slewing = tr.state[:, [dyn.S_SLEW1, dyn.S_SLEW2]] != 0.0
+    slewing = tr.state[:, [S.SLEW1, S.SLEW2]] != 0.0
     # the closing's 10 cm/s step saturates the drivers (measured: slewing 89 % of the first 10 ms, 26 % of the
     # ringing grip after 30 ms at this marginal a), and the device also tracks (the checks below need both)
     first = tr.time < 0.01
@@ -47,7 +48,7 @@ def test_listing_device_tracks_the_clipped_command_or_slews_at_the_voltage_limit
     assert within.sum() > 0.95 * (~slewing).sum()
     np.testing.assert_allclose(tr.motor_voltage[within], v_req[within], atol=1e-9)
     # the slew deficit never points away from the command: V has the sign of Ic - Ia
-    e = tr.state[:, [dyn.S_SLEW1, dyn.S_SLEW2]]
+    e = tr.state[:, [S.SLEW1, S.SLEW2]]
     assert np.all(np.sign(tr.motor_voltage[slewing]) == -np.sign(e[slewing]))
 
 
@@ -80,7 +81,7 @@ def test_result_does_not_depend_on_the_step(lsoda_fig5, a, step):
 def test_lsoda_reference_switches_modes_like_the_listing(lsoda_fig5):
     ref = lsoda_fig5[-0.11]
     p = GripperParams()
-    slewing = ref.state[:, [dyn.S_SLEW1, dyn.S_SLEW2]] != 0.0
+    slewing = ref.state[:, [S.SLEW1, S.SLEW2]] != 0.0
     assert slewing.any()
     np.testing.assert_allclose(np.abs(ref.motor_voltage[slewing]), p.voltage_limit, rtol=1e-9)
     ic = np.clip(ref.current_command, -p.current_limit, p.current_limit)

@@ -19,6 +19,7 @@ import numpy as np
 from scipy.optimize import root
 
 from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.layout import S
 from impedance_envs.gripper.params import Ball, Gains, GripperParams
 from impedance_envs.gripper.sim import simulate
 
@@ -53,7 +54,7 @@ class Linearization:
 def dynamic_states(params: GripperParams) -> np.ndarray:
     """Indices of the states that are dynamic at a static grip (module docstring)."""
     if params.current_model == "listing":
-        return np.array([i for i in range(dyn.N_STATE) if i not in (dyn.S_SLEW1, dyn.S_SLEW2)])
+        return np.array([i for i in range(dyn.N_STATE) if i not in (S.SLEW1, S.SLEW2)])
     return np.arange(dyn.N_STATE)
 
 
