@@ -30,14 +30,14 @@ REW = reward_slots(REWARD_TERMS)
 observe = observe_target_force
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True)
 def first_impact_error(peak, target):
     """min(|peak / target - 1|, FIRST_IMPACT_ERROR_CAP): how far the first impact is from the target force."""
     e = abs(peak / target - 1.0)
     return e if e < FIRST_IMPACT_ERROR_CAP else FIRST_IMPACT_ERROR_CAP
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def reward(x, task, k, fl, fr, peak, switches, fi_before, done, diverged, inv_n, rew):
     """GripperGrasp-v0's reward terms of one step (the env docstring's Rewards) into their slots of ``rew``."""
     ft = task[T.TARGET_FORCE]

@@ -87,7 +87,7 @@ class ObjectDistribution:
 OBS = observation_layout("TARGET_FORCE")
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def observe_target_force(task, k, obs):
     """The task entry of the object tasks' observation (target grip force over ``K.FSCALE``); returns the index
     of the time entry that follows."""

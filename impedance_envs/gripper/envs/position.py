@@ -24,7 +24,7 @@ REW = reward_slots(REWARD_TERMS)
 OBS = observation_layout("TARGET1", "TARGET2")
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def observe(task, k, obs):
     """The task entries of the observation (target positions over the open position); returns the index of
     the time entry that follows."""
@@ -34,7 +34,7 @@ def observe(task, k, obs):
     return OBS.TIME
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def reward(x, task, k, fl, fr, peak, switches, fi_before, done, diverged, inv_n, rew):
     """GripperPosition-v0's reward terms of one step (the env docstring's Rewards) into their slots of
     ``rew``."""

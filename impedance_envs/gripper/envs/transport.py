@@ -25,7 +25,7 @@ REW = reward_slots(REWARD_TERMS)
 observe = observe_target_force
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, inline="always", error_model="numpy")
 def reward(x, task, k, fl, fr, peak, switches, fi_before, done, diverged, inv_n, rew):
     """GripperTransport-v0's reward terms of one step (the env docstring's Rewards) into their slots of
     ``rew``."""
