@@ -18,7 +18,7 @@ from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.envs.grasp import GripperGraspEnv
 from impedance_envs.gripper.envs.position import GripperPositionEnv
 from impedance_envs.gripper.envs.transport import GripperTransportEnv
-from impedance_envs.gripper.layout import T
+from impedance_envs.gripper.layout import S, T
 from impedance_envs.gripper.metrics import first_impact
 from impedance_envs.gripper.params import Ball
 
@@ -119,7 +119,7 @@ def record_inputs(cls, opts, action_kind, window, after=0.02):
 
 def replay(x0, p, t, U, G, h, period):
     """The env's physics (one dyn.advance per agent period, commands held) at step h, every step recorded."""
-    n = int(round(period / h))
+    n = dyn.steps_per_period(period, h, "period", "h")
     x = x0.copy()
     aux = dyn.new_aux()
     xs = np.empty((len(t) * n + 1, dyn.N_STATE))
@@ -158,7 +158,7 @@ def compare(ref, run):
     # positions at the run's step points against the reference linearly interpolated between its 5 us samples
     # (interpolation error ~ acceleration * (5 us)^2 / 8 < 0.05 um here)
     ok = t <= t_r[-1] + 1e-12
-    dpos = max(np.abs(xs[ok, j] - np.interp(t[ok], t_r, x_r[:, j])).max() for j in (0, 4, 8))
+    dpos = max(np.abs(xs[ok, j] - np.interp(t[ok], t_r, x_r[:, j])).max() for j in (S.X1, S.X2, S.XB))
     out = {"pos": float(dpos)}
     pk_ref = max(refined_peak(f_r[:, 0]), refined_peak(f_r[:, 1]))
     if pk_ref > 0:
