@@ -19,6 +19,7 @@ from dataclasses import dataclass, field, replace
 import numba as nb
 import numpy as np
 
+from impedance_envs.gripper.layout import CF, CS, SLOT, pack
 from impedance_envs.gripper.params import FULLY_OPEN, Gains, GripperParams, critical_velocity_gain
 
 #: Sec. IV: "the 50-ms exponential appeared to yield the best overall results".
@@ -127,23 +128,21 @@ class OpenLoop(Supervisor):
 
 
 # --- Close-to-force schedule, compiled: one implementation for simulate(), the single and the batched envs ---
-# Configuration vector of one supervised gripper (rows of an (N, N_CTF_CONFIG) array in the batched envs):
-(C_GRIP, C_KF, C_C, C_A, C_B_FULL, C_B_HOLD, C_E, C_F, C_TAU, C_HIGH, C_MOVING_SPEED, C_CONTACT_SPEED,
- C_CONTACT_ERROR, C_FILTER_W, C_FORCE_STEP, C_TARGET1, C_TARGET2, C_FORCE_PHASE, N_CTF_CONFIG) = range(19)
-# State vector (rows of an (N, N_CTF_STATE) array): closing start, move time, contact flags, command width.
-(S_START1, S_START2, S_T0, S_LAST_MOVE, S_IN1, S_IN2, S_HAS_WIDTH, S_WIDTH, S_CENTER, S_VEL1, S_VEL2, S_CUR1,
- S_CUR2, N_CTF_STATE) = range(14)
+# Configuration vector of one supervised gripper (layout CF; rows of an (N, N_CTF_CONFIG) array in the batched
+# envs) and its state vector (layout CS): closing start, move time, contact flags, command width.
+N_CTF_CONFIG = len(CF)
+N_CTF_STATE = len(CS)
 
 
 @nb.njit(cache=True, error_model="numpy")
 def close_to_force_reset(s, cfg, t, y1, y2):
     """Start a closing at time ``t`` from the measured positions (y1, y2): see :class:`CloseToForce`."""
     s[:] = 0.0
-    s[S_START1] = y1
-    s[S_START2] = y2
-    s[S_T0] = t
-    s[S_LAST_MOVE] = t
-    s[S_CENTER] = 0.5 * (cfg[C_TARGET1] + cfg[C_TARGET2])
+    s[CS.START1] = y1
+    s[CS.START2] = y2
+    s[CS.T0] = t
+    s[CS.LAST_MOVE] = t
+    s[CS.CENTER] = 0.5 * (cfg[CF.TARGET1] + cfg[CF.TARGET2])
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -151,65 +150,65 @@ def close_to_force_hold(s, cfg, t, u1, u2, i1, i2):
     """Start in the holding phase (object already grasped, commands (u1, u2), armature currents (i1, i2) at
     rest): the force loop only."""
     s[:] = 0.0
-    s[S_START1] = u1
-    s[S_START2] = u2
-    s[S_T0] = t - 1e3
-    s[S_LAST_MOVE] = t - 1e3
-    s[S_IN1] = 1.0
-    s[S_IN2] = 1.0
-    s[S_HAS_WIDTH] = 1.0
-    s[S_WIDTH] = u2 - u1
-    s[S_CENTER] = 0.5 * (u1 + u2)
-    s[S_CUR1] = i1
-    s[S_CUR2] = i2
+    s[CS.START1] = u1
+    s[CS.START2] = u2
+    s[CS.T0] = t - 1e3
+    s[CS.LAST_MOVE] = t - 1e3
+    s[CS.IN1] = 1.0
+    s[CS.IN2] = 1.0
+    s[CS.HAS_WIDTH] = 1.0
+    s[CS.WIDTH] = u2 - u1
+    s[CS.CENTER] = 0.5 * (u1 + u2)
+    s[CS.CUR1] = i1
+    s[CS.CUR2] = i2
 
 
 @nb.njit(cache=True, error_model="numpy")
 def close_to_force_step(s, cfg, t, y1, y2, v1, v2, i1, i2, out):
     """One period of :class:`CloseToForce` on the measurement (positions y, velocity estimates v, armature
     currents i) at time t. Writes (u1, u2, a, b, c, d, e, f) into ``out`` and updates the state ``s``."""
-    w = cfg[C_FILTER_W]
-    s[S_VEL1] += w * (v1 - s[S_VEL1])
-    s[S_VEL2] += w * (v2 - s[S_VEL2])
-    s[S_CUR1] += w * (i1 - s[S_CUR1])
-    s[S_CUR2] += w * (i2 - s[S_CUR2])
-    if abs(s[S_VEL1]) > cfg[C_MOVING_SPEED] or abs(s[S_VEL2]) > cfg[C_MOVING_SPEED]:
-        s[S_LAST_MOVE] = t
-    if s[S_HAS_WIDTH] == 0.0:
+    w = cfg[CF.FILTER_W]
+    s[CS.VEL1] += w * (v1 - s[CS.VEL1])
+    s[CS.VEL2] += w * (v2 - s[CS.VEL2])
+    s[CS.CUR1] += w * (i1 - s[CS.CUR1])
+    s[CS.CUR2] += w * (i2 - s[CS.CUR2])
+    if abs(s[CS.VEL1]) > cfg[CF.MOVING_SPEED] or abs(s[CS.VEL2]) > cfg[CF.MOVING_SPEED]:
+        s[CS.LAST_MOVE] = t
+    if s[CS.HAS_WIDTH] == 0.0:
         # exponential closing toward the targets (Sec. IV, Fig. 8); tau <= 0 is a step
-        tau = cfg[C_TAU]
+        tau = cfg[CF.TAU]
         wexp = 0.0
-        if t < s[S_T0]:
+        if t < s[CS.T0]:
             wexp = 1.0
         elif tau > 0.0:
-            wexp = math.exp(-(t - s[S_T0]) / tau)
-        u1 = cfg[C_TARGET1] + (s[S_START1] - cfg[C_TARGET1]) * wexp
-        u2 = cfg[C_TARGET2] + (s[S_START2] - cfg[C_TARGET2]) * wexp
-        if cfg[C_FORCE_PHASE] > 0.0 and t - s[S_T0] > 0.25 * tau:
+            wexp = math.exp(-(t - s[CS.T0]) / tau)
+        u1 = cfg[CF.TARGET1] + (s[CS.START1] - cfg[CF.TARGET1]) * wexp
+        u2 = cfg[CF.TARGET2] + (s[CS.START2] - cfg[CF.TARGET2]) * wexp
+        if cfg[CF.FORCE_PHASE] > 0.0 and t - s[CS.T0] > 0.25 * tau:
             # a finger that has stopped short of its command is on the object (left closes toward +x)
-            if abs(s[S_VEL1]) < cfg[C_CONTACT_SPEED] and (u1 - y1) > cfg[C_CONTACT_ERROR]:
-                s[S_IN1] = 1.0
-            if abs(s[S_VEL2]) < cfg[C_CONTACT_SPEED] and -(u2 - y2) > cfg[C_CONTACT_ERROR]:
-                s[S_IN2] = 1.0
-        if s[S_IN1] > 0.0 and s[S_IN2] > 0.0:
-            s[S_HAS_WIDTH] = 1.0
-            s[S_WIDTH] = u2 - u1
-            s[S_CENTER] = 0.5 * (u1 + u2)
-    if s[S_HAS_WIDTH] > 0.0:
+            if abs(s[CS.VEL1]) < cfg[CF.CONTACT_SPEED] and (u1 - y1) > cfg[CF.CONTACT_ERROR]:
+                s[CS.IN1] = 1.0
+            if abs(s[CS.VEL2]) < cfg[CF.CONTACT_SPEED] and -(u2 - y2) > cfg[CF.CONTACT_ERROR]:
+                s[CS.IN2] = 1.0
+        if s[CS.IN1] > 0.0 and s[CS.IN2] > 0.0:
+            s[CS.HAS_WIDTH] = 1.0
+            s[CS.WIDTH] = u2 - u1
+            s[CS.CENTER] = 0.5 * (u1 + u2)
+    if s[CS.HAS_WIDTH] > 0.0:
         # squeeze force from the armature currents (Sec. II: static gear force = Km/rg * Ia), integral action
-        kf = cfg[C_KF]
-        force = 0.5 * kf * (s[S_CUR1] - s[S_CUR2])
-        s[S_WIDTH] -= cfg[C_FORCE_STEP] * (cfg[C_GRIP] - force) / (cfg[C_C] * kf)
-        u1 = s[S_CENTER] - 0.5 * s[S_WIDTH]
-        u2 = s[S_CENTER] + 0.5 * s[S_WIDTH]
-    out[0] = u1
-    out[1] = u2
-    out[2] = cfg[C_A]
-    out[3] = cfg[C_B_FULL] if t - s[S_LAST_MOVE] < cfg[C_HIGH] else cfg[C_B_HOLD]
-    out[4] = cfg[C_C]
-    out[5] = 0.0
-    out[6] = cfg[C_E]
-    out[7] = cfg[C_F]
+        kf = cfg[CF.KF]
+        force = 0.5 * kf * (s[CS.CUR1] - s[CS.CUR2])
+        s[CS.WIDTH] -= cfg[CF.FORCE_STEP] * (cfg[CF.GRIP] - force) / (cfg[CF.C] * kf)
+        u1 = s[CS.CENTER] - 0.5 * s[CS.WIDTH]
+        u2 = s[CS.CENTER] + 0.5 * s[CS.WIDTH]
+    out[SLOT.U1] = u1
+    out[SLOT.U2] = u2
+    out[SLOT.A] = cfg[CF.A]
+    out[SLOT.B] = cfg[CF.B_FULL] if t - s[CS.LAST_MOVE] < cfg[CF.HIGH] else cfg[CF.B_HOLD]
+    out[SLOT.C] = cfg[CF.C]
+    out[SLOT.D] = 0.0
+    out[SLOT.E] = cfg[CF.E]
+    out[SLOT.F] = cfg[CF.F]
 
 
 @dataclass
@@ -233,7 +232,7 @@ class CloseToForce(Supervisor):
     its stability limit, :mod:`impedance_envs.gripper.linearize`) the instantaneous force ripples about it.
 
     The schedule itself is the compiled :func:`close_to_force_step` on the vectors :meth:`config` and
-    ``state`` (layouts ``C_*``, ``S_*``), which the gripper environments run for a whole batch; this class
+    ``state`` (layouts ``layout.CF``, ``layout.CS``), which the gripper environments run for a whole batch; this class
     is its :class:`Supervisor` front end for :func:`~impedance_envs.gripper.simulate`.
     """
 
@@ -268,26 +267,14 @@ class CloseToForce(Supervisor):
         self._started = False
 
     def config(self, force_phase: bool = True) -> np.ndarray:
-        """The configuration vector (layout ``C_*``) of :func:`close_to_force_step`."""
-        c = np.zeros(N_CTF_CONFIG)
-        c[C_GRIP] = self.grip_force
-        c[C_KF] = self.params.force_per_amp
-        c[C_C] = self.position_gain
-        c[C_A] = self.full.a
-        c[C_B_FULL] = self.full.b
-        c[C_B_HOLD] = self.hold.b
-        c[C_E] = self.full.e
-        c[C_F] = self.full.f
-        c[C_TAU] = self.closing_tau
-        c[C_HIGH] = self.high_velocity_time
-        c[C_MOVING_SPEED] = self.moving_speed
-        c[C_CONTACT_SPEED] = self.contact_speed
-        c[C_CONTACT_ERROR] = self.contact_error
-        c[C_FILTER_W] = min(1.0, self.period / self.filter_tau)
-        c[C_FORCE_STEP] = self.force_rate * self.period
-        c[C_TARGET1], c[C_TARGET2] = self.close_target
-        c[C_FORCE_PHASE] = 1.0 if force_phase else 0.0
-        return c
+        """The configuration vector (layout ``CF``) of :func:`close_to_force_step`."""
+        target1, target2 = self.close_target
+        return pack(CF, GRIP=self.grip_force, KF=self.params.force_per_amp, C=self.position_gain, A=self.full.a,
+                    B_FULL=self.full.b, B_HOLD=self.hold.b, E=self.full.e, F=self.full.f, TAU=self.closing_tau,
+                    HIGH=self.high_velocity_time, MOVING_SPEED=self.moving_speed,
+                    CONTACT_SPEED=self.contact_speed, CONTACT_ERROR=self.contact_error,
+                    FILTER_W=min(1.0, self.period / self.filter_tau), FORCE_STEP=self.force_rate * self.period,
+                    TARGET1=target1, TARGET2=target2, FORCE_PHASE=1.0 if force_phase else 0.0)
 
     def reset(self, m: Measurement) -> None:
         self._cfg = self.config()
@@ -296,12 +283,12 @@ class CloseToForce(Supervisor):
 
     @property
     def in_contact(self) -> np.ndarray:
-        return self.state[[S_IN1, S_IN2]] > 0.0
+        return self.state[[CS.IN1, CS.IN2]] > 0.0
 
     @property
     def width(self) -> float | None:
         """Command width u2 - u1 of the force loop once both fingers touch (None before)."""
-        return float(self.state[S_WIDTH]) if self.state[S_HAS_WIDTH] > 0.0 else None
+        return float(self.state[CS.WIDTH]) if self.state[CS.HAS_WIDTH] > 0.0 else None
 
     def __call__(self, m: Measurement):
         if not self._started:

@@ -37,6 +37,15 @@ def pack(lay, **values) -> np.ndarray:
 #: (current commands) and the two slew deficits (see :mod:`~impedance_envs.gripper.dynamics`).
 S = layout("State", "X1 V1 TH1 W1 X2 V2 TH2 W2 XB VB RC_V1 RC_A1 RC_V2 RC_A2 RC_VC RC_AC CMD1 CMD2 SLEW1 SLEW2")
 
+#: Close-to-force schedule (:mod:`~impedance_envs.gripper.control`): its configuration (grip force, Km/rg,
+#: position gain, gains a, b (full and holding), e, f, closing time constant, high-velocity time, moving and
+#: contact speeds, contact error, filter weight, force step per period, targets, force phase on) and its state
+#: (closing start, start time, last move, contact flags, command width and centre, filtered velocities and
+#: currents).
+CF = layout("CloseToForceConfig", "GRIP KF C A B_FULL B_HOLD E F TAU HIGH MOVING_SPEED CONTACT_SPEED "
+            "CONTACT_ERROR FILTER_W FORCE_STEP TARGET1 TARGET2 FORCE_PHASE")
+CS = layout("CloseToForceState", "START1 START2 T0 LAST_MOVE IN1 IN2 HAS_WIDTH WIDTH CENTER VEL1 VEL2 CUR1 CUR2")
+
 #: Task ids, the compiled step's dispatch to the task modules' reward and observation helpers.
 TASK_GRASP, TASK_TRANSPORT, TASK_POSITION = range(3)
 

@@ -9,11 +9,11 @@ import numpy as np
 
 from impedance_envs._validation import check_number, check_options
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.control import C_TAU, CloseToForce, close_to_force_reset
+from impedance_envs.gripper.control import CloseToForce, close_to_force_reset
 from impedance_envs.gripper.envs.base import (ENV_DIFFERENTIATOR_TAU, POSITION_MAX_PHYSICS_STEP, GripperEnv,
                                               GripperVectorEnv, Task, check_positive, check_range)
 from impedance_envs.gripper.envs.terms import CHATTER_CAP, FORCE_ERROR_CAP, chatter_term
-from impedance_envs.gripper.layout import TASK_POSITION, H, K, S, T, observation_layout, reward_slots
+from impedance_envs.gripper.layout import CF, TASK_POSITION, H, K, S, T, observation_layout, reward_slots
 from impedance_envs.gripper.metrics import settle_time
 from impedance_envs.gripper.params import FULLY_OPEN, TRAVEL, GripperParams
 
@@ -110,7 +110,7 @@ class PositionTask(Task):
         core.X[i] = dyn.initial_state(self.params, None, left, r)
         # "move finger" (Sec. V): a step of the commands, critical damping, high velocity gain for 50 ms only
         cfg = CloseToForce(close_target=(t1, t2), **self.baseline).config(force_phase=False)
-        cfg[C_TAU] = 0.0  # a step input, not the closing exponential
+        cfg[CF.TAU] = 0.0  # a step input, not the closing exponential
         core.SC[i] = cfg
         close_to_force_reset(core.SS[i], cfg, 0.0, left, r)
         core.TASK[i, T.TARGET1] = t1

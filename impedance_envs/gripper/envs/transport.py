@@ -9,13 +9,13 @@ import numpy as np
 
 from impedance_envs._validation import check_number, check_options
 from impedance_envs.gripper import dynamics as dyn
-from impedance_envs.gripper.control import C_C, PAPER_POSITION_GAIN, CloseToForce, close_to_force_hold
+from impedance_envs.gripper.control import PAPER_POSITION_GAIN, CloseToForce, close_to_force_hold
 from impedance_envs.gripper.envs.base import (GripperEnv, GripperVectorEnv, Task, acceleration_gain_limit,
                                               check_baseline, check_positive, check_range)
 from impedance_envs.gripper.envs.objects import OBS, ObjectDistribution, observe_target_force
 from impedance_envs.gripper.envs.terms import (CHATTER_CAP, FORCE_ERROR_CAP, centering_term, chatter_term,
                                                grip_force_term, holding_chatter)
-from impedance_envs.gripper.layout import TASK_TRANSPORT, H, K, S, T, reward_slots
+from impedance_envs.gripper.layout import CF, TASK_TRANSPORT, H, K, S, T, reward_slots
 from impedance_envs.gripper.params import FULLY_OPEN, Ball, Gains, GripperParams, critical_velocity_gain
 
 REWARD_TERMS = ("force", "overshoot", "centering", "chatter", "diverged")
@@ -118,7 +118,7 @@ class TransportTask(Task):
         ball, force = episode["ball"], episode["target_force"]
         params = self.params
         cfg = CloseToForce(grip_force=force, **self.baseline).config()
-        c = Gains(c=cfg[C_C]).quantized(params).c
+        c = Gains(c=cfg[CF.C]).quantized(params).c
         x, (u1, u2) = held_state(params, ball, force, c)
         u1, u2 = (float(v) for v in params.quantize_command(np.array([u1, u2])))
         p = dyn.pack_params(params, ball)
