@@ -9,13 +9,15 @@ import sys
 
 import pytest
 
+# The rendering tests use the backend the probe below checks: EGL unless the caller chose one. Set before any test
+# module imports mujoco, which reads MUJOCO_GL once at import.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 @functools.lru_cache(maxsize=1)
 def gl_context() -> tuple[bool, str]:
     """Probe an offscreen OpenGL context for MuJoCo in a subprocess (a failing GLFW/EGL backend may abort)."""
     code = "import mujoco; r = mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 16, 16); r.close()"
     env = dict(os.environ)
-    env.setdefault("MUJOCO_GL", "egl")
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
     if res.returncode != 0:
         return False, (f"no offscreen OpenGL context with MUJOCO_GL={env['MUJOCO_GL']!r} (install libegl1 or "
