@@ -3,7 +3,8 @@ hyperparameter file.
 
 ``wrappers: [{history: {length: 4}}]`` in ``train/hyperparams/<algo>.yml`` wraps every training and
 evaluation env the same way (the wrapper list is saved in the run's config.yaml, and ``eval.compare``
-rebuilds it from there).
+rebuilds it from there). The batched gripper envs take the same list: :func:`apply_vec_wrappers` wraps their
+SB3 VecEnv with the :data:`VEC_WRAPPERS` of the same names, which give the same observations and rewards.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from collections import deque
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.vec_env import VecEnvWrapper
 
 
 class ObservationHistory(gym.ObservationWrapper):
@@ -52,39 +54,136 @@ class ObservationHistory(gym.ObservationWrapper):
         return np.concatenate(list(self._frames)).astype(self.observation_space.dtype, copy=False)
 
 
+def _check_force_term(core, band: float, weight: float) -> None:
+    """``band``/``weight`` are usable and ``core`` is a gripper task whose first reward term is the force term.
+
+    The force term is -w*min(|F - F_t|/F_t, 2)/n (the env docstring's Rewards; w its weight, n the steps of
+    the episode), so ``reward_force >= threshold`` holds exactly when the error is within ``band``. Reading the
+    env's own term (identical bit for bit in the single and the batched env) rather than recomputing the
+    error from the contact forces keeps the one formula in the kernel."""
+    if not 0.0 < band < 2.0:
+        raise ValueError(f"force_band_bonus: band must be in (0, 2) (the force term is clipped at 2), got {band!r}")
+    if not np.isfinite(weight):
+        raise ValueError(f"force_band_bonus: weight must be finite, got {weight!r}")
+    task = getattr(core, "task", None)
+    if task is None or not task.reward_terms or task.reward_terms[0] != "force":
+        raise ValueError("force_band_bonus needs a gripper env whose first reward term is 'force' (GripperGrasp, "
+                         "GripperTransport)")
+    from impedance_envs.gripper.envs import kernel as kn
+
+    w = float(core.k[kn.K_W0])
+    if not w > 0:
+        raise ValueError("force_band_bonus reads the env's force term: its reward weight must be > 0, got "
+                         f"{w!r}")
+
+
+def _force_term_threshold(core, band: float) -> np.ndarray:
+    """Per row of ``core``: the ``reward_force`` value at a relative force error of exactly ``band``, -w*band/n
+    with n the steps of the row's episode (the kernel's 1/n)."""
+    from impedance_envs.gripper.envs import kernel as kn
+
+    return -float(core.k[kn.K_W0]) * band / core.TASK[:, kn.T_DONE]
+
+
 class ForceBandBonus(gym.Wrapper):
     """Training-time shaping for the grasp: ``+weight`` in every step whose mean contact force is within
     ``band`` (relative) of the target, logged as ``info["reward_band"]``.
 
     The env's own force term, -|F - F_t|/F_t, is almost as happy with 10 % as with 1 % error, while the ``settle_time``
     metric counts settling only within 5 % (from then on); this bonus rewards exactly being inside the band. It reads
-    the true contact force from ``info["privileged"]`` -- reward only, never the observation -- and leaves
-    ``info["metrics"]`` untouched, so evaluation is unaffected.
+    the relative force error from the env's ``reward_force`` term (true contact forces: reward only, never the
+    observation) and leaves ``info["metrics"]`` untouched, so evaluation is unaffected. :class:`VecForceBandBonus`
+    is the same bonus on the batched env (equal bit for bit on the same seeds).
     """
 
     def __init__(self, env: gym.Env, band: float = 0.05, weight: float = 1.0):
         super().__init__(env)
         self.band, self.weight = float(band), float(weight)
+        self._core = getattr(env.unwrapped, "core", None)
+        _check_force_term(self._core, self.band, self.weight)
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        episode = getattr(self.env.unwrapped, "episode", None) or {}
-        target = episode.get("target_force")
-        force = info.get("privileged", {}).get("contact_force")
-        bonus = 0.0
-        if target and force is not None:
-            f = float(np.mean(force))
-            bonus = self.weight if abs(f - target) <= self.band * target else 0.0
+        threshold = _force_term_threshold(self._core, self.band)[0]
+        bonus = self.weight if info["reward_force"] >= threshold else 0.0
         info["reward_band"] = bonus
         return obs, reward + bonus, terminated, truncated, info
 
 
+class VecForceBandBonus(VecEnvWrapper):
+    """:class:`ForceBandBonus` on an SB3 VecEnv over the batched gripper env (``infos[i]["reward_force"]``)."""
+
+    def __init__(self, venv, band: float = 0.05, weight: float = 1.0):
+        super().__init__(venv)
+        self.band, self.weight = float(band), float(weight)
+        inner = venv
+        while not hasattr(inner, "core") and hasattr(inner, "venv"):  # through other VecEnv wrappers
+            inner = inner.venv
+        self._core = getattr(inner, "core", None)
+        _check_force_term(self._core, self.band, self.weight)
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        rewards = np.array(rewards, copy=True)
+        # the episode length of a row that was just reset is the same as its finished episode's
+        threshold = _force_term_threshold(self._core, self.band)
+        for i, info in enumerate(infos):
+            bonus = self.weight if info["reward_force"] >= threshold[i] else 0.0
+            info["reward_band"] = bonus
+            rewards[i] += bonus
+        return obs, rewards, dones, infos
+
+
+class VecObservationHistory(VecEnvWrapper):
+    """:class:`ObservationHistory` on an SB3 VecEnv: the last ``length`` observations of each env, newest last,
+    filled with the first observation at every reset (also at auto-resets, where SB3 puts the finished episode's
+    last observation in ``infos[i]["terminal_observation"]``, stacked here too). Equal to the single wrapper
+    under DummyVecEnv on the same seeds."""
+
+    def __init__(self, venv, length: int = 4):
+        space = venv.observation_space
+        if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+            raise TypeError(f"history needs a flat Box observation, got {space}")
+        if length < 1:
+            raise ValueError(f"length must be >= 1, got {length}")
+        self.length = int(length)
+        stacked = gym.spaces.Box(low=np.tile(space.low, self.length), high=np.tile(space.high, self.length),
+                                 dtype=space.dtype)
+        super().__init__(venv, observation_space=stacked)
+        self._frames = np.zeros((venv.num_envs, self.length, space.shape[0]), dtype=space.dtype)
+
+    def _flat(self) -> np.ndarray:
+        return self._frames.reshape(self.num_envs, -1).copy()
+
+    def reset(self):
+        obs = self.venv.reset()
+        self._frames[:] = obs[:, None, :]
+        return self._flat()
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        self._frames[:, :-1] = self._frames[:, 1:]
+        self._frames[:, -1] = obs
+        for i in np.flatnonzero(dones):
+            last = infos[i].get("terminal_observation")
+            if last is not None:
+                frames = self._frames[i].copy()
+                frames[-1] = last
+                infos[i]["terminal_observation"] = frames.reshape(-1)
+            self._frames[i] = obs[i][None, :]
+        return self._flat(), rewards, dones, infos
+
+
 #: name in a hyperparameter file -> wrapper class (constructed as ``cls(env, **kwargs)``).
 WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus}
+#: the same names -> their SB3 ``VecEnvWrapper`` (``cls(venv, **kwargs)``) for the batched envs.
+VEC_WRAPPERS = {"history": VecObservationHistory, "force_band_bonus": VecForceBandBonus}
 
 
-def apply_wrappers(env: gym.Env, specs: list | None) -> gym.Env:
-    """Wrap ``env`` by ``[{name: kwargs}, ...]`` (or plain names), innermost first."""
+def _specs(specs: list | None):
     for spec in specs or []:
         if isinstance(spec, str):
             name, kwargs = spec, {}
@@ -92,5 +191,18 @@ def apply_wrappers(env: gym.Env, specs: list | None) -> gym.Env:
             ((name, kwargs),) = spec.items()
         if name not in WRAPPERS:
             raise ValueError(f"unknown wrapper {name!r}; known: {sorted(WRAPPERS)}")
-        env = WRAPPERS[name](env, **(kwargs or {}))
+        yield name, kwargs or {}
+
+
+def apply_wrappers(env: gym.Env, specs: list | None) -> gym.Env:
+    """Wrap ``env`` by ``[{name: kwargs}, ...]`` (or plain names), innermost first."""
+    for name, kwargs in _specs(specs):
+        env = WRAPPERS[name](env, **kwargs)
     return env
+
+
+def apply_vec_wrappers(venv, specs: list | None):
+    """Wrap an SB3 VecEnv by the same ``[{name: kwargs}, ...]`` with :data:`VEC_WRAPPERS`, innermost first."""
+    for name, kwargs in _specs(specs):
+        venv = VEC_WRAPPERS[name](venv, **kwargs)
+    return venv

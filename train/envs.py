@@ -8,7 +8,7 @@ from collections.abc import Callable
 import gymnasium as gym
 
 import impedance_envs  # noqa: F401  (registers the impedance_envs/ ids)
-from agents.wrappers import apply_wrappers
+from agents.wrappers import VEC_WRAPPERS, apply_vec_wrappers, apply_wrappers
 from impedance_envs.registry import record
 
 
@@ -51,18 +51,23 @@ def make_vec_env(
 
     ``vectorization``: ``"batched"`` -- the env's own batched VectorEnv (one compiled call for all copies),
     ``"dummy"`` -- SB3's DummyVecEnv of single envs, ``"subproc"`` -- one process per env, ``"auto"`` --
-    batched when the env has one and no observation wrapper is asked for, else dummy.
+    batched when the env has one and every wrapper asked for has a VecEnv form
+    (:data:`agents.wrappers.VEC_WRAPPERS`, applied over the batched env with the same observations and
+    rewards), else dummy.
     """
     from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecMonitor
 
+    names = [w if isinstance(w, str) else next(iter(w)) for w in wrappers or []]
+    vec_ok = all(n in VEC_WRAPPERS for n in names)
     if vectorization == "auto":
-        vectorization = "batched" if has_batched_adapter(env_id) and not wrappers else "dummy"
+        vectorization = "batched" if has_batched_adapter(env_id) and vec_ok else "dummy"
     if vectorization == "batched":
-        if wrappers:
-            raise ValueError("observation wrappers apply to single envs: use --vectorization dummy")
-        venv = VecMonitor(_batched_sb3_vec_env(env_id, n_envs, seed, dict(env_kwargs or {})))
-        return venv
+        if not vec_ok:
+            raise ValueError(f"wrappers {names}: not all have a VecEnv form for the batched env "
+                             f"({sorted(VEC_WRAPPERS)}); use --vectorization dummy")
+        inner = apply_vec_wrappers(_batched_sb3_vec_env(env_id, n_envs, seed, dict(env_kwargs or {})), wrappers)
+        return VecMonitor(inner)
     if vectorization not in ("dummy", "subproc"):
         raise ValueError(f"vectorization must be auto, batched, dummy or subproc, got {vectorization!r}")
     env_fn: Callable[[], gym.Env] = _EnvFactory(env_id, env_kwargs, wrappers)

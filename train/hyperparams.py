@@ -9,7 +9,9 @@ merged over ``default``. Keys that are not keyword arguments of the SB3 algorith
 * ``normalize``     -- ``true``/``false`` or a dict of :class:`VecNormalize` kwargs;
 * ``env_kwargs``    -- kwargs for ``gym.make``;
 * ``wrappers``      -- list of ``{name: kwargs}`` from :data:`agents.wrappers.WRAPPERS`;
-* ``action_noise``  -- ``{type: normal|ornstein-uhlenbeck, sigma: float}`` (off-policy only).
+* ``action_noise``  -- ``{type: normal|ornstein-uhlenbeck, sigma: float}`` (off-policy only);
+* ``init_action``   -- ``tuned`` or a list: the first policy's deterministic action (residual learning from
+  the tuned constant baseline, :mod:`train.init_action`).
 
 ``policy_kwargs`` is a dict parsed structurally -- ``activation_fn`` by name from :data:`ACTIVATIONS`,
 ``net_arch`` as a list or ``{pi: [...], vf: [...]}`` -- never by ``eval``. Learning rates and clip ranges may
@@ -28,7 +30,7 @@ HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU", "gelu": "GELU"}
 #: Keys of a YAML entry that are not SB3 algorithm kwargs.
-META_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "env_kwargs", "wrappers", "action_noise")
+META_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "env_kwargs", "wrappers", "action_noise", "init_action")
 SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
 
 

@@ -61,6 +61,9 @@ class Args:
     eval_freq: int = _arg(0, "env steps between evaluations for best.zip (0: off)")
     eval_episodes: int = _arg(5, "episodes per evaluation")
     eval_seed: int = _arg(1_000_000, "seed of the evaluation env (disjoint from training's seed + i)")
+    curve_freq: int = _arg(0, "env steps between held-out composite scores into curve.csv (0: off; train.curve)")
+    curve_objects: int = _arg(20, "objects of the learning curve's fixed held-out set")
+    curve_seed: int = _arg(2_000_000, "first reset seed of the learning curve's objects")
     torch_threads: int = _arg(1, "torch.set_num_threads (the machine is shared)")
     progress_bar: bool = _arg(True, "tqdm/rich progress bar")
     verbose: int = _arg(0, "SB3 verbosity")
@@ -70,7 +73,7 @@ class Args:
 IDENTITY_FIELDS = ("env", "algo", "seed", "n_envs", "vectorization")
 #: Fields a resume may change.
 RESUMABLE_FIELDS = ("total_timesteps", "checkpoint_freq", "keep_checkpoints", "torch_threads", "progress_bar",
-                    "verbose", "resume", "eval_freq", "eval_episodes")
+                    "verbose", "resume", "eval_freq", "eval_episodes", "curve_freq")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -114,7 +117,7 @@ INT_HYPERPARAMS = {"n_timesteps": 1, "n_envs": 1, "n_steps": 1, "batch_size": 1,
 FRACTION_HYPERPARAMS = ("gamma", "gae_lambda", "tau")
 #: Integer arguments and their least value.
 INT_ARGS = {"total_timesteps": 1, "n_envs": 1, "checkpoint_freq": 1, "keep_checkpoints": 1, "eval_freq": 0,
-            "eval_episodes": 1, "torch_threads": 1}
+            "eval_episodes": 1, "torch_threads": 1, "curve_freq": 0, "curve_objects": 1}
 
 
 def check_args(args: Args) -> None:
@@ -253,8 +256,14 @@ def build_model(config: dict[str, Any], run_dir: Path):
     env = wrap_normalize(build_env(config), hp)
     if "action_noise" in meta:
         kwargs["action_noise"] = make_action_noise(meta["action_noise"], env.action_space.shape[0])
-    return algo_class(a["algo"])(meta["policy"], env, seed=a["seed"], tensorboard_log=str(run_dir / "tb"),
-                                 verbose=a["verbose"], device="cpu", **kwargs)
+    model = algo_class(a["algo"])(meta["policy"], env, seed=a["seed"], tensorboard_log=str(run_dir / "tb"),
+                                  verbose=a["verbose"], device="cpu", **kwargs)
+    if meta.get("init_action") is not None:
+        from train.init_action import resolve_init_action, set_initial_action
+
+        set_initial_action(model, resolve_init_action(meta["init_action"], a["env"], hp.get("env_kwargs"),
+                                                      env.action_space.shape))
+    return model
 
 
 # --- the callback: checkpoints at rollout boundaries, best model on held-out seeds ---------------------
@@ -295,6 +304,13 @@ def _make_callback(config: dict[str, Any], run_dir: Path, state: dict[str, Any])
                 self.eval_env = wrap_normalize(raw, hp, training=False)
                 if self.eval_env is not raw:
                     self.eval_env.norm_reward = False
+            self.scorer, self.t0 = None, time.time()
+            if a.get("curve_freq", 0) > 0:
+                from train.curve import HeldoutScorer
+
+                self.scorer = HeldoutScorer(a["env"], hp.get("env_kwargs"), hp.get("wrappers"),
+                                            a.get("curve_objects", 20), a.get("curve_seed", 2_000_000))
+                state.setdefault("next_curve", 0)
             state.setdefault("last_checkpoint", self.model.num_timesteps)
             state.setdefault("next_eval", a["eval_freq"])
             state.setdefault("best_mean_reward", -float("inf"))
@@ -303,7 +319,24 @@ def _make_callback(config: dict[str, Any], run_dir: Path, state: dict[str, Any])
             ckpt.save_checkpoint(run_dir / "checkpoints", self.model, identity, dict(state),
                                  keep=a["keep_checkpoints"])
 
+        def _curve_point(self) -> None:
+            from train.curve import CURVE_COLUMNS, train_return
+
+            scores = self.scorer.score(self.model)
+            row = {"step": self.model.num_timesteps, "wall_s": round(time.time() - self.t0, 2),
+                   "train_return": train_return(self.model), **scores}
+            path = run_dir / "curve.csv"
+            new = not path.exists()
+            with open(path, "a") as f:
+                if new:
+                    f.write(",".join(CURVE_COLUMNS) + "\n")
+                f.write(",".join(str(row[c]) for c in CURVE_COLUMNS) + "\n")
+            self.logger.record("curve/composite", scores["composite"])
+
         def _on_rollout_start(self) -> None:
+            if self.scorer is not None and self.model.num_timesteps >= state["next_curve"]:
+                state["next_curve"] = self.model.num_timesteps + a["curve_freq"]
+                self._curve_point()
             if self.model.num_timesteps - state["last_checkpoint"] >= a["checkpoint_freq"]:
                 state["last_checkpoint"] = self.model.num_timesteps
                 self._checkpoint()
@@ -321,6 +354,9 @@ def _make_callback(config: dict[str, Any], run_dir: Path, state: dict[str, Any])
             return True
 
         def _on_training_end(self) -> None:
+            if self.scorer is not None:
+                self._curve_point()
+                self.scorer.close()
             state["last_checkpoint"] = self.model.num_timesteps
             self._checkpoint()
 

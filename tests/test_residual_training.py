@@ -1,0 +1,116 @@
+"""Training on the batched gripper env with the single env's wrappers, residual learning from the tuned
+baseline, and the held-out learning curve: each equals what it claims to equal."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import impedance_envs  # noqa: F401
+from agents.wrappers import VecForceBandBonus, VecObservationHistory
+from train.envs import make_vec_env
+
+GRASP = "impedance_envs/GripperGrasp-v0"
+SHORT = {"duration": 0.03}  # 30-step episodes: several auto-resets in a short test
+
+
+def _rollout(venv, actions):
+    venv.seed(11)
+    obs = [venv.reset()]
+    rewards, dones, infos = [], [], []
+    for a in actions:
+        o, r, d, i = venv.step(a)
+        obs.append(o), rewards.append(r), dones.append(d), infos.append(i)
+    return np.array(obs), np.array(rewards), np.array(dones), infos
+
+
+@pytest.mark.parametrize("wrappers", [
+    [{"force_band_bonus": {"band": 0.5, "weight": 2.0}}],
+    [{"history": {"length": 3}}, {"force_band_bonus": {"band": 0.05, "weight": 0.5}}],
+])
+def test_batched_wrappers_equal_the_single_env_wrappers(wrappers):
+    """Batched env + VecEnv wrappers == DummyVecEnv of wrapped single envs, bit for bit: observations (with
+    history), shaped rewards, dones, the bonus term and the stacked terminal observations."""
+    rng = np.random.default_rng(0)
+    n, steps = 3, 75
+    actions = rng.uniform(-0.3, 0.3, size=(steps, n, 5)).astype(np.float32)
+    batched = make_vec_env(GRASP, n, 11, SHORT, wrappers, "batched")
+    single = make_vec_env(GRASP, n, 11, SHORT, wrappers, "dummy")
+    inner = batched.venv
+    kinds = set()
+    while hasattr(inner, "venv"):
+        kinds.add(type(inner))
+        inner = inner.venv
+    assert VecForceBandBonus in kinds and (VecObservationHistory in kinds) == (len(wrappers) == 2)
+    ob, rb, db, ib = _rollout(batched, actions)
+    os_, rs, ds, is_ = _rollout(single, actions)
+    assert np.array_equal(ob, os_) and np.array_equal(db, ds)
+    assert np.array_equal(rb, rs)
+    bonus = np.array([[i["reward_band"] for i in step] for step in ib])
+    assert np.array_equal(bonus, np.array([[i["reward_band"] for i in step] for step in is_]))
+    weight = wrappers[-1]["force_band_bonus"]["weight"]
+    assert set(np.unique(bonus)) <= {0.0, weight} and bonus.sum() > 0  # the bonus was paid, and only its weight
+    assert db.sum() == 2 * n  # two episode ends per env (30-step episodes, 75 steps)
+    for t, k in zip(*np.nonzero(db), strict=True):
+        assert np.array_equal(ib[t][k]["terminal_observation"], is_[t][k]["terminal_observation"])
+        assert {m: float(v) for m, v in ib[t][k]["metrics"].items()} == {
+            m: float(v) for m, v in is_[t][k]["metrics"].items()}
+
+
+def test_force_band_bonus_refuses_what_it_cannot_measure():
+    with pytest.raises(ValueError, match="band"):
+        make_vec_env(GRASP, 2, 0, None, [{"force_band_bonus": {"band": 2.5}}], "batched")
+    with pytest.raises(ValueError, match="weight must be > 0"):
+        make_vec_env(GRASP, 2, 0, {"reward_weights": {"force": 0.0}}, [{"force_band_bonus": {}}], "batched")
+    with pytest.raises(ValueError, match="first reward term is 'force'"):
+        make_vec_env("impedance_envs/GripperPosition-v0", 2, 0, None, [{"force_band_bonus": {}}], "dummy")
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac"])
+def test_init_action_tuned_makes_the_first_policy_the_tuned_baseline(tmp_path, algo):
+    """``init_action: tuned``: the untrained model's deterministic action is the shipped tuned action on any
+    observation (PPO exactly in float32; SAC through atanh/tanh, to 1e-6, with 0.996 inside the squash limit)."""
+    from impedance_envs.baselines.tuned import tuned_values
+    from train.train import build_model, parse_args, resolve_config
+
+    hp = ["init_action=tuned", "n_envs=2"] + (["n_steps=64", "batch_size=64"] if algo == "ppo" else
+                                              ["learning_starts=10", "buffer_size=1000"])
+    config = resolve_config(parse_args(["--env", GRASP, "--algo", algo, "--hp", *hp])[0])
+    assert config["hyperparams"]["init_action"] == "tuned"  # saved in config.yaml
+    model = build_model(config, tmp_path)
+    tuned = np.asarray(tuned_values(GRASP)["action"], dtype=np.float32)
+    obs = np.random.default_rng(1).normal(size=(16, model.observation_space.shape[0])).astype(np.float32) * 3
+    action, _ = model.predict(obs, deterministic=True)
+    if algo == "ppo":
+        assert np.array_equal(action, np.broadcast_to(tuned, action.shape))
+    else:
+        assert action == pytest.approx(np.broadcast_to(tuned, action.shape), abs=1e-6)
+
+
+def test_init_action_refuses_another_action_parametrization(capsys):
+    from train.train import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--env", GRASP, "--algo", "ppo", "--run-dir", "/nonexistent/never", "--hp", "init_action=tuned",
+              "env_kwargs={action_mode: absolute}"])
+    assert exc.value.code == 2 and "action_mode='absolute'" in capsys.readouterr().err
+
+
+def test_learning_curve_starts_at_the_tuned_baseline_score(tmp_path):
+    """The first curve row (step 0, before any update) of an ``init_action: tuned`` run scores the tuned
+    baseline's mean composite on the same objects, as eval.tune's batched rollout measures it."""
+    from eval.tune import evaluate
+    from impedance_envs.baselines.tuned import tuned_values
+    from train.curve import read_curve
+    from train.train import parse_args, train
+
+    argv = ["--env", GRASP, "--algo", "ppo", "--run-dir", str(tmp_path / "run"), "--total-timesteps", "256",
+            "--no-progress-bar", "--curve-freq", "256", "--curve-objects", "3", "--curve-seed", "2000000",
+            "--hp", "n_envs=2", "n_steps=128", "batch_size=128", "n_epochs=1", "init_action=tuned"]
+    train(*parse_args(argv))
+    curve = read_curve(tmp_path / "run" / "curve.csv")
+    assert curve["step"].tolist() == [0, 256]
+    tuned = tuned_values(GRASP)["action"]
+    ref = evaluate(GRASP, [({"kind": "constant", "action": tuned}, 2_000_000 + k) for k in range(3)])
+    assert curve["composite"][0] == pytest.approx(np.mean([m["composite"] for m in ref]), rel=1e-12)
+    assert np.isfinite(curve["composite"][1])
