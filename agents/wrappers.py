@@ -137,6 +137,71 @@ class VecForceBandBonus(VecEnvWrapper):
         return obs, rewards, dones, infos
 
 
+def _composite_env_id(spec) -> str:
+    from impedance_envs.registry import record
+
+    env_id = getattr(spec, "id", None)
+    r = record(env_id) if env_id else None
+    if r is None or r.composite is None:
+        raise ValueError(f"composite_penalty needs a registered env with a composite score, got {env_id!r}")
+    return env_id
+
+
+def _composite_penalty(env_id: str, metrics: dict, weight: float) -> float:
+    from eval.compare import composite_score
+
+    return -weight * composite_score(env_id, {k: float(v) for k, v in metrics.items()})
+
+
+class CompositePenalty(gym.Wrapper):
+    """Training-time shaping: ``-weight * composite`` once, on the last step of every episode, logged as
+    ``info["reward_composite"]`` (0 on the other steps).
+
+    The composite score (the env record's, :func:`eval.compare.composite_score`, the number every report ranks
+    policies by) counts the settle time and the success that the env's per-step reward does not; paying it at
+    the end makes the return rank policies as the reports do. It reads ``info["metrics"]`` and leaves it
+    untouched. :class:`VecCompositePenalty` is the same on the batched env."""
+
+    def __init__(self, env: gym.Env, weight: float = 1.0):
+        super().__init__(env)
+        if not (np.isfinite(weight) and weight >= 0):
+            raise ValueError(f"composite_penalty: weight must be finite and >= 0, got {weight!r}")
+        self.weight = float(weight)
+        self._env_id = _composite_env_id(env.unwrapped.spec)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        term = _composite_penalty(self._env_id, info["metrics"], self.weight) if "metrics" in info else 0.0
+        info["reward_composite"] = term
+        return obs, reward + term, terminated, truncated, info
+
+
+class VecCompositePenalty(VecEnvWrapper):
+    """:class:`CompositePenalty` on an SB3 VecEnv over the batched gripper env (``infos[i]["metrics"]``)."""
+
+    def __init__(self, venv, weight: float = 1.0):
+        super().__init__(venv)
+        if not (np.isfinite(weight) and weight >= 0):
+            raise ValueError(f"composite_penalty: weight must be finite and >= 0, got {weight!r}")
+        self.weight = float(weight)
+        inner = venv
+        while not hasattr(inner, "core") and hasattr(inner, "venv"):
+            inner = inner.venv
+        self._env_id = _composite_env_id(getattr(inner, "spec", None))
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        rewards = np.array(rewards, copy=True)
+        for i, info in enumerate(infos):
+            term = _composite_penalty(self._env_id, info["metrics"], self.weight) if "metrics" in info else 0.0
+            info["reward_composite"] = term
+            rewards[i] += term
+        return obs, rewards, dones, infos
+
+
 class VecObservationHistory(VecEnvWrapper):
     """:class:`ObservationHistory` on an SB3 VecEnv: the last ``length`` observations of each env, newest last,
     filled with the first observation at every reset (also at auto-resets, where SB3 puts the finished episode's
@@ -178,9 +243,10 @@ class VecObservationHistory(VecEnvWrapper):
 
 
 #: name in a hyperparameter file -> wrapper class (constructed as ``cls(env, **kwargs)``).
-WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus}
+WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus, "composite_penalty": CompositePenalty}
 #: the same names -> their SB3 ``VecEnvWrapper`` (``cls(venv, **kwargs)``) for the batched envs.
-VEC_WRAPPERS = {"history": VecObservationHistory, "force_band_bonus": VecForceBandBonus}
+VEC_WRAPPERS = {"history": VecObservationHistory, "force_band_bonus": VecForceBandBonus,
+                "composite_penalty": VecCompositePenalty}
 
 
 def _specs(specs: list | None):

@@ -26,7 +26,8 @@ def _rollout(venv, actions):
 
 @pytest.mark.parametrize("wrappers", [
     [{"force_band_bonus": {"band": 0.5, "weight": 2.0}}],
-    [{"history": {"length": 3}}, {"force_band_bonus": {"band": 0.05, "weight": 0.5}}],
+    [{"history": {"length": 3}}, {"composite_penalty": {"weight": 0.5}},
+     {"force_band_bonus": {"band": 0.05, "weight": 0.5}}],
 ])
 def test_batched_wrappers_equal_the_single_env_wrappers(wrappers):
     """Batched env + VecEnv wrappers == DummyVecEnv of wrapped single envs, bit for bit: observations (with
@@ -41,7 +42,7 @@ def test_batched_wrappers_equal_the_single_env_wrappers(wrappers):
     while hasattr(inner, "venv"):
         kinds.add(type(inner))
         inner = inner.venv
-    assert VecForceBandBonus in kinds and (VecObservationHistory in kinds) == (len(wrappers) == 2)
+    assert VecForceBandBonus in kinds and (VecObservationHistory in kinds) == (len(wrappers) == 3)
     ob, rb, db, ib = _rollout(batched, actions)
     os_, rs, ds, is_ = _rollout(single, actions)
     assert np.array_equal(ob, os_) and np.array_equal(db, ds)
@@ -53,6 +54,11 @@ def test_batched_wrappers_equal_the_single_env_wrappers(wrappers):
     assert db.sum() == 2 * n  # two episode ends per env (30-step episodes, 75 steps)
     for t, k in zip(*np.nonzero(db), strict=True):
         assert np.array_equal(ib[t][k]["terminal_observation"], is_[t][k]["terminal_observation"])
+        if len(wrappers) == 3:  # -0.5 x the episode's composite score, on its last step only
+            from eval.compare import composite_score
+
+            expected = -0.5 * composite_score(GRASP, {m: float(v) for m, v in is_[t][k]["metrics"].items()})
+            assert ib[t][k]["reward_composite"] == is_[t][k]["reward_composite"] == expected < -1.0
         assert {m: float(v) for m, v in ib[t][k]["metrics"].items()} == {
             m: float(v) for m, v in is_[t][k]["metrics"].items()}
 
@@ -114,3 +120,30 @@ def test_learning_curve_starts_at_the_tuned_baseline_score(tmp_path):
     ref = evaluate(GRASP, [({"kind": "constant", "action": tuned}, 2_000_000 + k) for k in range(3)])
     assert curve["composite"][0] == pytest.approx(np.mean([m["composite"] for m in ref]), rel=1e-12)
     assert np.isfinite(curve["composite"][1])
+
+
+def test_sweep_scores_trials_by_the_held_out_composite(tmp_path):
+    """``train.sweep --score composite --space <file>``: the trial's value is minus the mean composite of its
+    final model on the held-out objects (frozen statistics), the same number ``HeldoutScorer`` gives."""
+    optuna = pytest.importorskip("optuna", reason='train.sweep needs optuna: pip install -e ".[sweep]"')
+    import pickle
+
+    from stable_baselines3 import PPO
+
+    from train.curve import HeldoutScorer
+    from train.sweep import main
+
+    space = tmp_path / "space.yml"
+    space.write_text("ppo:\n  learning_rate: {low: 1.0e-4, high: 1.0e-3, log: true}\n")
+    storage = f"sqlite:///{tmp_path / 'sweep.db'}"
+    main(["--env", GRASP, "--algo", "ppo", "--total-timesteps", "128", "--storage", storage, "--study", "c",
+          "--sweep-dir", str(tmp_path / "trials"), "--n-trials", "1", "--score", "composite", "--space", str(space),
+          "--eval-episodes", "2", "--eval-seed", "2000000", "--train-args", "--n-envs", "2", "--hp", "n_steps=64",
+          "batch_size=64", "n_epochs=1", "init_action=tuned"])
+    (trial,) = optuna.load_study(study_name="c", storage=storage).trials
+    assert set(trial.params) == {"learning_rate"}
+    run = tmp_path / "trials" / "trial_0000"
+    vecnorm = pickle.loads((run / "final_vecnormalize.pkl").read_bytes())
+    scorer = HeldoutScorer(GRASP, None, None, 2, 2_000_000)
+    expected = scorer.score(PPO.load(run / "final.zip", device="cpu"), vecnorm)["composite"]
+    assert trial.value == -expected and 0 < expected < 30

@@ -32,10 +32,12 @@ class HeldoutScorer:
         vec = "batched" if has_batched_adapter(env_id) else "dummy"
         self.venv = make_vec_env(env_id, self.n, self.seed, env_kwargs, wrappers, vec)
 
-    def score(self, model) -> dict[str, float]:
+    def score(self, model, norm=None) -> dict[str, float]:
+        """Mean composite, success and first-impact error; observations normalized by ``norm`` (a VecNormalize,
+        read only) or else the model's own."""
         from eval.compare import composite_score
 
-        norm = model.get_vec_normalize_env()
+        norm = norm if norm is not None else model.get_vec_normalize_env()
         self.venv.seed(self.seed)
         obs = self.venv.reset()
         metrics: list[dict | None] = [None] * self.n

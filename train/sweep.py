@@ -65,6 +65,25 @@ def score(run_dir: Path, n_episodes: int, seed: int) -> float:
     return float(mean)
 
 
+def score_composite(run_dir: Path, n_objects: int, seed: int) -> float:
+    """Minus the mean composite score (the env record's; lower is better, so the study still maximizes) of
+    ``final.zip`` on ``n_objects`` held-out objects (reset seeds ``seed`` ..), its VecNormalize statistics
+    frozen: the number the reports rank policies by (:class:`train.curve.HeldoutScorer`)."""
+    from train.curve import HeldoutScorer
+    from train.train import algo_class
+
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    a, hp = config["args"], config["hyperparams"]
+    model = algo_class(a["algo"]).load(run_dir / "final.zip", device="cpu")
+    stats = run_dir / "final_vecnormalize.pkl"
+    vecnorm = pickle.loads(stats.read_bytes()) if stats.exists() else None
+    scorer = HeldoutScorer(a["env"], hp.get("env_kwargs"), hp.get("wrappers"), n_objects, seed)
+    try:
+        return -scorer.score(model, vecnorm)["composite"]
+    finally:
+        scorer.close()
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--env", required=True)
@@ -77,6 +96,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--sweep-dir", default=None, help="trial runs go here (default runs/sweeps/<study>)")
     p.add_argument("--eval-episodes", type=int_at_least(1), default=10)
     p.add_argument("--eval-seed", type=int, default=3_000_000)
+    p.add_argument("--score", default="reward", choices=("reward", "composite"),
+                   help="trial value: mean reward on --eval-episodes episodes, or minus the mean composite score "
+                        "on --eval-episodes held-out objects (default reward)")
+    p.add_argument("--space", default=None, help=f"search-space YAML (default {SEARCH_SPACE.name} beside the "
+                                                 "hyperparameter files)")
     p.add_argument("--train-args", nargs=argparse.REMAINDER, default=[], help="passed on to train.train")
     return p
 
@@ -114,7 +138,10 @@ def sweep(args: argparse.Namespace) -> None:
     resolve_config(parse_args(base)[0])  # argparse itself reports an unknown train.train flag (exit 2)
     study_name = args.study or f"{args.env.split('/')[-1]}-{args.algo}"
     sweep_dir = Path(args.sweep_dir or f"runs/sweeps/{study_name}")
-    space = (yaml.safe_load(SEARCH_SPACE.read_text()) or {}).get(args.algo, {})
+    space_path = Path(args.space) if args.space else SEARCH_SPACE
+    if not space_path.is_file():
+        raise UsageError(f"--space {space_path}: no such file")
+    space = (yaml.safe_load(space_path.read_text()) or {}).get(args.algo, {})
     if args.seeds:
         sampler = optuna.samplers.GridSampler({"seed": list(args.seeds)})
         n_trials = min(args.n_trials, len(args.seeds)) if args.n_trials else len(args.seeds)
@@ -137,6 +164,8 @@ def sweep(args: argparse.Namespace) -> None:
         trial.set_user_attr("run_dir", str(run_dir))
         trial.set_user_attr("config", resolve_config(parse_args(argv_t)[0]))
         train(*parse_args(argv_t), argv=argv_t)
+        if args.score == "composite":
+            return score_composite(run_dir, args.eval_episodes, args.eval_seed)
         return score(run_dir, args.eval_episodes, args.eval_seed)
 
     study.optimize(objective, n_trials=n_trials)
