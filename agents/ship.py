@@ -54,7 +54,8 @@ def write_readme(dest: Path, eval_command: str) -> None:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("run", nargs="?", help="run directory written by train.train")
-    p.add_argument("--model", default="best", choices=("best", "final"), help="best or final")
+    p.add_argument("--model", default="best", choices=("best", "final", "best_curve"),
+                   help="best (eval reward), final, or best_curve (lowest held-out composite of the learning curve)")
     p.add_argument("--zoo", default=str(Path(__file__).parent / "zoo"))
     p.add_argument("--readme", default=None, help="zoo dir: write its README.md from report/ (after eval)")
     p.add_argument("--eval-command", default="", help="the eval.compare command, quoted in the README")

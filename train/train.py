@@ -61,7 +61,8 @@ class Args:
     eval_freq: int = _arg(0, "env steps between evaluations for best.zip (0: off)")
     eval_episodes: int = _arg(5, "episodes per evaluation")
     eval_seed: int = _arg(1_000_000, "seed of the evaluation env (disjoint from training's seed + i)")
-    curve_freq: int = _arg(0, "env steps between held-out composite scores into curve.csv (0: off; train.curve)")
+    curve_freq: int = _arg(0, "env steps between held-out composite scores into curve.csv, the lowest kept as "
+                                 "best_curve.zip (0: off; train.curve)")
     curve_objects: int = _arg(20, "objects of the learning curve's fixed held-out set")
     curve_seed: int = _arg(2_000_000, "first reset seed of the learning curve's objects")
     torch_threads: int = _arg(1, "torch.set_num_threads (the machine is shared)")
@@ -332,6 +333,10 @@ def _make_callback(config: dict[str, Any], run_dir: Path, state: dict[str, Any])
                     f.write(",".join(CURVE_COLUMNS) + "\n")
                 f.write(",".join(str(row[c]) for c in CURVE_COLUMNS) + "\n")
             self.logger.record("curve/composite", scores["composite"])
+            if scores["composite"] < state.get("best_curve_composite", float("inf")):
+                # model selection on the curve's objects (held out from training, never the final evaluation's)
+                state["best_curve_composite"] = scores["composite"]
+                save_model_with_stats(self.model, run_dir / "best_curve.zip")
 
         def _on_rollout_start(self) -> None:
             if self.scorer is not None and self.model.num_timesteps >= state["next_curve"]:
