@@ -542,7 +542,7 @@ def compare(args: Args) -> dict:
     }
     results["verdict_vs_reference"] = verdicts(args.env, results["paired_vs_reference"])
     results["composite_definition"] = COMPOSITE.get(args.env, (None,))[0]
-    results["headroom_captured"] = headroom(results, reference)
+    results["headroom_captured"] = headroom(results)  # always against analog, whatever the --reference
     if all(o is not None for o in results["objects"]):  # replayable with --objects <out>/objects.json
         (out / "objects.json").write_text(json.dumps(results["objects"], indent=1, default=_json_default))
     (out / "results.json").write_text(json.dumps(results, indent=1, default=_json_default))

@@ -96,3 +96,35 @@ def plot_curves(runs: dict[str, str], path, title: str = "", reference: dict[str
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """``python -m train.curve --out curves.png [--ref name=value ...] label=run_dir/curve.csv ...``"""
+    import argparse
+
+    from impedance_envs._cli import UsageError, run_cli
+
+    p = argparse.ArgumentParser(description="plot learning curves (curve.csv of train.train --curve-freq)")
+    p.add_argument("runs", nargs="+", help="label=path/to/curve.csv")
+    p.add_argument("--out", required=True)
+    p.add_argument("--title", default="")
+    p.add_argument("--ref", nargs="*", default=[], help="name=value horizontal reference lines (composite)")
+
+    def body(a):
+        def pairs(items, what):
+            out = {}
+            for item in items:
+                key, sep, value = item.partition("=")
+                if not sep:
+                    raise UsageError(f"{what}: expected name=value, got {item!r}")
+                out[key] = value
+            return out
+
+        refs = {k: float(v) for k, v in pairs(a.ref, "--ref").items()}
+        plot_curves(pairs(a.runs, "runs"), a.out, a.title, refs)
+
+    run_cli(p, body, argv)
+
+
+if __name__ == "__main__":
+    main()
