@@ -5,8 +5,8 @@ env steps (and before the first rollout: the initial policy) and appends a row t
 env steps, wall seconds since the run (session) started, the mean training return of the last 100 episodes
 (SB3's ``ep_info_buffer``: shaped reward, VecNormalize-free), and on the ``--curve-objects`` objects (reset
 seeds ``--curve-seed`` ..) the mean composite score (:func:`eval.compare.composite_score`, the env record's),
-success rate and first-impact error of the deterministic policy through the run's current normalization
-statistics (read, never updated). The objects are the same at every evaluation, so the curve is paired along
+success rate and first-impact error (NaN where the env has none) of the deterministic policy through the
+run's current normalization statistics (read, never updated). The objects are the same at every evaluation, so the curve is paired along
 training. One episode per object, all objects in one batched env where the env has one.
 """
 
@@ -50,8 +50,8 @@ class HeldoutScorer:
                     metrics[i] = dict(infos[i]["metrics"])
         for m in metrics:
             m["composite"] = composite_score(self.env_id, m)
-        def mean(key):
-            return float(np.mean([float(m[key]) for m in metrics]))
+        def mean(key):  # NaN for a metric the env does not report (first impact: the grasp only)
+            return float(np.mean([float(m.get(key, math.nan)) for m in metrics]))
         return {"composite": mean("composite"), "success": mean("success"),
                 "first_impact_error": mean("first_impact_error")}
 
