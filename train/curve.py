@@ -6,8 +6,8 @@ env steps, wall seconds since the run (session) started, the mean training retur
 (SB3's ``ep_info_buffer``: shaped reward, VecNormalize-free), and on the ``--curve-objects`` objects (reset
 seeds ``--curve-seed`` ..) the mean composite score (:func:`eval.compare.composite_score`, the env record's),
 success rate and first-impact error (NaN where the env has none) of the deterministic policy through the
-run's current normalization statistics (read, never updated). The objects are the same at every evaluation, so the curve is paired along
-training. One episode per object, all objects in one batched env where the env has one.
+run's current normalization statistics (read, never updated). The objects are the same at every evaluation, so
+the curve is paired along training. One episode per object, all objects in one batched env where the env has one.
 """
 
 from __future__ import annotations
