@@ -1,7 +1,7 @@
 """Learning curves: the composite score of the current policy on a small fixed set of held-out objects.
 
-``train.train --curve-freq N`` calls :func:`heldout_scores` at the first rollout boundary after every ``N``
-env steps (and before the first rollout: the initial policy) and appends a row to ``<run>/curve.csv``:
+``train.train --curve-freq N`` scores the policy (:class:`HeldoutScorer`) at the first rollout boundary after
+every ``N`` env steps (and before the first rollout: the initial policy) and appends a row to ``<run>/curve.csv``:
 env steps, wall seconds since the run (session) started, the mean training return of the last 100 episodes
 (SB3's ``ep_info_buffer``: shaped reward, VecNormalize-free), and on the ``--curve-objects`` objects (reset
 seeds ``--curve-seed`` ..) the mean composite score (:func:`eval.compare.composite_score`, the env record's),
