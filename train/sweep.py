@@ -65,6 +65,25 @@ def score(run_dir: Path, n_episodes: int, seed: int) -> float:
     return float(mean)
 
 
+def score_composite(run_dir: Path, n_objects: int, seed: int) -> float:
+    """Minus the mean composite score (the env record's; lower is better, so the study still maximizes) of
+    ``final.zip`` on ``n_objects`` held-out objects (reset seeds ``seed`` ..), its VecNormalize statistics
+    frozen: the number the reports rank policies by (:class:`train.curve.HeldoutScorer`)."""
+    from train.curve import HeldoutScorer
+    from train.train import algo_class
+
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    a, hp = config["args"], config["hyperparams"]
+    model = algo_class(a["algo"]).load(run_dir / "final.zip", device="cpu")
+    stats = run_dir / "final_vecnormalize.pkl"
+    vecnorm = pickle.loads(stats.read_bytes()) if stats.exists() else None
+    scorer = HeldoutScorer(a["env"], hp.get("env_kwargs"), hp.get("wrappers"), n_objects, seed)
+    try:
+        return -scorer.score(model, vecnorm)["composite"]
+    finally:
+        scorer.close()
+
+
 @dataclass
 class Args:
     """Seeds and hyperparameter sweeps over train.train, on Optuna with a database storage."""
@@ -89,6 +108,11 @@ class Args:
     """held-out episodes that score a trial's final model"""
     eval_seed: int = 3_000_000
     """first reset seed of the scoring episodes"""
+    score: Literal["reward", "composite"] = "reward"
+    """trial value: mean reward on --eval-episodes episodes, or minus the mean composite score on --eval-episodes
+    held-out objects"""
+    space: str | None = None
+    """search-space YAML (None: search.yml beside the hyperparameter files)"""
     train_args: Annotated[list[str], REMAINDER] = field(default_factory=list)
     """the rest of the command line, passed on to train.train (e.g. --train-args --hp n_steps=256)"""
 
@@ -130,7 +154,10 @@ def sweep(args: Args) -> None:
     resolve_config(base_args)
     study_name = args.study or f"{args.env.split('/')[-1]}-{args.algo}"
     sweep_dir = Path(args.sweep_dir or f"runs/sweeps/{study_name}")
-    space = (yaml.safe_load(SEARCH_SPACE.read_text()) or {}).get(args.algo, {})
+    space_path = Path(args.space) if args.space else SEARCH_SPACE
+    if not space_path.is_file():
+        raise UsageError(f"--space {space_path}: no such file")
+    space = (yaml.safe_load(space_path.read_text()) or {}).get(args.algo, {})
     if args.seeds:
         sampler = optuna.samplers.GridSampler({"seed": list(args.seeds)})
         n_trials = min(args.n_trials, len(args.seeds)) if args.n_trials else len(args.seeds)
@@ -153,6 +180,8 @@ def sweep(args: Args) -> None:
         trial.set_user_attr("run_dir", str(run_dir))
         trial.set_user_attr("config", resolve_config(parse_args(argv_t)[0]))
         train(*parse_args(argv_t), argv=argv_t)
+        if args.score == "composite":
+            return score_composite(run_dir, args.eval_episodes, args.eval_seed)
         return score(run_dir, args.eval_episodes, args.eval_seed)
 
     study.optimize(objective, n_trials=n_trials)
