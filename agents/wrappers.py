@@ -69,9 +69,9 @@ def _check_force_term(core, band: float, weight: float) -> None:
     if task is None or not task.reward_terms or task.reward_terms[0] != "force":
         raise ValueError("force_band_bonus needs a gripper env whose first reward term is 'force' (GripperGrasp, "
                          "GripperTransport)")
-    from impedance_envs.gripper.envs import kernel as kn
+    from impedance_envs.gripper.layout import K
 
-    w = float(core.k[kn.K_W0])
+    w = float(core.k[K.W0])
     if not w > 0:
         raise ValueError("force_band_bonus reads the env's force term: its reward weight must be > 0, got "
                          f"{w!r}")
@@ -80,9 +80,9 @@ def _check_force_term(core, band: float, weight: float) -> None:
 def _force_term_threshold(core, band: float) -> np.ndarray:
     """Per row of ``core``: the ``reward_force`` value at a relative force error of exactly ``band``, -w*band/n
     with n the steps of the row's episode (the kernel's 1/n)."""
-    from impedance_envs.gripper.envs import kernel as kn
+    from impedance_envs.gripper.layout import K, T
 
-    return -float(core.k[kn.K_W0]) * band / core.TASK[:, kn.T_DONE]
+    return -float(core.k[K.W0]) * band / core.TASK[:, T.DONE]
 
 
 class ForceBandBonus(gym.Wrapper):
