@@ -3,7 +3,8 @@
 One test per row of :data:`impedance_envs.gripper.claims.CLAIMS`, the same functions
 ``python -m eval.reproduce_brown1985`` writes the table from: the test asserts the row's verdict. Each row
 carries its tolerance and the reason for it (the paper's precision or the model's sensitivity). Known
-non-reproductions are strict xfails with the reason from the claim, so a row that starts failing fails the
+non-reproductions are strict xfails with the reason from the claim (``impedance_envs.claims.pytest_params``, as
+in the RCC's test), so a row that starts failing fails the
 suite and a known failure that starts passing is reported (XPASS(strict) fails too). The experiments are
 cached per process (``claims`` module), so the rows share one computation; the Fig. 7 rows (a sweep over
 15 gains x 7 start positions) are under ``-m slow``. A strict xfail only notices a row that starts to pass;
@@ -17,44 +18,19 @@ import math
 import numpy as np
 import pytest
 
+from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, Claim, pytest_params
 from impedance_envs.gripper import GripperParams
 from impedance_envs.gripper import claims as K
 from impedance_envs.gripper import figures as F
 from impedance_envs.gripper.metrics import first_impact
 
 
-def _param(c: K.Claim):
-    marks = []
-    if c.slow:
-        marks.append(pytest.mark.slow)
-    if c.xfail:
-        marks.append(pytest.mark.xfail(strict=True, reason=c.xfail))
-    return pytest.param(c, id=c.id, marks=marks)
-
-
-@pytest.mark.parametrize("claim", [_param(c) for c in K.CLAIMS])
-def test_claim(claim: K.Claim):
+@pytest.mark.parametrize("claim", pytest_params(K.CLAIMS))
+def test_claim(claim: Claim):
     row = claim()
-    assert row.kind in (K.REPRODUCED, K.DESIGN_INPUT)
+    assert row.kind in (REPRODUCED, DESIGN_INPUT)
+    assert row.paper and row.simulated and row.tolerance
     assert row.verdict, f"{claim.id}: {row.claim}: simulated {row.simulated}, tolerance {row.tolerance}"
-
-
-def test_claim_ids_are_unique_and_rows_reject_a_bad_kind():
-    assert len(K.CLAIMS_BY_ID) == len(K.CLAIMS)
-    with pytest.raises(ValueError, match="kind"):
-        K.ClaimRow("c", "p", "s", "t", True, "reproduced-ish", "Sec. IV")
-
-
-def test_summary_counts_xfails_and_unexpected_results():
-    ok = K.ClaimRow("c", "p", "s", "t", True, K.REPRODUCED, "x")
-    bad = K.ClaimRow("c", "p", "s", "t", False, K.REPRODUCED, "x")
-    design = K.ClaimRow("c", "p", "s", "t", False, K.DESIGN_INPUT, "x")
-    rows = [(K.Claim("a", lambda: ok), ok), (K.Claim("b", lambda: bad, xfail="known"), bad),
-            (K.Claim("c", lambda: bad), bad), (K.Claim("d", lambda: ok, xfail="known"), ok),
-            (K.Claim("e", lambda: design), design)]
-    s = K.summary(rows)
-    assert (s["reproduced_pass"], s["reproduced"], s["design_input_pass"], s["design_input"]) == (2, 4, 0, 1)
-    assert s["xfail"] == ["b"] and s["unexpected"] == ["c", "d", "e"]
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -129,4 +105,5 @@ def test_reproduction_script_writes_pages_and_table(tmp_path):
     ids = [r["id"] for r in table["rows"]]
     assert ids == [c.id for c in K.CLAIMS if not c.slow]
     assert table["meta"]["summary"]["unexpected"] == []
-    assert "| id | source | claim |" in (tmp_path / "table.md").read_text()
+    text = (tmp_path / "table.md").read_text()
+    assert "| id | source | claim |" in text and "## Known non-reproductions" in text and "## Figures" in text

@@ -1,53 +1,22 @@
 """The paper-vs-simulation claims of Kazerooni (1988): every row of the reproduction table, computed by
 the same claim functions the script calls (impedance_envs.rcc.figures.CLAIMS), default parameters.
 
-A row's verdict is asserted; the known non-reproductions are strict xfails, so a row that starts to
-pass (or a passing row that starts to fail) fails the suite. Slow rows run under ``-m slow``."""
+A row's verdict is asserted; the known non-reproductions (``Claim.xfail`` in ``figures.CLAIMS``) are strict
+xfails with the claim's reason (``impedance_envs.claims.pytest_params``, as in the gripper's test), so a row
+that starts to pass (or a passing row that starts to fail) fails the suite. Slow rows run under ``-m slow``."""
 
 import pytest
 
+from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, Claim, pytest_params
 from impedance_envs.rcc import figures as F
 from impedance_envs.rcc.params import DEFAULT_PARAMS, LBF, SH_READINGS, RccParams
 
-KNOWN_NON_REPRODUCTIONS = {
-    "g_bandwidth_t": "printed_axes: S_t = 0.197 in/lbf gives the stiffer tangential loop, 25.8 Hz with "
-                     "critical damping (the normal axis, 15.6 Hz, matches)",
-    "s_plus_h_t": "printed_axes reads the S + H sentence as transposed: tangential S + H = 0.391, printed 0.7",
-    "s_plus_h_n": "printed_axes reads the S + H sentence as transposed: normal S + H = 0.71, printed 0.39",
-    "fig16_force": "the Figs. 16-17 controller's H_t = 1/0.32 - 0.197 = 2.93 in/lbf exceeds the ~1.1 in/lbf "
-                   "at which the H loop through the tool's inertial force in the sensor goes unstable: the "
-                   "tangential axis oscillates and drags the normal force",
-    "fig16_other_axis": "same tangential instability (H_t = 2.93 in/lbf)",
-    "fig17_force": "same tangential instability (H_t = 2.93 in/lbf)",
-    "fig17_other_axis": "same tangential instability (H_t = 2.93 in/lbf)",
-    "eq14_sufficient_t": "(14) (G ~ 1) exceeds the exact sampled-loop boundary against walls >= 1e5 N/m "
-                         "(up to 2.2x at 3e5 N/m)",
-    "eq14_sufficient_n": "(14) exceeds the exact sampled-loop boundary against walls >= 1e5 N/m "
-                         "(up to 1.9x at 3e5 N/m)",
-    "paper_h_stiff_wall_t": "H_t = 0.194 in/lbf lies above the exact bound 0.163 in/lbf against 1e5 N/m "
-                            "(1 ms sampling, 100 Hz force filter, tool inertia in the sensor)",
-    "eq14_vs_simulated_t": "(14) exceeds the simulated boundary against stiff walls",
-    "eq14_vs_simulated_n": "(14) exceeds the simulated boundary against stiff walls",
-}
-
-
-def _param(claim):
-    marks = [pytest.mark.slow] if claim.slow else []
-    if claim.id in KNOWN_NON_REPRODUCTIONS:
-        marks.append(pytest.mark.xfail(strict=True, reason=KNOWN_NON_REPRODUCTIONS[claim.id]))
-    return pytest.param(claim, id=claim.id, marks=marks)
-
-
-def test_known_non_reproductions_name_existing_claims():
-    assert set(KNOWN_NON_REPRODUCTIONS) <= set(F.CLAIMS_BY_ID)
-
-
-@pytest.mark.parametrize("claim", [_param(c) for c in F.CLAIMS])
-def test_claim(claim):
+@pytest.mark.parametrize("claim", pytest_params(F.CLAIMS))
+def test_claim(claim: Claim):
     row = claim(DEFAULT_PARAMS)
-    assert row.kind in (F.REPRODUCED, F.DESIGN_INPUT)
+    assert row.kind in (REPRODUCED, DESIGN_INPUT)
     assert row.paper and row.simulated and row.tolerance
-    assert row.verdict, f"{row.claim}: paper {row.paper}, simulated {row.simulated}, tolerance {row.tolerance}"
+    assert row.verdict, f"{claim.id}: {row.claim}: simulated {row.simulated}, tolerance {row.tolerance}"
 
 
 def test_sh_reading_scorecard_counts_printed_numbers_kept():

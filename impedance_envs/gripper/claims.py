@@ -2,10 +2,11 @@
 :class:`ClaimRow`.
 
 ``eval/reproduce_brown1985.py`` writes the table from :data:`CLAIMS`; ``tests/test_brown1985_reproduction.py``
-parametrizes over the same list and asserts each row's verdict (the known non-reproductions as strict
-xfails, with the reason given here in :attr:`Claim.xfail`). The experiments are those of
-:mod:`impedance_envs.gripper.figures`; each is computed once per process (``functools.lru_cache``) and
-shared by the rows that read it.
+parametrizes over the same tuple and asserts each row's verdict (the known non-reproductions as strict
+xfails, with the reason given here in ``Claim.xfail``). :class:`~impedance_envs.claims.Claim`, the rows, the
+summary and the table writer are those of :mod:`impedance_envs.claims`, shared with the RCC. The experiments
+are those of :mod:`impedance_envs.gripper.figures`; each is computed once per process (``functools.cache``)
+and shared by the rows that read it.
 
 Row fields (:class:`impedance_envs.claims.ClaimRow`, shared with the RCC's table): the claim, the paper's
 value (its words and section), the simulated value, the tolerance with where it comes from (the paper's own
@@ -20,30 +21,13 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 
-from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, ClaimRow
+from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, Claim, ClaimRow, claims_by_id
 from impedance_envs.gripper import figures as F
 from impedance_envs.gripper.metrics import first_impact, settle_time
 from impedance_envs.gripper.params import TRAVEL, Gains, GripperParams, critical_velocity_gain
-
-
-
-@dataclass(frozen=True)
-class Claim:
-    """A claim function. ``slow``: tens of seconds of simulation (tests: ``-m slow``). ``xfail``: why the
-    row is a known non-reproduction (None: it is expected to pass)."""
-
-    id: str
-    fn: Callable[[], ClaimRow]
-    slow: bool = False
-    xfail: str | None = None
-
-    def __call__(self) -> ClaimRow:
-        return self.fn()
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -632,24 +616,4 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("critical_damping", claim_critical_damping),
     Claim("acceleration_gain_margin", claim_acceleration_gain_margin),
 )
-CLAIMS_BY_ID = {c.id: c for c in CLAIMS}
-
-
-def claim_rows(include_slow: bool = True) -> list[tuple[Claim, ClaimRow]]:
-    """(claim, row) for every claim of :data:`CLAIMS` (the slow ones only with ``include_slow``)."""
-    return [(c, c()) for c in CLAIMS if include_slow or not c.slow]
-
-
-def summary(rows: list[tuple[Claim, ClaimRow]]) -> dict:
-    """Counts of the table: reproduced rows passing / all reproduced, design-input rows passing, and the ids
-    of the known non-reproductions (xfail) and of unexpected results (a failing row not marked xfail, or a
-    passing row marked xfail)."""
-    rep = [(c, r) for c, r in rows if r.kind == REPRODUCED]
-    des = [(c, r) for c, r in rows if r.kind == DESIGN_INPUT]
-    return dict(reproduced_pass=sum(r.verdict for _, r in rep), reproduced=len(rep),
-                design_input_pass=sum(r.verdict for _, r in des), design_input=len(des),
-                xfail=[c.id for c, r in rows if c.xfail and not r.verdict],
-                unexpected=[c.id for c, r in rows if bool(c.xfail) == r.verdict])
-
-
-__all__ = ["CLAIMS", "CLAIMS_BY_ID", "DESIGN_INPUT", "REPRODUCED", "Claim", "ClaimRow", "claim_rows", "summary"]
+CLAIMS_BY_ID = claims_by_id(CLAIMS)

@@ -15,20 +15,21 @@ Claims: every ``claim_*`` function simulates the device with the given :class:`R
 kind). ``kind`` is ``"reproduced"`` when the simulated value emerges from the paper's hardware and
 design procedure and is compared with a number the paper prints, ``"design input"`` when the value is
 set by the design (the row then shows that the simulator realises it, and is not counted as
-reproduced). :data:`CLAIMS` lists them; :func:`sh_reading_scorecard` counts the printed numbers of
-Section VI each reading of its S/H sentences keeps (``params.py`` docstring).
+reproduced). :data:`CLAIMS` lists them as :class:`~impedance_envs.claims.Claim` (the axis bound as a keyword
+argument, the known non-reproductions with their reason in ``xfail``); the rows, summary and table writer
+are those of :mod:`impedance_envs.claims`, shared with the gripper. :func:`sh_reading_scorecard` counts the
+printed numbers of Section VI each reading of its S/H sentences keeps (``params.py`` docstring).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, ClaimRow
+from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, Claim, ClaimRow, claims_by_id
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc import model as M
 from impedance_envs.rcc import sim as S
@@ -493,44 +494,47 @@ def claim_deburr_pass(p: RccParams = DEFAULT_PARAMS) -> ClaimRow:
                     not diverged and bool(trunc or term), DESIGN_INPUT, "Sec. III, Fig. 5")
 
 
-@dataclass(frozen=True)
-class Claim:
-    """A claim function bound to its arguments. ``slow``: seconds to minutes of simulation."""
-
-    id: str
-    fn: Callable[..., ClaimRow]
-    axis: int | None = None
-    slow: bool = False
-
-    def __call__(self, p: RccParams = DEFAULT_PARAMS) -> ClaimRow:
-        return self.fn(p) if self.axis is None else self.fn(p, axis=self.axis)
+#: Why each known non-reproduction fails (``Claim.xfail``), under the default reading ``printed_axes``.
+_TANGENTIAL_H16 = "same tangential instability (H_t = 2.93 in/lbf)"
+_EQ14_SIMULATED = "(14) exceeds the simulated boundary against stiff walls"
 
 
-def _per_axis(name: str, fn, slow: bool = False) -> list[Claim]:
-    return [Claim(f"{name}_{'tn'[a]}", fn, a, slow) for a in (0, 1)]
+def _per_axis(name: str, fn, slow: bool = False, xfail: tuple[str | None, str | None] = (None, None)) -> list[Claim]:
+    """The claims ``name_t`` (axis 0) and ``name_n`` (axis 1) of one function; ``xfail`` per axis (t, n)."""
+    return [Claim(f"{name}_{'tn'[a]}", fn, {"axis": a}, slow=slow, xfail=xfail[a]) for a in (0, 1)]
 
 
 CLAIMS: tuple[Claim, ...] = (
     Claim("l5_eq4", claim_l5), Claim("l0", claim_l0), Claim("j0_m0_diagonal", claim_j0_m0),
     Claim("theta4_5deg", claim_theta4_5deg), Claim("resolution", claim_resolution),
     Claim("straight_line_eq3", claim_straight_line), Claim("manipulability_fig9", claim_manipulability),
-    *_per_axis("g_bandwidth", claim_g_bandwidth), *_per_axis("s_in_band", claim_s_in_band),
-    *_per_axis("s_plus_h", claim_s_plus_h),
-    Claim("fig16_force", claim_edge_force, 1), Claim("fig16_other_axis", claim_edge_other_axis, 1),
+    *_per_axis("g_bandwidth", claim_g_bandwidth, xfail=(
+        "printed_axes: S_t = 0.197 in/lbf gives the stiffer tangential loop, 25.8 Hz with "
+        "critical damping (the normal axis, 15.6 Hz, matches)", None)),
+    *_per_axis("s_in_band", claim_s_in_band),
+    *_per_axis("s_plus_h", claim_s_plus_h, xfail=(
+        "printed_axes reads the S + H sentence as transposed: tangential S + H = 0.391, printed 0.7",
+        "printed_axes reads the S + H sentence as transposed: normal S + H = 0.71, printed 0.39")),
+    Claim("fig16_force", claim_edge_force, {"axis": 1},
+          xfail="the Figs. 16-17 controller's H_t = 1/0.32 - 0.197 = 2.93 in/lbf exceeds the ~1.1 in/lbf "
+                "at which the H loop through the tool's inertial force in the sensor goes unstable: the "
+                "tangential axis oscillates and drags the normal force"),
+    Claim("fig16_other_axis", claim_edge_other_axis, {"axis": 1}, xfail=_TANGENTIAL_H16),
     Claim("fig16_normal_loop", claim_fig16_normal_loop),
-    Claim("fig17_force", claim_edge_force, 0), Claim("fig17_other_axis", claim_edge_other_axis, 0),
+    Claim("fig17_force", claim_edge_force, {"axis": 0}, xfail=_TANGENTIAL_H16),
+    Claim("fig17_other_axis", claim_edge_other_axis, {"axis": 0}, xfail=_TANGENTIAL_H16),
     Claim("fig18_uncoupled", claim_fig18),
-    *_per_axis("eq13_sufficient", claim_eq13_sufficient), *_per_axis("eq14_sufficient", claim_eq14_sufficient),
-    *_per_axis("paper_h_stiff_wall", claim_paper_h_stiff_wall),
-    *_per_axis("eq14_vs_simulated", claim_eq14_vs_simulated, slow=True),
+    *_per_axis("eq13_sufficient", claim_eq13_sufficient),
+    *_per_axis("eq14_sufficient", claim_eq14_sufficient, xfail=(
+        "(14) (G ~ 1) exceeds the exact sampled-loop boundary against walls >= 1e5 N/m (up to 2.2x at 3e5 N/m)",
+        "(14) exceeds the exact sampled-loop boundary against walls >= 1e5 N/m (up to 1.9x at 3e5 N/m)")),
+    *_per_axis("paper_h_stiff_wall", claim_paper_h_stiff_wall, xfail=(
+        "H_t = 0.194 in/lbf lies above the exact bound 0.163 in/lbf against 1e5 N/m "
+        "(1 ms sampling, 100 Hz force filter, tool inertia in the sensor)", None)),
+    *_per_axis("eq14_vs_simulated", claim_eq14_vs_simulated, slow=True, xfail=(_EQ14_SIMULATED, _EQ14_SIMULATED)),
     Claim("deburr_pass", claim_deburr_pass),
 )
-CLAIMS_BY_ID = {c.id: c for c in CLAIMS}
-
-
-def claim_rows(p: RccParams = DEFAULT_PARAMS, include_slow: bool = True) -> list[tuple[str, ClaimRow]]:
-    """(id, row) for every claim of :data:`CLAIMS` (the slow ones only with ``include_slow``)."""
-    return [(c.id, c(p)) for c in CLAIMS if include_slow or not c.slow]
+CLAIMS_BY_ID = claims_by_id(CLAIMS)
 
 
 # ---------------------------------------------------------------------------------------------
