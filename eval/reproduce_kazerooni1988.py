@@ -11,7 +11,9 @@ sampled-loop bound), the Fig. 6 frequency shaping, one deburring pass, and ``tab
 ``table.json``. The table rows are the claim functions of :mod:`impedance_envs.rcc.figures`
 (``figures.CLAIMS``; tests/test_rcc_reproduction.py asserts the same functions), each with the paper's
 value, the simulated value, the tolerance and why, the verdict and its kind (reproduced / design
-input), followed by the count of Section VI's printed numbers each S/H reading keeps.
+input), written by :func:`impedance_envs.claims.write_table` (the format of both papers' tables, with the
+known non-reproductions and their reasons); this script adds the count of Section VI's printed numbers each
+S/H reading keeps.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ import mujoco
 import numpy as np
 
 from impedance_envs._cli import output_dir, parse, run_cli
+from impedance_envs.claims import claim_rows, write_table
 from impedance_envs.baselines.rcc import RccFixedHBaseline
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc import figures as F
@@ -61,31 +64,13 @@ def parse_args(argv: list[str] | None = None) -> Args:
     return parse(Args, argv, description=__doc__)
 
 
-def write_table(out: Path, p, rows, scorecards, include_slow: bool) -> None:
-    """table.md / table.json from the claim rows of :mod:`impedance_envs.rcc.figures`."""
-    lines = [f"Reading of Section VI's S/H sentences: `{p.sh_reading}` (impedance_envs/rcc/params.py).", "",
-             "| id | claim | paper | simulation | tolerance (why) | verdict | kind | source |",
-             "|---|---|---|---|---|---|---|---|"]
-    def cell(text: str) -> str:
-        return text.replace("|", "\\|")
-
-    for cid, r in rows:
-        lines.append(f"| {cid} | {cell(r.claim)} | {cell(r.paper)} | {cell(r.simulated)} | {cell(r.tolerance)} | "
-                     f"{'pass' if r.verdict else 'FAIL'} | {r.kind} | {r.source} |")
-    rep = [r for _, r in rows if r.kind == F.REPRODUCED]
-    lines += ["", f"Reproduced claims passing: {sum(r.verdict for r in rep)} of {len(rep)}"
-              + ("" if include_slow else " (slow rows skipped: --quick)")
-              + f"; design-input rows (not counted): {len(rows) - len(rep)}.", "",
-              "Printed numbers of Section VI each reading keeps (figures.sh_reading_scorecard):", ""]
+def scorecard_section(scorecards: dict[str, dict[str, bool]]) -> list[str]:
+    """table.md's count of Section VI's printed numbers each S/H reading keeps."""
+    lines = ["## Printed numbers of Section VI each reading keeps (figures.sh_reading_scorecard)", ""]
     for reading, sc in scorecards.items():
         kept = [k for k, v in sc.items() if v]
         lines.append(f"- `{reading}`: {len(kept)} of {len(sc)} ({', '.join(kept)})")
-    text = "\n".join(lines) + "\n"
-    (out / "table.md").write_text(text)
-    (out / "table.json").write_text(json.dumps({"sh_reading": p.sh_reading,
-                                                "rows": [dict(id=c, **r.as_dict()) for c, r in rows],
-                                                "scorecards": scorecards}, indent=1))
-    print(text)
+    return lines
 
 
 def mechanism_plots(out: Path, P: RccParams, quick: bool):
@@ -258,22 +243,44 @@ def deburr_plot(out: Path):
     plt.close(fig)
 
 
-def reproduce(args: Args) -> None:
-    out = output_dir(args.out, "--out")
-    P = RccParams(sh_reading=args.sh_reading)
-    t0 = time.perf_counter()
-    for name, fn in (("mechanism", lambda: mechanism_plots(out, P, args.quick)),
-                     ("servo", lambda: servo_plots(out, P, args.quick)), ("contact", lambda: contact_plots(out, P)),
-                     ("stability", lambda: stability_plots(out, P, args.quick)), ("fig6", lambda: fig6(out, P)),
+def figures(out: Path, P: RccParams, quick: bool) -> None:
+    """The PNG analogues of the paper's figures (and stability_sweep.json), each group timed."""
+    for name, fn in (("mechanism", lambda: mechanism_plots(out, P, quick)),
+                     ("servo", lambda: servo_plots(out, P, quick)), ("contact", lambda: contact_plots(out, P)),
+                     ("stability", lambda: stability_plots(out, P, quick)), ("fig6", lambda: fig6(out, P)),
                      ("deburr", lambda: deburr_plot(out))):
         t = time.perf_counter()
         fn()
         print(f"[{name}] {time.perf_counter() - t:.1f} s")
+
+
+def meta(args: Args, out: Path, scorecards: dict, elapsed: float) -> dict:
+    """table.json's ``meta``: the command, the run time, the reading, the figure files and the scorecards
+    (the writer adds the summary and the slow rows skipped)."""
+    command = "python -m eval.reproduce_kazerooni1988" + (" --quick" if args.quick else "")
+    if args.sh_reading != Args.sh_reading:
+        command += f" --sh-reading {args.sh_reading}"
+    return dict(command=command, elapsed_s=round(elapsed, 1), sh_reading=args.sh_reading,
+                figures=sorted(p.name for p in out.glob("*.png")), scorecards=scorecards)
+
+
+def reproduce(args: Args) -> None:
+    out = output_dir(args.out, "--out")
+    P = RccParams(sh_reading=args.sh_reading)
+    t0 = time.perf_counter()
+    figures(out, P, args.quick)
     t = time.perf_counter()
-    rows = F.claim_rows(P, include_slow=not args.quick)
+    rows = claim_rows(F.CLAIMS, P, include_slow=not args.quick)
+    skipped = [c.id for c in F.CLAIMS if c.slow and args.quick]
     scorecards = {r: F.sh_reading_scorecard(r) for r in SH_READINGS}
     print(f"[claims] {time.perf_counter() - t:.1f} s")
-    write_table(out, P, rows, scorecards, include_slow=not args.quick)
+    elapsed = time.perf_counter() - t0
+    text = write_table(out, rows, meta(args, out, scorecards, elapsed), skipped=skipped,
+                       note=f"{elapsed:.0f} s; settings: impedance_envs/rcc/params.py, figures.py",
+                       preamble=[f"Reading of Section VI's S/H sentences: `{P.sh_reading}` "
+                                 "(impedance_envs/rcc/params.py)."],
+                       sections=scorecard_section(scorecards))
+    print(text, end="")
     print(f"wrote {out}/ in {time.perf_counter() - t0:.1f} s")
 
 
