@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from impedance_envs._cli import UsageError, int_at_least, output_dir, run_cli
+from impedance_envs._cli import UsageError, output_dir, run_cli
 
 
 def training_return(run: Path) -> tuple[list[int], list[float]]:
@@ -120,11 +120,24 @@ def plot(result: dict, path: Path) -> None:
     plt.close(fig)
 
 
+def _int_at_least(low: int):
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if value < low:
+            raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
+        return value
+
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("runs", nargs="+", help="run directories of train.train (their checkpoints are evaluated)")
-    p.add_argument("--seed", type=int_at_least(0), default=7_000_000, help="first held-out reset seed")
-    p.add_argument("--n-objects", type=int_at_least(1), default=20, help="held-out objects per checkpoint")
+    p.add_argument("--seed", type=_int_at_least(0), default=7_000_000, help="first held-out reset seed")
+    p.add_argument("--n-objects", type=_int_at_least(1), default=20, help="held-out objects per checkpoint")
     p.add_argument("--baselines", nargs="*", default=["analog", "tuned"], help="baselines drawn as lines")
     p.add_argument("--out", required=True, help="output PNG (the numbers go to <stem>.json beside it)")
     return p

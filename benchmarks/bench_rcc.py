@@ -5,46 +5,105 @@
 Each env is made with ``gymnasium.make`` (same wrappers for all), stepped with pre-drawn uniform
 random actions, and reset whenever an episode ends (resets are counted in the time). One process,
 one env at a time; the best of three repeats is reported. The RCC envs run at their default
-frame_skip (2 control periods of 1 ms per step) and, for reference, at frame_skip=1.
+frame_skip (2 control periods of 1 ms per step) and, for reference, at frame_skip=1, and batched
+(``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, ``--n-envs``, env-steps/s with the
+numba threads available). Writes ``--json`` (with the machine and the load average) and a bar plot beside it,
+``<json stem>.png``; ``python -m benchmarks.readme_tables`` renders the README's table from the JSON.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import os
+import time
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated
+
+import gymnasium as gym
 
 import impedance_envs  # noqa: F401  (registers the ids)
-from benchmarks.common import checked_json_path, single_env_steps_per_second
-from impedance_envs._cli import int_at_least, run_cli
+from benchmarks.common import (
+    checked_json_path,
+    command_line,
+    load_average,
+    pyplot,
+    single_env_steps_per_second,
+    write_results,
+)
+from impedance_envs._cli import UsageError, at_least, run_cli
 
 IDS = ["InvertedPendulum-v5", "impedance_envs/RccContact-v0", "impedance_envs/RccDeburr-v0"]
 
 
-def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int_at_least(1), default=20000, help="steps per repeat")
-    ap.add_argument("--json", type=Path, default=None, help="also write the results here")
-    return ap
+@dataclass
+class Args:
+    """Steps per second of RccContact-v0 and RccDeburr-v0 beside gymnasium's InvertedPendulum-v5."""
+
+    steps: Annotated[int, at_least(1)] = 20000
+    """steps per repeat"""
+    json: Path = Path("out/bench_rcc.json")
+    """the results; the plot (steps/s per env) goes beside it as .png"""
+    n_envs: list[int] = field(default_factory=lambda: [16, 64])
+    """batch sizes of the batched envs (none: skip them)"""
+
+
+def batched_env_steps_per_second(env_id: str, n_envs: int, steps: int, repeats: int = 3) -> float:
+    """Env-steps per second of the batched env (random actions, seeded; autoreset), best of ``repeats``."""
+    venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point")
+    venv.reset(seed=0)
+    venv.action_space.seed(0)
+    n = max(steps // n_envs, 20)
+    actions = [venv.action_space.sample() for _ in range(n)]
+    for a in actions[:10]:
+        venv.step(a)
+    best = 0.0
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for a in actions:
+            venv.step(a)
+        best = max(best, n * n_envs / (time.perf_counter() - t0))
+    venv.close()
+    return best
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), bench, argv)
+    run_cli(Args, lambda args: bench(args, argv), argv, description=__doc__)
 
 
-def bench(args: argparse.Namespace) -> None:
+def bench(args: Args, argv: list[str] | None = None) -> None:
     json_path = checked_json_path(args.json)
+    load0 = load_average()
     results = {i: single_env_steps_per_second(i, args.steps) for i in IDS}
     for i in IDS[1:]:
         results[f"{i} (frame_skip=1)"] = single_env_steps_per_second(i, args.steps, frame_skip=1)
+    for i in IDS[1:]:
+        for n in args.n_envs:
+            if n < 1:
+                raise UsageError(f"--n-envs: batch sizes must be >= 1, got {n}")
+            results[f"{i} ({n} batched, env-steps/s)"] = batched_env_steps_per_second(i, n, args.steps)
     ref = results[IDS[0]]
     print(f"{'env':50s} {'steps/s':>10s} {'vs InvertedPendulum-v5':>24s}")
     for i, v in results.items():
         print(f"{i:50s} {v:10.0f} {v / ref:23.2f}x")
-    if json_path is not None:
-        json_path.write_text(json.dumps([dict(env=i, steps_per_s=v, vs_inverted_pendulum=v / ref,
-                                              load_average=os.getloadavg()[0]) for i, v in results.items()], indent=1))
+    rows = [dict(env=i, steps_per_s=v, vs_inverted_pendulum=v / ref) for i, v in results.items()]
+    write_results(json_path, command_line("benchmarks.bench_rcc", argv), load0, rows)
+    plot(rows, json_path.with_suffix(".png"))
+    print(f"wrote {json_path} and {json_path.with_suffix('.png')}")
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    """Steps/s of each env (a bar each), InvertedPendulum-v5 first."""
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    labels = [r["env"].removeprefix("impedance_envs/") for r in rows]
+    ax.barh(range(len(rows)), [r["steps_per_s"] for r in rows], color=[f"C{i}" for i in range(len(rows))])
+    ax.set_yticks(range(len(rows)), labels, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xlabel("steps/s (single env, random actions)")
+    ax.grid(True, axis="x", alpha=0.3)
+    ax.set_title("RCC envs beside InvertedPendulum-v5")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
 
 
 if __name__ == "__main__":

@@ -19,8 +19,9 @@ import numpy as np
 from scipy.optimize import root
 
 from impedance_envs.gripper import dynamics as dyn
+from impedance_envs.gripper.layout import S
 from impedance_envs.gripper.params import Ball, Gains, GripperParams
-from impedance_envs.gripper.simulate import simulate
+from impedance_envs.gripper.sim import simulate
 
 #: Finite-difference scales per state (1 cm, 1 m/s, their angular equivalents at rg = 8.1 mm, 1 A); the
 #: Jacobian's central differences step 1e-7 of these.
@@ -53,7 +54,7 @@ class Linearization:
 def dynamic_states(params: GripperParams) -> np.ndarray:
     """Indices of the states that are dynamic at a static grip (module docstring)."""
     if params.current_model == "listing":
-        return np.array([i for i in range(dyn.N_STATE) if i not in (dyn.S_SLEW1, dyn.S_SLEW2)])
+        return np.array([i for i in range(dyn.N_STATE) if i not in (S.SLEW1, S.SLEW2)])
     return np.arange(dyn.N_STATE)
 
 

@@ -15,22 +15,24 @@ Claims: every ``claim_*`` function simulates the device with the given :class:`R
 kind). ``kind`` is ``"reproduced"`` when the simulated value emerges from the paper's hardware and
 design procedure and is compared with a number the paper prints, ``"design input"`` when the value is
 set by the design (the row then shows that the simulator realises it, and is not counted as
-reproduced). :data:`CLAIMS` lists them; :func:`sh_reading_scorecard` counts the printed numbers of
-Section VI each reading of its S/H sentences keeps (``params.py`` docstring).
+reproduced). :data:`CLAIMS` lists them as :class:`~impedance_envs.claims.Claim` (the axis bound as a keyword
+argument, the known non-reproductions with their reason in ``xfail``); the rows, summary and table writer
+are those of :mod:`impedance_envs.claims`, shared with the gripper. :func:`sh_reading_scorecard` counts the
+printed numbers of Section VI each reading of its S/H sentences keeps (``params.py`` docstring).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import mujoco
 import numpy as np
 
-from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, ClaimRow
+from impedance_envs.claims import DESIGN_INPUT, REPRODUCED, Claim, ClaimRow, claims_by_id
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc import model as M
+from impedance_envs.rcc import sim as S
 from impedance_envs.rcc.params import (
     DEFAULT_PARAMS,
     IN_PER_LBF,
@@ -60,12 +62,12 @@ BANDWIDTH_TOL = 0.20
 def contact_run(params: RccParams, stiffness: float, h: float, axis: int = 1, preload: float = 2e-4,
                 duration: float = 0.4, other_h: float | None = None, command=None,
                 quantize: bool = True) -> dict:
-    """Press the tool into a :class:`~impedance_envs.rcc.control.SpringWall` of stiffness E [N/m]
+    """Press the tool into a :class:`~impedance_envs.rcc.sim.SpringWall` of stiffness E [N/m]
     along ``axis`` with the command r = ``preload`` [m] beyond the wall (the wall face at the nominal
     endpoint) and constant H = ``h`` [m/N] along that axis (``other_h`` on the other axis, default the
     paper's). Returns time series of the measured force and the endpoint."""
-    wall = C.SpringWall(stiffness, 0.0, axis=axis, side=1)
-    sim = C.RccSim(params, wall, quantize=quantize)
+    wall = S.SpringWall(stiffness, 0.0, axis=axis, side=1)
+    sim = S.RccSim(params, wall, quantize=quantize)
     if other_h is None:
         other_h = params.paper_tangential_compensator if axis == 1 else params.paper_normal_compensator
     hs = (h, other_h) if axis == 0 else (other_h, h)
@@ -122,7 +124,7 @@ def stability_boundary(params: RccParams, stiffness: float, axis: int = 1, h_lo:
     return math.sqrt(lo * hi)
 
 
-class SinusoidalForce(C.Environment):
+class SinusoidalForce(S.Environment):
     """The eccentric rotating mass of Fig. 13: a sinusoidal force on the tool along ``axis``."""
 
     def __init__(self, amplitude: float, frequency: float, axis: int):
@@ -146,10 +148,10 @@ def measure_response(params: RccParams, axis: int, frequency: float, kind: str =
     w = 2 * math.pi * frequency
     if kind == "G":
         amp = 1e-3 if amplitude is None else amplitude
-        sim = C.RccSim(params, quantize=quantize)
+        sim = S.RccSim(params, quantize=quantize)
     else:
         amp = 0.25 if amplitude is None else amplitude
-        sim = C.RccSim(params, SinusoidalForce(amp, frequency, axis), quantize=quantize)
+        sim = S.RccSim(params, SinusoidalForce(amp, frequency, axis), quantize=quantize)
     T = params.control_period
     n_settle = round(settle_periods / frequency / T)
     n = round(periods / frequency / T)
@@ -185,7 +187,7 @@ def g_bandwidth(params: RccParams, axis: int, f_lo: float = 3.0, f_hi: float = 8
     return math.sqrt(lo * hi)
 
 
-class MovingWall(C.Environment):
+class MovingWall(S.Environment):
     """A frictionless spring wall along ``axis`` whose face starts at the nominal endpoint and moves
     ``travel`` [m] into it (towards -axis) over ``ramp`` [s] on a cosine profile, then holds: the
     housing of the end effector, carried by the robot, moving ``travel`` beyond the edge of a part
@@ -222,7 +224,7 @@ def edge_run(params: RccParams, axis: int, travel: float = 0.5 * INCH, stiffness
     ``travel`` (0.5 in: 17 deg of theta4 or 32 deg of theta1, beyond the +-5 deg design range), so
     the divergence flag is raised to 60 deg of motor angle. Returns time series and the final force."""
     wall = MovingWall(stiffness, travel, ramp, axis)
-    sim = C.RccSim(params, wall, motor_limit=math.radians(60.0))
+    sim = S.RccSim(params, wall, motor_limit=math.radians(60.0))
     h = [figs16_17_compensator(params, 0), figs16_17_compensator(params, 1)]
     if other_h is not None:
         h[1 - axis] = other_h
@@ -411,7 +413,7 @@ def claim_edge_other_axis(p: RccParams = DEFAULT_PARAMS, axis: int = 1) -> Claim
 
 
 def claim_fig18(p: RccParams = DEFAULT_PARAMS) -> ClaimRow:
-    sim = C.RccSim(p)
+    sim = S.RccSim(p)
     dev = 0.0
     for k in range(600):
         sim.tick(2e-3 if 100 <= k < 400 else 0.0, 0.0, p.paper_tangential_compensator, p.paper_normal_compensator)
@@ -492,44 +494,47 @@ def claim_deburr_pass(p: RccParams = DEFAULT_PARAMS) -> ClaimRow:
                     not diverged and bool(trunc or term), DESIGN_INPUT, "Sec. III, Fig. 5")
 
 
-@dataclass(frozen=True)
-class Claim:
-    """A claim function bound to its arguments. ``slow``: seconds to minutes of simulation."""
-
-    id: str
-    fn: Callable[..., ClaimRow]
-    axis: int | None = None
-    slow: bool = False
-
-    def __call__(self, p: RccParams = DEFAULT_PARAMS) -> ClaimRow:
-        return self.fn(p) if self.axis is None else self.fn(p, axis=self.axis)
+#: Why each known non-reproduction fails (``Claim.xfail``), under the default reading ``printed_axes``.
+_TANGENTIAL_H16 = "same tangential instability (H_t = 2.93 in/lbf)"
+_EQ14_SIMULATED = "(14) exceeds the simulated boundary against stiff walls"
 
 
-def _per_axis(name: str, fn, slow: bool = False) -> list[Claim]:
-    return [Claim(f"{name}_{'tn'[a]}", fn, a, slow) for a in (0, 1)]
+def _per_axis(name: str, fn, slow: bool = False, xfail: tuple[str | None, str | None] = (None, None)) -> list[Claim]:
+    """The claims ``name_t`` (axis 0) and ``name_n`` (axis 1) of one function; ``xfail`` per axis (t, n)."""
+    return [Claim(f"{name}_{'tn'[a]}", fn, {"axis": a}, slow=slow, xfail=xfail[a]) for a in (0, 1)]
 
 
 CLAIMS: tuple[Claim, ...] = (
     Claim("l5_eq4", claim_l5), Claim("l0", claim_l0), Claim("j0_m0_diagonal", claim_j0_m0),
     Claim("theta4_5deg", claim_theta4_5deg), Claim("resolution", claim_resolution),
     Claim("straight_line_eq3", claim_straight_line), Claim("manipulability_fig9", claim_manipulability),
-    *_per_axis("g_bandwidth", claim_g_bandwidth), *_per_axis("s_in_band", claim_s_in_band),
-    *_per_axis("s_plus_h", claim_s_plus_h),
-    Claim("fig16_force", claim_edge_force, 1), Claim("fig16_other_axis", claim_edge_other_axis, 1),
+    *_per_axis("g_bandwidth", claim_g_bandwidth, xfail=(
+        "printed_axes: S_t = 0.197 in/lbf gives the stiffer tangential loop, 25.8 Hz with "
+        "critical damping (the normal axis, 15.6 Hz, matches)", None)),
+    *_per_axis("s_in_band", claim_s_in_band),
+    *_per_axis("s_plus_h", claim_s_plus_h, xfail=(
+        "printed_axes reads the S + H sentence as transposed: tangential S + H = 0.391, printed 0.7",
+        "printed_axes reads the S + H sentence as transposed: normal S + H = 0.71, printed 0.39")),
+    Claim("fig16_force", claim_edge_force, {"axis": 1},
+          xfail="the Figs. 16-17 controller's H_t = 1/0.32 - 0.197 = 2.93 in/lbf exceeds the ~1.1 in/lbf "
+                "at which the H loop through the tool's inertial force in the sensor goes unstable: the "
+                "tangential axis oscillates and drags the normal force"),
+    Claim("fig16_other_axis", claim_edge_other_axis, {"axis": 1}, xfail=_TANGENTIAL_H16),
     Claim("fig16_normal_loop", claim_fig16_normal_loop),
-    Claim("fig17_force", claim_edge_force, 0), Claim("fig17_other_axis", claim_edge_other_axis, 0),
+    Claim("fig17_force", claim_edge_force, {"axis": 0}, xfail=_TANGENTIAL_H16),
+    Claim("fig17_other_axis", claim_edge_other_axis, {"axis": 0}, xfail=_TANGENTIAL_H16),
     Claim("fig18_uncoupled", claim_fig18),
-    *_per_axis("eq13_sufficient", claim_eq13_sufficient), *_per_axis("eq14_sufficient", claim_eq14_sufficient),
-    *_per_axis("paper_h_stiff_wall", claim_paper_h_stiff_wall),
-    *_per_axis("eq14_vs_simulated", claim_eq14_vs_simulated, slow=True),
+    *_per_axis("eq13_sufficient", claim_eq13_sufficient),
+    *_per_axis("eq14_sufficient", claim_eq14_sufficient, xfail=(
+        "(14) (G ~ 1) exceeds the exact sampled-loop boundary against walls >= 1e5 N/m (up to 2.2x at 3e5 N/m)",
+        "(14) exceeds the exact sampled-loop boundary against walls >= 1e5 N/m (up to 1.9x at 3e5 N/m)")),
+    *_per_axis("paper_h_stiff_wall", claim_paper_h_stiff_wall, xfail=(
+        "H_t = 0.194 in/lbf lies above the exact bound 0.163 in/lbf against 1e5 N/m "
+        "(1 ms sampling, 100 Hz force filter, tool inertia in the sensor)", None)),
+    *_per_axis("eq14_vs_simulated", claim_eq14_vs_simulated, slow=True, xfail=(_EQ14_SIMULATED, _EQ14_SIMULATED)),
     Claim("deburr_pass", claim_deburr_pass),
 )
-CLAIMS_BY_ID = {c.id: c for c in CLAIMS}
-
-
-def claim_rows(p: RccParams = DEFAULT_PARAMS, include_slow: bool = True) -> list[tuple[str, ClaimRow]]:
-    """(id, row) for every claim of :data:`CLAIMS` (the slow ones only with ``include_slow``)."""
-    return [(c.id, c(p)) for c in CLAIMS if include_slow or not c.slow]
+CLAIMS_BY_ID = claims_by_id(CLAIMS)
 
 
 # ---------------------------------------------------------------------------------------------
