@@ -93,19 +93,32 @@ class ForceBandBonus(gym.Wrapper):
     metric counts settling only within 5 % (from then on); this bonus rewards exactly being inside the band. It reads
     the relative force error from the env's ``reward_force`` term (true contact forces: reward only, never the
     observation) and leaves ``info["metrics"]`` untouched, so evaluation is unaffected. :class:`VecForceBandBonus`
-    is the same bonus on the batched env (equal bit for bit on the same seeds).
+    is the same bonus on the batched env (equal bit for bit on the same seeds). On RccContact the env's force term
+    is -min(|Fn - F*|/F*, 2)/N on the measured normal force (N = ``n_steps``), so the same threshold is -band/N
+    (no bonus on a diverged step, whose force term is 0).
     """
 
     def __init__(self, env: gym.Env, band: float = 0.05, weight: float = 1.0):
         super().__init__(env)
         self.band, self.weight = float(band), float(weight)
-        self._core = getattr(env.unwrapped, "core", None)
-        _check_force_term(self._core, self.band, self.weight)
+        u = env.unwrapped
+        self._core = getattr(u, "core", None)
+        self._rcc_steps = None
+        if self._core is None and "target_force" in getattr(u, "reset_option_keys", ()):  # RccContact
+            if not 0.0 < self.band < 2.0 or not np.isfinite(self.weight):
+                raise ValueError(f"force_band_bonus: band must be in (0, 2) and weight finite, got {band!r}, "
+                                 f"{weight!r}")
+            self._rcc_steps = int(u.n_steps)
+        else:
+            _check_force_term(self._core, self.band, self.weight)
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        threshold = _force_term_threshold(self._core, self.band)[0]
-        bonus = self.weight if info["reward_force"] >= threshold else 0.0
+        if self._rcc_steps is not None:
+            ok = not info.get("diverged") and info["reward_force"] >= -self.band / self._rcc_steps
+        else:
+            ok = info["reward_force"] >= _force_term_threshold(self._core, self.band)[0]
+        bonus = self.weight if ok else 0.0
         info["reward_band"] = bonus
         return obs, reward + bonus, terminated, truncated, info
 
@@ -242,8 +255,59 @@ class VecObservationHistory(VecEnvWrapper):
         return self._flat(), rewards, dones, infos
 
 
+class RewardTermWeights(gym.Wrapper):
+    """Training-time reweighting of the env's named reward terms: ``reward + sum_k (w_k - 1) info[k]``.
+
+    The envs report each term of their reward in ``info`` (``reward_force``, ``reward_success``, ...). A sparse
+    term with a large weight -- RccContact's -1 paid once at the end of an episode that missed ``success`` --
+    dominates the variance of the return and hides the dense per-step terms from the value function; a weight
+    of 0 removes it from training (a dense bonus such as :class:`ForceBandBonus` can stand in for it). Terms
+    not listed keep weight 1; ``info["metrics"]`` is untouched, so evaluation is unaffected.
+    """
+
+    def __init__(self, env: gym.Env, weights: dict | None = None):
+        super().__init__(env)
+        self.weights = {str(k): float(v) for k, v in (weights or {}).items()}
+        for k, w in self.weights.items():
+            if not k.startswith("reward_") or not np.isfinite(w):
+                raise ValueError(f"weights: expected reward_<term>: finite number, got {k}: {w}")
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        delta = sum((w - 1.0) * float(info.get(k, 0.0)) for k, w in self.weights.items())
+        return obs, reward + delta, terminated, truncated, info
+
+
+class NormalForcePenalty(gym.Wrapper):
+    """Training-time penalty on the RCC's measured normal force above ``limit`` [N]:
+    ``-weight * min((Fn - limit) / limit, 5) / N`` per step (N = the env's ``n_steps``), the form of RccDeburr's own
+    ``reward_force`` (whose limit is 3 N) at a lower limit, logged as ``info["reward_force_penalty"]``.
+
+    RccDeburr's reward scores the surface only and tolerates any force below 3 N, while its report guards the peak
+    normal force; this term makes pressing harder than ``limit`` cost return during training. It reads the force
+    sensor (``env.unwrapped.sim.force_reading``, what the agent observes too) and leaves ``info["metrics"]`` alone.
+    """
+
+    def __init__(self, env: gym.Env, limit: float = 1.3, weight: float = 1.0):
+        super().__init__(env)
+        if not (np.isfinite(limit) and limit > 0 and np.isfinite(weight)):
+            raise ValueError(f"limit must be > 0 and weight finite, got limit={limit}, weight={weight}")
+        self.limit, self.weight = float(limit), float(weight)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        u = self.env.unwrapped
+        fn = float(u.sim.force_reading[1])
+        pen = 0.0
+        if np.isfinite(fn) and fn > self.limit:
+            pen = -self.weight * min((fn - self.limit) / self.limit, 5.0) / u.n_steps
+        info["reward_force_penalty"] = pen
+        return obs, reward + pen, terminated, truncated, info
+
+
 #: name in a hyperparameter file -> wrapper class (constructed as ``cls(env, **kwargs)``).
-WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus, "composite_penalty": CompositePenalty}
+WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus, "composite_penalty": CompositePenalty,
+            "reward_terms": RewardTermWeights, "normal_force_penalty": NormalForcePenalty}
 #: the same names -> their SB3 ``VecEnvWrapper`` (``cls(venv, **kwargs)``) for the batched envs.
 VEC_WRAPPERS = {"history": VecObservationHistory, "force_band_bonus": VecForceBandBonus,
                 "composite_penalty": VecCompositePenalty}
