@@ -13,15 +13,17 @@ horizontal lines measured on the same objects. Writes the plot and ``<out stem>.
 
 from __future__ import annotations
 
-import argparse
 import json
 import pickle
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
+import tyro
 import yaml
 
-from impedance_envs._cli import UsageError, output_dir, run_cli
+from impedance_envs._cli import UsageError, at_least, output_dir, run_cli
 
 
 def training_return(run: Path) -> tuple[list[int], list[float]]:
@@ -120,30 +122,23 @@ def plot(result: dict, path: Path) -> None:
     plt.close(fig)
 
 
-def _int_at_least(low: int):
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if value < low:
-            raise argparse.ArgumentTypeError(f"must be >= {low}, got {value}")
-        return value
+@dataclass
+class Args:
+    """Learning curves of training runs: training return and held-out composite score against environment steps."""
 
-    return parse
-
-
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("runs", nargs="+", help="run directories of train.train (their checkpoints are evaluated)")
-    p.add_argument("--seed", type=_int_at_least(0), default=7_000_000, help="first held-out reset seed")
-    p.add_argument("--n-objects", type=_int_at_least(1), default=20, help="held-out objects per checkpoint")
-    p.add_argument("--baselines", nargs="*", default=["analog", "tuned"], help="baselines drawn as lines")
-    p.add_argument("--out", required=True, help="output PNG (the numbers go to <stem>.json beside it)")
-    return p
+    runs: Annotated[list[str], tyro.conf.Positional]
+    """run directories of train.train (their checkpoints are evaluated)"""
+    out: str
+    """output PNG (the numbers go to <stem>.json beside it)"""
+    seed: Annotated[int, at_least(0)] = 7_000_000
+    """first held-out reset seed"""
+    n_objects: Annotated[int, at_least(1)] = 20
+    """held-out objects per checkpoint"""
+    baselines: list[str] = field(default_factory=lambda: ["analog", "tuned"])
+    """baselines drawn as lines"""
 
 
-def run(a: argparse.Namespace) -> None:
+def run(a: Args) -> None:
     runs = [Path(r) for r in a.runs]
     for r in runs:
         if not (r / "config.yaml").is_file() or not (r / "checkpoints").is_dir():
@@ -157,7 +152,7 @@ def run(a: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), run, argv)
+    run_cli(Args, run, argv, description=__doc__)
 
 
 if __name__ == "__main__":

@@ -11,11 +11,13 @@ and the mean over the agents (the seeds) of each per-seed number.
 
 from __future__ import annotations
 
-import argparse
 import json
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated
 
 import numpy as np
+import tyro
 
 from impedance_envs._cli import UsageError, run_cli
 
@@ -71,13 +73,15 @@ def report(results: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("results", help="results.json written by eval.compare")
-    return p
+@dataclass
+class Args:
+    """Per-seed and mean tables of the agents in one eval.compare report."""
+
+    results: Annotated[str, tyro.conf.Positional]
+    """results.json written by eval.compare"""
 
 
-def run(a: argparse.Namespace) -> None:
+def run(a: Args) -> None:
     path = Path(a.results)
     if not path.is_file():
         raise UsageError(f"results {path}: no such file")
@@ -85,7 +89,7 @@ def run(a: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), run, argv)
+    run_cli(Args, run, argv, description=__doc__)
 
 
 if __name__ == "__main__":

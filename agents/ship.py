@@ -10,12 +10,14 @@ The eval report is then written into ``<zoo dir>/report`` by ``eval.compare --ou
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Annotated, Literal
 
 import yaml
+import tyro
 
 from impedance_envs._cli import UsageError, output_dir, run_cli
 
@@ -51,18 +53,23 @@ def write_readme(dest: Path, eval_command: str) -> None:
     (dest / "README.md").write_text("\n".join(lines) + "\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    p.add_argument("run", nargs="?", help="run directory written by train.train")
-    p.add_argument("--model", default="best", choices=("best", "final", "best_curve"),
-                   help="best (eval reward), final, or best_curve (lowest held-out composite of the learning curve)")
-    p.add_argument("--zoo", default=str(Path(__file__).parent / "zoo"))
-    p.add_argument("--readme", default=None, help="zoo dir: write its README.md from report/ (after eval)")
-    p.add_argument("--eval-command", default="", help="the eval.compare command, quoted in the README")
-    return p
+@dataclass
+class Args:
+    """Copy a finished train.train run into agents/zoo/<EnvName>/ (or write a zoo dir's README from its report)."""
+
+    run: Annotated[str | None, tyro.conf.Positional] = None
+    """run directory written by train.train"""
+    model: Literal["best", "final", "best_curve"] = "best"
+    """best (eval reward), final, or best_curve (lowest held-out composite of the learning curve)"""
+    zoo: str = str(Path(__file__).parent / "zoo")
+    """the zoo directory"""
+    readme: str | None = None
+    """zoo dir: write its README.md from report/ (after eval)"""
+    eval_command: str = ""
+    """the eval.compare command, quoted in the README"""
 
 
-def ship(args: argparse.Namespace) -> None:
+def ship(args: Args) -> None:
     if args.readme:
         readme = Path(args.readme)
         for name in ("report/results.json", "command.txt"):
@@ -91,7 +98,7 @@ def ship(args: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> None:
-    run_cli(build_parser(), ship, argv)
+    run_cli(Args, ship, argv, description=__doc__)
 
 if __name__ == "__main__":
     main()

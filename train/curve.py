@@ -13,8 +13,13 @@ the curve is paired along training. One episode per object, all objects in one b
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
+from typing import Annotated
 
 import numpy as np
+import tyro
+
+from impedance_envs._cli import UsageError, run_cli
 
 CURVE_COLUMNS = ("step", "wall_s", "train_return", "composite", "success", "first_impact_error")
 
@@ -98,32 +103,43 @@ def plot_curves(runs: dict[str, str], path, title: str = "", reference: dict[str
     plt.close(fig)
 
 
+@dataclass
+class Args:
+    """Plot learning curves (curve.csv of train.train --curve-freq)."""
+
+    runs: Annotated[list[str], tyro.conf.Positional]
+    """label=path/to/curve.csv, one per run"""
+    out: str
+    """the PNG"""
+    title: str = ""
+    """the plot's title"""
+    ref: list[str] = field(default_factory=list)
+    """name=value horizontal reference lines (composite)"""
+
+
+def _pairs(items: list[str], what: str) -> dict[str, str]:
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise UsageError(f"{what}: expected name=value, got {item!r}")
+        out[key] = value
+    return out
+
+
+def _plot(a: Args) -> None:
+    refs = {}
+    for k, v in _pairs(a.ref, "--ref").items():
+        try:
+            refs[k] = float(v)
+        except ValueError:
+            raise UsageError(f"--ref {k}={v}: the value must be a number") from None
+    plot_curves(_pairs(a.runs, "runs"), a.out, a.title, refs)
+
+
 def main(argv: list[str] | None = None) -> None:
     """``python -m train.curve --out curves.png [--ref name=value ...] label=run_dir/curve.csv ...``"""
-    import argparse
-
-    from impedance_envs._cli import UsageError, run_cli
-
-    p = argparse.ArgumentParser(description="plot learning curves (curve.csv of train.train --curve-freq)")
-    p.add_argument("runs", nargs="+", help="label=path/to/curve.csv")
-    p.add_argument("--out", required=True)
-    p.add_argument("--title", default="")
-    p.add_argument("--ref", nargs="*", default=[], help="name=value horizontal reference lines (composite)")
-
-    def body(a):
-        def pairs(items, what):
-            out = {}
-            for item in items:
-                key, sep, value = item.partition("=")
-                if not sep:
-                    raise UsageError(f"{what}: expected name=value, got {item!r}")
-                out[key] = value
-            return out
-
-        refs = {k: float(v) for k, v in pairs(a.ref, "--ref").items()}
-        plot_curves(pairs(a.runs, "runs"), a.out, a.title, refs)
-
-    run_cli(p, body, argv)
+    run_cli(Args, _plot, argv, description=__doc__)
 
 
 if __name__ == "__main__":
