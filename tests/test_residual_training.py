@@ -72,25 +72,60 @@ def test_force_band_bonus_refuses_what_it_cannot_measure():
         make_vec_env("impedance_envs/GripperPosition-v0", 2, 0, None, [{"force_band_bonus": {}}], "dummy")
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac"])
-def test_init_action_tuned_makes_the_first_policy_the_tuned_baseline(tmp_path, algo):
+@pytest.mark.parametrize("algo,extra", [
+    ("ppo", ["n_steps=64", "batch_size=64"]), ("sac", ["learning_starts=10", "buffer_size=1000"]),
+    ("ars", []), ("ars", ["policy_kwargs={with_bias: true, squash_output: true}"])])
+def test_init_action_tuned_makes_the_first_policy_the_tuned_baseline(tmp_path, algo, extra):
     """``init_action: tuned``: the untrained model's deterministic action is the shipped tuned action on any
-    observation (PPO exactly in float32; SAC through atanh/tanh, to 1e-6, with 0.996 inside the squash limit)."""
+    observation (PPO and ARS's clipped linear output exactly in float32; SAC and ARS's squashed output through
+    atanh/tanh, to 1e-6, with 0.996 inside the squash limit); ARS's search point is that policy."""
+    import torch
+
     from impedance_envs.baselines.tuned import tuned_values
     from train.train import build_model, parse_args, resolve_config
 
-    hp = ["init_action=tuned", "n_envs=2"] + (["n_steps=64", "batch_size=64"] if algo == "ppo" else
-                                              ["learning_starts=10", "buffer_size=1000"])
-    config = resolve_config(parse_args(["--env", GRASP, "--algo", algo, "--hp", *hp])[0])
+    config = resolve_config(parse_args(["--env", GRASP, "--algo", algo, "--hp", "init_action=tuned", "n_envs=2",
+                                        *extra])[0])
     assert config["hyperparams"]["init_action"] == "tuned"  # saved in config.yaml
     model = build_model(config, tmp_path)
     tuned = np.asarray(tuned_values(GRASP)["action"], dtype=np.float32)
     obs = np.random.default_rng(1).normal(size=(16, model.observation_space.shape[0])).astype(np.float32) * 3
     action, _ = model.predict(obs, deterministic=True)
-    if algo == "ppo":
+    if algo == "ppo" or (algo == "ars" and not extra):
         assert np.array_equal(action, np.broadcast_to(tuned, action.shape))
     else:
         assert action == pytest.approx(np.broadcast_to(tuned, action.shape), abs=1e-6)
+    if algo == "ars":  # ARS perturbs its weight vector, which must be the policy just set (not the zero policy)
+        assert torch.equal(model.weights, torch.nn.utils.parameters_to_vector(model.policy.parameters()))
+        assert model.n_eval_episodes == 2  # default: one episode per env, one batched pass per candidate
+
+
+def test_init_action_refuses_an_ars_policy_without_bias(tmp_path):
+    from train.train import build_model, parse_args, resolve_config
+
+    config = resolve_config(parse_args(["--env", GRASP, "--algo", "ars", "--hp", "init_action=tuned", "n_envs=2",
+                                        "policy_kwargs={with_bias: false}"])[0])
+    with pytest.raises(ValueError, match="with_bias: true"):
+        build_model(config, tmp_path)
+
+
+@pytest.mark.parametrize("common", [True, False])
+def test_ars_common_objects_score_both_candidates_of_a_direction_on_the_same_objects(tmp_path, common):
+    """With zero parameter noise every candidate is the same policy: with ``common_objects`` the +d and -d
+    candidates of a direction then return exactly the same (same objects), and different directions meet
+    different objects; without it (sb3_contrib's behaviour) every candidate meets new objects."""
+    from train.train import build_model, parse_args, resolve_config
+
+    config = resolve_config(parse_args(["--env", GRASP, "--algo", "ars", "--hp", "init_action=tuned", "n_envs=2",
+                                        "n_delta=3", f"common_objects={str(common).lower()}",
+                                        "env_kwargs={duration: 0.05}"])[0])
+    model = build_model(config, tmp_path)
+    _, callback = model._setup_learn(600, None)  # what learn() sets up before its first update
+    returns = model.evaluate_candidates(model.weights.repeat(6, 1), callback, None).numpy()
+    plus, minus = returns[:3], returns[3:]
+    assert np.all(np.isfinite(returns)) and len(set(returns.tolist())) >= (3 if common else 6)
+    assert np.array_equal(plus, minus) == common
+    assert model.num_timesteps == 6 * 2 * 50  # 6 candidates x 2 envs x 50-step episodes
 
 
 def test_init_action_refuses_another_action_parametrization(capsys):

@@ -159,6 +159,40 @@ def test_resume_from_a_mid_run_checkpoint_is_bit_exact(tmp_path, algo, vectoriza
     _assert_same_training_state(full, resumed, tmp_path / "a", tmp_path / "b")
 
 
+def test_ars_resume_from_a_mid_run_checkpoint_is_bit_exact(tmp_path):
+    """ARS on the batched gripper env (common objects, normalized observations, a linearly decaying step
+    size), resumed at the checkpoint before its second of three updates, ends exactly where the uninterrupted
+    run does -- search weights included (sb3_contrib's load alone leaves them at the zero policy) -- and its
+    zip loads through agents.policies.load_agent (what eval.compare uses) with the same actions."""
+    from agents.policies import load_agent
+
+    def argv(run):  # one update: 2 x 2 candidates x 2 envs x 50 steps = 400 env steps
+        return ["--env", "impedance_envs/GripperGrasp-v0", "--algo", "ars", "--run-dir", str(run),
+                "--no-progress-bar", "--vectorization", "batched", "--n-envs", "2", "--total-timesteps", "1200",
+                "--checkpoint-freq", "400", "--keep-checkpoints", "5", "--hp", "n_delta=2", "common_objects=true",
+                "learning_rate=lin_0.05", "normalize={norm_obs: true, norm_reward: false}",
+                "env_kwargs={duration: 0.05}"]
+
+    full = train(*parse_args(argv(tmp_path / "a")))
+    mid = min((tmp_path / "a" / "checkpoints").glob("step_*"))
+    assert ckpt.verify_checkpoint(mid, _identity(tmp_path / "a"))["step"] == 400
+    at_mid = algo_class("ars").load(mid / "model.zip", device="cpu")
+    assert torch.equal(at_mid.weights, torch.nn.utils.parameters_to_vector(at_mid.policy.parameters()))
+    assert torch.count_nonzero(at_mid.weights) > 0  # the first update moved w off the zero policy
+    _resume_copy(tmp_path / "a", mid, tmp_path / "b")
+    args, given = parse_args(["--resume", str(tmp_path / "b"), "--no-progress-bar"])
+    resumed = train(args, given)
+    assert resumed.num_timesteps == full.num_timesteps == 1200 and resumed._n_updates == full._n_updates == 3
+    assert not _params_equal(at_mid, resumed)
+    assert torch.equal(full.weights, resumed.weights)
+    _assert_same_training_state(full, resumed, tmp_path / "a", tmp_path / "b")
+
+    agent = load_agent(tmp_path / "a" / "final.zip")
+    obs = np.random.default_rng(0).normal(size=(4, full.observation_space.shape[0])).astype(np.float32)
+    expected, _ = full.predict(full.get_vec_normalize_env().normalize_obs(obs), deterministic=True)
+    assert np.array_equal(agent.predict(obs)[0], expected)
+
+
 def _identity(run_dir: Path):
     from train.train import identity_of
 

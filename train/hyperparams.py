@@ -31,7 +31,7 @@ HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU", "gelu": "GELU"}
 #: Keys of a YAML entry that are not SB3 algorithm kwargs.
 META_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "env_kwargs", "wrappers", "action_noise", "init_action")
-SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf")
+SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf", "delta_std")
 
 
 def load_hyperparams(algo: str, env_id: str, path: str | Path | None = None) -> dict[str, Any]:

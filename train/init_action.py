@@ -4,7 +4,8 @@
 action itself) makes the freshly built model's deterministic action equal that action for every observation:
 the last layer of the policy mean is zeroed and its bias set to the action in the policy's coordinates
 (PPO: the action itself, the Gaussian mean acts in the env's action box; SAC: atanh of the action scaled to
-[-1, 1], its squashed mean). The first policy then IS the tuned fixed-gain baseline
+[-1, 1], its squashed mean; ARS: the action itself for its default clipped output, atanh of the scaled action
+with ``squash_output: true``, and the search point ``w`` re-read from the policy, since ARS perturbs ``w``). The first policy then IS the tuned fixed-gain baseline
 (:class:`impedance_envs.baselines.TunedFixedBaseline`, the CMA-ES result shipped in
 ``impedance_envs/baselines/tuned/<Env>.json``), and learning only has to find the object-dependent deviation
 from it (the hidden layers still get gradients once the zeroed layer moves). Exploration is set as usual by
@@ -50,7 +51,7 @@ def resolve_init_action(spec: Any, env_id: str, env_kwargs: dict | None, shape: 
 
 def set_initial_action(model, action: np.ndarray) -> None:
     """Zero the last layer of ``model``'s policy mean and set its bias so the deterministic action is
-    ``action`` (clipped to the action box) for every observation. PPO/A2C and SAC."""
+    ``action`` (clipped to the action box) for every observation. PPO/A2C, SAC and ARS (:mod:`train.ars`)."""
     import torch as th
     from stable_baselines3.common.policies import ActorCriticPolicy
 
@@ -62,9 +63,21 @@ def set_initial_action(model, action: np.ndarray) -> None:
     elif hasattr(policy, "actor") and hasattr(policy.actor, "mu") and isinstance(policy.actor.mu, th.nn.Linear):
         scaled = np.clip(policy.scale_action(action), -SQUASH_LIMIT, SQUASH_LIMIT)
         layer, bias = policy.actor.mu, np.arctanh(scaled)
+    elif hasattr(model, "sync_weights") and isinstance(getattr(policy, "action_net", None), th.nn.Sequential):
+        # ARS: the action net is Linear layers (and a Tanh after the last one when its output is squashed)
+        layer = [m for m in policy.action_net if isinstance(m, th.nn.Linear)][-1]
+        if layer.bias is None:
+            raise ValueError("init_action: the ARS policy has no output bias (LinearPolicy's default "
+                             "with_bias=False); set policy_kwargs: {with_bias: true}")
+        if policy.squash_output:
+            bias = np.arctanh(np.clip(policy.scale_action(action), -SQUASH_LIMIT, SQUASH_LIMIT))
+        else:
+            bias = action
     else:
         raise ValueError(f"init_action: {type(model).__name__} with {type(policy).__name__} is not supported "
-                         "(PPO, A2C, SAC)")
+                         "(PPO, A2C, SAC, ARS)")
     with th.no_grad():
         layer.weight.zero_()
         layer.bias.copy_(th.as_tensor(bias, dtype=layer.bias.dtype))
+    if hasattr(model, "sync_weights"):  # ARS searches around its own copy of the parameters
+        model.sync_weights()

@@ -1,4 +1,4 @@
-"""Train an SB3 agent (PPO, SAC, TD3) on any registered Gymnasium id, with exact resume.
+"""Train an SB3 agent (PPO, SAC, TD3, ARS) on any registered Gymnasium id, with exact resume.
 
     python -m train.train --env impedance_envs/GripperGrasp-v0 --algo ppo --seed 0
     python -m train.train --resume runs/GripperGrasp-v0_ppo_s0            # after a crash or kill -9
@@ -45,7 +45,8 @@ def _arg(default, help: str, **kw):
 @dataclass
 class Args:
     env: str = _arg("Pendulum-v1", "registered Gymnasium id, e.g. impedance_envs/GripperGrasp-v0")
-    algo: str = _arg("ppo", "ppo, sac or td3", choices=("ppo", "sac", "td3"))
+    algo: str = _arg("ppo", "ppo, sac, td3 or ars (augmented random search, train.ars)",
+                      choices=("ppo", "sac", "td3", "ars"))
     seed: int = _arg(0, "seeds python, numpy, torch and env i with seed + i")
     total_timesteps: int | None = _arg(None, "env steps to train for (default: n_timesteps from the YAML)")
     n_envs: int | None = _arg(None, "parallel envs (default: n_envs from the YAML, else 1)")
@@ -105,6 +106,10 @@ def env_slug(env_id: str) -> str:
 def algo_class(name: str):
     from stable_baselines3 import PPO, SAC, TD3
 
+    if name == "ars":
+        from train.ars import ARS
+
+        return ARS
     return {"ppo": PPO, "sac": SAC, "td3": TD3}[name]
 
 
@@ -113,7 +118,8 @@ def algo_class(name: str):
 
 #: Integer hyperparameters and their least value (SB3 checks some of them deep inside, by assertion).
 INT_HYPERPARAMS = {"n_timesteps": 1, "n_envs": 1, "n_steps": 1, "batch_size": 1, "n_epochs": 1,
-                   "buffer_size": 1, "learning_starts": 0, "policy_delay": 1}
+                   "buffer_size": 1, "learning_starts": 0, "policy_delay": 1, "n_delta": 1, "n_top": 1,
+                   "n_eval_episodes": 1}
 #: Float hyperparameters that are fractions in [0, 1].
 FRACTION_HYPERPARAMS = ("gamma", "gae_lambda", "tau")
 #: Integer arguments and their least value.
