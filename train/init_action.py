@@ -6,10 +6,10 @@ the last layer of the policy mean is zeroed and its bias set to the action in th
 (PPO: the action itself, the Gaussian mean acts in the env's action box; SAC: atanh of the action scaled to
 [-1, 1], its squashed mean; ARS: the action itself for its default clipped output, atanh of the scaled action
 with ``squash_output: true``, and the search point ``w`` re-read from the policy, since ARS perturbs ``w``).
-The first policy then IS the tuned fixed-gain baseline (:class:`impedance_envs.baselines.TunedFixedBaseline`, the CMA-ES result shipped in
-``impedance_envs/baselines/tuned/<Env>.json``), and learning only has to find the object-dependent deviation
-from it (the hidden layers still get gradients once the zeroed layer moves). Exploration is set as usual by
-``policy_kwargs.log_std_init``. A resumed run loads its parameters from the checkpoint, so the option only
+The first policy then IS the tuned fixed-gain baseline (:class:`impedance_envs.baselines.TunedFixedBaseline`,
+the CMA-ES result shipped in ``impedance_envs/baselines/tuned/<Env>.json``), and learning only has to find
+the object-dependent deviation from it (the hidden layers still get gradients once the zeroed layer moves).
+Exploration is set as usual by ``policy_kwargs.log_std_init`` (ARS: ``delta_std``). A resumed run loads its parameters from the checkpoint, so the option only
 acts when a run starts.
 """
 
