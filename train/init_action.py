@@ -9,8 +9,8 @@ with ``squash_output: true``, and the search point ``w`` re-read from the policy
 The first policy then IS the tuned fixed-gain baseline (:class:`impedance_envs.baselines.TunedFixedBaseline`,
 the CMA-ES result shipped in ``impedance_envs/baselines/tuned/<Env>.json``), and learning only has to find
 the object-dependent deviation from it (the hidden layers still get gradients once the zeroed layer moves).
-Exploration is set as usual by ``policy_kwargs.log_std_init`` (ARS: ``delta_std``). A resumed run loads its parameters from the checkpoint, so the option only
-acts when a run starts.
+Exploration is set as usual by ``policy_kwargs.log_std_init`` (ARS: ``delta_std``). A resumed run loads
+its parameters from the checkpoint, so the option only acts when a run starts.
 """
 
 from __future__ import annotations
