@@ -1,4 +1,4 @@
-"""Train an SB3 agent (PPO, SAC, TD3) on any registered Gymnasium id, with exact resume.
+"""Train an SB3 agent (PPO, SAC, TD3, ARS) on any registered Gymnasium id, with exact resume.
 
     python -m train.train --env impedance_envs/GripperGrasp-v0 --algo ppo --seed 0
     python -m train.train --resume runs/GripperGrasp-v0_ppo_s0            # after a crash or kill -9
@@ -39,12 +39,12 @@ from train.hyperparams import (
 
 @dataclass
 class Args:
-    """Train an SB3 agent (PPO, SAC, TD3) on any registered Gymnasium id, with exact resume."""
+    """Train an SB3 agent (PPO, SAC, TD3, or sb3-contrib's ARS) on any registered Gymnasium id, with exact resume."""
 
     env: str = "Pendulum-v1"
     """registered Gymnasium id, e.g. impedance_envs/GripperGrasp-v0"""
-    algo: Literal["ppo", "sac", "td3"] = "ppo"
-    """the SB3 algorithm"""
+    algo: Literal["ppo", "sac", "td3", "ars"] = "ppo"
+    """the algorithm: ppo, sac, td3 or ars (augmented random search, train.ars)"""
     seed: int = 0
     """seeds python, numpy, torch and env i with seed + i"""
     total_timesteps: int | None = None
@@ -106,6 +106,10 @@ def env_slug(env_id: str) -> str:
 def algo_class(name: str):
     from stable_baselines3 import PPO, SAC, TD3
 
+    if name == "ars":
+        from train.ars import ARS
+
+        return ARS
     return {"ppo": PPO, "sac": SAC, "td3": TD3}[name]
 
 
@@ -114,7 +118,8 @@ def algo_class(name: str):
 
 #: Integer hyperparameters and their least value (SB3 checks some of them deep inside, by assertion).
 INT_HYPERPARAMS = {"n_timesteps": 1, "n_envs": 1, "n_steps": 1, "batch_size": 1, "n_epochs": 1,
-                   "buffer_size": 1, "learning_starts": 0, "policy_delay": 1}
+                   "buffer_size": 1, "learning_starts": 0, "policy_delay": 1, "n_delta": 1, "n_top": 1,
+                   "n_eval_episodes": 1}
 #: Float hyperparameters that are fractions in [0, 1].
 FRACTION_HYPERPARAMS = ("gamma", "gae_lambda", "tau")
 #: Integer arguments and their least value.
@@ -313,7 +318,7 @@ def _unsupported_action_space(config: dict[str, Any]) -> str | None:
     import gymnasium as gym
 
     a = config["args"]
-    if a["algo"] == "ppo":
+    if a["algo"] in ("ppo", "ars"):  # both act in Box and Discrete spaces
         return None
     env = gym.make(a["env"])
     space = env.action_space
