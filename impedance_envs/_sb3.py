@@ -1,0 +1,102 @@
+"""The Stable-Baselines3 ``VecEnv`` over a batched Gymnasium ``VectorEnv`` of this package (one call per step for
+every env), shared by the gripper's and the RCC's adapters; each device supplies how its vector env's info dict
+becomes SB3's per-env info dicts (:meth:`BatchedSB3VecEnv.env_infos`)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode
+from stable_baselines3.common.vec_env.base_vec_env import VecEnv
+
+
+class BatchedSB3VecEnv(VecEnv):
+    """SB3 ``VecEnv`` over a vector env of type :attr:`VECTOR_ENV` built with ``autoreset_mode=SAME_STEP``.
+
+    SB3 conventions: ``step`` auto-resets finished envs and returns their last observation in
+    ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]``; per-env info dicts carry the
+    ``reward_*`` terms and, at episode end, ``metrics`` and ``episode_done``. ``seed(s)`` seeds env i with s + i
+    at the next reset.
+    """
+
+    #: The vector env class this adapter wraps (set by each device's subclass).
+    VECTOR_ENV: type = gym.vector.VectorEnv
+
+    def __init__(self, venv):
+        if not isinstance(venv, self.VECTOR_ENV):
+            raise ValueError(f"venv must be a {self.VECTOR_ENV.__name__}, got {type(venv).__name__}")
+        if venv.metadata["autoreset_mode"] != AutoresetMode.SAME_STEP:
+            raise ValueError(f"{type(self).__name__} needs the vector env built with autoreset_mode='SameStep'")
+        self.venv = venv
+        super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+        self.render_mode = getattr(venv, "render_mode", None)
+        self._actions = None
+        self._seed = None
+
+    @classmethod
+    def make(cls, env_id: str, n_envs: int = 1, seed: int | None = None, **kwargs) -> BatchedSB3VecEnv:
+        """The adapter over ``gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point")``;
+        ``kwargs`` go to the env constructor. Env i is seeded with seed + i."""
+        import impedance_envs  # noqa: F401  (registers the ids)
+
+        venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
+                            autoreset_mode=AutoresetMode.SAME_STEP, **kwargs)
+        if not isinstance(venv, cls.VECTOR_ENV):
+            raise ValueError(f"{env_id} is not a {cls.VECTOR_ENV.__name__}")
+        env = cls(venv)
+        if seed is not None:
+            env.seed(seed)
+        return env
+
+    def env_infos(self, info: dict, done: np.ndarray) -> list[dict]:
+        """Per-env info dicts (the ``reward_*`` terms, and ``metrics`` of the envs that are ``done``) from the
+        vector env's info dict of one step."""
+        raise NotImplementedError
+
+    def reset(self):
+        obs, _ = self.venv.reset(seed=self._seed)
+        self._seed = None
+        self.reset_infos = [{} for _ in range(self.num_envs)]
+        return obs
+
+    def seed(self, seed=None):
+        self._seed = seed
+        return [None if seed is None else seed + i for i in range(self.num_envs)]
+
+    def step_async(self, actions):
+        self._actions = np.asarray(actions)
+
+    def step_wait(self):
+        obs, rew, term, trunc, info = self.venv.step(self._actions)
+        done = term | trunc
+        infos = self.env_infos(info, done)
+        for i in np.flatnonzero(done):
+            infos[i]["terminal_observation"] = info["final_obs"][i]
+            infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+            infos[i]["episode_done"] = True
+        return obs, rew.astype(np.float32), done, infos
+
+    def close(self):
+        self.venv.close()
+
+    def get_attr(self, attr_name, indices=None):
+        return [getattr(self.venv, attr_name) for _ in self._get_indices(indices)]
+
+    def set_attr(self, attr_name, value, indices=None):
+        setattr(self.venv, attr_name, value)
+
+    def env_method(self, method_name, *method_args, indices=None, **method_kwargs):
+        return [getattr(self.venv, method_name)(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
+
+    def env_is_wrapped(self, wrapper_class, indices=None):
+        return [False for _ in self._get_indices(indices)]
+
+    def get_images(self):
+        return list(self.venv.render() or []) if self.render_mode is not None else []
+
+    def _get_indices(self, indices):
+        if indices is None:
+            return range(self.num_envs)
+        if isinstance(indices, int):
+            return [indices]
+        return indices
