@@ -255,6 +255,81 @@ class VecObservationHistory(VecEnvWrapper):
         return self._flat(), rewards, dones, infos
 
 
+def _observation_layout(env):
+    """The named observation slots (``task.OBS``) of a gripper env or batched env under any wrappers, else None."""
+    for _ in range(32):
+        core = getattr(env, "core", None)
+        if core is not None:
+            return getattr(getattr(core, "task", None), "OBS", None)
+        inner = getattr(env, "venv", None) or getattr(env, "env", None)
+        if inner is None:
+            return None
+        env = inner
+    return None
+
+
+def _subset_indices(env, space, keep) -> np.ndarray:
+    if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+        raise TypeError(f"observation_subset needs a flat Box observation, got {space}")
+    if isinstance(keep, (str, int)) or not keep:
+        raise ValueError(f"observation_subset: keep must be a non-empty list of indices or names, got {keep!r}")
+    layout = _observation_layout(env)
+    out = []
+    for k in keep:
+        if isinstance(k, str):
+            if layout is None or k.upper() not in layout._fields:
+                known = sorted(f.lower() for f in layout._fields) if layout is not None else "none (use indices)"
+                raise ValueError(f"observation_subset: unknown observation name {k!r}; known: {known}")
+            k = getattr(layout, k.upper())
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < space.shape[0]:
+            raise ValueError(f"observation_subset: index {k!r} outside the observation (size {space.shape[0]})")
+        out.append(int(k))
+    if len(set(out)) != len(out):
+        raise ValueError(f"observation_subset: keep {keep!r} names an entry twice")
+    return np.array(out)
+
+
+class ObservationSubset(gym.ObservationWrapper):
+    """Keep only the observation entries ``keep`` (indices, or the gripper envs' slot names such as
+    ``target_force`` and ``time``), in that order.
+
+    A linear policy over every sensor (ARS) fits noise in twenty inputs; the information a schedule of the gains
+    can use before the first contact is what the task tells the agent (the target force) and the time, so a
+    policy on that subset is a gain schedule in the target force and time, searched in far fewer parameters.
+    """
+
+    def __init__(self, env: gym.Env, keep: list | None = None):
+        super().__init__(env)
+        self.keep = _subset_indices(env, env.observation_space, keep)
+        space = env.observation_space
+        self.observation_space = gym.spaces.Box(low=space.low[self.keep], high=space.high[self.keep],
+                                                dtype=space.dtype)
+
+    def observation(self, observation):
+        return observation[self.keep]
+
+
+class VecObservationSubset(VecEnvWrapper):
+    """:class:`ObservationSubset` on an SB3 VecEnv (also the finished episodes' ``terminal_observation``)."""
+
+    def __init__(self, venv, keep: list | None = None):
+        self.keep = _subset_indices(venv, venv.observation_space, keep)
+        space = venv.observation_space
+        super().__init__(venv, observation_space=gym.spaces.Box(low=space.low[self.keep], high=space.high[self.keep],
+                                                                dtype=space.dtype))
+
+    def reset(self):
+        return self.venv.reset()[:, self.keep]
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        for i in np.flatnonzero(dones):
+            last = infos[i].get("terminal_observation")
+            if last is not None:
+                infos[i]["terminal_observation"] = last[self.keep]
+        return obs[:, self.keep], rewards, dones, infos
+
+
 class RewardTermWeights(gym.Wrapper):
     """Training-time reweighting of the env's named reward terms: ``reward + sum_k (w_k - 1) info[k]``.
 
@@ -307,10 +382,11 @@ class NormalForcePenalty(gym.Wrapper):
 
 #: name in a hyperparameter file -> wrapper class (constructed as ``cls(env, **kwargs)``).
 WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus, "composite_penalty": CompositePenalty,
-            "reward_terms": RewardTermWeights, "normal_force_penalty": NormalForcePenalty}
+            "reward_terms": RewardTermWeights, "normal_force_penalty": NormalForcePenalty,
+            "observation_subset": ObservationSubset}
 #: the same names -> their SB3 ``VecEnvWrapper`` (``cls(venv, **kwargs)``) for the batched envs.
 VEC_WRAPPERS = {"history": VecObservationHistory, "force_band_bonus": VecForceBandBonus,
-                "composite_penalty": VecCompositePenalty}
+                "composite_penalty": VecCompositePenalty, "observation_subset": VecObservationSubset}
 
 
 def _specs(specs: list | None):

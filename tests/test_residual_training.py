@@ -28,6 +28,7 @@ def _rollout(venv, actions):
     [{"force_band_bonus": {"band": 0.5, "weight": 2.0}}],
     [{"history": {"length": 3}}, {"composite_penalty": {"weight": 0.5}},
      {"force_band_bonus": {"band": 0.05, "weight": 0.5}}],
+    [{"observation_subset": {"keep": ["target_force", "time", 0]}}, {"force_band_bonus": {"band": 0.5, "weight": 1.0}}],
 ])
 def test_batched_wrappers_equal_the_single_env_wrappers(wrappers):
     """Batched env + VecEnv wrappers == DummyVecEnv of wrapped single envs, bit for bit: observations (with
@@ -46,6 +47,10 @@ def test_batched_wrappers_equal_the_single_env_wrappers(wrappers):
     ob, rb, db, ib = _rollout(batched, actions)
     os_, rs, ds, is_ = _rollout(single, actions)
     assert np.array_equal(ob, os_) and np.array_equal(db, ds)
+    if "observation_subset" in wrappers[0]:  # target force (constant per episode), time, left finger position
+        full, *_ = _rollout(make_vec_env(GRASP, n, 11, SHORT, None, "batched"), actions)
+        assert ob.shape == (steps + 1, n, 3) and np.array_equal(ob, full[:, :, [18, 19, 0]])
+        assert np.all(ob[0, :, 1] == 0.0) and np.all((ob[1:, :, 1] == 0.0) == db)  # time restarts at resets
     assert np.array_equal(rb, rs)
     bonus = np.array([[i["reward_band"] for i in step] for step in ib])
     assert np.array_equal(bonus, np.array([[i["reward_band"] for i in step] for step in is_]))
@@ -61,6 +66,14 @@ def test_batched_wrappers_equal_the_single_env_wrappers(wrappers):
             assert ib[t][k]["reward_composite"] == is_[t][k]["reward_composite"] == expected < -1.0
         assert {m: float(v) for m, v in ib[t][k]["metrics"].items()} == {
             m: float(v) for m, v in is_[t][k]["metrics"].items()}
+
+
+def test_observation_subset_names_the_bad_entry():
+    for keep, match in ((["target_forc"], "unknown observation name 'target_forc'"), ([20], "index 20 outside"),
+                        (["time", 19], "names an entry twice"), ("time", "non-empty list")):
+        for kind in ("batched", "dummy"):
+            with pytest.raises(ValueError, match=match):
+                make_vec_env(GRASP, 2, 0, None, [{"observation_subset": {"keep": keep}}], kind)
 
 
 def test_force_band_bonus_refuses_what_it_cannot_measure():
