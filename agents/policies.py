@@ -65,16 +65,18 @@ class Agent:
 
 
 def load_agent(zip_path: str | Path) -> Agent:
-    """The agent saved at ``zip_path`` (algorithm from the run config, else tried PPO, SAC, TD3, ARS in turn)."""
+    """The agent saved at ``zip_path`` (algorithm from the run config, else tried PPO, SAC, TD3, ARS, CMA-ES in
+    turn)."""
     from stable_baselines3 import PPO, SAC, TD3
 
     from train.ars import ARS
+    from train.cmaes import CMAES
 
     zip_path = Path(zip_path)
     if not zip_path.exists():
         raise FileNotFoundError(zip_path)
     config = find_run_config(zip_path)
-    classes = {"ppo": PPO, "sac": SAC, "td3": TD3, "ars": ARS}
+    classes = {"ppo": PPO, "sac": SAC, "td3": TD3, "ars": ARS, "cmaes": CMAES}
     if config is not None:
         model = classes[config["args"]["algo"]].load(zip_path, device="cpu")
         env_id, hp = config["args"]["env"], config["hyperparams"]
@@ -87,7 +89,7 @@ def load_agent(zip_path: str | Path) -> Agent:
             except Exception:  # noqa: BLE001  (a zip of another algorithm)
                 continue
         if model is None:
-            raise ValueError(f"{zip_path}: not loadable as PPO, SAC, TD3 or ARS")
+            raise ValueError(f"{zip_path}: not loadable as PPO, SAC, TD3, ARS or CMA-ES")
     stats = find_vecnormalize(zip_path)
     vecnorm = pickle.loads(stats.read_bytes()) if stats else None
     return Agent(model, vecnorm, env_id, hp.get("env_kwargs"), hp.get("wrappers"))

@@ -141,6 +141,23 @@ def test_ars_common_objects_score_both_candidates_of_a_direction_on_the_same_obj
     assert model.num_timesteps == 6 * 2 * 50  # 6 candidates x 2 envs x 50-step episodes
 
 
+@pytest.mark.parametrize("common", [True, False])
+def test_cmaes_common_objects_score_every_candidate_of_a_generation_on_the_same_objects(tmp_path, common):
+    """Every candidate the same policy: with ``common_objects`` all of a generation's candidates return exactly
+    the same (same objects); without, each meets new objects."""
+    from train.train import build_model, parse_args, resolve_config
+
+    config = resolve_config(parse_args(["--env", GRASP, "--algo", "cmaes", "--hp", "init_action=tuned", "n_envs=2",
+                                        "popsize=4", f"common_objects={str(common).lower()}",
+                                        "env_kwargs={duration: 0.05}"])[0])
+    model = build_model(config, tmp_path)
+    _, callback = model._setup_learn(400, None)
+    model.pop_size = 4
+    returns = model.evaluate_candidates(model.weights.repeat(4, 1), callback, None).numpy()
+    assert np.all(np.isfinite(returns)) and (len(set(returns.tolist())) == 1) == common
+    assert model.num_timesteps == 4 * 2 * 50
+
+
 def test_init_action_refuses_another_action_parametrization(capsys):
     from train.train import main
 

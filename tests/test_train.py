@@ -111,10 +111,12 @@ def _assert_same_training_state(a, b, run_a: Path, run_b: Path) -> None:
     _assert_equal_tree(a.get_parameters(), b.get_parameters(), "parameters")
     # VecNormalize statistics and return accumulator
     va, vb = a.get_vec_normalize_env(), b.get_vec_normalize_env()
-    for name in ("obs_rms", "ret_rms"):
+    assert (va is None) == (vb is None)
+    for name in ("obs_rms", "ret_rms") if va is not None else ():
         ra, rb = getattr(va, name), getattr(vb, name)
         _assert_equal_tree([ra.mean, ra.var, ra.count], [rb.mean, rb.var, rb.count], name)
-    _assert_equal_tree(va.returns, vb.returns, "vecnormalize.returns")
+    if va is not None:
+        _assert_equal_tree(va.returns, vb.returns, "vecnormalize.returns")
     # the envs: where they are (last observation) and their RNGs
     _assert_equal_tree(a._last_obs, b._last_obs, "last_obs")
     _assert_equal_tree(_env_rng_states(a), _env_rng_states(b), "env rng")
@@ -191,6 +193,54 @@ def test_ars_resume_from_a_mid_run_checkpoint_is_bit_exact(tmp_path):
     obs = np.random.default_rng(0).normal(size=(4, full.observation_space.shape[0])).astype(np.float32)
     expected, _ = full.predict(full.get_vec_normalize_env().normalize_obs(obs), deterministic=True)
     assert np.array_equal(agent.predict(obs)[0], expected)
+
+
+def test_cmaes_resume_from_a_mid_run_checkpoint_is_bit_exact(tmp_path):
+    """CMA-ES on the batched gripper env (all candidates of a generation on common objects, a linear schedule in
+    the target force started at the tuned action), resumed at the checkpoint before its second of three
+    generations, ends exactly where the uninterrupted run does: the search state (mean, step size, covariance,
+    its own random generator) is saved with the model; the mean is the policy, and load_agent acts with it."""
+    from agents.policies import load_agent
+
+    def argv(run):  # one generation: 3 candidates x 2 envs x 50 steps = 300 env steps
+        return ["--env", "impedance_envs/GripperGrasp-v0", "--algo", "cmaes", "--run-dir", str(run),
+                "--no-progress-bar", "--vectorization", "batched", "--n-envs", "2", "--total-timesteps", "900",
+                "--checkpoint-freq", "300", "--keep-checkpoints", "5", "--hp", "popsize=3", "sigma0=0.2",
+                "init_action=tuned", "env_kwargs={duration: 0.05}",
+                "wrappers=[{observation_subset: {keep: [target_force, time]}}]"]
+
+    full = train(*parse_args(argv(tmp_path / "a")))
+    mid = min((tmp_path / "a" / "checkpoints").glob("step_*"))
+    assert ckpt.verify_checkpoint(mid, _identity(tmp_path / "a"))["step"] == 300
+    at_mid = algo_class("cmaes").load(mid / "model.zip", device="cpu")
+    assert at_mid.es is not None and at_mid.es.countiter == 1
+    assert np.array_equal(at_mid.weights.numpy(), at_mid.es.mean.astype(np.float32))  # the policy: the search mean
+    _resume_copy(tmp_path / "a", mid, tmp_path / "b")
+    args, given = parse_args(["--resume", str(tmp_path / "b"), "--no-progress-bar"])
+    resumed = train(args, given)
+    assert resumed.num_timesteps == full.num_timesteps == 900 and resumed._n_updates == full._n_updates == 3
+    assert not _params_equal(at_mid, resumed)
+    assert torch.equal(full.weights, resumed.weights) and np.array_equal(full.es.C, resumed.es.C)
+    assert full.es.sigma == resumed.es.sigma
+    _assert_same_training_state(full, resumed, tmp_path / "a", tmp_path / "b")
+
+    agent = load_agent(tmp_path / "a" / "final.zip")
+    obs = np.array([[0.3, 0.0], [0.9, 0.5]], dtype=np.float32)
+    expected, _ = full.predict(obs, deterministic=True)
+    assert np.array_equal(agent.predict(obs)[0], expected)
+    assert not np.array_equal(expected[0], expected[1])  # the schedule depends on what it observes
+
+
+def test_cmaes_refuses_a_bad_population_or_step(tmp_path):
+    from impedance_envs._cli import UsageError
+    from train.train import build_model_or_blame, resolve_config
+
+    for hp, match in (("popsize=1", "--hp popsize=1: popsize must be an integer >= 2"),
+                      ("sigma0=-0.1", "--hp sigma0=-0.1: sigma0 must be a finite number > 0")):
+        config = resolve_config(parse_args(["--env", "impedance_envs/GripperGrasp-v0", "--algo", "cmaes", "--hp",
+                                            "n_envs=2", hp])[0])
+        with pytest.raises(UsageError, match=match):
+            build_model_or_blame(config, tmp_path)
 
 
 def _identity(run_dir: Path):

@@ -102,19 +102,30 @@ class ARS(_ARS):
         if _locals["i"] == self.env.num_envs - 1:
             callback.on_step()
 
+    def _draw_common_seed(self, n: int | None = None):
+        """Reset seed(s) of common objects from torch's RNG (saved with the checkpoints)."""
+        draws = COMMON_SEED_BASE + th.randint(0, COMMON_SEED_SPAN, (1 if n is None else n,))
+        return int(draws[0]) if n is None else [int(v) for v in draws]
+
+    def _candidate_seeds(self) -> list[int] | None:
+        """Per candidate, the reset seed its episodes start from: ``w + d_k`` and ``w - d_k`` the same one
+        (common objects), else None (each candidate meets the envs' next objects)."""
+        if not self.common_objects:
+            return None
+        per_direction = self._draw_common_seed(self.n_delta)
+        return per_direction + per_direction
+
     def evaluate_candidates(self, candidate_weights: th.Tensor, callback, async_eval) -> th.Tensor:
         """Each candidate's return summed over ``n_eval_episodes`` episodes (sb3_contrib's synchronous path;
         the ``+d_k``/``-d_k`` pair on the same objects when ``common_objects``)."""
-        seeds = None
-        if self.common_objects:
-            seeds = (COMMON_SEED_BASE + th.randint(0, COMMON_SEED_SPAN, (self.n_delta,))).tolist()
+        seeds = self._candidate_seeds()
         returns = th.zeros(self.pop_size, device=self.device)
         train_policy = copy.deepcopy(self.policy)
         self.ep_info_buffer = []  # the logs show this update's candidates only (as sb3_contrib does)
         for idx in range(self.pop_size):
             train_policy.load_from_vector(candidate_weights[idx].cpu())
             if seeds is not None:
-                self.env.seed(int(seeds[idx % self.n_delta]))
+                self.env.seed(int(seeds[idx]))
             rewards, lengths = evaluate_policy(
                 train_policy, self.env, n_eval_episodes=self.n_eval_episodes, return_episode_rewards=True,
                 callback=partial(self._count_env_step, callback=callback), warn=False)

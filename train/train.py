@@ -1,4 +1,4 @@
-"""Train an SB3 agent (PPO, SAC, TD3, ARS) on any registered Gymnasium id, with exact resume.
+"""Train an SB3 agent (PPO, SAC, TD3, ARS, CMA-ES) on any registered Gymnasium id, with exact resume.
 
     python -m train.train --env impedance_envs/GripperGrasp-v0 --algo ppo --seed 0
     python -m train.train --resume runs/GripperGrasp-v0_ppo_s0            # after a crash or kill -9
@@ -39,12 +39,12 @@ from train.hyperparams import (
 
 @dataclass
 class Args:
-    """Train an SB3 agent (PPO, SAC, TD3, or sb3-contrib's ARS) on any registered Gymnasium id, with exact resume."""
+    """Train an SB3 agent (PPO, SAC, TD3, sb3-contrib's ARS or CMA-ES) on a registered Gymnasium id, exact resume."""
 
     env: str = "Pendulum-v1"
     """registered Gymnasium id, e.g. impedance_envs/GripperGrasp-v0"""
-    algo: Literal["ppo", "sac", "td3", "ars"] = "ppo"
-    """the algorithm: ppo, sac, td3 or ars (augmented random search, train.ars)"""
+    algo: Literal["ppo", "sac", "td3", "ars", "cmaes"] = "ppo"
+    """the algorithm: ppo, sac, td3, ars (augmented random search, train.ars) or cmaes (CMA-ES, train.cmaes)"""
     seed: int = 0
     """seeds python, numpy, torch and env i with seed + i"""
     total_timesteps: int | None = None
@@ -110,6 +110,10 @@ def algo_class(name: str):
         from train.ars import ARS
 
         return ARS
+    if name == "cmaes":
+        from train.cmaes import CMAES
+
+        return CMAES
     return {"ppo": PPO, "sac": SAC, "td3": TD3}[name]
 
 
@@ -318,7 +322,7 @@ def _unsupported_action_space(config: dict[str, Any]) -> str | None:
     import gymnasium as gym
 
     a = config["args"]
-    if a["algo"] in ("ppo", "ars"):  # both act in Box and Discrete spaces
+    if a["algo"] in ("ppo", "ars", "cmaes"):  # they act in Box and Discrete spaces
         return None
     env = gym.make(a["env"])
     space = env.action_space

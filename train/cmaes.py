@@ -1,0 +1,102 @@
+"""CMA-ES for train.train: the policy's parameters searched by the covariance matrix adaptation evolution
+strategy, every candidate of a generation scored on the same objects.
+
+CMA-ES (Hansen, "The CMA Evolution Strategy: A Tutorial", arXiv:1604.00772; the ``cma`` package) samples a
+population ``x_k ~ N(m, sigma^2 C)`` of parameter vectors, ranks them by their score and moves the mean ``m``,
+the step size ``sigma`` and the covariance ``C`` toward the better ones. Against ARS (:mod:`train.ars`, which
+steps along a finite-difference gradient estimate over random directions) it learns the parameters' scales and
+correlations and needs no learning rate; it suits policies of tens to a few hundred parameters, such as a linear
+gain schedule in a few observed quantities (``observation_subset``).
+
+This is :class:`train.ars.ARS` with the update replaced; what it keeps: the policies (``LinearPolicy``,
+``MlpPolicy``), a candidate's score = its return summed over ``n_eval_episodes`` episodes (one batched pass),
+the step counting, the checkpoints taken before an update draws its candidates, ``init_action`` (the start
+mean ``m`` = the policy's parameters; ``zero_policy``: zero weights otherwise), VecNormalize of the
+observations. What it changes:
+
+* ``popsize`` candidates per generation (cma's default ``4 + 3 ln n`` when None) and the start step ``sigma0``
+  (in parameter units: with a linear policy on observations of order one, the size of an action change).
+* ``common_objects`` (default on): all candidates of a generation meet the same objects (one reset seed drawn
+  per generation from torch's RNG, as ARS's per direction), so their ranking measures the parameters, not
+  which objects each candidate drew.
+* The policy between generations (and the one saved) is the distribution mean ``m`` (cma's ``xfavorite``),
+  not the best candidate seen: the mean is what the search believes in, a best candidate is the luckiest.
+* The search state (``m``, ``sigma``, ``C``, the evolution paths) and its own random generator are saved with
+  the model, so a resumed run continues the same search bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import torch as th
+
+from train.ars import ARS
+
+
+class _Normal:
+    """cma's ``randn`` option with its own generator (picklable, so the search state saves with the model;
+    cma's default draws from numpy's global generator, which a resume cannot restore)."""
+
+    def __init__(self, seed: int):
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, *shape):
+        return self.rng.standard_normal(shape)
+
+
+class CMAES(ARS):
+    """CMA-ES over the policy's parameters, candidates of a generation on common objects (module docstring)."""
+
+    def __init__(self, policy, env, popsize: int | None = None, sigma0: float = 0.05, common_objects: bool = True,
+                 zero_policy: bool = True, n_eval_episodes: int | None = None,
+                 policy_kwargs: dict[str, Any] | None = None,
+                 stats_window_size: int = 100, tensorboard_log: str | None = None, seed: int | None = None,
+                 verbose: int = 0, device="cpu", _init_setup_model: bool = True):
+        if popsize is not None and (isinstance(popsize, bool) or not isinstance(popsize, int) or popsize < 2):
+            raise ValueError(f"popsize must be an integer >= 2 (or None: cma's default), got {popsize!r}")
+        if not (isinstance(sigma0, (int, float)) and math.isfinite(sigma0) and sigma0 > 0):
+            raise ValueError(f"sigma0 must be a finite number > 0, got {sigma0!r}")
+        self.popsize, self.sigma0 = popsize, float(sigma0)
+        self.es = None
+        super().__init__(policy, env, n_delta=1, learning_rate=0.0, delta_std=0.0, zero_policy=zero_policy,
+                         n_eval_episodes=n_eval_episodes, common_objects=common_objects, policy_kwargs=policy_kwargs,
+                         stats_window_size=stats_window_size, tensorboard_log=tensorboard_log, seed=seed,
+                         verbose=verbose, device=device, _init_setup_model=_init_setup_model)
+
+    def _start(self):
+        import cma
+
+        seed = int(th.randint(1, 2**31 - 1, (1,)).item())
+        opts = {"seed": seed, "verbose": -9, "randn": _Normal(seed)}
+        if self.popsize is not None:
+            opts["popsize"] = self.popsize
+        self.es = cma.CMAEvolutionStrategy(self.weights.cpu().double().numpy(), self.sigma0, opts)
+
+    def _do_one_update(self, callback, async_eval) -> None:
+        if async_eval is not None:
+            raise ValueError("train.cmaes.CMAES evaluates candidates synchronously (async_eval must be None)")
+        callback.on_rollout_start()  # before the candidates are drawn: a checkpoint here replays this generation
+        if self.es is None:
+            self._start()
+        xs = self.es.ask()
+        self.pop_size = len(xs)
+        with th.no_grad():
+            returns = self.evaluate_candidates(th.as_tensor(np.array(xs), dtype=self.weights.dtype), callback,
+                                               async_eval)
+        self.es.tell(xs, [-float(r) for r in returns])
+        self.weights = th.as_tensor(self.es.mean, dtype=self.weights.dtype).clone()
+        self.policy.load_from_vector(self.weights.cpu())
+        self.logger.record("train/iterations", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/sigma", float(self.es.sigma))
+        self.logger.record("rollout/return_std", float(returns.std()))
+        self.logger.record("rollout/return_best", float(returns.max()))
+        self._n_updates += 1
+
+    def _candidate_seeds(self) -> list[int] | None:
+        """One reset seed for the whole generation (common objects), else None."""
+        if not self.common_objects:
+            return None
+        return [self._draw_common_seed()] * self.pop_size
