@@ -156,6 +156,13 @@ def test_cmaes_common_objects_score_every_candidate_of_a_generation_on_the_same_
     returns = model.evaluate_candidates(model.weights.repeat(4, 1), callback, None).numpy()
     assert np.all(np.isfinite(returns)) and (len(set(returns.tolist())) == 1) == common
     assert model.num_timesteps == 4 * 2 * 50
+    if common:  # the next generation meets new objects, unless fixed_objects
+        again = model.evaluate_candidates(model.weights.repeat(4, 1), callback, None).numpy()
+        assert again[0] != returns[0]
+        model.fixed_objects = True
+        first = model.evaluate_candidates(model.weights.repeat(4, 1), callback, None).numpy()
+        second = model.evaluate_candidates(model.weights.repeat(4, 1), callback, None).numpy()
+        assert np.array_equal(first, second) and first[0] != again[0]
 
 
 def test_init_action_refuses_another_action_parametrization(capsys):

@@ -19,6 +19,9 @@ observations. What it changes:
 * ``common_objects`` (default on): all candidates of a generation meet the same objects (one reset seed drawn
   per generation from torch's RNG, as ARS's per direction), so their ranking measures the parameters, not
   which objects each candidate drew.
+* ``fixed_objects`` (default off): every generation meets the same objects too (a fixed training set of
+  ``n_eval_episodes`` objects, drawn once): the search then minimizes one deterministic function, whose
+  optimum generalizes as far as that set represents the distribution (judge it on held-out objects).
 * The policy between generations (and the one saved) is the distribution mean ``m`` (cma's ``xfavorite``),
   not the best candidate seen: the mean is what the search believes in, a best candidate is the luckiest.
 * The search state (``m``, ``sigma``, ``C``, the evolution paths) and its own random generator are saved with
@@ -51,7 +54,7 @@ class CMAES(ARS):
     """CMA-ES over the policy's parameters, candidates of a generation on common objects (module docstring)."""
 
     def __init__(self, policy, env, popsize: int | None = None, sigma0: float = 0.05, common_objects: bool = True,
-                 zero_policy: bool = True, n_eval_episodes: int | None = None,
+                 fixed_objects: bool = False, zero_policy: bool = True, n_eval_episodes: int | None = None,
                  policy_kwargs: dict[str, Any] | None = None,
                  stats_window_size: int = 100, tensorboard_log: str | None = None, seed: int | None = None,
                  verbose: int = 0, device="cpu", _init_setup_model: bool = True):
@@ -59,8 +62,11 @@ class CMAES(ARS):
             raise ValueError(f"popsize must be an integer >= 2 (or None: cma's default), got {popsize!r}")
         if not (isinstance(sigma0, (int, float)) and math.isfinite(sigma0) and sigma0 > 0):
             raise ValueError(f"sigma0 must be a finite number > 0, got {sigma0!r}")
-        self.popsize, self.sigma0 = popsize, float(sigma0)
+        if fixed_objects and not common_objects:
+            raise ValueError("fixed_objects needs common_objects (one object set for every candidate)")
+        self.popsize, self.sigma0, self.fixed_objects = popsize, float(sigma0), bool(fixed_objects)
         self.es = None
+        self.fixed_seed = None
         super().__init__(policy, env, n_delta=1, learning_rate=0.0, delta_std=0.0, zero_policy=zero_policy,
                          n_eval_episodes=n_eval_episodes, common_objects=common_objects, policy_kwargs=policy_kwargs,
                          stats_window_size=stats_window_size, tensorboard_log=tensorboard_log, seed=seed,
@@ -99,4 +105,8 @@ class CMAES(ARS):
         """One reset seed for the whole generation (common objects), else None."""
         if not self.common_objects:
             return None
-        return [self._draw_common_seed()] * self.pop_size
+        if not self.fixed_objects:
+            return [self._draw_common_seed()] * self.pop_size
+        if self.fixed_seed is None:
+            self.fixed_seed = self._draw_common_seed()
+        return [self.fixed_seed] * self.pop_size
