@@ -27,9 +27,17 @@ def check_action(action: Any, shape: tuple[int, ...], low: float = -1.0, high: f
     ``labels`` (one per action index) are added to the message, e.g. the gain a slot drives.
     """
     if type(action) is np.ndarray and action.dtype.kind == "f" and action.shape == shape:
+        # the common case, a well-formed action, returned as it is: a NaN fails every comparison, so it takes
+        # the full check below, as does an infinite or out-of-box element
         a = action
-        if a.size <= 16 and all(low <= v <= high for v in a.ravel().tolist()):
-            return a  # the common case of a well-formed action, without numpy's per-call overhead
+        if a.size <= 16:  # a plain loop over the values: cheaper than numpy's per-call overhead
+            for v in a.tolist() if len(shape) == 1 else a.ravel().tolist():
+                if not low <= v <= high:
+                    break
+            else:
+                return a
+        elif low <= a.min() and a.max() <= high:  # min and max propagate a NaN
+            return a
     else:
         try:
             a = np.asarray(action)

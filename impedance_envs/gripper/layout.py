@@ -80,7 +80,13 @@ T = layout("Task", "TARGET_FORCE TARGET1 TARGET2 STEP DONE DIVERGED FI_STATE FI_
 H = layout("History", "TIME FL FR XB X1 X2 SWITCHES PEAK U1 U2")
 
 #: Blocks of a row of ``ROWS`` (per-env vectors side by side; the env core's attributes of the same names).
-R = layout("Row", "X AUX P SS SC BASE APPLIED ACT TASK OBS REW XBAK SCRATCH OUT")
+#: REW and INFO are adjacent, so that the single env reads a step's results with one ``tolist()``.
+R = layout("Row", "X AUX P SS SC BASE APPLIED ACT TASK OBS REW INFO XBAK SCRATCH OUT")
+
+#: The ``INFO`` block, written by the compiled step and reset for ``info["privileged"]`` and the termination:
+#: true contact forces, finger positions, ball position and velocity (copies of ``OUT`` and ``X`` entries),
+#: and ``T.DIVERGED``.
+INFO = layout("Info", "FL FR X1 X2 XB VB DIVERGED")
 
 #: Reward slots: each task names its terms (``Task.reward_terms``), the last slot is the divergence penalty.
 N_REWARD = 5

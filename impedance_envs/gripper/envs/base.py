@@ -22,7 +22,7 @@ from impedance_envs._validation import check_action, check_bool, check_number, c
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.dynamics import steps_per_period
 from impedance_envs.gripper.control import N_CTF_CONFIG, N_CTF_STATE, PAPER_ACCELERATION_GAIN
-from impedance_envs.gripper.layout import (ACT, KIND, N_OBS_COMMON, N_PRIVILEGED, N_REWARD, SLOT, H, K, R, S, T,
+from impedance_envs.gripper.layout import (ACT, INFO, KIND, N_OBS_COMMON, N_PRIVILEGED, N_REWARD, SLOT, H, K, R, T,
                                             pack)
 from impedance_envs.gripper.params import TRAVEL, Gains, GripperParams
 
@@ -348,7 +348,7 @@ class GripperCore:
         self.n_obs = N_OBS_COMMON + len(self.task.task_obs) + (N_PRIVILEGED if privileged_obs else 0)
         widths = dict(X=dyn.N_STATE, AUX=dyn.N_AUX, P=dyn.N_PARAMS, SS=N_CTF_STATE, SC=N_CTF_CONFIG,
                       BASE=len(SLOT), APPLIED=len(SLOT), ACT=self.n_act, TASK=len(T), OBS=self.n_obs,
-                      REW=N_REWARD, XBAK=dyn.N_STATE, SCRATCH=dyn.N_STATE, OUT=dyn.N_OUT)
+                      REW=N_REWARD, INFO=len(INFO), XBAK=dyn.N_STATE, SCRATCH=dyn.N_STATE, OUT=dyn.N_OUT)
         self.OFF = np.concatenate([[0], np.cumsum([widths[b] for b in R._fields])]).astype(np.int64)
         self.ROWS = np.zeros((n, int(self.OFF[-1])))
         self._views()
@@ -364,6 +364,9 @@ class GripperCore:
         self.REC_O = np.zeros((n, self.nsub_max, dyn.N_OUT))
         self.HIST = np.zeros((n, self.n_steps + 1, len(H)))
         self.DONE = np.zeros(n, dtype=np.bool_)
+        #: the ball's radius, mass, stiffness and damping per row (NaN without a ball): ``P``'s entries, copied
+        #: at reset (``P`` changes only there) for :meth:`privileged_batch`
+        self.BALL_PARAMS = np.full((n, 4), np.nan)
         self.episodes: list[dict | None] = [None] * n
         #: a TimeLimit shorter than ``duration`` ends the episode there (so that metrics are still reported)
         self.step_cap: int | None = None
@@ -397,6 +400,7 @@ class GripperCore:
         self.HIST[i] = 0.0
         self.BASE[i] = 0.0
         self.task.setup(self, i, episode)  # sets P, X, SC, SS, TASK targets
+        self.BALL_PARAMS[i] = self.P[i, _BALL_PARAMS] if self.P[i, dyn.P_BALL] > 0 else np.nan
         ball = episode.get("ball")
         self.set_physics_step(i, self._fixed_step if self._fixed_step is not None else
                               physics_step_for(self.params, ball, self.period, max_step=self.task.max_physics_step))
@@ -404,8 +408,8 @@ class GripperCore:
             sigma = self.params.sensor_noise_rms
             self.NOISE_EP[i] = rng.normal(0.0, sigma, size=(self.noise_rows, 2))
         self._observe_reset(self.X[i], self.AUX[i], self.P[i], self.SS[i], self.SC[i], self.BASE[i], self.APPLIED[i],
-                         self.k, self.TASK[i], self.NOISE_EP[i], self.HIST[i], self.OBS[i], self.SCRATCH[i],
-                         self.OUT[i])
+                         self.k, self.TASK[i], self.NOISE_EP[i], self.HIST[i], self.OBS[i], self.INFO[i],
+                         self.SCRATCH[i], self.OUT[i])
 
     def step(self, actions: np.ndarray | None = None) -> None:
         """Advance every row one agent period with ``actions`` (N, n_act) (None: ``ACT`` already filled)."""
@@ -416,9 +420,13 @@ class GripperCore:
     _BLOCKS = R._fields
 
     def _views(self) -> None:
-        """Named (n, width) views of the blocks of ``ROWS`` (``self.X`` etc.)."""
+        """Named (n, width) views of the blocks of ``ROWS`` (``self.X`` etc.); ``RESULT``: the adjacent blocks
+        REW and INFO (a step's rewards and infos, see :func:`_privileged`); ``row0``: row 0's ACT, OBS and
+        RESULT (the single env's step)."""
         for j, name in enumerate(self._BLOCKS):
             setattr(self, name, self.ROWS[:, self.OFF[j]:self.OFF[j + 1]])
+        self.RESULT = self.ROWS[:, self.OFF[R.REW]:self.OFF[R.INFO + 1]]
+        self.row0 = (self.ACT[0], self.OBS[0], self.RESULT[0])
 
     def _bind(self) -> None:
         # one prebuilt argument tuple: the kernel call is the only per-step work besides reading results
@@ -427,7 +435,7 @@ class GripperCore:
 
     def __getstate__(self):
         d = dict(self.__dict__)
-        for name in ("_args",) + self._BLOCKS:
+        for name in ("_args", "RESULT", "row0") + self._BLOCKS:
             d.pop(name, None)  # views would unpickle as copies
         return d
 
@@ -471,21 +479,31 @@ class GripperCore:
 
     def privileged_batch(self) -> dict:
         """:meth:`privileged` for all rows as arrays (ball parameters NaN where there is no ball)."""
-        ball = self.P[:, dyn.P_BALL] > 0
-        params = self.P[:, [dyn.P_R, dyn.P_M3, dyn.P_K3, dyn.P_P3]].copy()
-        params[~ball] = np.nan
-        return {"contact_force": self.OUT[:, [dyn.O_FL, dyn.O_FR]].copy(),
-                "finger_position": self.X[:, [S.X1, S.X2]].copy(),
-                "ball_position": self.X[:, S.XB].copy(), "ball_velocity": self.X[:, S.VB].copy(),
+        params = self.BALL_PARAMS.copy()
+        info = self.INFO
+        return {"contact_force": info[:, INFO.FL:INFO.FR + 1].copy(),
+                "finger_position": info[:, INFO.X1:INFO.X2 + 1].copy(),
+                "ball_position": info[:, INFO.XB].copy(), "ball_velocity": info[:, INFO.VB].copy(),
                 "ball": dict(zip(("radius", "mass", "stiffness", "damping"), params.T, strict=False))}
 
     def privileged(self, i: int) -> dict:
         """True quantities the hardware does not sense (for asymmetric critics and analysis)."""
-        o = self.OUT[i].tolist()
-        x = self.X[i].tolist()
-        ball = self.episodes[i].get("ball_dict")
-        return {"contact_force": (o[dyn.O_FL], o[dyn.O_FR]), "finger_position": (x[S.X1], x[S.X2]),
-                "ball_position": x[S.XB], "ball_velocity": x[S.VB], "ball": dict(ball) if ball else None}
+        return _privileged(self.RESULT[i].tolist(), self.episodes[i].get("ball_dict"))
+
+
+#: Columns of ``P`` with the ball's radius, mass, stiffness and damping (consecutive).
+_BALL_PARAMS = slice(dyn.P_R, dyn.P_P3 + 1)
+assert [dyn.P_R, dyn.P_M3, dyn.P_K3, dyn.P_P3] == list(range(dyn.P_R, dyn.P_P3 + 1))
+_NO_ROWS = np.zeros(0, dtype=np.intp)
+# entries of a ``RESULT`` row (REW then INFO) as a list
+_FL, _FR, _X1, _X2, _XB, _VB, _DIVERGED = (N_REWARD + j for j in INFO)
+
+
+def _privileged(r: list, ball: dict | None) -> dict:
+    """``info["privileged"]`` from a ``RESULT`` row as a list ``r`` and the episode's ball (a dict or None,
+    copied: the caller may change the info)."""
+    return {"contact_force": (r[_FL], r[_FR]), "finger_position": (r[_X1], r[_X2]), "ball_position": r[_XB],
+            "ball_velocity": r[_VB], "ball": dict(ball) if ball else None}
 
 
 _COMMON_KW = dict(physics_step=DEFAULT_PHYSICS_STEP, period=DEFAULT_PERIOD, action_mode="residual",
@@ -542,7 +560,7 @@ class GripperEnv(_Common, gym.Env):
 
     def __init__(self, **kwargs):
         self.core, self.observation_space, self.action_space = self._build(1, False, kwargs)
-        self._act = np.zeros((1, self.core.n_act))
+        self._act_shape = self.action_space.shape
         self._names = self.core.term_slots
         self._renderer = None
         self._trace: list | None = None
@@ -570,21 +588,26 @@ class GripperEnv(_Common, gym.Env):
         return self.core.OBS[0].astype(np.float32), {"privileged": self.core.privileged(0)}
 
     def step(self, action):
+        # lean on purpose (it is most of the env's Python time): row 0's views are bound once (core.row0), the
+        # rewards and the privileged quantities come with one tolist() of the RESULT row
         core = self.core
-        core.ACT[0] = check_action(action, self.action_space.shape, labels=core.action_names)
-        core.step()
+        act, obs, result = core.row0
+        act[...] = check_action(action, self._act_shape, labels=core.action_names)
+        core._step_fn(*core._args)
         if self._trace is not None:
             n = core.nsub
             self._trace.append((core.REC_X[0, :n].copy(), core.REC_O[0, :n].copy(), core.U[0, 0].copy(),
                                 core.APPLIED[0].copy()))
-        rew = core.REW[0].tolist()
-        done = bool(core.DONE[0])
-        terminated = bool(core.TASK[0, T.DIVERGED] > 0)
-        info = {name: rew[slot] for name, slot in self._names}
-        info["privileged"] = core.privileged(0)
-        if done:
+        r = result.tolist()
+        terminated = r[_DIVERGED] > 0.0
+        info = {name: r[slot] for name, slot in self._names}  # (cheaper than dict(zip(...)))
+        info["privileged"] = _privileged(r, core.episodes[0].get("ball_dict"))
+        truncated = False
+        if core.DONE[0]:
             info["metrics"] = core.metrics(0)
-        return core.OBS[0].astype(np.float32), sum(rew), terminated, done and not terminated, info
+            truncated = not terminated
+        # a fresh float32 array: an observation returned earlier is never changed by a later step
+        return obs.astype(np.float32), sum(r[:N_REWARD]), terminated, truncated, info
 
     def baseline_action(self) -> np.ndarray:
         """The action that applies the analog baseline for the next period (zeros in residual mode)."""
@@ -658,6 +681,7 @@ class GripperVectorEnv(_Common, VectorEnv):
         self.action_space = gym.vector.utils.batch_space(self.single_action_space, self.num_envs)
         self._rngs = [np.random.default_rng() for _ in range(self.num_envs)]
         self._needs_reset = np.zeros(self.num_envs, dtype=bool)
+        self._any_needs_reset = False  # _needs_reset.any(), kept beside it (a numpy call less per step)
         self._names = self.core.term_slots
 
     def reset(self, *, seed: int | list | None = None, options: dict | None = None):
@@ -675,17 +699,19 @@ class GripperVectorEnv(_Common, VectorEnv):
         for i in rows:
             self.core.reset_row(i, self._rngs[i], opts or None)
             self._needs_reset[i] = False
+        self._any_needs_reset = bool(self._needs_reset.any())
         return self.core.OBS.astype(np.float32), {"privileged": self.core.privileged_batch()}
 
     def step(self, actions):
         core = self.core
-        pending = np.flatnonzero(self._needs_reset)
+        pending = np.flatnonzero(self._needs_reset) if self._any_needs_reset else _NO_ROWS
         core.step(check_action(actions, (self.num_envs, core.n_act), name="actions", labels=core.action_names))
         rewards = core.REW.sum(axis=1)
         done = core.DONE.copy()
         terminated = core.TASK[:, T.DIVERGED] > 0
         truncated = done & ~terminated
-        info: dict[str, Any] = {name: core.REW[:, slot].copy() for name, slot in self._names}
+        terms = core.REW.T.copy()  # one copy; its rows are the terms' arrays
+        info: dict[str, Any] = {name: terms[slot] for name, slot in self._names}
         info["privileged"] = core.privileged_batch()
         finished = np.flatnonzero(done)
         mode = self.metadata["autoreset_mode"]
@@ -699,7 +725,9 @@ class GripperVectorEnv(_Common, VectorEnv):
             for name, _ in self._names:
                 info[name][pending] = 0.0
             finished = np.setdiff1d(finished, pending)
-        self._needs_reset[:] = False
+        if self._any_needs_reset:
+            self._needs_reset[:] = False
+            self._any_needs_reset = False
         if finished.size:
             metrics = {i: core.metrics(i) for i in finished}
             keys = list(next(iter(metrics.values())).keys())
@@ -720,6 +748,7 @@ class GripperVectorEnv(_Common, VectorEnv):
             obs = core.OBS.astype(np.float32)
         elif finished.size:
             self._needs_reset[finished] = True
+            self._any_needs_reset = True
         return obs, rewards, terminated, truncated, info
 
     def baseline_action(self) -> np.ndarray:

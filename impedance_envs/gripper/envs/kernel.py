@@ -4,7 +4,8 @@ One agent period of one gripper is :func:`_step_one`: map the action to gains an
 baseline's schedule, integrate with :func:`impedance_envs.gripper.dynamics.advance` (the one copy of the
 physics), read the sensors with :func:`~impedance_envs.gripper.dynamics.readout`, run the baseline schedule
 (:func:`~impedance_envs.gripper.control.close_to_force_step`) for the next period, then write the
-observation, the reward terms and one row of the episode history. :func:`step_serial` (single env) and
+observation, the reward terms, the ``INFO`` block (the privileged quantities of the info dict) and one row of
+the episode history. :func:`step_serial` (single env) and
 :func:`step_parallel` (batched, threads over envs) both loop over that one function, so a row of the batch and
 a single env with the same seed step bit for bit alike (tested). Each row integrates with its own physics step
 and substep count (task entries ``T.H``, ``T.NSUB``, set at reset from the object), so the rows of a batch may
@@ -24,7 +25,7 @@ import numba as nb
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.control import close_to_force_step
 from impedance_envs.gripper.envs import grasp, position, transport
-from impedance_envs.gripper.layout import (ACT, KIND, N_REWARD, OC, PRIV, REW_DIVERGED, SLOT, TASK_GRASP,
+from impedance_envs.gripper.layout import (ACT, INFO, KIND, N_REWARD, OC, PRIV, REW_DIVERGED, SLOT, TASK_GRASP,
                                            TASK_TRANSPORT, H, K, R, S, T)
 from impedance_envs.gripper.params import FULLY_OPEN
 from impedance_envs.gripper.quantize import dac_round, mdac_round
@@ -130,9 +131,21 @@ def _observe(x, o, applied, t, n1, n2, k, task, p, obs):
                 obs[j + i] = 0.0
 
 
+@nb.njit(cache=True, inline="always")
+def _write_info(x, out, task, info):
+    """The ``INFO`` block (layout ``INFO``): the true quantities of ``info["privileged"]`` and the divergence flag."""
+    info[INFO.FL] = out[dyn.O_FL]
+    info[INFO.FR] = out[dyn.O_FR]
+    info[INFO.X1] = x[S.X1]
+    info[INFO.X2] = x[S.X2]
+    info[INFO.XB] = x[S.XB]
+    info[INFO.VB] = x[S.VB]
+    info[INFO.DIVERGED] = task[T.DIVERGED]
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, task, u, noise_ep, noise,
-              rec_x, rec_o, rec_mode, hist, obs, rew, xbak, scratch, out):
+              rec_x, rec_o, rec_mode, hist, obs, rew, info, xbak, scratch, out):
     """One agent period of one gripper (see the module docstring). Returns True when the episode ended."""
     if task[T.DIVERGED] > 0.0 or task[T.STEP] >= task[T.DONE]:
         return True  # finished rows wait for their reset untouched
@@ -227,6 +240,7 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
         position.reward(x, task, k, fl, fr, peak, switches, fi_before, done, diverged, inv_n, rew)
     if diverged:
         rew[REW_DIVERGED] = -k[K.W0 + REW_DIVERGED]
+    _write_info(x, out, task, info)
     return done
 
 
@@ -246,7 +260,8 @@ def _step_row(row, off, act_cfg, k, u, noise_ep, noise, rec_x, rec_o, rec_mode, 
                      _block(row, off, R.ACT), act_cfg[ACT.SLOT], act_cfg[ACT.KIND], act_cfg[ACT.P0],
                      act_cfg[ACT.P1], k,
                      _block(row, off, R.TASK), u, noise_ep, noise, rec_x, rec_o, rec_mode, hist,
-                     _block(row, off, R.OBS), _block(row, off, R.REW), _block(row, off, R.XBAK),
+                     _block(row, off, R.OBS), _block(row, off, R.REW), _block(row, off, R.INFO),
+                     _block(row, off, R.XBAK),
                      _block(row, off, R.SCRATCH), _block(row, off, R.OUT))
 
 
@@ -267,7 +282,7 @@ def step_parallel(ROWS, off, act_cfg, k, U, NOISE_EP, NOISE, REC_X, REC_O, rec_m
 
 
 @nb.njit(cache=True, error_model="numpy")
-def observe_reset(x, aux, p, ss, sc, base, applied, k, task, noise_ep, hist, obs, scratch, out):
+def observe_reset(x, aux, p, ss, sc, base, applied, k, task, noise_ep, hist, obs, info, scratch, out):
     """After a reset: sensors at t = 0, the baseline's first period, the first observation and history row."""
     t = aux[dyn.A_TIME]
     n1 = noise_ep[0, 0] if k[K.NOISE] > 0.0 else 0.0
@@ -292,3 +307,4 @@ def observe_reset(x, aux, p, ss, sc, base, applied, k, task, noise_ep, hist, obs
     hr[H.PEAK] = max(out[dyn.O_FL], out[dyn.O_FR])
     hr[H.U1] = base[SLOT.U1]
     hr[H.U2] = base[SLOT.U2]
+    _write_info(x, out, task, info)
