@@ -398,6 +398,77 @@ def test_single_and_batched_rollouts_are_identical(env_id):
             assert (tv[i], trv[i]) == (te, tr)
 
 
+@pytest.mark.parametrize("env_id", GRIPPER_IDS)
+def test_step_infos_are_the_state_and_never_change_afterwards(env_id):
+    """The single env's info["privileged"] and ``terminated`` and the batched env's privileged arrays (read from the
+    INFO block the kernel fills) are exactly the state they report: contact forces (OUT), finger and ball positions
+    and velocity (X), divergence (TASK), ball parameters (P), across autoresets and divergences (a 0.25 ms step
+    diverges within a few dozen steps); an observation or info returned is never changed by a later step."""
+    from copy import deepcopy
+
+    from impedance_envs.gripper.layout import S, T
+
+    n = 3
+    kw = dict(physics_step=2.5e-4, duration=0.04)
+    env = _make(env_id, **kw)
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
+    core, vcore = env.unwrapped.core, venv.unwrapped.core
+    env.reset(seed=4)
+    venv.reset(seed=4)
+    rng = np.random.default_rng(1)
+    kept, diverged = [], 0
+    for _ in range(120):
+        act = rng.uniform(-1.2, 1.2, (n, venv.single_action_space.shape[0])).astype(np.float32)
+        obs, _, term, trunc, info = env.step(act[0])
+        p, x, out = info["privileged"], core.X[0], core.OUT[0]
+        assert p["contact_force"] == (out[dyn.O_FL], out[dyn.O_FR])
+        assert p["finger_position"] == (x[S.X1], x[S.X2])
+        assert (p["ball_position"], p["ball_velocity"]) == (x[S.XB], x[S.VB])
+        assert term == (core.TASK[0, T.DIVERGED] > 0) and type(term) is bool and type(trunc) is bool
+        kept.append((obs, obs.copy(), info, deepcopy(info)))
+        diverged += term
+        if term or trunc:
+            info = env.reset()[1]
+            assert info["privileged"]["finger_position"] == (core.X[0, S.X1], core.X[0, S.X2])
+        # rows that finished the step before are reset after their infos are taken (NEXT_STEP): not compared
+        stepped = ~venv.unwrapped._needs_reset.copy()
+        vobs, _, vterm, vtrunc, vinfo = venv.step(act)
+        vp = vinfo["privileged"]
+        np.testing.assert_array_equal(vp["contact_force"][stepped], vcore.OUT[stepped][:, [dyn.O_FL, dyn.O_FR]])
+        np.testing.assert_array_equal(vp["finger_position"][stepped], vcore.X[stepped][:, [S.X1, S.X2]])
+        np.testing.assert_array_equal(vp["ball_position"][stepped], vcore.X[stepped, S.XB])
+        np.testing.assert_array_equal(vp["ball_velocity"][stepped], vcore.X[stepped, S.VB])
+        np.testing.assert_array_equal(vterm[stepped], vcore.TASK[stepped, T.DIVERGED] > 0)
+        ball = vcore.P[:, dyn.P_BALL] > 0
+        for key, col in zip(("radius", "mass", "stiffness", "damping"), (dyn.P_R, dyn.P_M3, dyn.P_K3, dyn.P_P3),
+                            strict=True):
+            np.testing.assert_array_equal(vp["ball"][key][stepped], np.where(ball, vcore.P[:, col], np.nan)[stepped])
+        kept.append((vobs, vobs.copy(), vinfo, deepcopy(vinfo)))
+        diverged += vterm.sum()
+    assert diverged >= 2
+    for o, o0, info, info0 in kept:
+        np.testing.assert_array_equal(o, o0)
+        np.testing.assert_equal(info, info0)
+
+
+def test_check_action_of_a_large_batch():
+    """The fast path of a batch larger than 16 entries (numpy's min/max) is as strict as the small one: a NaN or an
+    infinite entry raises naming its row and index, an out-of-box one is clipped, an in-box one passes unchanged."""
+    from impedance_envs._validation import check_action
+
+    a = np.zeros((64, 5), dtype=np.float32)
+    assert check_action(a, (64, 5), name="actions") is a
+    for bad in (np.nan, np.inf, -np.inf):
+        b = a.copy()
+        b[37, 3] = bad
+        with pytest.raises(ValueError, match=rf"actions\[37, 3\] \(env 37, index 3, 'e'\) is {bad}"):
+            check_action(b, (64, 5), name="actions", labels=("a", "b", "c", "e", "f"))
+    b = a.copy()
+    b[5, 0], b[6, 1] = 3.0, -1e30
+    c = check_action(b, (64, 5), name="actions")
+    assert c.dtype == np.float64 and c[5, 0] == 1.0 and c[6, 1] == -1.0 and np.count_nonzero(c) == 2
+
+
 def test_vector_env_reports_metrics_and_reward_terms():
     venv = gym.make_vec("impedance_envs/GripperGrasp-v0", num_envs=4, vectorization_mode="vector_entry_point",
                         duration=0.01)
