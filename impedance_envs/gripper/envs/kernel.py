@@ -5,11 +5,10 @@ baseline's schedule, integrate with :func:`impedance_envs.gripper.dynamics.advan
 physics), read the sensors with :func:`~impedance_envs.gripper.dynamics.readout`, run the baseline schedule
 (:func:`~impedance_envs.gripper.control.close_to_force_step`) for the next period, then write the
 observation, the reward terms, the ``INFO`` block (the privileged quantities of the info dict) and one row of
-the episode history. :func:`step_serial` (single env) and
-:func:`step_parallel` (batched, threads over envs) both loop over that one function, so a row of the batch and
-a single env with the same seed step bit for bit alike (tested). Each row integrates with its own physics step
-and substep count (task entries ``T.H``, ``T.NSUB``, set at reset from the object), so the rows of a batch may
-differ.
+the episode history. :func:`step_serial` (single env) and :func:`step_parallel` (batched, threads over envs)
+both loop over that one function, so a row of the batch and a single env with the same seed step bit for bit
+alike (tested). Each row integrates with its own physics step and substep count (task entries ``T.H``,
+``T.NSUB``, set at reset from the object), so the rows of a batch may differ.
 
 The task's own observation entries and reward terms are its module's compiled helpers (``grasp.observe``,
 ``grasp.reward``, ...), called here by the task id of the configuration vector. The packed vectors' layouts
