@@ -120,10 +120,25 @@ def _cum_area(y: float, apex: float, fin_top: float, fin_w: float) -> float:
     return a
 
 
+#: unit roundoff of float64 (round to nearest), for the error bounds of :func:`_contact_kernel`
+_U = 2.0 ** -53
+#: bisection steps of eq. (4) (the solve's resolution is the interference range / 2^48)
+BISECTION_STEPS = 48
+
+
 @numba.njit(cache=True)
 def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_per_q):  # pragma: no cover
     """One physics step of eq. (4): returns (F_n [N], removed volume [m^3]) and updates ``s``.
-    ``fn_per_q`` = kappa u / v_s [N s/m^3] (inf: stalled wheel, no removal)."""
+    ``fn_per_q`` = kappa u / v_s [N s/m^3] (inf: stalled wheel, no removal).
+
+    The interference e solves eq. (4) by bisection on [0, max interference]: ``BISECTION_STEPS`` halvings of
+    the bracket by the sign of P(e) = removed(e) dx > Q dt (:func:`_removed_area`, summed in cell order), the
+    result the bracket's top. Fewer evaluations of P, the same bits: a safeguarded Newton iteration estimates
+    the root, and two evaluations certify points e_a < root < e_b at which P holds (fails) with a margin beyond
+    the rounding error of the computed sum (bounded over the bracket: the terms' rounding, their cancellation
+    W(y) - W(s), the summation). The exact removed area is non-increasing in e, so P holds at every e <= e_a
+    and fails at every e >= e_b; the bisection takes those steps without evaluating and evaluates P only in
+    between (and everywhere when a certificate fails)."""
     n = s.shape[0]
     i0 = max(int(math.ceil((xt - radius) / cell)), 0)
     i1 = min(int(math.floor((xt + radius) / cell)), n - 1)
@@ -154,30 +169,122 @@ def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_p
     if not math.isfinite(fn_per_q):
         return k_c * dmax, 0.0  # stalled: the spring k_c, nothing removed
     c_rhs = k_c * dt / fn_per_q  # Q dt per metre of interference
+    # the overlapped cells' surface, fin top and W(s) (gathered once), and the error bound of the computed sum
+    sj, ftj, ws, terms = np.empty(n_ov), np.empty(n_ov), np.empty(n_ov), np.empty(n_ov)
+    w_sum = cut_sum = lip_sum = 0.0
+    for k in range(n_ov):
+        j = idx[k]
+        sj[k], ftj[k] = s[j], fin_top[j]
+        ws[k] = _cum_area(s[j], apex, fin_top[j], fin_w)
+        w_env = _cum_area(env[k], apex, fin_top[j], fin_w)  # W at e = 0, its largest over the bracket
+        w_sum += w_env + ws[k]
+        cut_sum += max(w_env - ws[k], 0.0)
+        lip_sum += max(fin_w, 2.0 * max(env[k] - apex, 0.0)) * max(abs(env[k]), abs(env[k] - dmax))
+    # |computed - exact area| for every e in [0, dmax]: per term 6u (W(y) + W(s)) for the arithmetic and 2 L u |y|
+    # for rounding y (L the slope of W), the sum n u sum|term|; times 16 for the second-order terms
+    bound = 16.0 * _U * (6.0 * w_sum + 2.0 * n_ov * cut_sum + 2.0 * lip_sum)
+    root = _root_estimate(env, sj, ftj, ws, n_ov, apex, fin_w, cell, c_rhs, dmax)
+    slope = cell * _removal_slope(env, sj, ftj, n_ov, root, apex, fin_w) + c_rhs  # -dg/de at the estimate
+    delta = 8.0 * bound * cell / slope + 4.0 * _U * root
+    e_true, e_false = -1.0, math.inf
+    for _ in range(3):
+        e_a = root - delta
+        if e_true < 0.0 and e_a > 0.0:
+            a = _removed_area(env, sj, ftj, ws, terms, n_ov, e_a, apex, fin_w)
+            if (a - 2.0 * bound) * cell * (1.0 - 4.0 * _U) > c_rhs * e_a * (1.0 + 4.0 * _U):
+                e_true = e_a
+        e_b = root + delta
+        if e_false == math.inf and e_b < dmax:
+            a = _removed_area(env, sj, ftj, ws, terms, n_ov, e_b, apex, fin_w)
+            if (a + 2.0 * bound) * cell * (1.0 + 4.0 * _U) < c_rhs * e_b * (1.0 - 4.0 * _U):
+                e_false = e_b
+        if e_true >= 0.0 and e_false < math.inf:
+            break
+        delta *= 16.0
     lo, hi = 0.0, dmax
-    for _ in range(48):
+    for _ in range(BISECTION_STEPS):
         e = 0.5 * (lo + hi)
-        if _removed_area(s, fin_top, apex, fin_w, env, idx, n_ov, e, False) * cell > c_rhs * e:
+        if e <= e_true:
+            lo = e
+        elif e >= e_false:
+            hi = e
+        elif _removed_area(env, sj, ftj, ws, terms, n_ov, e, apex, fin_w) * cell > c_rhs * e:
             lo = e
         else:
             hi = e
     e = hi
-    return k_c * e, _removed_area(s, fin_top, apex, fin_w, env, idx, n_ov, e, True) * cell
+    area = 0.0
+    for k in range(n_ov):  # the cut at e: the sum of _removed_area, lowering s
+        y = env[k] - e
+        if y > sj[k]:
+            area += _cum_area(y, apex, ftj[k], fin_w) - ws[k]
+            s[idx[k]] = y
+    return k_c * e, area * cell
 
 
 @numba.njit(cache=True, inline="always")
-def _removed_area(s, fin_top, apex, fin_w, env, idx, n_ov, e, commit):  # pragma: no cover
-    """Sum over the overlapped cells of the cross-section the wheel's envelope, pulled back by the contact
-    interference ``e``, cuts below the surface ``s`` [m^2 per cell width]; ``commit``: also lower ``s`` to it."""
-    area = 0.0
-    for k in range(n_ov):
+def _removed_area(env, sj, ftj, ws, terms, n, e, apex, fin_w):  # pragma: no cover
+    """Sum in cell order of the cross-section W(y) - W(s) [m^2 per cell width] the wheel's envelope ``env``, pulled
+    back by the contact interference ``e`` to y = env - e, cuts below the surface ``sj`` of each overlapped cell
+    (eqs. (1), (4); ``ftj`` the fin tops, ``ws`` = W(sj)). The terms go through ``terms`` first (branch-free),
+    then one sum in order: the bits of adding them one by one."""
+    for k in range(n):
         y = env[k] - e
-        j = idx[k]
-        if y > s[j]:
-            area += _cum_area(y, apex, fin_top[j], fin_w) - _cum_area(s[j], apex, fin_top[j], fin_w)
-            if commit:
-                s[j] = y
+        # W(y) as _cum_area: fin part (y above the fin top), then the corner (y above the apex)
+        a = fin_w * ((apex if apex < y else y) - ftj[k]) if y > ftj[k] else 0.0
+        dd = y - apex
+        a = a + (dd * dd if y > apex else 0.0)
+        terms[k] = a - ws[k] if y > sj[k] else 0.0
+    area = 0.0
+    for k in range(n):
+        area += terms[k]
     return area
+
+
+@numba.njit(cache=True, inline="always")
+def _removal_slope(env, sj, ftj, n, e, apex, fin_w):  # pragma: no cover
+    """-d/de of the exact removed area at ``e`` [m^2/m per cell width]: sum of W'(y) over the cells still cut."""
+    d = 0.0
+    for k in range(n):
+        y = env[k] - e
+        if y > sj[k]:
+            if y > apex:
+                d += 2.0 * (y - apex)
+            elif y > ftj[k]:
+                d += fin_w
+    return d
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _root_estimate(env, sj, ftj, ws, n, apex, fin_w, cell, c_rhs, dmax):  # pragma: no cover
+    """An estimate of the root of g(e) = removed(e) dx - Q dt on [0, dmax] (safeguarded Newton, bisection when a
+    step leaves the bracket). Only where the certificates of :func:`_contact_kernel` are placed depends on it, so
+    its sums may be reordered (vectorized)."""
+    lo, hi = 0.0, dmax
+    r = 0.5 * dmax
+    for _ in range(12):
+        area = 0.0
+        slope = 0.0
+        for k in range(n):
+            y = env[k] - r
+            live = y > sj[k]
+            a = fin_w * ((apex if apex < y else y) - ftj[k]) if y > ftj[k] else 0.0
+            dd = y - apex
+            a = a + (dd * dd if y > apex else 0.0)
+            area += a - ws[k] if live else 0.0
+            slope += (2.0 * dd if y > apex else (fin_w if y > ftj[k] else 0.0)) if live else 0.0
+        g = area * cell - c_rhs * r
+        if g > 0.0:
+            lo = r
+        else:
+            hi = r
+        rn = r + g / (cell * slope + c_rhs)
+        if not lo < rn < hi:
+            rn = 0.5 * (lo + hi)
+        if abs(rn - r) <= 1e-13 * dmax:
+            return rn
+        r = rn
+    return r
 
 
 def _mid(r: tuple[float, float]) -> float:

@@ -498,14 +498,18 @@ class RccSim:
         """Up to ``n`` control periods as :meth:`tick`, stopping after the period that diverged or in which
         the environment faulted; returns the number run. ``r_n_rate`` [m/s] != 0 replaces the constant
         normal command by :func:`ramp_command` at the period's end, t + T (t the time at its start)."""
-        a_c = self._corner_coefficient(normal_corner)
+        return self.run_command(n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n, self._corner_coefficient(normal_corner))
+
+    def run_command(self, n: int, r_t: float, r_n: float, r_n_rate: float, r_n_max: float, h_t: float, h_n: float,
+                    a_corner: float) -> int:
+        """:meth:`run` from a :meth:`command` row (the low-pass coefficient ``a_corner`` instead of the corner)."""
         if self.compiled and self._env_kind != ENV_PYTHON:
-            return _periods_kernel(self._ptr, n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n, a_c)
+            return _periods_kernel(self._ptr, n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n, a_corner)
         ss, T = self._ss, self.params.control_period
         for k in range(n):
             rn = ramp_command(r_n_rate, ss[S_TIME] + T, r_n_max) if r_n_rate != 0.0 else r_n
             sat = _controller_kernel(self._qpos, self._qvel, self._sens, self._xmat_f, self._st, self._pr,
-                                     self._ctrl, r_t, rn, h_t, h_n, a_c)
+                                     self._ctrl, r_t, rn, h_t, h_n, a_corner)
             ss[S_SATURATED] = 1.0 if sat else 0.0
             self.step_physics()
             if ss[S_DIVERGED] != 0.0 or self._environment.faulted:

@@ -36,8 +36,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from impedance_envs._validation import check_action
 from impedance_envs.rcc import control as C
+from impedance_envs.rcc.envs import kernel as K
 from impedance_envs.rcc.params import ENV_PARAMS, RccParams
 from impedance_envs.rcc.sim import RccSim
 
@@ -51,17 +51,24 @@ MAX_FRAME_SKIP = 1000
 _LOG_CORNER = (math.log10(CORNER_RANGE_HZ[0]), math.log10(CORNER_RANGE_HZ[1]))
 
 
-def _h_of(a0: float, a1: float, a2: float, h_max: tuple[float, float]) -> tuple[float, float, float]:
-    """The affine maps of the module docstring for an action already clipped to [-1, 1]."""
-    lo, hi = _LOG_CORNER
-    return (h_max[0] * 0.5 * (a0 + 1.0), h_max[1] * 0.5 * (a1 + 1.0),
-            2 * math.pi * 10 ** (lo + 0.5 * (a2 + 1.0) * (hi - lo)))
+def _action_vector(n: int, h_max: tuple[float, float], control_period: float, frame_skip: int = 1,
+                   n_steps: int = 1) -> np.ndarray:
+    """A zeroed env vector of the compiled step (:mod:`~impedance_envs.rcc.envs.kernel`, length ``n``) with the
+    constants of the action maps and the frame set."""
+    e = np.zeros(n)
+    e[[K.E_HMAX_N, K.E_HMAX_T, K.E_LOG_LO, K.E_LOG_HI, K.E_TWO_PI, K.E_TEN, K.E_PERIOD, K.E_FRAME_SKIP, K.E_N_STEPS,
+       K.E_H_N_MAX, K.E_H_T_MAX]] = (*h_max, *_LOG_CORNER, 2 * math.pi, 10.0, control_period, frame_skip, n_steps,
+                                     H_N_MAX, H_T_MAX)
+    return e
 
 
 def action_to_h(action: np.ndarray, h_max: tuple[float, float] = (H_N_MAX, H_T_MAX)) -> tuple[float, float, float]:
-    """(H_n [m/N], H_t [m/N], corner [rad/s]) of an action in [-1, 1]^3 (module docstring)."""
+    """(H_n [m/N], H_t [m/N], corner [rad/s]) of an action in [-1, 1]^3 (module docstring; the maps are the
+    compiled step's, :func:`impedance_envs.rcc.envs.kernel._act`)."""
     a0, a1, a2 = np.clip(np.asarray(action, dtype=np.float64).reshape(-1), -1.0, 1.0).tolist()
-    return _h_of(a0, a1, a2, h_max)
+    e = _action_vector(K.N_COMMON, h_max, 1.0)
+    K._act(e, a0, a1, a2)
+    return float(e[K.E_H_N]), float(e[K.E_H_T]), float(e[K.E_CORNER])
 
 
 def h_to_action(h_n: float, h_t: float, corner_hz: float,
@@ -104,22 +111,26 @@ class _RccEnv(gym.Env):
         self._s_n = 1.0 / float(self.gains.stiffness[1])  # S_n(0) [m/N]
         self.sim: RccSim | None = None
 
+    def _new_vector(self, n: int, n_steps: int) -> np.ndarray:
+        """The env vector of the compiled step (length ``n``), the shared constants set (call once h_max is known)."""
+        return _action_vector(n, self.h_max, self.params.control_period, self.frame_skip, n_steps)
+
     def _reset_schedule(self) -> None:
         """Start of an episode: step count 0, H = 0 and the normal corner at its top (a2 = +1)."""
-        self.step_count = 0
-        self.h_n = self.h_t = 0.0
-        self.corner = 2 * math.pi * CORNER_RANGE_HZ[1]
-        self._a2 = 1.0
+        e = self._e
+        e[[K.E_STEP, K.E_H_N, K.E_H_T, K.E_CORNER, K.E_A2]] = (0, 0.0, 0.0, 2 * math.pi * CORNER_RANGE_HZ[1], 1.0)
 
-    # -- H schedule ----------------------------------------------------------------------------
-    def _apply_action(self, action) -> None:
-        self._set_action(*check_action(action, (3,), labels=ACTION_NAMES).tolist())
+    # the applied schedule, kept in the env vector of the compiled step
+    step_count = property(lambda self: int(self._e[K.E_STEP]), doc="Steps taken in this episode.")
+    h_n = property(lambda self: float(self._e[K.E_H_N]), doc="The applied H_n [m/N].")
+    h_t = property(lambda self: float(self._e[K.E_H_T]), doc="The applied H_t [m/N].")
+    corner = property(lambda self: float(self._e[K.E_CORNER]), doc="The applied normal corner [rad/s].")
+    _a2 = property(lambda self: float(self._e[K.E_A2]), doc="The last action's a2 (corner), +1 after a reset.")
 
-    def _set_action(self, a0: float, a1: float, a2: float) -> None:
-        """Apply a checked action (clipped to [-1, 1]): the compensator H and its corner (module docstring)."""
-        h_n, h_t, corner = _h_of(a0, a1, a2, self.h_max)
-        self.h_n, self.h_t, self.corner = h_n, h_t, corner
-        self._a2 = a2
+    @staticmethod
+    def _grown(hist: np.ndarray, n: int) -> np.ndarray:
+        """The per-step history buffer with room for the next step's entry (``n`` entries used)."""
+        return hist if n < len(hist) else np.concatenate([hist, np.zeros(len(hist))])
 
     @property
     def h_max(self) -> tuple[float, float]:
@@ -143,12 +154,13 @@ class _RccEnv(gym.Env):
         return (_bound(self.params, 1, E_n, self._wall_damping(E_n, 1)),
                 _bound(self.params, 0, E_t, self._wall_damping(E_t, 0)))
 
-    def _stability_info(self, actual_stiffness: tuple[float, float]) -> dict:
+    def _violation(self, actual_stiffness: tuple[float, float], h_n: float, h_t: float) -> bool:
+        """``info["stability_violation"]``: H = (h_n, h_t) exceeds the bound of the actual environment."""
         if self._ep_bound_key != actual_stiffness:
             self._ep_bound_key = actual_stiffness
             self._ep_bound = self._actual_bound(actual_stiffness)
         bn, bt = self._ep_bound
-        return {"stability_bound": self._bound, "stability_violation": self.h_n > bn or self.h_t > bt}
+        return h_n > bn or h_t > bt
 
     # -- rendering -----------------------------------------------------------------------------
     def render(self):
@@ -193,12 +205,6 @@ def _rms(v: np.ndarray) -> float:
     """Root mean square without overflow for huge finite entries."""
     m = float(np.max(np.abs(v)))
     return m * float(np.sqrt(np.mean((v / m) ** 2))) if m > 0 else 0.0
-
-
-def _finite_clip(values: list) -> np.ndarray:
-    """float32 observation clipped to the box [-10, 10]; non-finite entries (never expected) -> 0."""
-    return np.array([(v if v < 10.0 else 10.0) if v > -10.0 else -10.0 if v == v else 0.0 for v in values],
-                    dtype=np.float32)
 
 
 def _add_box(scene, pos, size, rgba) -> None:

@@ -9,20 +9,19 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from impedance_envs._validation import check_number, check_options
+from impedance_envs._validation import check_action, check_number, check_options
 from impedance_envs.rcc import control as C
+from impedance_envs.rcc.envs import kernel as K
 from impedance_envs.rcc.envs.base import (
-    H_N_MAX,
-    H_T_MAX,
+    ACTION_NAMES,
     PROJECTION_MARGIN,
     _add_box,
     _bound,
-    _finite_clip,
     _RccEnv,
 )
 from impedance_envs.rcc.model import TOOL_RADIUS
 from impedance_envs.rcc.params import RccParams
-from impedance_envs.rcc.sim import RccSim, SpringWall, ramp_command
+from impedance_envs.rcc.sim import ENV_PYTHON, RccSim, SpringWall
 
 
 class RccContactEnv(_RccEnv):
@@ -128,6 +127,19 @@ class RccContactEnv(_RccEnv):
                        PROJECTION_MARGIN * _bound(self.params, 0, 0.0, 0.0))  # Xt: free space
         self.wall = SpringWall(self.STIFFNESS_RANGE[0], self.WALL_RANGE[0], axis=1, side=1)
         self.sim = RccSim(self.params, self.wall)
+        # the compiled step's numbers (kernel.C_*) and the episode's normal forces (at most one per step)
+        self._e = self._new_vector(K.N_CONTACT, self.n_steps)
+        self._e[[K.C_SPEED, K.C_CMD_MAX]] = self.APPROACH_SPEED, self.COMMAND_MAX
+        self._hist = np.zeros(self.n_steps + 1)
+
+    target_force = property(lambda self: float(self._e[K.C_F]),
+                            lambda self, v: self._e.__setitem__(K.C_F, v), doc="F* of the episode [N].")
+    _separations = property(lambda self: int(self._e[K.C_SEPARATIONS]), doc="Separations so far in the episode.")
+
+    @property
+    def _forces(self) -> np.ndarray:
+        """The normal force [N] at the end of every step of the episode so far (not after divergence)."""
+        return self._hist[:int(self._e[K.C_N_HIST])]
 
     def _wall_damping(self, E: float, axis: int) -> float:
         return 2 * self.WALL_DAMPING_RATIO * math.sqrt(E * self.gains.mass[axis])
@@ -162,85 +174,50 @@ class RccContactEnv(_RccEnv):
         self.target_force = F_t
         self.sim.reset()
         self._reset_schedule()
-        self._f_prev = 0.0
-        self._contact = False
-        self._separations = 0
-        self._forces = []
-        return self._obs(), {"diverged": False}
-
-    def _command(self, t: float) -> float:
-        """The normal command r_n [m] at time t [s]: the approach ramp."""
-        return ramp_command(self.APPROACH_SPEED, t, self.COMMAND_MAX)
-
-    def _obs(self) -> np.ndarray:
-        sim = self.sim
-        xt, xn = sim.endpoint()
-        vn = sim.tachometer_velocity()[1]
-        ft, fn = sim.force_reading
-        F = self.target_force
-        return _finite_clip([xn / 1e-3, vn / 0.05, fn / 2.0, F / 2.0, (fn - F) / F,
-                             self._command(sim.time) / self.COMMAND_MAX, self.h_n / H_N_MAX, self.h_t / H_T_MAX,
-                             self._a2, self.step_count / self.n_steps, xt / 1e-3, ft / 2.0])
+        self._e[[K.C_F_PREV, K.C_CONTACT, K.C_SEPARATIONS, K.C_N_HIST]] = 0.0
+        obs = np.empty(12, dtype=np.float32)
+        K.contact_observe(self.sim.address_row, self._e, obs)
+        return obs, {"diverged": False}
 
     def step(self, action):
-        self._apply_action(action)
-        self.sim.run(*self._periods())
-        return self._finish_step()
+        a0, a1, a2 = check_action(action, (3,), labels=ACTION_NAMES).tolist()
+        obs = np.empty(12, dtype=np.float32)
+        sim = self.sim
+        if sim.compiled and sim._env_kind != ENV_PYTHON:  # one compiled call: action, periods, the rest
+            out = K.contact_step(sim._ptr, self._e, self._hist, a0, a1, a2, obs)
+        else:
+            sim.run_command(*self._act(a0, a1, a2))
+            out = K.contact_finish(sim._ptr, self._e, self._hist, obs)
+        return self._outputs(out, obs)
 
-    def _periods(self) -> tuple:
-        """The arguments of :meth:`RccSim.run` for this step: ``frame_skip`` control periods on the approach ramp
-        (:meth:`_command` at each period's end; the run stops on divergence)."""
-        return (self.frame_skip, 0.0, 0.0, self.h_t, self.h_n, self.corner, self.APPROACH_SPEED, self.COMMAND_MAX)
+    def _act(self, a0: float, a1: float, a2: float) -> tuple:
+        """Apply a checked action (clipped to [-1, 1]; the maps of the base module's docstring); returns the
+        :meth:`RccSim.command` row of the step: ``frame_skip`` control periods on the approach ramp
+        (``ramp_command`` at each period's end; the run stops on divergence)."""
+        return K.contact_act(self._e, a0, a1, a2)
 
     def _finish_step(self):
         """The rest of :meth:`step` once the periods ran: (obs, reward, terminated, truncated, info)."""
-        self.step_count += 1
-        fn = self.sim.force_reading[1]
-        diverged = self.sim.diverged or not math.isfinite(fn)
-        separated = False if diverged else self._track_contact(fn)
-        terminated = diverged
-        truncated = (not terminated) and self.step_count >= self.n_steps
-        metrics = self._metrics(diverged) if terminated or truncated else None
-        reward, terms = self._get_rew(fn, diverged, separated, missed=truncated and not metrics["success"])
-        if not diverged:
-            self._f_prev = fn
-        obs = np.zeros(12, dtype=np.float32) if diverged else self._obs()
-        info = {**terms, "diverged": diverged, "contact_force": fn, "h_n": self.h_n, "h_t": self.h_t,
-                **self._stability_info((0.0, self.wall.stiffness))}
+        obs = np.empty(12, dtype=np.float32)
+        return self._outputs(K.contact_finish(self.sim._ptr, self._e, self._hist, obs), obs)
+
+    def _outputs(self, out: tuple, obs: np.ndarray):
+        """(obs, reward, terminated, truncated, info) of a step from what :func:`.kernel.contact_finish` returned
+        (the step's bookkeeping, the reward terms but ``reward_success``, and the observation; class docstring,
+        ## Rewards). Contact is read from the wall's force law: the sensor reading is filtered and includes the
+        tool's inertial force. A diverged step pays only the divergence (and a missed success)."""
+        fn, diverged, truncated, r_force, r_chat, r_sep, r_div, h_n, h_t, n = out
+        if n >= len(self._hist):
+            self._hist = self._grown(self._hist, n)
+        metrics = self._metrics(diverged) if diverged or truncated else None
+        r_succ = -self.SUCCESS_WEIGHT if truncated and not metrics["success"] else 0.0
+        info = {"reward_force": r_force, "reward_chatter": r_chat, "reward_separation": r_sep,
+                "reward_success": r_succ, "reward_diverged": r_div, "diverged": diverged, "contact_force": fn,
+                "h_n": h_n, "h_t": h_t, "stability_bound": self._bound,
+                "stability_violation": self._violation((0.0, self.wall.stiffness), h_n, h_t)}
         if metrics is not None:
             info["metrics"] = metrics
-        return obs, reward, terminated, truncated, info
-
-    def _track_contact(self, fn: float) -> bool:
-        """Record the step's normal force and the contact state; True when contact was lost in this step
-        (after the force first exceeded F*/2). Contact is read from the wall's force law: the sensor
-        reading is filtered and includes the tool's inertial force."""
-        f_wall = -self.sim.env_force[1]
-        separated = False
-        if fn > 0.5 * self.target_force and f_wall > 0.0:
-            self._contact = True
-        elif self._contact and f_wall <= 0.0:
-            self._separations += 1
-            self._contact = False
-            separated = True
-        self._forces.append(fn)
-        return separated
-
-    def _get_rew(self, fn: float, diverged: bool, separated: bool, missed: bool) -> tuple[float, dict]:
-        """The reward and its terms (class docstring, ## Rewards) of a step that ended with normal force
-        ``fn`` [N]: ``separated`` (contact lost in the step), ``missed`` (the episode ran its full length
-        without ``success``). A diverged step pays only the divergence (and a missed success)."""
-        F, N = self.target_force, self.n_steps
-        if diverged:
-            r_force = r_chat = 0.0
-            r_div = -10.0
-        else:
-            r_force = -min(abs(fn - F) / F, 2.0) / N
-            r_chat = -0.5 * min(abs(fn - self._f_prev) / F, 2.0) / N
-            r_div = 0.0
-        terms = {"reward_force": r_force, "reward_chatter": r_chat, "reward_separation": -0.2 if separated else 0.0,
-                 "reward_success": -self.SUCCESS_WEIGHT if missed else 0.0, "reward_diverged": r_div}
-        return r_force + r_chat + terms["reward_separation"] + terms["reward_success"] + r_div, terms
+        return obs, r_force + r_chat + r_sep + r_succ + r_div, diverged, truncated, info
 
     #: relative force errors are clipped to this in the metrics (as in the reward); a diverged episode scores it
     FORCE_ERROR_CAP = 2.0
@@ -251,7 +228,7 @@ class RccContactEnv(_RccEnv):
 
     def _metrics(self, diverged: bool) -> dict:
         F = self.target_force
-        f = np.asarray(self._forces, dtype=float)
+        f = self._forces
         err = np.minimum(np.abs(f - F) / F, self.FORCE_ERROR_CAP) if len(f) else np.array([1.0])
         ok = err <= 0.05
         settle = math.inf  # never settled (and a diverged episode never settles)

@@ -10,21 +10,20 @@ import numbers
 import numpy as np
 from gymnasium import spaces
 
-from impedance_envs._validation import check_options
+from impedance_envs._validation import check_action, check_options
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc.deburr import DeburrParams, DeburrProcess, part_from_options, random_part
+from impedance_envs.rcc.envs import kernel as K
 from impedance_envs.rcc.envs.base import (
-    H_N_MAX,
-    H_T_MAX,
+    ACTION_NAMES,
     PROJECTION_MARGIN,
     _add_box,
-    _finite_clip,
     _RccEnv,
     _rms,
 )
 from impedance_envs.rcc.model import TOOL_RADIUS
 from impedance_envs.rcc.params import RccParams
-from impedance_envs.rcc.sim import RccSim
+from impedance_envs.rcc.sim import ENV_PYTHON, RccSim
 
 
 class RccDeburrEnv(_RccEnv):
@@ -146,11 +145,24 @@ class RccDeburrEnv(_RccEnv):
                              f"(got {self.dp.contact_stiffness!r} N/m; the default 1e5 N/m allows H_n up to "
                              "2.5e-3 m/N)")
         self.nominal_force = self.dp.nominal_normal_force()  # F_nom [N]: the plain edge, mid-range u and kappa
-        self._inv_f_nom = 1.0 / self.nominal_force
-        self.command_depth = self.dp.normal_preload
         self.process = DeburrProcess(self.dp, random_part(np.random.default_rng(0), self.dp),
                                      dt=self.params.physics_timestep)
         self.sim = RccSim(self.params, self.process)
+        # the compiled step's numbers (kernel.D_*), the episode's normal forces (at most one per step) and scratch
+        # for the surface sums
+        dp, e = self.dp, self._new_vector(K.N_DEBURR, self.n_steps)
+        e[[K.D_DEPTH, K.D_INV_F_NOM, K.D_PASS, K.D_LEAD_IN, K.D_PROG_RAMP, K.D_EXIT_RAMP, K.D_CELL, K.D_RADIUS,
+           K.D_FINAL_MARGIN, K.D_INV_TOL, K.D_N_X, K.D_F_LIM, K.D_MAX_STEPS, K.D_FREE_SPEED]] = (
+            dp.normal_preload, 1.0 / self.nominal_force, dp.pass_length, dp.lead_in, self.PROGRAM_RAMP,
+            self.EXIT_RAMP, dp.cell, dp.wheel_radius, self.FINAL_MARGIN, 1.0 / dp.tolerance, len(self.process.x),
+            dp.normal_force_limit, self.max_steps, dp.free_speed)
+        self._e = e
+        self._hist = np.zeros(self.max_steps + 1)
+        self._scratch = np.zeros(len(self.process.x))
+
+    command_depth = property(lambda self: float(self._e[K.D_DEPTH]),
+                             lambda self, v: self._e.__setitem__(K.D_DEPTH, v),
+                             doc="r_n [m] of the robot program at full scale (``deburr_params.normal_preload``).")
 
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
@@ -170,103 +182,56 @@ class RccDeburrEnv(_RccEnv):
         self.sim.environment = self.process
         self.sim.reset()
         self._reset_schedule()
-        self._final_index = 0
-        self._stalls_seen = 0
-        self._fn = []
-        self._w_min = 1.0
-        self._n_x = len(self.process.x)
-        self._inv_tol = 1.0 / self.dp.tolerance
-        return self._obs(), {"diverged": False}
+        self._e[[K.D_FINAL, K.D_STALLS_SEEN, K.D_N_HIST, K.D_W_MIN]] = (0, 0, 0, 1.0)
+        obs = np.empty(12, dtype=np.float32)
+        K.deburr_observe(self.sim.address_row, self._e, obs)
+        return obs, {"diverged": False}
 
-    def _obs(self) -> np.ndarray:
-        sim, pr = self.sim, self.process
-        xt, xn = sim.endpoint()
-        vt, vn = sim.tachometer_velocity()
-        ft, fn = sim.force_reading
-        progress = (pr.base[0] + self.dp.lead_in) / (self.dp.pass_length + 2 * self.dp.lead_in)
-        f = self._inv_f_nom
-        return _finite_clip([xt / 1e-3, xn / 1e-3, vt / 0.02, vn / 0.02, 2.0 * ft * f, fn * f, progress,
-                             pr.spindle_speed_ratio, self.h_n / H_N_MAX, self.h_t / H_T_MAX,
-                             self._a2, sim.force_filtered_n * f])
-
-    PROGRAM_RAMP = 0.5e-3  # [m] of the wheel front's travel on the part over which r_n ramps in
+    #: [m] of the wheel front's travel on the part over which r_n ramps in. The robot program's scale of the
+    #: normal command (0..1, :func:`.kernel.deburr_act`) follows the wheel front's position (base plus the measured
+    #: deflection Xt): 0 before the part, so the tool meets the part's end face at the line instead of preloaded
+    #: 2 mm into it; ramps to 1 over the first 0.5 mm of the edge; 0 again once the front has passed the part's
+    #: end (no roll-over of the exit corner).
+    PROGRAM_RAMP = 0.5e-3
     EXIT_RAMP = 0.5e-3     # [m] before the part's end over which r_n ramps out
 
-    def _program(self) -> float:
-        """The robot program's scale of the normal command (0..1), from the wheel front's position
-        (base plus the measured deflection Xt): 0 before the part, so the tool meets the part's end
-        face at the line instead of preloaded 2 mm into it; ramps to 1 over the first 0.5 mm of the
-        edge; 0 again once the front has passed the part's end (no roll-over of the exit corner)."""
-        x = self.process.tool[0]
-        L = self.dp.pass_length
-        if x >= L:
-            return 0.0
-        rho_out = min((L - x) / self.EXIT_RAMP, 1.0) if self.EXIT_RAMP > 0 else 1.0
-        return min(max(x / self.PROGRAM_RAMP, 0.0), 1.0, rho_out)
-
-    def _state_finite(self) -> bool:
-        """Every physics quantity the step reads is finite (else the step is flagged as divergence)."""
-        sim, pr = self.sim, self.process
-        ft, fn = sim.force_reading
-        return (not pr.faulted and math.isfinite(ft) and math.isfinite(fn) and math.isfinite(sim.force_filtered_n)
-                and math.isfinite(pr.omega) and sim.state_finite())
-
     def step(self, action):
-        self._apply_action(action)
-        self.sim.run(*self._periods())
-        return self._finish_step()
+        a0, a1, a2 = check_action(action, (3,), labels=ACTION_NAMES).tolist()
+        obs = np.empty(12, dtype=np.float32)
+        sim = self.sim
+        if sim.compiled and sim._env_kind != ENV_PYTHON:  # one compiled call: action, periods, the rest
+            out = K.deburr_step(sim._ptr, self._e, self._hist, self._scratch, a0, a1, a2, obs)
+        else:
+            sim.run_command(*self._act(a0, a1, a2))
+            out = K.deburr_finish(sim._ptr, self._e, self._hist, self._scratch, obs)
+        return self._outputs(out, obs)
 
-    def _periods(self) -> tuple:
-        """The arguments of :meth:`RccSim.run` for this step: ``frame_skip`` control periods at the robot
-        program's normal preload (Section III; the run stops on divergence or a fault of the process)."""
-        return self.frame_skip, 0.0, self._program() * self.command_depth, self.h_t, self.h_n, self.corner
+    def _act(self, a0: float, a1: float, a2: float) -> tuple:
+        """Apply a checked action (clipped to [-1, 1]; the maps of the base module's docstring); returns the
+        :meth:`RccSim.command` row of the step: ``frame_skip`` control periods at the robot program's normal
+        preload (Section III; the run stops on divergence or a fault of the process)."""
+        return K.deburr_act(self.sim._ptr, self._e, a0, a1, a2)
 
     def _finish_step(self):
         """The rest of :meth:`step` once the periods ran: (obs, reward, terminated, truncated, info)."""
-        self.step_count += 1
-        sim, pr, dp = self.sim, self.process, self.dp
-        fn = sim.force_reading[1]
-        diverged = sim.diverged or not self._state_finite()
-        completed = (not diverged) and pr.tool_x_max >= dp.pass_length + dp.lead_in
-        reward, terms = self._get_rew(fn, diverged, completed)
-        if not diverged:
-            self._fn.append(fn)
-            self._w_min = min(self._w_min, pr.spindle_speed_ratio)
+        obs = np.empty(12, dtype=np.float32)
+        return self._outputs(K.deburr_finish(self.sim._ptr, self._e, self._hist, self._scratch, obs), obs)
+
+    def _outputs(self, out: tuple, obs: np.ndarray):
+        """(obs, reward, terminated, truncated, info) of a step from what :func:`.kernel.deburr_finish` returned:
+        the reward and its terms (class docstring, ## Rewards), having consumed what the step finished (the
+        profile cells now behind the wheel's rear edge at its furthest, all remaining cells once the pass is
+        complete, and the new stalls), and the observation."""
+        reward, diverged, completed, truncated, stalled, surf, r_stall, r_force, r_div, h_n, h_t, n = out
+        if n >= len(self._hist):
+            self._hist = self._grown(self._hist, n)
         terminated = diverged or completed
-        truncated = (not terminated) and self.step_count >= self.max_steps
-        obs = np.zeros(12, dtype=np.float32) if diverged else self._obs()
-        info = {**terms, "diverged": diverged, "stalled": pr.stalled, "h_n": self.h_n, "h_t": self.h_t,
-                **self._stability_info((1.0e3, dp.contact_stiffness))}
+        info = {"reward_surface": surf, "reward_stall": r_stall, "reward_force": r_force, "reward_diverged": r_div,
+                "diverged": diverged, "stalled": stalled, "h_n": h_n, "h_t": h_t, "stability_bound": self._bound,
+                "stability_violation": self._violation((1.0e3, self.dp.contact_stiffness), h_n, h_t)}
         if terminated or truncated:
             info["metrics"] = self._metrics(completed, diverged)
         return obs, reward, terminated, truncated, info
-
-    def _get_rew(self, fn: float, diverged: bool, completed: bool) -> tuple[float, dict]:
-        """The reward and its terms (class docstring, ## Rewards) of a step that ended with normal force
-        ``fn`` [N]. Consumes what the step finished: the profile cells now behind the wheel's rear edge
-        (at its furthest; all remaining cells once the pass is ``completed``) and the new stalls."""
-        pr, dp = self.process, self.dp
-        new_final = int(math.floor((pr.tool_x_max - dp.wheel_radius - self.FINAL_MARGIN) / dp.cell)) + 1
-        new_final = min(max(new_final, 0), self._n_x)
-        surf = 0.0
-        if new_final > self._final_index and not diverged:
-            err = np.abs(pr.s[self._final_index:new_final]) * self._inv_tol
-            surf = -float(np.sum(np.minimum(err, 5.0))) / self._n_x
-            self._final_index = new_final
-        if completed and self._final_index < self._n_x:
-            # the wheel has left the part: every remaining cell is final
-            surf -= float(np.sum(np.minimum(np.abs(pr.s[self._final_index:]) * self._inv_tol, 5.0))) / self._n_x
-            self._final_index = self._n_x
-        r_stall = -1.0 * (pr.stalls - self._stalls_seen)
-        self._stalls_seen = pr.stalls
-        lim = dp.normal_force_limit
-        if diverged:
-            r_force, r_div = 0.0, -10.0
-        else:
-            r_force = -min(max(fn - lim, 0.0) / lim, 5.0) / self.n_steps if fn > lim else 0.0
-            r_div = 0.0
-        terms = {"reward_surface": surf, "reward_stall": r_stall, "reward_force": r_force, "reward_diverged": r_div}
-        return surf + r_stall + r_force + r_div, terms
 
     OSCILLATION_FLOOR = 0.02e-3  # [m] A_r below this is normalized by it (small A_r: noise dominates)
 
@@ -290,7 +255,8 @@ class RccDeburrEnv(_RccEnv):
         err = np.abs(pr.surface_error())
         if not np.all(np.isfinite(err)):
             err = np.abs(pr.s0)  # a non-finite profile (never expected) reports the raw stock
-        fn = np.asarray(self._fn, dtype=float) if self._fn else np.zeros(1)
+        n = int(self._e[K.D_N_HIST])
+        fn = self._hist[:n] if n else np.zeros(1)
         within = float(np.mean(err <= tol))
         e_max = float(err.max())
         e_rms = e_max * float(np.sqrt(np.mean((err / e_max) ** 2))) if e_max > 0 else 0.0  # no overflow
@@ -298,7 +264,7 @@ class RccDeburrEnv(_RccEnv):
                 "within_tolerance": within,
                 "success": bool(completed and not diverged and pr.stalls == 0 and within >= self.SUCCESS_FRACTION),
                 "stalls": int(pr.stalls), "peak_normal_force": float(fn.max()),
-                "rms_normal_force": _rms(fn), "min_spindle_speed": float(self._w_min),
+                "rms_normal_force": _rms(fn), "min_spindle_speed": float(self._e[K.D_W_MIN]),
                 "time": float(self.sim.time), "completed": bool(completed), "diverged": bool(diverged),
                 "oscillation_transmission": self._oscillation_transmission() if not diverged else 0.0,
                 "closure_violation": self.sim.closure_violation() if not diverged else 0.0}

@@ -4,7 +4,7 @@
 
 ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` builds them. The action
 mapping before the periods and the bookkeeping, reward and observation after them are the single env's own
-methods (``_set_action``, ``_periods``, ``_finish_step``), run per env in Python.
+methods (``_act``, ``_finish_step``: the compiled pieces of :mod:`~impedance_envs.rcc.envs.kernel`), per env.
 """
 
 from __future__ import annotations
@@ -143,9 +143,7 @@ class _RccVectorEnv(VectorEnv):
         pending = np.flatnonzero(self._needs_reset) if mode == AutoresetMode.NEXT_STEP else np.zeros(0, int)
         stepping = np.setdiff1d(np.arange(self.num_envs), pending)
         for i in stepping:
-            env = self.envs[i]
-            env._set_action(*actions[i].tolist())
-            self._commands[i] = env.sim.command(*env._periods())
+            self._commands[i] = self.envs[i]._act(*actions[i].tolist())
         run_batch(self._ptrs[stepping], self._commands[stepping])
         obs = np.zeros((self.num_envs, *self.single_observation_space.shape), dtype=np.float32)
         rewards = np.zeros(self.num_envs)
