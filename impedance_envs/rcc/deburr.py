@@ -136,9 +136,9 @@ def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_p
     result the bracket's top. Fewer evaluations of P, the same bits: a safeguarded Newton iteration estimates
     the root, and two evaluations certify points e_a < root < e_b at which P holds (fails) with a margin beyond
     the rounding error of the computed sum (bounded over the bracket: the terms' rounding, their cancellation
-    W(y) - W(s), the summation). The exact removed area is non-increasing in e, so P holds at every e <= e_a
-    and fails at every e >= e_b; the bisection takes those steps without evaluating and evaluates P only in
-    between (and everywhere when a certificate fails)."""
+    W(y) - W(s), the summation; comments below). The exact removed area is non-increasing in e, so the computed P
+    holds at every e <= e_a and fails at every e >= e_b; the bisection takes those steps without evaluating and
+    evaluates P only in between (everywhere when a certificate fails)."""
     n = s.shape[0]
     i0 = max(int(math.ceil((xt - radius) / cell)), 0)
     i1 = min(int(math.floor((xt + radius) / cell)), n - 1)
@@ -171,32 +171,39 @@ def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_p
     c_rhs = k_c * dt / fn_per_q  # Q dt per metre of interference
     # the overlapped cells' surface, fin top and W(s) (gathered once), and the error bound of the computed sum
     sj, ftj, ws, terms = np.empty(n_ov), np.empty(n_ov), np.empty(n_ov), np.empty(n_ov)
-    w_sum = cut_sum = lip_sum = 0.0
+    w_sum = lip_sum = 0.0
     for k in range(n_ov):
         j = idx[k]
         sj[k], ftj[k] = s[j], fin_top[j]
         ws[k] = _cum_area(s[j], apex, fin_top[j], fin_w)
-        w_env = _cum_area(env[k], apex, fin_top[j], fin_w)  # W at e = 0, its largest over the bracket
-        w_sum += w_env + ws[k]
-        cut_sum += max(w_env - ws[k], 0.0)
+        # W at e = 0 (its largest over the bracket) and the slope of W times |y| (largest over the bracket)
+        w_sum += _cum_area(env[k], apex, fin_top[j], fin_w) + ws[k]
         lip_sum += max(fin_w, 2.0 * max(env[k] - apex, 0.0)) * max(abs(env[k]), abs(env[k] - dmax))
-    # |computed - exact area| for every e in [0, dmax]: per term 6u (W(y) + W(s)) for the arithmetic and 2 L u |y|
-    # for rounding y (L the slope of W), the sum n u sum|term|; times 16 for the second-order terms
-    bound = 16.0 * _U * (6.0 * w_sum + 2.0 * n_ov * cut_sum + 2.0 * lip_sum)
+    # The computed sum a(e) against the exact A(e) (terms W(y) - W(s) >= 0 of the inputs, y = env - e exactly), for
+    # every e in [0, dmax]: each term is off by at most 5u (W(y) + W(s)) (the arithmetic of W(y), W(s) and their
+    # difference, 4u + 4u + u) + L u |y| (rounding y; L the slope of W), together at most b (below: 4x that, for the
+    # second-order terms); the sum of the n terms adds at most g sum|term| <= g (A + b), g = 2 n u. So
+    # |a - A| <= b + g (A + b).
+    b = 4.0 * _U * (6.0 * w_sum + 2.0 * lip_sum)
+    g = 2.0 * n_ov * _U
     root = _root_estimate(env, sj, ftj, ws, n_ov, apex, fin_w, cell, c_rhs, dmax)
     slope = cell * _removal_slope(env, sj, ftj, n_ov, root, apex, fin_w) + c_rhs  # -dg/de at the estimate
-    delta = 8.0 * bound * cell / slope + 4.0 * _U * root
+    delta = 8.0 * (b + g * c_rhs * root / cell) * cell / slope + 16.0 * _U * root
+    # Certificates. P holds at every e <= e_a if (a(e_a) (1 - 2g) - 3b) dx (1 - u) > Q dt(e_a) (1 + u): there
+    # a(e) >= A(e) (1 - g) - b (1 + g) >= A(e_a) (1 - g) - b (1 + g) >= a(e_a) (1 - 2g) - 3b. P fails at every
+    # e >= e_b if (max(a(e_b), 0) (1 + 3g) + 3b) dx (1 + u) < Q dt(e_b) (1 - u), likewise. Margins 16u for the
+    # rounding of the certificates' own arithmetic.
     e_true, e_false = -1.0, math.inf
     for _ in range(3):
         e_a = root - delta
         if e_true < 0.0 and e_a > 0.0:
             a = _removed_area(env, sj, ftj, ws, terms, n_ov, e_a, apex, fin_w)
-            if (a - 2.0 * bound) * cell * (1.0 - 4.0 * _U) > c_rhs * e_a * (1.0 + 4.0 * _U):
+            if (a * (1.0 - 2.0 * g) - 3.0 * b) * cell * (1.0 - 16.0 * _U) > c_rhs * e_a * (1.0 + 16.0 * _U):
                 e_true = e_a
         e_b = root + delta
         if e_false == math.inf and e_b < dmax:
-            a = _removed_area(env, sj, ftj, ws, terms, n_ov, e_b, apex, fin_w)
-            if (a + 2.0 * bound) * cell * (1.0 + 4.0 * _U) < c_rhs * e_b * (1.0 - 4.0 * _U):
+            a = max(_removed_area(env, sj, ftj, ws, terms, n_ov, e_b, apex, fin_w), 0.0)
+            if (a * (1.0 + 3.0 * g) + 3.0 * b) * cell * (1.0 + 16.0 * _U) < c_rhs * e_b * (1.0 - 16.0 * _U):
                 e_false = e_b
         if e_true >= 0.0 and e_false < math.inf:
             break

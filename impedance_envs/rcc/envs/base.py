@@ -36,6 +36,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from impedance_envs._validation import check_action
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc.envs import kernel as K
 from impedance_envs.rcc.params import ENV_PARAMS, RccParams
@@ -60,6 +61,19 @@ def _action_vector(n: int, h_max: tuple[float, float], control_period: float, fr
        K.E_H_N_MAX, K.E_H_T_MAX]] = (*h_max, *_LOG_CORNER, 2 * math.pi, 10.0, control_period, frame_skip, n_steps,
                                      H_N_MAX, H_T_MAX)
     return e
+
+
+def _action_floats(action) -> tuple[float, float, float]:
+    """The entries of an action checked by :func:`~impedance_envs._validation.check_action` (the policy of the env
+    docstrings: ValueError for a bad one, clipped to the box), as floats. A float32 or float64 array of shape (3,)
+    inside the box, the common case, is taken as is without numpy's per-call overhead (check_action would return
+    it unchanged)."""
+    if type(action) is np.ndarray and action.shape == (3,) and action.dtype.char in "fd":
+        a0, a1, a2 = action.tolist()
+        if -1.0 <= a0 <= 1.0 and -1.0 <= a1 <= 1.0 and -1.0 <= a2 <= 1.0:  # False for NaN
+            return a0, a1, a2
+    a0, a1, a2 = (float(v) for v in check_action(action, (3,), labels=ACTION_NAMES).tolist())
+    return a0, a1, a2
 
 
 def action_to_h(action: np.ndarray, h_max: tuple[float, float] = (H_N_MAX, H_T_MAX)) -> tuple[float, float, float]:

@@ -9,12 +9,12 @@ import math
 import numpy as np
 from gymnasium import spaces
 
-from impedance_envs._validation import check_action, check_number, check_options
+from impedance_envs._validation import check_number, check_options
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc.envs import kernel as K
 from impedance_envs.rcc.envs.base import (
-    ACTION_NAMES,
     PROJECTION_MARGIN,
+    _action_floats,
     _add_box,
     _bound,
     _RccEnv,
@@ -180,7 +180,7 @@ class RccContactEnv(_RccEnv):
         return obs, {"diverged": False}
 
     def step(self, action):
-        a0, a1, a2 = check_action(action, (3,), labels=ACTION_NAMES).tolist()
+        a0, a1, a2 = _action_floats(action)
         obs = np.empty(12, dtype=np.float32)
         sim = self.sim
         if sim.compiled and sim._env_kind != ENV_PYTHON:  # one compiled call: action, periods, the rest

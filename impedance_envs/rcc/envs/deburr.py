@@ -10,13 +10,13 @@ import numbers
 import numpy as np
 from gymnasium import spaces
 
-from impedance_envs._validation import check_action, check_options
+from impedance_envs._validation import check_options
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc.deburr import DeburrParams, DeburrProcess, part_from_options, random_part
 from impedance_envs.rcc.envs import kernel as K
 from impedance_envs.rcc.envs.base import (
-    ACTION_NAMES,
     PROJECTION_MARGIN,
+    _action_floats,
     _add_box,
     _RccEnv,
     _rms,
@@ -196,7 +196,7 @@ class RccDeburrEnv(_RccEnv):
     EXIT_RAMP = 0.5e-3     # [m] before the part's end over which r_n ramps out
 
     def step(self, action):
-        a0, a1, a2 = check_action(action, (3,), labels=ACTION_NAMES).tolist()
+        a0, a1, a2 = _action_floats(action)
         obs = np.empty(12, dtype=np.float32)
         sim = self.sim
         if sim.compiled and sim._env_kind != ENV_PYTHON:  # one compiled call: action, periods, the rest

@@ -143,7 +143,7 @@ class _RccVectorEnv(VectorEnv):
         pending = np.flatnonzero(self._needs_reset) if mode == AutoresetMode.NEXT_STEP else np.zeros(0, int)
         stepping = np.setdiff1d(np.arange(self.num_envs), pending)
         for i in stepping:
-            self._commands[i] = self.envs[i]._act(*actions[i].tolist())
+            self._commands[i] = self.envs[i]._act(*(float(v) for v in actions[i].tolist()))
         run_batch(self._ptrs[stepping], self._commands[stepping])
         obs = np.zeros((self.num_envs, *self.single_observation_space.shape), dtype=np.float32)
         rewards = np.zeros(self.num_envs)
