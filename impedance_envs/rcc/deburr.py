@@ -122,6 +122,8 @@ def _cum_area(y: float, apex: float, fin_top: float, fin_w: float) -> float:
 
 #: unit roundoff of float64 (round to nearest), for the error bounds of :func:`_contact_kernel`
 _U = 2.0 ** -53
+#: [m] a cell's surface this far above the wheel's parabolic bound is not overlapped (far beyond rounding)
+_SKIP_MARGIN = 1.0e-12
 #: bisection steps of eq. (4) (the solve's resolution is the interference range / 2^48)
 BISECTION_STEPS = 48
 
@@ -150,9 +152,14 @@ def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_p
     n_ov = 0
     dmax = 0.0
     r2 = radius * radius
+    half_curv = 0.5 / radius
     for k in range(m):
         j = i0 + k
         dx = j * cell - xt
+        # the envelope lies below yt - dx^2 / 2R (sqrt(R^2 - dx^2) <= R - dx^2 / 2R): a cell whose surface is above
+        # that by far more than the rounding of y (1e-12 m) is not overlapped; skip its square root
+        if s[j] - (yt - dx * dx * half_curv) > _SKIP_MARGIN:
+            continue
         q = r2 - dx * dx
         if q <= 0.0:
             continue
