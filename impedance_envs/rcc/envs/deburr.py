@@ -160,6 +160,13 @@ class RccDeburrEnv(_RccEnv):
         self._hist = np.zeros(self.max_steps + 1)
         self._scratch = np.zeros(len(self.process.x))
 
+    @property
+    def _forces(self) -> np.ndarray:
+        """The normal force [N] at the end of every step of the episode so far (not after divergence)."""
+        return self._hist[:int(self._e[K.D_N_HIST])]
+
+    _w_min = property(lambda self: float(self._e[K.D_W_MIN]), doc="The slowest spindle so far (of the free speed).")
+
     command_depth = property(lambda self: float(self._e[K.D_DEPTH]),
                              lambda self, v: self._e.__setitem__(K.D_DEPTH, v),
                              doc="r_n [m] of the robot program at full scale (``deburr_params.normal_preload``).")
@@ -255,8 +262,7 @@ class RccDeburrEnv(_RccEnv):
         err = np.abs(pr.surface_error())
         if not np.all(np.isfinite(err)):
             err = np.abs(pr.s0)  # a non-finite profile (never expected) reports the raw stock
-        n = int(self._e[K.D_N_HIST])
-        fn = self._hist[:n] if n else np.zeros(1)
+        fn = self._forces if len(self._forces) else np.zeros(1)
         within = float(np.mean(err <= tol))
         e_max = float(err.max())
         e_rms = e_max * float(np.sqrt(np.mean((err / e_max) ** 2))) if e_max > 0 else 0.0  # no overflow
@@ -264,7 +270,7 @@ class RccDeburrEnv(_RccEnv):
                 "within_tolerance": within,
                 "success": bool(completed and not diverged and pr.stalls == 0 and within >= self.SUCCESS_FRACTION),
                 "stalls": int(pr.stalls), "peak_normal_force": float(fn.max()),
-                "rms_normal_force": _rms(fn), "min_spindle_speed": float(self._e[K.D_W_MIN]),
+                "rms_normal_force": _rms(fn), "min_spindle_speed": float(self._w_min),
                 "time": float(self.sim.time), "completed": bool(completed), "diverged": bool(diverged),
                 "oscillation_transmission": self._oscillation_transmission() if not diverged else 0.0,
                 "closure_violation": self.sim.closure_violation() if not diverged else 0.0}
