@@ -215,6 +215,15 @@ def _contact_kernel(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_p
         if e_true >= 0.0 and e_false < math.inf:
             break
         delta *= 16.0
+    if e_true > 0.0:
+        # every e the solve still evaluates (and its result) exceeds e_true: the cells not cut at e_true add
+        # nothing there (y = env - e only falls), so drop them, keeping the order of the others
+        live = 0
+        for k in range(n_ov):
+            if env[k] - e_true > sj[k]:
+                idx[live], env[live], sj[live], ftj[live], ws[live] = idx[k], env[k], sj[k], ftj[k], ws[k]
+                live += 1
+        n_ov = live
     lo, hi = 0.0, dmax
     for _ in range(BISECTION_STEPS):
         e = 0.5 * (lo + hi)
