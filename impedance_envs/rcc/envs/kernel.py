@@ -19,7 +19,6 @@ from __future__ import annotations
 import math
 
 import numba
-import numpy as np
 
 from impedance_envs.rcc import deburr as rcc_deburr
 from impedance_envs.rcc.sim import (
@@ -316,8 +315,3 @@ def deburr_step(ptr, e, hist, scratch, a0, a1, a2, obs):  # pragma: no cover
     n, r_t, r_n, rate, r_max, h_t, h_n, a_c = deburr_act(ptr, e, a0, a1, a2)
     _periods_kernel(ptr, n, r_t, r_n, rate, r_max, h_t, h_n, a_c)
     return deburr_finish(ptr, e, hist, scratch, obs)
-
-
-def new_vector(n: int) -> np.ndarray:
-    """A zeroed env vector of length ``n`` (``N_CONTACT`` or ``N_DEBURR``)."""
-    return np.zeros(n)
