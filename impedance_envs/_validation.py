@@ -18,6 +18,11 @@ import numpy as np
 _REAL_KINDS = "fiu"
 
 
+class StateVersionError(ValueError):
+    """A pickled env state written by another version of this package whose layout this version cannot restore
+    (e.g. a training checkpoint's envs); the message names both layouts."""
+
+
 def check_action(action: Any, shape: tuple[int, ...], low: float = -1.0, high: float = 1.0, *,
                  name: str = "action", row: str = "env", labels: Sequence[str] | None = None) -> np.ndarray:
     """``action`` as a real array of ``shape`` within ``[low, high]`` (module docstring for the policy): the

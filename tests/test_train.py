@@ -231,6 +231,43 @@ def test_cmaes_resume_from_a_mid_run_checkpoint_is_bit_exact(tmp_path):
     assert not np.array_equal(expected[0], expected[1])  # the schedule depends on what it observes
 
 
+def _core_of(model):
+    env = model.get_env()
+    while not hasattr(env, "core"):
+        env = env.venv
+    return env.core
+
+
+def test_resume_of_envs_pickled_by_another_version_reseeds_them_and_says_so(tmp_path, monkeypatch, capsys):
+    """A checkpoint whose batched gripper envs were pickled by a version with another row layout: the model,
+    its search state and the step count resume; the envs are rebuilt and re-seeded, and the run says why."""
+    import pickle as pkl
+
+    from impedance_envs._validation import StateVersionError
+    from impedance_envs.gripper.envs.base import GripperCore
+
+    argv = ["--env", "impedance_envs/GripperGrasp-v0", "--algo", "cmaes", "--run-dir", str(tmp_path / "a"),
+            "--no-progress-bar", "--vectorization", "batched", "--n-envs", "2", "--total-timesteps", "600",
+            "--checkpoint-freq", "300", "--keep-checkpoints", "5", "--hp", "popsize=3", "init_action=tuned",
+            "env_kwargs={duration: 0.05}"]
+    full = train(*parse_args(argv))
+    restore = GripperCore.__setstate__
+
+    def older(self, d):  # the state as a version with one row block fewer pickled it
+        restore(self, {**d, "OFF": d["OFF"][:-1]})
+
+    monkeypatch.setattr(GripperCore, "__setstate__", older)
+    with pytest.raises(StateVersionError, match="row layout has .* blocks, this version's"):
+        pkl.loads(pkl.dumps(_core_of(full)))
+    mid = min((tmp_path / "a" / "checkpoints").glob("step_*"))
+    _resume_copy(tmp_path / "a", mid, tmp_path / "b")
+    capsys.readouterr()
+    resumed = train(*parse_args(["--resume", str(tmp_path / "b"), "--no-progress-bar"]))
+    out = capsys.readouterr().out
+    assert "cannot be restored by this version" in out and "not bit-exact" in out
+    assert resumed.num_timesteps == 600 and resumed._n_updates == 2
+
+
 def test_cmaes_refuses_a_bad_population_or_step(tmp_path):
     from impedance_envs._cli import UsageError
     from train.train import build_model_or_blame, resolve_config

@@ -255,8 +255,9 @@ def describe_mismatch(saved: dict[str, Any], current: dict[str, Any], prefix: st
 def load_checkpoint(path: str | Path, identity: dict[str, Any], algo_cls, make_env, device: str = "cpu"):
     """Rebuild ``(model, extra_state, exact)`` from a verified checkpoint.
 
-    ``make_env()`` builds a fresh unnormalized VecEnv; it is used only when the env state was not picklable,
-    in which case ``exact`` is False and training continues from freshly reset envs (the model, optimizer,
+    ``make_env()`` builds a fresh unnormalized VecEnv; it is used only when the env state was not picklable
+    or was pickled by a version of the envs that this one cannot restore (:class:`StateVersionError`), in which
+    case ``exact`` is False and training continues from freshly reset envs (the model, optimizer,
     buffers, statistics and step counter are still those of the checkpoint).
     """
     path = Path(path)
@@ -265,12 +266,19 @@ def load_checkpoint(path: str | Path, identity: dict[str, Any], algo_cls, make_e
         state = pickle.load(f)
 
     exact = (path / "env_state.pkl").exists()
+    venv = None
     if exact:
         import cloudpickle
 
-        with open(path / "env_state.pkl", "rb") as f:
-            venv = _env_from_tree(cloudpickle.load(f))
-    else:
+        from impedance_envs._validation import StateVersionError
+
+        try:
+            with open(path / "env_state.pkl", "rb") as f:
+                venv = _env_from_tree(cloudpickle.load(f))
+        except StateVersionError as exc:  # saved by another version of the envs: the model still resumes
+            print(f"resume: {path.name}'s env state cannot be restored by this version ({exc})")
+            exact = False
+    if venv is None:
         venv = make_env()
     env = venv
     if (path / "vecnormalize.pkl").exists():

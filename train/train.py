@@ -478,7 +478,8 @@ def train(args: Args, given: set[str] | None = None, argv: list[str] | None = No
         model, state, exact = ckpt.load_checkpoint(
             path, identity, algo_class(config["args"]["algo"]), lambda: build_env(config, seed_offset=step))
         if not exact:
-            print(f"resume: env state was not picklable; envs re-seeded with seed + {step} (not bit-exact)")
+            print(f"resume: env state not restored (not picklable, or from another version); envs re-seeded with "
+                  f"seed + {step} (not bit-exact)")
         write_run_files(run_dir, config, argv)
         print(f"resumed {run_dir} from {path.name} (step {model.num_timesteps})")
     else:

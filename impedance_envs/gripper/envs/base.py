@@ -18,7 +18,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 
-from impedance_envs._validation import check_action, check_bool, check_number, check_options
+from impedance_envs._validation import StateVersionError, check_action, check_bool, check_number, check_options
 from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.gripper.dynamics import steps_per_period
 from impedance_envs.gripper.control import N_CTF_CONFIG, N_CTF_STATE, PAPER_ACCELERATION_GAIN
@@ -440,6 +440,12 @@ class GripperCore:
         return d
 
     def __setstate__(self, d):
+        n = len(d.get("OFF", ())) - 1
+        if n != len(self._BLOCKS):
+            raise StateVersionError(
+                f"GripperCore state pickled by another version of impedance_envs: its row layout has {n} blocks, "
+                f"this version's {len(self._BLOCKS)} ({', '.join(self._BLOCKS)}); unpickle it with the version "
+                "that saved it (the git commit in the run's versions.yaml)")
         self.__dict__.update(d)
         self._views()
         self._bind()
