@@ -102,7 +102,8 @@ class CMAES(ARS):
         self._n_updates += 1
 
     def _candidate_seeds(self) -> list[int] | None:
-        """One reset seed for the whole generation (common objects), else None."""
+        """One reset seed for the whole generation (common objects; with ``fixed_objects`` the same one for every
+        generation), else None."""
         if not self.common_objects:
             return None
         if not self.fixed_objects:
