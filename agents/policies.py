@@ -67,16 +67,13 @@ class Agent:
 def load_agent(zip_path: str | Path) -> Agent:
     """The agent saved at ``zip_path`` (algorithm from the run config, else tried PPO, SAC, TD3, ARS, CMA-ES in
     turn)."""
-    from stable_baselines3 import PPO, SAC, TD3
-
-    from train.ars import ARS
-    from train.cmaes import CMAES
+    from train.train import ALGOS, algo_class
 
     zip_path = Path(zip_path)
     if not zip_path.exists():
         raise FileNotFoundError(zip_path)
     config = find_run_config(zip_path)
-    classes = {"ppo": PPO, "sac": SAC, "td3": TD3, "ars": ARS, "cmaes": CMAES}
+    classes = {name: algo_class(name) for name in ALGOS}
     if config is not None:
         model = classes[config["args"]["algo"]].load(zip_path, device="cpu")
         env_id, hp = config["args"]["env"], config["hyperparams"]

@@ -37,13 +37,17 @@ from train.hyperparams import (
 )
 
 
+#: The ``--algo`` names (:func:`algo_class` maps each to its class; agents.policies loads zips with them).
+ALGOS = ("ppo", "sac", "td3", "ars", "cmaes")
+
+
 @dataclass
 class Args:
     """Train an SB3 agent (PPO, SAC, TD3, sb3-contrib's ARS or CMA-ES) on a registered Gymnasium id, exact resume."""
 
     env: str = "Pendulum-v1"
     """registered Gymnasium id, e.g. impedance_envs/GripperGrasp-v0"""
-    algo: Literal["ppo", "sac", "td3", "ars", "cmaes"] = "ppo"
+    algo: Literal[ALGOS] = "ppo"
     """the algorithm: ppo, sac, td3, ars (augmented random search, train.ars) or cmaes (CMA-ES, train.cmaes)"""
     seed: int = 0
     """seeds python, numpy, torch and env i with seed + i"""
@@ -104,6 +108,7 @@ def env_slug(env_id: str) -> str:
 
 
 def algo_class(name: str):
+    """The algorithm class of ``--algo name`` (one of :data:`ALGOS`)."""
     from stable_baselines3 import PPO, SAC, TD3
 
     if name == "ars":
