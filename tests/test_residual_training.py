@@ -165,6 +165,31 @@ def test_cmaes_common_objects_score_every_candidate_of_a_generation_on_the_same_
         assert np.array_equal(first, second) and first[0] != again[0]
 
 
+def test_cmaes_elitist_keeps_the_best_candidate_scored_on_the_fixed_objects(tmp_path):
+    """``elitist``: after each generation the policy is the best candidate scored so far (its return is the
+    best of every generation's returns); without it, the distribution mean."""
+    from train.train import build_model, parse_args, resolve_config
+
+    hp = ["init_action=tuned", "n_envs=2", "popsize=4", "sigma0=0.3", "fixed_objects=true",
+          "env_kwargs={duration: 0.05}"]
+    for elitist in (True, False):
+        config = resolve_config(parse_args(["--env", GRASP, "--algo", "cmaes", "--seed", "3", "--hp", *hp,
+                                            f"elitist={str(elitist).lower()}"])[0])
+        model = build_model(config, tmp_path / str(elitist))
+        model.learn(3 * 4 * 2 * 50)  # three generations
+        assert model._n_updates == 3 and np.isfinite(model.best_return)
+        weights = model.weights.double().numpy()
+        if elitist:
+            assert np.array_equal(weights, model.best_x.astype(np.float32).astype(float))
+            # the kept candidate scores its recorded return again (the objects are fixed)
+            _, callback = model._setup_learn(100, None, reset_num_timesteps=False)
+            model.pop_size = 1
+            again = model.evaluate_candidates(model.weights[None], callback, None).numpy()
+            assert again[0] == pytest.approx(model.best_return, rel=1e-5)
+        else:
+            assert np.allclose(weights, model.es.mean, atol=1e-6) and not np.allclose(weights, model.best_x)
+
+
 def test_init_action_refuses_another_action_parametrization(capsys):
     from train.train import main
 

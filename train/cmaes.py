@@ -22,8 +22,11 @@ observations. What it changes:
 * ``fixed_objects`` (default off): every generation meets the same objects too (a fixed training set of
   ``n_eval_episodes`` objects, drawn once): the search then minimizes one deterministic function, whose
   optimum generalizes as far as that set represents the distribution (judge it on held-out objects).
-* The policy between generations (and the one saved) is the distribution mean ``m`` (cma's ``xfavorite``),
-  not the best candidate seen: the mean is what the search believes in, a best candidate is the luckiest.
+* The policy between generations (and the one saved) is the distribution mean ``m`` (cma's mean): with new
+  objects each generation the mean is what the search believes in, a best candidate the luckiest.
+  ``elitist`` (default off; needs ``fixed_objects``, where every score is of the same deterministic function,
+  so the best is not luck): the best candidate scored so far instead, the choice of
+  :func:`eval.tune.cma_search`; on a sharp optimum the mean can sit worse than the best candidates around it.
 * The search state (``m``, ``sigma``, ``C``, the evolution paths) and its own random generator are saved with
   the model, so a resumed run continues the same search bit for bit.
 """
@@ -54,8 +57,8 @@ class CMAES(ARS):
     """CMA-ES over the policy's parameters, candidates of a generation on common objects (module docstring)."""
 
     def __init__(self, policy, env, popsize: int | None = None, sigma0: float = 0.05, common_objects: bool = True,
-                 fixed_objects: bool = False, zero_policy: bool = True, n_eval_episodes: int | None = None,
-                 policy_kwargs: dict[str, Any] | None = None,
+                 fixed_objects: bool = False, elitist: bool = False, zero_policy: bool = True,
+                 n_eval_episodes: int | None = None, policy_kwargs: dict[str, Any] | None = None,
                  stats_window_size: int = 100, tensorboard_log: str | None = None, seed: int | None = None,
                  verbose: int = 0, device="cpu", _init_setup_model: bool = True):
         if popsize is not None and (isinstance(popsize, bool) or not isinstance(popsize, int) or popsize < 2):
@@ -64,6 +67,13 @@ class CMAES(ARS):
             raise ValueError(f"sigma0 must be a finite number > 0, got {sigma0!r}")
         if fixed_objects and not common_objects:
             raise ValueError("fixed_objects needs common_objects (one object set for every candidate)")
+        if not isinstance(elitist, bool):
+            raise ValueError(f"elitist must be true or false, got {elitist!r}")
+        if elitist and not fixed_objects:
+            raise ValueError("elitist needs fixed_objects (scores of one fixed object set are comparable across "
+                             "generations; with new objects the best candidate is the luckiest)")
+        self.elitist = elitist
+        self.best_x, self.best_return = None, -math.inf
         self.popsize, self.sigma0, self.fixed_objects = popsize, float(sigma0), bool(fixed_objects)
         self.es = None
         self.fixed_seed = None
@@ -93,12 +103,17 @@ class CMAES(ARS):
             returns = self.evaluate_candidates(th.as_tensor(np.array(xs), dtype=self.weights.dtype), callback,
                                                async_eval)
         self.es.tell(xs, [-float(r) for r in returns])
-        self.weights = th.as_tensor(self.es.mean, dtype=self.weights.dtype).clone()
+        i = int(th.argmax(returns))
+        if float(returns[i]) > self.best_return:
+            self.best_x, self.best_return = np.array(xs[i], dtype=float), float(returns[i])
+        x = self.best_x if self.elitist else self.es.mean
+        self.weights = th.as_tensor(x, dtype=self.weights.dtype).clone()
         self.policy.load_from_vector(self.weights.cpu())
         self.logger.record("train/iterations", self._n_updates, exclude="tensorboard")
         self.logger.record("train/sigma", float(self.es.sigma))
         self.logger.record("rollout/return_std", float(returns.std()))
         self.logger.record("rollout/return_best", float(returns.max()))
+        self.logger.record("rollout/return_best_so_far", self.best_return)
         self._n_updates += 1
 
     def _candidate_seeds(self) -> list[int] | None:
