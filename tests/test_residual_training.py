@@ -4,6 +4,7 @@ baseline, and the held-out learning curve: each equals what it claims to equal."
 from __future__ import annotations
 
 import numpy as np
+import torch as th
 import pytest
 
 import impedance_envs  # noqa: F401
@@ -188,6 +189,26 @@ def test_cmaes_elitist_keeps_the_best_candidate_scored_on_the_fixed_objects(tmp_
             assert again[0] == pytest.approx(model.best_return, rel=1e-5)
         else:
             assert np.allclose(weights, model.es.mean, atol=1e-6) and not np.allclose(weights, model.best_x)
+
+
+def test_cmaes_elitist_scores_the_start_point_so_it_never_ends_worse_than_it(tmp_path):
+    """A first generation drawn far from the tuned start (sigma0 3: gains at the ends of their ranges) is worse
+    than the start on the fixed objects; elitist keeps the start, whose return it measured with that
+    generation (one extra candidate: 5 x 2 whole 500-step episodes)."""
+    from train.train import build_model, parse_args, resolve_config
+
+    config = resolve_config(parse_args(["--env", GRASP, "--algo", "cmaes", "--seed", "3", "--hp", "init_action=tuned",
+                                        "n_envs=2", "popsize=4", "sigma0=3.0", "fixed_objects=true",
+                                        "elitist=true"])[0])
+    model = build_model(config, tmp_path)
+    start = model.weights.clone()
+    model.learn(4 * 2 * 500)
+    assert model._n_updates == 1 and model.num_timesteps == 5 * 2 * 500
+    assert th.equal(model.weights, start)
+    _, callback = model._setup_learn(100, None, reset_num_timesteps=False)
+    model.pop_size = 1
+    again = model.evaluate_candidates(start[None], callback, None).numpy()
+    assert again[0] == pytest.approx(model.best_return, rel=1e-6)
 
 
 def test_init_action_refuses_another_action_parametrization(capsys):

@@ -25,8 +25,10 @@ observations. What it changes:
 * The policy between generations (and the one saved) is the distribution mean ``m`` (cma's mean): with new
   objects each generation the mean is what the search believes in, a best candidate the luckiest.
   ``elitist`` (default off; needs ``fixed_objects``, where every score is of the same deterministic function,
-  so the best is not luck): the best candidate scored so far instead, the choice of
-  :func:`eval.tune.cma_search`; on a sharp optimum the mean can sit worse than the best candidates around it.
+  so the best is not luck): the best candidate scored so far instead, the start point scored with the first
+  generation (one extra candidate's episodes), so the policy is never worse than the start on those objects --
+  the choice of :func:`eval.tune.cma_search`; on a sharp optimum the mean can sit worse than the best
+  candidates around it.
 * The search state (``m``, ``sigma``, ``C``, the evolution paths) and its own random generator are saved with
   the model, so a resumed run continues the same search bit for bit.
 """
@@ -98,14 +100,18 @@ class CMAES(ARS):
         if self.es is None:
             self._start()
         xs = self.es.ask()
-        self.pop_size = len(xs)
+        # elitist: the start point is scored once with the first generation (as eval.tune.cma_search does), so
+        # the policy is never worse than where the search started on the fixed objects
+        start = [self.weights.cpu().double().numpy()] if self.elitist and self.best_x is None else []
+        self.pop_size = len(xs) + len(start)
         with th.no_grad():
-            returns = self.evaluate_candidates(th.as_tensor(np.array(xs), dtype=self.weights.dtype), callback,
-                                               async_eval)
-        self.es.tell(xs, [-float(r) for r in returns])
+            returns = self.evaluate_candidates(th.as_tensor(np.array(xs + start), dtype=self.weights.dtype),
+                                               callback, async_eval)
+        candidates = xs + start
+        self.es.tell(xs, [-float(r) for r in returns[:len(xs)]])
         i = int(th.argmax(returns))
         if float(returns[i]) > self.best_return:
-            self.best_x, self.best_return = np.array(xs[i], dtype=float), float(returns[i])
+            self.best_x, self.best_return = np.array(candidates[i], dtype=float), float(returns[i])
         x = self.best_x if self.elitist else self.es.mean
         self.weights = th.as_tensor(x, dtype=self.weights.dtype).clone()
         self.policy.load_from_vector(self.weights.cpu())
