@@ -66,7 +66,9 @@ CURRENT_MODELS = {"first_order": 0.0, "listing": 1.0}
  P_ARM_A, P_ARM_W,
  # current model (CURRENT_MODELS); forced slew direction of each motor (0 = from sign(e); +-1 only used by
  # the event-located reference, reference.py, which holds the mode over a segment)
- P_CURMODEL, P_SLEWDIR1, P_SLEWDIR2, N_PARAMS) = range(49)
+ P_CURMODEL, P_SLEWDIR1, P_SLEWDIR2,
+ # 1.0: locate the ball contacts' on/off events inside the step (GripperParams.contact_events)
+ P_CONTACT_EV, N_PARAMS) = range(50)
 
 # --- layout of the per-sample readout vector (see :func:`readout`) ---
 # O_IA*: armature currents; O_VREQ*: the voltage Ra*Ic + Ka*w + La*dIc/dt that tracking the command needs
@@ -157,6 +159,7 @@ def pack_params(params: GripperParams, ball: Ball | None) -> np.ndarray:
     p[P_ARM_A] = params.arm_acceleration
     p[P_ARM_W] = 2.0 * math.pi * params.arm_frequency
     p[P_CURMODEL] = CURRENT_MODELS[params.current_model]
+    p[P_CONTACT_EV] = 1.0 if params.contact_events else 0.0
     set_ball(p, ball)
     return p
 
@@ -560,6 +563,172 @@ def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
     return True
 
 
+#: Most pieces one step is split into at contact events (each located event takes a few; the rest of the step
+#: is then integrated in one piece).
+MAX_CONTACT_PIECES = 24
+#: A piece that ends within this fraction of the step before a located contact event is closed by a piece of
+#: about twice that length, which steps over the event (its straddle error is of the order of the force jump
+#: times that length: negligible).
+CONTACT_CROSS = 1e-9
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_phi(x, p, side):
+    """Switching function of one ball contact (0 left, 1 right): min(pen, k*pen + p*dpen), > 0 exactly where
+    :func:`_contact_forces` is active (pen > 0 and the unclipped force > 0). Returns (phi, pen, dpen)."""
+    if side == 0:
+        pen = x[S.X1] - x[S.XB] + p[P_R]
+        dpen = x[S.V1] - x[S.VB]
+    else:
+        pen = x[S.XB] + p[P_R] - x[S.X2]
+        dpen = x[S.VB] - x[S.V2]
+    f = pen * p[P_K3] + dpen * p[P_P3]
+    return (pen if pen < f else f), pen, dpen
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_on(x, p, side):
+    phi, _, _ = _contact_phi(x, p, side)
+    return phi > 0.0
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_changed(xs, x, k, s, split, p, side):
+    """Did contact ``side`` switch on or off between the start ``xs`` of a piece of length ``s`` and its end
+    ``x``, at the end or (if the piece was not split by a device switch, so that k holds its slopes) at one of
+    the RK4 stage states xs + s/2*k1, xs + s/2*k2, xs + s*k3?"""
+    on = _contact_on(xs, p, side)
+    if _contact_on(x, p, side) != on:
+        return True
+    if split:
+        return False
+    for j in range(3):
+        c = 0.5 * s if j < 2 else s
+        pen = 0.0
+        dpen = 0.0
+        if side == 0:
+            pen = xs[S.X1] + c * k[j, S.X1] - xs[S.XB] - c * k[j, S.XB] + p[P_R]
+            dpen = xs[S.V1] + c * k[j, S.V1] - xs[S.VB] - c * k[j, S.VB]
+        else:
+            pen = xs[S.XB] + c * k[j, S.XB] + p[P_R] - xs[S.X2] - c * k[j, S.X2]
+            dpen = xs[S.VB] + c * k[j, S.VB] - xs[S.V2] - c * k[j, S.V2]
+        f = pen * p[P_K3] + dpen * p[P_P3]
+        if ((pen if pen < f else f) > 0.0) != on:
+            return True
+    return False
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_time(x, dx, p, side, left):
+    """Time to the next switch of contact ``side`` from state ``x`` with rates ``dx``: the zero of the
+    switching function (:func:`_contact_phi`) extrapolated linearly (the branch that is the min now);
+    half of ``left`` if the rates point away from it (a crossing that curvature brings about)."""
+    phi, pen, dpen = _contact_phi(x, p, side)
+    if side == 0:
+        ddpen = dx[S.V1] - dx[S.VB]
+    else:
+        ddpen = dx[S.VB] - dx[S.V2]
+    f = pen * p[P_K3] + dpen * p[P_P3]
+    dphi = dpen if pen < f else dpen * p[P_K3] + ddpen * p[P_P3]
+    if phi * dphi < 0.0:
+        s = -phi / dphi
+        return s if s < left else left
+    if phi == 0.0:
+        return 0.0
+    return 0.5 * left
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _rk4_contact_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt, ev):
+    """:func:`_rk4_step` with the ball contacts' on/off events located inside the step
+    (``GripperParams.contact_events``).
+
+    A contact switches where :func:`_contact_phi` changes sign: touch-down (the force jumps from 0 to p*dpen),
+    release at the clip of the damper force, penetration back to 0. An RK4 step whose stages see both sides
+    makes an O(h) error there (the stage weights, not the time spent across, set it). A piece in which a
+    stage or the end sees a switch is therefore not accepted: the event time is estimated from the rates at
+    the start of the piece (:func:`_contact_time`; linear, error O(s^2)) and a piece up to that time is taken
+    if none of its stages sees the switch, else one of half the length. Each accepted piece that
+    falls short of the event starts the next estimate closer (Newton iteration on the event time, from below),
+    until the event is within ``CONTACT_CROSS`` of the step, where a piece of about twice that length steps
+    over it. No stage of a piece longer than that integrates across a contact switch.
+
+    k: (6, N_STATE) scratch (row 5 the piece's start state). ev (2,): set to the largest contact force
+    (left, right) at the ends of the pieces inside the step, i.e. just after each located event (the force
+    jumps there, the step points miss it). Returns True if the step was split (at a contact or device event).
+    """
+    xs = k[5]
+    tt = t
+    left = h
+    split = False
+    ev[0] = 0.0
+    ev[1] = 0.0
+    cross = CONTACT_CROSS * h
+    for _ in range(MAX_CONTACT_PIECES):
+        for i in range(N_STATE):
+            xs[i] = x[i]
+        sp = _rk4_step(tt, x, left, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+        c0 = _contact_changed(xs, x, k, left, sp, p, 0)
+        c1 = _contact_changed(xs, x, k, left, sp, p, 1)
+        if not (c0 or c1):
+            return split or sp
+        split = True
+        # the rates at the start of the piece (k[0] belongs to the last device sub-piece if it was split)
+        derivative(tt, xs, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k[0])
+        s0 = _contact_time(xs, k[0], p, 0, left) if c0 else left
+        s1 = _contact_time(xs, k[0], p, 1, left) if c1 else left
+        s = s0 if s0 < s1 else s1
+        if s > 0.999 * left:
+            s = 0.5 * left
+        accepted = False
+        while s > cross:
+            for i in range(N_STATE):
+                x[i] = xs[i]
+            sp = _rk4_step(tt, x, s, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+            if not (_contact_changed(xs, x, k, s, sp, p, 0) or _contact_changed(xs, x, k, s, sp, p, 1)):
+                accepted = True
+                break
+            s *= 0.5
+        if not accepted:
+            # the event is within ``cross``: step over it
+            s = 2.0 * s + cross
+            s = s if s < left else left
+            for i in range(N_STATE):
+                x[i] = xs[i]
+            _rk4_step(tt, x, s, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+        f0, f1 = _contacts(x, p)
+        ev[0] = f0 if f0 > ev[0] else ev[0]
+        ev[1] = f1 if f1 > ev[1] else ev[1]
+        tt += s
+        left -= s
+        if left <= 0.0:
+            return True
+    # pieces exhausted: integrate the rest
+    _rk4_step(tt, x, left, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+    return True
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _event_peaks(t, ev, aux):
+    """Count the contact forces ``ev`` seen inside a step (:func:`_rk4_contact_step`) in the peak and
+    first-impact measures of ``aux``; :func:`_bookkeeping` then adds the end of the step."""
+    if ev[0] > aux[A_PK1]:
+        aux[A_PK1] = ev[0]
+    if ev[1] > aux[A_PK2]:
+        aux[A_PK2] = ev[1]
+    state = aux[A_FI_STATE]
+    if state == 0.0:
+        if ev[0] > 0.0 or ev[1] > 0.0:
+            aux[A_FI_STATE] = 1.0
+            aux[A_FI_SIDE] = 0.0 if ev[0] > 0.0 else 1.0
+            aux[A_FI_TIME] = t
+            aux[A_FI_PEAK] = ev[0] if ev[0] > 0.0 else ev[1]
+    elif state == 1.0:
+        f = ev[0] if aux[A_FI_SIDE] == 0.0 else ev[1]
+        if f > aux[A_FI_PEAK]:
+            aux[A_FI_PEAK] = f
+
+
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _bookkeeping(t, x, p, aux):
     """Per-step counters: gear-face switches (chatter), peak contact forces, first impact, divergence."""
@@ -612,13 +781,16 @@ def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, re
     before step ``rec_offset``. Returns the number of steps taken (< n_steps if it diverged).
     """
     n = x.shape[0]
-    slopes = np.empty((6, n))
+    slopes = np.empty((7, n))
     xt = np.empty(n)
     scratch = np.empty(n)
     has_noise = noise.shape[0] > 0
     n1 = 0.0
     n2 = 0.0
     use_hold = 1 if hold_steps > 0 else 0
+    # contact events located inside the step (GripperParams.contact_events; only with a ball)
+    events = p[P_CONTACT_EV] > 0.0 and p[P_BALL] > 0.0
+    ev = slopes[6, :2]  # forces inside the step (_rk4_contact_step)
     t = aux[A_TIME]
     j = 0
     for k in range(n_steps):
@@ -639,8 +811,14 @@ def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, re
                 rec_x[j, i] = x[i]
             readout(t, x, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, scratch, rec_out[j])
             j += 1
-        _rk4_step(t, x, h, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, slopes, xt)
+        if events:
+            _rk4_contact_step(t, x, h, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, slopes, xt,
+                              ev)
+        else:
+            _rk4_step(t, x, h, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, slopes, xt)
         t = aux[A_TIME] + (k + 1) * h
+        if events:
+            _event_peaks(t, ev, aux)
         if _bookkeeping(t, x, p, aux):
             aux[A_TIME] = t
             return k + 1
@@ -679,11 +857,13 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
     taken, steps rejected, next step size).
     """
     n = x.shape[0]
-    slopes = np.empty((6, n))
+    slopes = np.empty((7, n))
     k3 = slopes[2]
     xt = np.empty(n)
     xn = np.empty(n)
     scratch = np.empty(n)
+    events = p[P_CONTACT_EV] > 0.0 and p[P_BALL] > 0.0
+    ev = slopes[6, :2]  # forces inside the step (_rk4_contact_step)
     t = aux[A_TIME]
     h = h0
     j = 0
@@ -706,10 +886,13 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
         while True:
             for i in range(n):
                 xn[i] = x[i]
-            split = _rk4_step(t, xn, h, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, p, slopes, xt)
+            if events:
+                split = _rk4_contact_step(t, xn, h, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, p, slopes, xt, ev)
+            else:
+                split = _rk4_step(t, xn, h, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, p, slopes, xt)
             err = 0.0
             if split:
-                # split at a current catch-up: k3 belongs to the last piece, no predictor to compare;
+                # split at a current catch-up or a contact event: k3 belongs to the last piece, no predictor to compare;
                 # accept the step without growing h
                 err = bound / 1000.0
             else:
@@ -728,6 +911,8 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
             x[i] = xn[i]
         t += h
         steps += 1
+        if events:
+            _event_peaks(t, ev, aux)
         if _bookkeeping(t, x, p, aux):
             break
         if err < bound / 1000.0:
