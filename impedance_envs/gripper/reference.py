@@ -11,6 +11,13 @@ tracking mode has e held at 0 until the voltage the command needs, ``readout`` O
 on Vmax - |V_req|); it then slews with the driver voltage held at that sign (``P_SLEWDIR*`` of a copy of the
 packed parameters) until e returns to 0 (event on e), where it tracks again. LSODA is restarted at each
 event, so no step straddles a switch of the driver.
+
+The ball contacts (App. B "rubber ball force") switch too: each one-sided spring-damper is active while
+min(pen, k*pen + p*dpen) > 0 (:func:`impedance_envs.gripper.dynamics._contact_phi`); at touch-down its force
+jumps from 0 to p*dpen, at release (the clip) and at pen back to 0 its rate jumps. Those are events as well
+(every segment ends at a contact switch and LSODA restarts there). ``event_samples=True`` also samples the
+trajectory ``PROBE`` after each contact switch, so that the force just after a touch-down (the largest of a
+damped impact, which the regular samples miss) is in the result.
 """
 
 from __future__ import annotations
@@ -23,7 +30,7 @@ from impedance_envs.gripper.layout import S
 from impedance_envs.gripper.params import Ball, Gains, GripperParams
 from impedance_envs.gripper.sim import Reference, Trajectory, reference_samples
 
-#: Most driver switches (tracking <-> slewing) one reference run may take.
+#: Most driver switches (tracking <-> slewing) and contact switches one reference run may take.
 MAX_SEGMENTS = 100000
 #: How far past a segment start [s] the modes and the signs of the switching functions are judged.
 PROBE = 1e-9
@@ -33,7 +40,8 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
                    reference: Reference = (0.0, 0.0), params: GripperParams = GripperParams(), *,
                    rtol: float = 1e-7, atol: float | np.ndarray | None = None,
                    sample_interval: float = 1e-5, max_step: float = np.inf,
-                   initial_state: np.ndarray | None = None, inputs: tuple | None = None) -> Trajectory:
+                   initial_state: np.ndarray | None = None, inputs: tuple | None = None,
+                   event_samples: bool = False) -> Trajectory:
     """Integrate the model with ``scipy.integrate.solve_ivp(method="LSODA")`` and sample it like
     :func:`~impedance_envs.gripper.simulate`. ``atol`` defaults to rtol times a per-state scale (1 cm, 1 m/s,
     their angular equivalents, 1 A).
@@ -42,7 +50,8 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
     open); a nonzero slew deficit starts that motor slewing toward its command. inputs: ``(t, U, G)``
     piecewise-constant commands U (n, 2) [m] and gains G (n, 6), row j held from t[j] to t[j + 1] (t[0] = 0;
     e.g. an environment's applied inputs per agent period, taken as they are: no quantisation); overrides
-    ``gains`` and ``reference``. LSODA restarts at each t[j], and the t[j] are added to the sample times."""
+    ``gains`` and ``reference``. LSODA restarts at each t[j], and the t[j] are added to the sample times.
+    event_samples: add a sample ``PROBE`` after each contact switch (module docstring)."""
     if params.control_sample_rate > 0 or params.sensor_noise_rms > 0 or params.dither_amplitude > 0:
         raise ValueError("the LSODA reference covers the continuous, noiseless model only")
     p = dyn.pack_params(params, ball)
@@ -103,10 +112,21 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
         return fun
 
     imax = params.current_limit
+    n_device = 4 if listing else 0
+    contacts = ball is not None
 
     def raw_events(q):
-        """Switching functions of the device in the current modes; each changes sign at a switch."""
+        """Switching functions of the device in the current modes (listing device only) and of the ball
+        contacts; each changes sign at a switch. The first ``n_device`` are the device's."""
         fs = []
+        if contacts:
+            for s in range(2):
+                def contact(t, x, s=s):
+                    return dyn._contact_phi(x, q, s)[0]
+                fs.append(contact)
+        if not listing:
+            return fs
+        dev = []
         for s in range(2):
             if modes[s] == 0:
                 def margin(t, x, s=s):
@@ -118,13 +138,13 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
             else:
                 def margin(t, x, s=s):
                     return x[S.SLEW1 + s]
-            fs.append(margin)
+            dev.append(margin)
 
             # the +-Imax clip of the command makes dIc/dt (and V_req) jump: a segment ends there too
             def clip(t, x, s=s):
                 return abs(x[S.CMD1 + s]) - imax
-            fs.append(clip)
-        return fs
+            dev.append(clip)
+        return dev + fs
 
     def make_events(q, t_start, x_start):
         """Terminal events; at the start of a segment (where a switching function may be exactly 0) each
@@ -165,6 +185,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
                     modes[s] = 1 if out[dyn.O_VREQ1 + s] > 0 else -1
 
     t0, x = 0.0, x0.copy()
+    after_contact = False
     seg_t, seg_x, seg_q, seg_ug = [], [], [], []
     nfev = 0
     for _ in range(MAX_SEGMENTS):
@@ -179,8 +200,11 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
             track_or_slew(t0, x)
         q = seg_params()
         sel = times[((times >= t0) if t0 == 0.0 else (times > t0)) & (times <= t_end)]
+        if after_contact and t0 + PROBE < t_end:
+            sel = np.union1d(sel, [t0 + PROBE])
+        after_contact = False
         sol = solve_ivp(make_fun(q), (t0, t_end), x, method="LSODA", t_eval=sel, rtol=rtol, atol=atol,
-                        max_step=max_step, events=make_events(q, t0, x) if listing else None)
+                        max_step=max_step, events=make_events(q, t0, x) if (listing or contacts) else None)
         if not sol.success:
             raise RuntimeError(f"LSODA failed: {sol.message}")
         nfev += int(sol.nfev)
@@ -195,10 +219,14 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
             # end of a piece of the inputs: restart there with the next one
             t0, x = t_end, np.asarray(sol.y)[:, -1].copy()
             continue
-        hit = [i for i in range(4) if len(sol.t_events[i])]
+        hit = [i for i in range(len(sol.t_events)) if len(sol.t_events[i])]
         t0 = float(sol.t_events[hit[0]][0])
         x = sol.y_events[hit[0]][0].copy()
+        after_contact = event_samples and any(i >= n_device for i in hit)
         for i in hit:
+            if i >= n_device:
+                # a ball contact switched: the restart is all it takes (the force follows the state)
+                continue
             s = i // 2
             if i % 2 == 0 and modes[s] != 0:
                 # caught up with the command: track it again
@@ -212,7 +240,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
         if t0 >= duration:
             break
     else:
-        raise RuntimeError(f"LSODA reference: more than {MAX_SEGMENTS} driver switches")
+        raise RuntimeError(f"LSODA reference: more than {MAX_SEGMENTS} driver or contact switches")
     t_all = np.concatenate(seg_t)
     states = np.concatenate(seg_x)
     q_all = np.concatenate(seg_q)
