@@ -118,7 +118,9 @@ def record_inputs(cls, opts, action_kind, window, after=0.02):
 
 
 def replay(x0, p, t, U, G, h, period):
-    """The env's physics (one dyn.advance per agent period, commands held) at step h, every step recorded."""
+    """The env's physics (one dyn.advance per agent period, commands held) at step h, every step recorded.
+    Returns (step times, states, contact forces at the step points, first-impact peak, peak contact force),
+    the peaks as the env measures them (aux)."""
     n = dyn.steps_per_period(period, h, "period", "h")
     x = x0.copy()
     aux = dyn.new_aux()
@@ -126,6 +128,7 @@ def replay(x0, p, t, U, G, h, period):
     fs = np.empty((len(t) * n + 1, 2))
     rec_o = np.empty((n, dyn.N_OUT))
     noise = np.zeros((0, 2))
+    peak = 0.0
     for k in range(len(t)):
         u = np.repeat(U[k][None], n, axis=0)
         aux[dyn.A_PK1] = aux[dyn.A_PK2] = 0.0
@@ -133,42 +136,48 @@ def replay(x0, p, t, U, G, h, period):
         if taken < n:
             return None
         fs[k * n:(k + 1) * n] = rec_o[:, [dyn.O_FL, dyn.O_FR]]
+        # the env's per-period peak (at its step points; with contact_events also just after each event)
+        peak = max(peak, aux[dyn.A_PK1], aux[dyn.A_PK2])
     xs[-1] = x
     o = np.empty(dyn.N_OUT)
     dyn.readout(aux[dyn.A_TIME], x, U[-1, 0], U[-1, 1], 0, 0, 0, 0, 0, G[-1].copy(), p, np.empty(dyn.N_STATE), o)
     fs[-1] = o[[dyn.O_FL, dyn.O_FR]]
     fi = aux[dyn.A_FI_PEAK] if aux[dyn.A_FI_STATE] >= 1.0 else 0.0
-    return np.arange(len(xs)) * h, xs, fs, fi
+    return np.arange(len(xs)) * h, xs, fs, fi, peak
 
 
-def refined_peak(f):
-    """Peak of a sampled signal, refined by the parabola through the largest sample and its neighbours."""
+def refined_peak(f, t=None):
+    """Peak of a sampled signal, refined by the parabola through the largest sample and its neighbours where
+    that is a smooth maximum: both neighbours in contact (> 0) and, with the sample times ``t``, equally
+    spaced. A damped contact's force jumps at touch-down and its largest value is the first sample after it
+    (a parabola through the sample before the jump would overshoot it by up to 12.5 %)."""
     i = int(np.argmax(f))
     if 0 < i < len(f) - 1:
         a, b, c = f[i - 1], f[i], f[i + 1]
         den = a - 2 * b + c
-        if den < 0:
+        even = t is None or abs((t[i + 1] - t[i]) - (t[i] - t[i - 1])) <= 1e-6 * (t[i + 1] - t[i - 1])
+        if den < 0 and a > 0 and c > 0 and even:
             return b - 0.125 * (c - a) ** 2 / den
     return float(f[i])
 
 
 def compare(ref, run):
     t_r, x_r, f_r = ref.time, ref.state, ref.contact_force
-    t, xs, fs, fi = run
+    t, xs, fs, fi, peak = run
     # positions at the run's step points against the reference linearly interpolated between its 5 us samples
     # (interpolation error ~ acceleration * (5 us)^2 / 8 < 0.05 um here)
     ok = t <= t_r[-1] + 1e-12
     dpos = max(np.abs(xs[ok, j] - np.interp(t[ok], t_r, x_r[:, j])).max() for j in (S.X1, S.X2, S.XB))
     out = {"pos": float(dpos)}
-    pk_ref = max(refined_peak(f_r[:, 0]), refined_peak(f_r[:, 1]))
+    pk_ref = max(refined_peak(f_r[:, 0], t_r), refined_peak(f_r[:, 1], t_r))
     if pk_ref > 0:
-        out["peak"] = abs(fs.max() - pk_ref) / pk_ref
+        out["peak"] = abs(peak - pk_ref) / pk_ref
         fi_ref = first_impact(t_r, f_r)
         if fi_ref is not None:
             i0 = int(np.searchsorted(t_r, fi_ref.time))
             off = np.flatnonzero(f_r[i0:, fi_ref.side] <= 0.0)
             i1 = i0 + int(off[0]) if off.size else len(t_r)
-            fr = refined_peak(f_r[i0:i1, fi_ref.side])
+            fr = refined_peak(f_r[i0:i1, fi_ref.side], t_r[i0:i1])
             out["fi"] = abs(fi - fr) / fr
             out["fi_ref"] = fr
         out["peak_ref"] = pk_ref
