@@ -570,66 +570,102 @@ MAX_CONTACT_PIECES = 24
 #: about twice that length, which steps over the event (its straddle error is of the order of the force jump
 #: times that length: negligible).
 CONTACT_CROSS = 1e-9
+#: A try past a contact event is retried this fraction of the way to the secant estimate of the event.
+CONTACT_SHORT = 0.999
+
+
+#: One-sided spring-dampers whose on/off :func:`_rk4_contact_step` locates (``GripperParams.contact_events``):
+#: 0, 1 the ball contacts (left, right; App. B "rubber ball force"), 2-5 the gear-tooth faces (left +, left -,
+#: right +, right -; App. B "gear force", :func:`_gear_force`), whose force jumps by pg*slip rate on mesh.
+N_CONTACTS = 6
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _contact_phi(x, p, side):
-    """Switching function of one ball contact (0 left, 1 right): min(pen, k*pen + p*dpen), > 0 exactly where
-    :func:`_contact_forces` is active (pen > 0 and the unclipped force > 0). Returns (phi, pen, dpen)."""
-    if side == 0:
-        pen = x[S.X1] - x[S.XB] + p[P_R]
-        dpen = x[S.V1] - x[S.VB]
-    else:
-        pen = x[S.XB] + p[P_R] - x[S.X2]
-        dpen = x[S.VB] - x[S.V2]
-    f = pen * p[P_K3] + dpen * p[P_P3]
+def _contact_gap(v, c, rg):
+    """The part of contact ``c``'s penetration (and its rate) that is linear in the state ``v``, without the
+    constant (R of the ball, H of the backlash): a state gives (pen - constant, dpen), a rate vector gives the
+    rates of both."""
+    if c == 0:
+        return v[S.X1] - v[S.XB], v[S.V1] - v[S.VB]
+    if c == 1:
+        return v[S.XB] - v[S.X2], v[S.VB] - v[S.V2]
+    if c == 2:
+        return rg * v[S.TH1] - v[S.X1], rg * v[S.W1] - v[S.V1]
+    if c == 3:
+        return v[S.X1] - rg * v[S.TH1], v[S.V1] - rg * v[S.W1]
+    if c == 4:
+        return rg * v[S.TH2] - v[S.X2], rg * v[S.W2] - v[S.V2]
+    return v[S.X2] - rg * v[S.TH2], v[S.V2] - rg * v[S.W2]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_consts(c, p):
+    """(offset, stiffness, damping) of contact ``c``: pen = gap + offset (the ball radius; minus the backlash
+    half-width of a gear face)."""
+    if c < 2:
+        return p[P_R], p[P_K3], p[P_P3]
+    return -p[P_H], p[P_KG], p[P_PG]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_phi(x, p, c):
+    """Switching function of one-sided contact ``c`` (:data:`N_CONTACTS`): min(pen, k*pen + p*dpen), > 0
+    exactly where its force is active (:func:`_contact_forces`: pen > 0 and the unclipped force > 0;
+    :func:`_gear_force` likewise per face). Returns (phi, pen, dpen). A ball contact without a ball is -1."""
+    if c < 2 and not p[P_BALL] > 0.0:
+        return -1.0, -1.0, 0.0
+    gap, dpen = _contact_gap(x, c, p[P_RG])
+    off, kc, pc = _contact_consts(c, p)
+    pen = gap + off
+    f = pen * kc + dpen * pc
     return (pen if pen < f else f), pen, dpen
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _contact_on(x, p, side):
-    phi, _, _ = _contact_phi(x, p, side)
+def _contact_on(x, p, c):
+    phi, _, _ = _contact_phi(x, p, c)
     return phi > 0.0
 
 
-@nb.njit(cache=True, inline="always", error_model="numpy")
-def _contact_changed(xs, x, k, s, split, p, side):
-    """Did contact ``side`` switch on or off between the start ``xs`` of a piece of length ``s`` and its end
-    ``x``, at the end or (if the piece was not split by a device switch, so that k holds its slopes) at one of
-    the RK4 stage states xs + s/2*k1, xs + s/2*k2, xs + s*k3?"""
-    on = _contact_on(xs, p, side)
-    if _contact_on(x, p, side) != on:
-        return True
-    if split:
-        return False
-    for j in range(3):
-        c = 0.5 * s if j < 2 else s
-        pen = 0.0
-        dpen = 0.0
-        if side == 0:
-            pen = xs[S.X1] + c * k[j, S.X1] - xs[S.XB] - c * k[j, S.XB] + p[P_R]
-            dpen = xs[S.V1] + c * k[j, S.V1] - xs[S.VB] - c * k[j, S.VB]
-        else:
-            pen = xs[S.XB] + c * k[j, S.XB] + p[P_R] - xs[S.X2] - c * k[j, S.X2]
-            dpen = xs[S.VB] + c * k[j, S.VB] - xs[S.V2] - c * k[j, S.V2]
-        f = pen * p[P_K3] + dpen * p[P_P3]
-        if ((pen if pen < f else f) > 0.0) != on:
-            return True
-    return False
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _contact_changed(xs, x, k, s, split, p):
+    """Did a contact (:data:`N_CONTACTS`) switch on or off between the start ``xs`` of a piece of length ``s``
+    and its end ``x``, at the end or (if the piece was not split by a device switch, so that k holds its
+    slopes) at one of the RK4 stage states xs + s/2*k1, xs + s/2*k2, xs + s*k3? Returns a bit per contact."""
+    rg = p[P_RG]
+    bits = 0
+    for c in range(N_CONTACTS):
+        if c < 2 and not p[P_BALL] > 0.0:
+            continue
+        on = _contact_on(xs, p, c)
+        if _contact_on(x, p, c) != on:
+            bits |= 1 << c
+            continue
+        if split:
+            continue
+        gap, dpen = _contact_gap(xs, c, rg)
+        off, kc, pc = _contact_consts(c, p)
+        for j in range(3):
+            a = 0.5 * s if j < 2 else s
+            dg, dd = _contact_gap(k[j], c, rg)
+            pen = gap + off + a * dg
+            f = pen * kc + (dpen + a * dd) * pc
+            if ((pen if pen < f else f) > 0.0) != on:
+                bits |= 1 << c
+                break
+    return bits
 
 
 @nb.njit(cache=True, inline="always", error_model="numpy")
-def _contact_time(x, dx, p, side, left):
-    """Time to the next switch of contact ``side`` from state ``x`` with rates ``dx``: the zero of the
+def _contact_time(x, dx, p, c, left):
+    """Time to the next switch of contact ``c`` from state ``x`` with rates ``dx``: the zero of the
     switching function (:func:`_contact_phi`) extrapolated linearly (the branch that is the min now);
     half of ``left`` if the rates point away from it (a crossing that curvature brings about)."""
-    phi, pen, dpen = _contact_phi(x, p, side)
-    if side == 0:
-        ddpen = dx[S.V1] - dx[S.VB]
-    else:
-        ddpen = dx[S.VB] - dx[S.V2]
-    f = pen * p[P_K3] + dpen * p[P_P3]
-    dphi = dpen if pen < f else dpen * p[P_K3] + ddpen * p[P_P3]
+    phi, pen, dpen = _contact_phi(x, p, c)
+    _, ddpen = _contact_gap(dx, c, p[P_RG])
+    _, kc, pc = _contact_consts(c, p)
+    f = pen * kc + dpen * pc
+    dphi = dpen if pen < f else dpen * kc + ddpen * pc
     if phi * dphi < 0.0:
         s = -phi / dphi
         return s if s < left else left
@@ -640,8 +676,8 @@ def _contact_time(x, dx, p, side, left):
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _rk4_contact_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt, ev):
-    """:func:`_rk4_step` with the ball contacts' on/off events located inside the step
-    (``GripperParams.contact_events``).
+    """:func:`_rk4_step` with the on/off events of the one-sided contacts (:data:`N_CONTACTS`: ball and gear
+    teeth) located inside the step (``GripperParams.contact_events``).
 
     A contact switches where :func:`_contact_phi` changes sign: touch-down (the force jumps from 0 to p*dpen),
     release at the clip of the damper force, penetration back to 0. An RK4 step whose stages see both sides
@@ -668,27 +704,41 @@ def _rk4_contact_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, 
         for i in range(N_STATE):
             xs[i] = x[i]
         sp = _rk4_step(tt, x, left, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
-        c0 = _contact_changed(xs, x, k, left, sp, p, 0)
-        c1 = _contact_changed(xs, x, k, left, sp, p, 1)
-        if not (c0 or c1):
+        bits = _contact_changed(xs, x, k, left, sp, p)
+        if bits == 0:
             return split or sp
         split = True
         # the rates at the start of the piece (k[0] belongs to the last device sub-piece if it was split)
         derivative(tt, xs, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k[0])
-        s0 = _contact_time(xs, k[0], p, 0, left) if c0 else left
-        s1 = _contact_time(xs, k[0], p, 1, left) if c1 else left
-        s = s0 if s0 < s1 else s1
+        s = left
+        for c in range(N_CONTACTS):
+            if bits & (1 << c):
+                sc = _contact_time(xs, k[0], p, c, left)
+                s = sc if sc < s else s
         if s > 0.999 * left:
             s = 0.5 * left
         accepted = False
-        while s > cross:
+        for _ in range(60):
+            if not s > cross:
+                break
             for i in range(N_STATE):
                 x[i] = xs[i]
             sp = _rk4_step(tt, x, s, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
-            if not (_contact_changed(xs, x, k, s, sp, p, 0) or _contact_changed(xs, x, k, s, sp, p, 1)):
+            over = _contact_changed(xs, x, k, s, sp, p)
+            if over == 0:
                 accepted = True
                 break
-            s *= 0.5
+            # past the event: the secant through the switching functions at the start and the end of the try
+            # (its end slightly off: one stage saw the other side for a short time), a little short of it
+            s_new = 0.5 * s
+            for c in range(N_CONTACTS):
+                if over & (1 << c):
+                    phi0, _, _ = _contact_phi(xs, p, c)
+                    phi1, _, _ = _contact_phi(x, p, c)
+                    if phi0 * phi1 < 0.0:
+                        sc = CONTACT_SHORT * s * phi0 / (phi0 - phi1)
+                        s_new = sc if sc < s_new or s_new == 0.5 * s else s_new
+            s = s_new if s_new < s else 0.5 * s
         if not accepted:
             # the event is within ``cross``: step over it
             s = 2.0 * s + cross
@@ -696,9 +746,10 @@ def _rk4_contact_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, 
             for i in range(N_STATE):
                 x[i] = xs[i]
             _rk4_step(tt, x, s, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
-        f0, f1 = _contacts(x, p)
-        ev[0] = f0 if f0 > ev[0] else ev[0]
-        ev[1] = f1 if f1 > ev[1] else ev[1]
+        if p[P_BALL] > 0.0:
+            f0, f1 = _contacts(x, p)
+            ev[0] = f0 if f0 > ev[0] else ev[0]
+            ev[1] = f1 if f1 > ev[1] else ev[1]
         tt += s
         left -= s
         if left <= 0.0:
@@ -788,8 +839,8 @@ def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, re
     n1 = 0.0
     n2 = 0.0
     use_hold = 1 if hold_steps > 0 else 0
-    # contact events located inside the step (GripperParams.contact_events; only with a ball)
-    events = p[P_CONTACT_EV] > 0.0 and p[P_BALL] > 0.0
+    # contact events located inside the step (GripperParams.contact_events)
+    events = p[P_CONTACT_EV] > 0.0
     ev = slopes[6, :2]  # forces inside the step (_rk4_contact_step)
     t = aux[A_TIME]
     j = 0
@@ -862,7 +913,7 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
     xt = np.empty(n)
     xn = np.empty(n)
     scratch = np.empty(n)
-    events = p[P_CONTACT_EV] > 0.0 and p[P_BALL] > 0.0
+    events = p[P_CONTACT_EV] > 0.0
     ev = slopes[6, :2]  # forces inside the step (_rk4_contact_step)
     t = aux[A_TIME]
     h = h0

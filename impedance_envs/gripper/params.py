@@ -89,10 +89,11 @@ class GripperParams:
         "tau_i", "time constant of the first-order current loop [s], used only with "
         "current_model='first_order': V = clip(Ra*Ic + Ka*w + La*(Ic - Ia)/tau_i, +-Vmax)"))
     contact_events: bool = field(default=False, metadata=_doc(
-        "-", "integration option, not a constant of the model: locate the ball contacts' on/off events (touch-down, "
-        "release at the clip, penetration back to 0) inside the fixed RK4 step and split the step there "
-        "(dynamics._rk4_contact_step), and count the contact force just after each split in the peak and "
-        "first-impact measures. Off (default): the step integrates across them (an O(h) error at each)"))
+        "-", "integration option, not a constant of the model: locate the on/off events of the one-sided "
+        "spring-dampers (ball contacts and gear-tooth faces, App. B: touch-down, release at the clip, "
+        "penetration back to 0) inside the fixed RK4 step and split the step there (dynamics._rk4_contact_step), "
+        "and count the ball's contact force just after each split in the peak and first-impact measures. Off "
+        "(default): the step integrates across them (an O(h) error at each)"))
     voltage_limit: float = field(default=50.0, metadata=_doc("Vmax", "driver voltage limit [V], Sec. IV"))
     current_limit: float = field(default=8.0, metadata=_doc("Imax", "driver current limit [A], Sec. IV"))
     # --- Section V hardware effects (off by default) ---
