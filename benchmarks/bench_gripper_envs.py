@@ -2,16 +2,18 @@
 InvertedPendulum-v5 in the same run (a MuJoCo env of similar size as the yardstick for the step rate).
 
     python -m benchmarks.bench_gripper_envs [--steps 10000] [--batch 64] [--batch-steps 1000] [--repeats 3]
-        [--physics-step auto,2e-5] [--threads 2 1] [--json out/bench_envs.json]
+        [--physics-step auto,2e-5] [--contact-events off,on] [--threads 2 1] [--json out/bench_envs.json]
 
 Single env: ``gym.make(id)`` (TimeLimit, OrderEnforcing, PassiveEnvChecker wrappers, as users get it),
 actions sampled beforehand so that the sampler is not timed. Batched: ``gym.make_vec(id, num_envs=N,
 vectorization_mode="vector_entry_point")`` (one compiled call per step, threads over envs). Targets: single
 >= 4x InvertedPendulum-v5, 64 batched >= 400,000 env-steps/s on 2 cores. ``--physics-step`` times the envs at
 each given step ("auto": the per-object default; a number: fixed, e.g. 2e-5, the earlier default), the mean
-physics steps per agent period of the run is printed beside. Writes ``--json`` (with the machine and the load
-average, :func:`benchmarks.common.write_results`) and a plot beside it, ``<json stem>.png``: env-steps/s against
-n_envs and threads; ``python -m benchmarks.readme_tables`` renders the README's table from the JSON.
+physics steps per agent period of the run is printed beside. ``--contact-events off,on`` times each env also
+with ``GripperParams.contact_events`` (contact on/off located inside the step) on its default params. Writes
+``--json`` (with the machine and the load average, :func:`benchmarks.common.write_results`) and a plot beside
+it, ``<json stem>.png``: env-steps/s against n_envs and threads; ``python -m benchmarks.readme_tables`` renders
+the README's table from the JSON.
 """
 
 from __future__ import annotations
@@ -87,6 +89,10 @@ class Args:
     """report the best of this many runs"""
     physics_step: str = "auto"
     """comma-separated: 'auto' and/or steps [s], e.g. auto,2e-5"""
+    contact_events: str = "off"
+    """comma-separated: off and/or on (GripperParams.contact_events of the envs' default params)"""
+    max_physics_step: float | None = None
+    """h_max of the 'auto' rule [s] for every env of this run (their task classes' max_physics_step); None: theirs"""
     json: Path = Path("out/bench_envs.json")
     """the results; the plot (env-steps/s against n_envs and threads) goes beside it as .png"""
 
@@ -101,6 +107,9 @@ def bench(args: Args, argv: list[str] | None = None) -> None:
     json_path = checked_json_path(args.json)
     with blame("--physics-step"):
         steps = [s if s == "auto" else float(s) for s in args.physics_step.split(",")]
+    modes = args.contact_events.split(",")
+    if not modes or set(modes) - {"off", "on"}:
+        raise UsageError(f"--contact-events: give off and/or on, got {args.contact_events!r}")
     if not args.batch:
         raise UsageError("--batch: give at least one batch size")
     most = numba.get_num_threads()
@@ -108,6 +117,11 @@ def bench(args: Args, argv: list[str] | None = None) -> None:
     if max(threads) > most:
         raise UsageError(f"--threads: numba has {most} threads here, got {max(threads)}")
 
+    if args.max_physics_step is not None:
+        if not 0 < args.max_physics_step < 1e-3:
+            raise UsageError(f"--max-physics-step: must be in (0, 1e-3) s, got {args.max_physics_step!r}")
+        for env_id in IDS:
+            type(gym.make(env_id).unwrapped).task_class.max_physics_step = args.max_physics_step
     load0 = load_average()
     print(f"numba threads: {most}, OMP_WAIT_POLICY={os.environ.get('OMP_WAIT_POLICY')}, "
           f"load average {load0[0]:.1f}")
@@ -115,9 +129,11 @@ def bench(args: Args, argv: list[str] | None = None) -> None:
     ref = best_of(r, bench_single, "InvertedPendulum-v5", args.steps)
     print(f"{'InvertedPendulum-v5':36s} single {ref:9,.0f} steps/s")
     rows = [dict(env="InvertedPendulum-v5", single_steps_per_s=ref, load_average=os.getloadavg()[0])]
-    for step in steps:
-        kw = {"physics_step": step}
+    for step, mode in ((st, m) for st in steps for m in modes):
         for env_id in IDS:
+            kw = {"physics_step": step}
+            if mode == "on":
+                kw["params"] = gym.make(env_id).unwrapped.params.replace(contact_events=True)
             s = best_of(r, bench_single, env_id, args.steps, **kw)
             batched = []
             for n in args.batch:
@@ -129,10 +145,11 @@ def bench(args: Args, argv: list[str] | None = None) -> None:
                     numba.set_num_threads(most)
             sub = mean_substeps(env_id, **kw)
             cells = ", ".join(f"x{b['n_envs']} {b['threads']} thr {b['env_steps_per_s']:,.0f}" for b in batched)
-            print(f"{env_id:36s} step {str(step):>5s} ({sub:5.1f} substeps) single {s:9,.0f} "
+            print(f"{env_id:36s} step {str(step):>5s} contact events {mode:3s} ({sub:5.1f} substeps) single {s:9,.0f} "
                   f"steps/s ({s / ref:4.2f}x InvertedPendulum-v5)   batched env-steps/s: {cells}", flush=True)
-            rows.append(dict(env=env_id, physics_step=step, mean_substeps=sub, single_steps_per_s=s,
-                             vs_inverted_pendulum=s / ref, batched=batched, load_average=os.getloadavg()[0]))
+            rows.append(dict(env=env_id, physics_step=step, contact_events=mode == "on", mean_substeps=sub,
+                             single_steps_per_s=s, vs_inverted_pendulum=s / ref, batched=batched,
+                             load_average=os.getloadavg()[0]))
         print(f"load average {os.getloadavg()[0]:.1f}")
     write_results(json_path, command_line("benchmarks.bench_gripper_envs", argv), load0, rows)
     plot(rows, json_path.with_suffix(".png"))
@@ -147,7 +164,7 @@ def plot(rows: list[dict], path: Path) -> None:
     ref = next(r["single_steps_per_s"] for r in rows if r["env"] == "InvertedPendulum-v5")
     ax.axhline(ref, color="k", ls=":", lw=1, label="InvertedPendulum-v5 (single)")
     for i, r in enumerate(row for row in rows if "batched" in row):
-        name = f"{r['env'].split('/')[-1]} {r['physics_step']}"
+        name = f"{r['env'].split('/')[-1]} {r['physics_step']}" + (" events" if r.get("contact_events") else "")
         for j, t in enumerate(sorted({b["threads"] for b in r["batched"]}, reverse=True)):
             bs = sorted((b for b in r["batched"] if b["threads"] == t), key=lambda b: b["n_envs"])
             ax.plot([1] + [b["n_envs"] for b in bs], [r["single_steps_per_s"]] + [b["env_steps_per_s"] for b in bs],
