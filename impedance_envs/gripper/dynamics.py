@@ -563,7 +563,7 @@ def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
     return True
 
 
-#: Most pieces one step is split into at contact events (each located event takes a few; the rest of the step
+#: Most events located in one step, and most pieces taken to approach one (each takes a few; the rest of the step
 #: is then integrated in one piece).
 MAX_CONTACT_PIECES = 24
 #: A piece that ends within this fraction of the step before a located contact event is closed by a piece of
@@ -659,8 +659,8 @@ def _contact_changed(xs, x, k, s, split, p):
 @nb.njit(cache=True, inline="always", error_model="numpy")
 def _contact_time(x, dx, p, c, left):
     """Time to the next switch of contact ``c`` from state ``x`` with rates ``dx``: the zero of the
-    switching function (:func:`_contact_phi`) extrapolated linearly (the branch that is the min now);
-    half of ``left`` if the rates point away from it (a crossing that curvature brings about)."""
+    switching function (:func:`_contact_phi`) extrapolated linearly (the branch that is the min now), capped
+    at ``left``; -1 if the rates point away from it (a crossing that curvature brings about)."""
     phi, pen, dpen = _contact_phi(x, p, c)
     _, ddpen = _contact_gap(dx, c, p[P_RG])
     _, kc, pc = _contact_consts(c, p)
@@ -668,10 +668,37 @@ def _contact_time(x, dx, p, c, left):
     dphi = dpen if pen < f else dpen * kc + ddpen * pc
     if phi * dphi < 0.0:
         s = -phi / dphi
+        if pen < f:
+            # the penetration branch: its curvature is known (the relative acceleration), a Newton step on
+            # pen + dpen*s + ddpen*s^2/2 = 0 from the linear estimate (error O(s^3))
+            d = dpen + ddpen * s
+            if d * dpen > 0.0:
+                s2 = s - 0.5 * ddpen * s * s / d
+                if s2 > 0.0:
+                    s = s2
         return s if s < left else left
     if phi == 0.0:
         return 0.0
-    return 0.5 * left
+    return -1.0
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_secant(xs, x, p, c, s):
+    """``CONTACT_SHORT`` of the secant estimate of contact ``c``'s switch between the start ``xs`` and the end
+    ``x`` of a try of length ``s`` that went past it: the earliest zero of the penetration and of the unclipped
+    force (each on its own scale) that changed sign; 0 if neither did."""
+    _, pen0, dpen0 = _contact_phi(xs, p, c)
+    _, pen1, dpen1 = _contact_phi(x, p, c)
+    _, kc, pc = _contact_consts(c, p)
+    f0 = pen0 * kc + dpen0 * pc
+    f1 = pen1 * kc + dpen1 * pc
+    out = 0.0
+    if pen0 * pen1 < 0.0:
+        out = s * pen0 / (pen0 - pen1)
+    if f0 * f1 < 0.0:
+        sf = s * f0 / (f0 - f1)
+        out = sf if (out == 0.0 or sf < out) else out
+    return CONTACT_SHORT * out
 
 
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
@@ -708,52 +735,68 @@ def _rk4_contact_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, 
         if bits == 0:
             return split or sp
         split = True
-        # the rates at the start of the piece (k[0] belongs to the last device sub-piece if it was split)
-        derivative(tt, xs, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k[0])
-        s = left
-        for c in range(N_CONTACTS):
-            if bits & (1 << c):
-                sc = _contact_time(xs, k[0], p, c, left)
-                s = sc if sc < s else s
-        if s > 0.999 * left:
-            s = 0.5 * left
-        accepted = False
-        for _ in range(60):
-            if not s > cross:
-                break
-            for i in range(N_STATE):
-                x[i] = xs[i]
-            sp = _rk4_step(tt, x, s, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
-            over = _contact_changed(xs, x, k, s, sp, p)
-            if over == 0:
-                accepted = True
-                break
-            # past the event: the secant through the switching functions at the start and the end of the try
-            # (its end slightly off: one stage saw the other side for a short time), a little short of it
-            s_new = 0.5 * s
+        # approach the first event from below; each accepted piece ends closer to it, so the next estimate
+        # (from there) is better, without integrating the rest of the step in between
+        crossed = False
+        for j in range(MAX_CONTACT_PIECES):
+            # the rates at the start of the piece (k[0] belongs to a device sub-piece if the last was split)
+            derivative(tt, xs, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k[0])
+            s = left
+            ahead = False
             for c in range(N_CONTACTS):
-                if over & (1 << c):
-                    phi0, _, _ = _contact_phi(xs, p, c)
-                    phi1, _, _ = _contact_phi(x, p, c)
-                    if phi0 * phi1 < 0.0:
-                        sc = CONTACT_SHORT * s * phi0 / (phi0 - phi1)
-                        s_new = sc if sc < s_new or s_new == 0.5 * s else s_new
-            s = s_new if s_new < s else 0.5 * s
-        if not accepted:
-            # the event is within ``cross``: step over it
-            s = 2.0 * s + cross
-            s = s if s < left else left
+                if bits & (1 << c):
+                    sc = _contact_time(xs, k[0], p, c, left)
+                    if sc >= 0.0:
+                        ahead = True
+                        s = sc if sc < s else s
+            if not ahead:
+                if j > 0:
+                    # no longer heading for it (a crossing the curvature brought about): look at the rest again
+                    break
+                s = 0.5 * left
+            if s > 0.999 * left:
+                s = 0.5 * left
+            accepted = False
+            for _ in range(60):
+                if not s > cross:
+                    break
+                for i in range(N_STATE):
+                    x[i] = xs[i]
+                sp = _rk4_step(tt, x, s, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+                over = _contact_changed(xs, x, k, s, sp, p)
+                if over == 0:
+                    accepted = True
+                    break
+                # past the event: the secant through the switching functions at the start and the end of the
+                # try (its end slightly off: one stage saw the other side for a short time), a little short
+                s_new = 0.5 * s
+                for c in range(N_CONTACTS):
+                    if over & (1 << c):
+                        sc = _contact_secant(xs, x, p, c, s)
+                        if sc > 0.0:
+                            s_new = sc if sc < s_new or s_new == 0.5 * s else s_new
+                s_new = s_new if s_new > 1e-3 * s else 1e-3 * s
+                s = s_new if s_new < s else 0.5 * s
+            if not accepted:
+                # the event is within ``cross``: step over it
+                s = 2.0 * s + cross
+                s = s if s < left else left
+                for i in range(N_STATE):
+                    x[i] = xs[i]
+                _rk4_step(tt, x, s, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+                crossed = True
+            if p[P_BALL] > 0.0:
+                f0, f1 = _contacts(x, p)
+                ev[0] = f0 if f0 > ev[0] else ev[0]
+                ev[1] = f1 if f1 > ev[1] else ev[1]
+            tt += s
+            left -= s
+            if left <= 0.0:
+                return True
             for i in range(N_STATE):
-                x[i] = xs[i]
-            _rk4_step(tt, x, s, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
-        if p[P_BALL] > 0.0:
-            f0, f1 = _contacts(x, p)
-            ev[0] = f0 if f0 > ev[0] else ev[0]
-            ev[1] = f1 if f1 > ev[1] else ev[1]
-        tt += s
-        left -= s
-        if left <= 0.0:
-            return True
+                xs[i] = x[i]
+            if crossed:
+                break
     # pieces exhausted: integrate the rest
     _rk4_step(tt, x, left, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
     return True
