@@ -710,15 +710,23 @@ def _rk4_contact_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, 
     release at the clip of the damper force, penetration back to 0. An RK4 step whose stages see both sides
     makes an O(h) error there (the stage weights, not the time spent across, set it). A piece in which a
     stage or the end sees a switch is therefore not accepted: the event time is estimated from the rates at
-    the start of the piece (:func:`_contact_time`; linear, error O(s^2)) and a piece up to that time is taken
-    if none of its stages sees the switch, else one of half the length. Each accepted piece that
-    falls short of the event starts the next estimate closer (Newton iteration on the event time, from below),
-    until the event is within ``CONTACT_CROSS`` of the step, where a piece of about twice that length steps
-    over it. No stage of a piece longer than that integrates across a contact switch.
+    the start of the piece (:func:`_contact_time`: linear, error O(s^2); with a Newton step on the known
+    curvature where the penetration is the branch, O(s^3)) and a piece up to that time is taken if none of its
+    stages sees the switch, else a shorter one (:func:`_contact_secant`, just short of the secant estimate
+    from the try; at least 1e-3 of the try). Each accepted piece that falls short of the event starts the next
+    estimate closer (Newton iteration on the event time, from below), until the event is within
+    ``CONTACT_CROSS`` of the step, where a piece of about twice that length steps over it; the rest of the step
+    is then integrated (and searched for the next event) as one piece. No stage of a piece longer than that
+    integrates across a contact switch. A step without a switch is :func:`_rk4_step` bit for bit.
 
-    k: (6, N_STATE) scratch (row 5 the piece's start state). ev (2,): set to the largest contact force
-    (left, right) at the ends of the pieces inside the step, i.e. just after each located event (the force
-    jumps there, the step points miss it). Returns True if the step was split (at a contact or device event).
+    Error per event: the estimate leaves a distance d to the event, O(s^2) after one estimate; the piece that
+    steps over the last d makes an error of (jump of the rate) * O(d). Iterating to d <= CONTACT_CROSS*h
+    (1e-9 of the step) keeps it below RK4's own O(h^5) per step at the envs' steps.
+
+    k: (7, N_STATE) scratch (rows 0-4 :func:`_rk4_step`'s, row 5 the piece's start state). ev (2,): set to
+    the largest contact force (left, right) at the ends of the pieces inside the step, i.e. just after each
+    located event (the force jumps there, the step points miss it). Returns True if the step was split (at a
+    contact or device event).
     """
     xs = k[5]
     tt = t
