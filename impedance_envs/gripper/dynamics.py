@@ -66,7 +66,9 @@ CURRENT_MODELS = {"first_order": 0.0, "listing": 1.0}
  P_ARM_A, P_ARM_W,
  # current model (CURRENT_MODELS); forced slew direction of each motor (0 = from sign(e); +-1 only used by
  # the event-located reference, reference.py, which holds the mode over a segment)
- P_CURMODEL, P_SLEWDIR1, P_SLEWDIR2, N_PARAMS) = range(49)
+ P_CURMODEL, P_SLEWDIR1, P_SLEWDIR2,
+ # 1.0: locate the ball contacts' on/off events inside the step (GripperParams.contact_events)
+ P_CONTACT_EV, N_PARAMS) = range(50)
 
 # --- layout of the per-sample readout vector (see :func:`readout`) ---
 # O_IA*: armature currents; O_VREQ*: the voltage Ra*Ic + Ka*w + La*dIc/dt that tracking the command needs
@@ -157,6 +159,7 @@ def pack_params(params: GripperParams, ball: Ball | None) -> np.ndarray:
     p[P_ARM_A] = params.arm_acceleration
     p[P_ARM_W] = 2.0 * math.pi * params.arm_frequency
     p[P_CURMODEL] = CURRENT_MODELS[params.current_model]
+    p[P_CONTACT_EV] = 1.0 if params.contact_events else 0.0
     set_ball(p, ball)
     return p
 
@@ -560,6 +563,274 @@ def _rk4_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt):
     return True
 
 
+#: Most events located in one step, and most pieces taken to approach one (each takes a few; the rest of the step
+#: is then integrated in one piece).
+MAX_CONTACT_PIECES = 24
+#: A piece that ends within this fraction of the step before a located contact event is closed by a piece of
+#: about twice that length, which steps over the event (its straddle error is of the order of the force jump
+#: times that length: negligible).
+CONTACT_CROSS = 1e-9
+#: A try past a contact event is retried this fraction of the way to the secant estimate of the event.
+CONTACT_SHORT = 0.999
+
+
+#: One-sided spring-dampers whose on/off :func:`_rk4_contact_step` locates (``GripperParams.contact_events``):
+#: 0, 1 the ball contacts (left, right; App. B "rubber ball force"), 2-5 the gear-tooth faces (left +, left -,
+#: right +, right -; App. B "gear force", :func:`_gear_force`), whose force jumps by pg*slip rate on mesh.
+N_CONTACTS = 6
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_gap(v, c, rg):
+    """The part of contact ``c``'s penetration (and its rate) that is linear in the state ``v``, without the
+    constant (R of the ball, H of the backlash): a state gives (pen - constant, dpen), a rate vector gives the
+    rates of both."""
+    if c == 0:
+        return v[S.X1] - v[S.XB], v[S.V1] - v[S.VB]
+    if c == 1:
+        return v[S.XB] - v[S.X2], v[S.VB] - v[S.V2]
+    if c == 2:
+        return rg * v[S.TH1] - v[S.X1], rg * v[S.W1] - v[S.V1]
+    if c == 3:
+        return v[S.X1] - rg * v[S.TH1], v[S.V1] - rg * v[S.W1]
+    if c == 4:
+        return rg * v[S.TH2] - v[S.X2], rg * v[S.W2] - v[S.V2]
+    return v[S.X2] - rg * v[S.TH2], v[S.V2] - rg * v[S.W2]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_consts(c, p):
+    """(offset, stiffness, damping) of contact ``c``: pen = gap + offset (the ball radius; minus the backlash
+    half-width of a gear face)."""
+    if c < 2:
+        return p[P_R], p[P_K3], p[P_P3]
+    return -p[P_H], p[P_KG], p[P_PG]
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_phi(x, p, c):
+    """Switching function of one-sided contact ``c`` (:data:`N_CONTACTS`): min(pen, k*pen + p*dpen), > 0
+    exactly where its force is active (:func:`_contact_forces`: pen > 0 and the unclipped force > 0;
+    :func:`_gear_force` likewise per face). Returns (phi, pen, dpen). A ball contact without a ball is -1."""
+    if c < 2 and not p[P_BALL] > 0.0:
+        return -1.0, -1.0, 0.0
+    gap, dpen = _contact_gap(x, c, p[P_RG])
+    off, kc, pc = _contact_consts(c, p)
+    pen = gap + off
+    f = pen * kc + dpen * pc
+    return (pen if pen < f else f), pen, dpen
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_on(x, p, c):
+    phi, _, _ = _contact_phi(x, p, c)
+    return phi > 0.0
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _contact_changed(xs, x, k, s, split, p):
+    """Did a contact (:data:`N_CONTACTS`) switch on or off between the start ``xs`` of a piece of length ``s``
+    and its end ``x``, at the end or (if the piece was not split by a device switch, so that k holds its
+    slopes) at one of the RK4 stage states xs + s/2*k1, xs + s/2*k2, xs + s*k3? Returns a bit per contact."""
+    rg = p[P_RG]
+    bits = 0
+    for c in range(N_CONTACTS):
+        if c < 2 and not p[P_BALL] > 0.0:
+            continue
+        on = _contact_on(xs, p, c)
+        if _contact_on(x, p, c) != on:
+            bits |= 1 << c
+            continue
+        if split:
+            continue
+        gap, dpen = _contact_gap(xs, c, rg)
+        off, kc, pc = _contact_consts(c, p)
+        for j in range(3):
+            a = 0.5 * s if j < 2 else s
+            dg, dd = _contact_gap(k[j], c, rg)
+            pen = gap + off + a * dg
+            f = pen * kc + (dpen + a * dd) * pc
+            if ((pen if pen < f else f) > 0.0) != on:
+                bits |= 1 << c
+                break
+    return bits
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_time(x, dx, p, c, left):
+    """Time to the next switch of contact ``c`` from state ``x`` with rates ``dx``: the zero of the
+    switching function (:func:`_contact_phi`) extrapolated linearly (the branch that is the min now), capped
+    at ``left``; -1 if the rates point away from it (a crossing that curvature brings about)."""
+    phi, pen, dpen = _contact_phi(x, p, c)
+    _, ddpen = _contact_gap(dx, c, p[P_RG])
+    _, kc, pc = _contact_consts(c, p)
+    f = pen * kc + dpen * pc
+    dphi = dpen if pen < f else dpen * kc + ddpen * pc
+    if phi * dphi < 0.0:
+        s = -phi / dphi
+        if pen < f:
+            # the penetration branch: its curvature is known (the relative acceleration), a Newton step on
+            # pen + dpen*s + ddpen*s^2/2 = 0 from the linear estimate (error O(s^3))
+            d = dpen + ddpen * s
+            if d * dpen > 0.0:
+                s2 = s - 0.5 * ddpen * s * s / d
+                if s2 > 0.0:
+                    s = s2
+        return s if s < left else left
+    if phi == 0.0:
+        return 0.0
+    return -1.0
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _contact_secant(xs, x, p, c, s):
+    """``CONTACT_SHORT`` of the secant estimate of contact ``c``'s switch between the start ``xs`` and the end
+    ``x`` of a try of length ``s`` that went past it: the earliest zero of the penetration and of the unclipped
+    force (each on its own scale) that changed sign; 0 if neither did."""
+    _, pen0, dpen0 = _contact_phi(xs, p, c)
+    _, pen1, dpen1 = _contact_phi(x, p, c)
+    _, kc, pc = _contact_consts(c, p)
+    f0 = pen0 * kc + dpen0 * pc
+    f1 = pen1 * kc + dpen1 * pc
+    out = 0.0
+    if pen0 * pen1 < 0.0:
+        out = s * pen0 / (pen0 - pen1)
+    if f0 * f1 < 0.0:
+        sf = s * f0 / (f0 - f1)
+        out = sf if (out == 0.0 or sf < out) else out
+    return CONTACT_SHORT * out
+
+
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
+def _rk4_contact_step(t, x, h, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt, ev):
+    """:func:`_rk4_step` with the on/off events of the one-sided contacts (:data:`N_CONTACTS`: ball and gear
+    teeth) located inside the step (``GripperParams.contact_events``).
+
+    A contact switches where :func:`_contact_phi` changes sign: touch-down (the force jumps from 0 to p*dpen),
+    release at the clip of the damper force, penetration back to 0. An RK4 step whose stages see both sides
+    makes an O(h) error there (the stage weights, not the time spent across, set it). A piece in which a
+    stage or the end sees a switch is therefore not accepted: the event time is estimated from the rates at
+    the start of the piece (:func:`_contact_time`: linear, error O(s^2); with a Newton step on the known
+    curvature where the penetration is the branch, O(s^3)) and a piece up to that time is taken if none of its
+    stages sees the switch, else a shorter one (:func:`_contact_secant`, just short of the secant estimate
+    from the try; at least 1e-3 of the try). Each accepted piece that falls short of the event starts the next
+    estimate closer (Newton iteration on the event time, from below), until the event is within
+    ``CONTACT_CROSS`` of the step, where a piece of about twice that length steps over it; the rest of the step
+    is then integrated (and searched for the next event) as one piece. No stage of a piece longer than that
+    integrates across a contact switch. A step without a switch is :func:`_rk4_step` bit for bit.
+
+    Error per event: the estimate leaves a distance d to the event, O(s^2) after one estimate; the piece that
+    steps over the last d makes an error of (jump of the rate) * O(d). Iterating to d <= CONTACT_CROSS*h
+    (1e-9 of the step) keeps it below RK4's own O(h^5) per step at the envs' steps.
+
+    k: (7, N_STATE) scratch (rows 0-4 :func:`_rk4_step`'s, row 5 the piece's start state). ev (2,): set to
+    the largest contact force (left, right) at the ends of the pieces inside the step, i.e. just after each
+    located event (the force jumps there, the step points miss it). Returns True if the step was split (at a
+    contact or device event).
+    """
+    xs = k[5]
+    tt = t
+    left = h
+    split = False
+    ev[0] = 0.0
+    ev[1] = 0.0
+    cross = CONTACT_CROSS * h
+    for _ in range(MAX_CONTACT_PIECES):
+        for i in range(N_STATE):
+            xs[i] = x[i]
+        sp = _rk4_step(tt, x, left, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+        bits = _contact_changed(xs, x, k, left, sp, p)
+        if bits == 0:
+            return split or sp
+        split = True
+        # approach the first event from below; each accepted piece ends closer to it, so the next estimate
+        # (from there) is better, without integrating the rest of the step in between
+        crossed = False
+        for j in range(MAX_CONTACT_PIECES):
+            # the rates at the start of the piece (k[0] belongs to a device sub-piece if the last was split)
+            derivative(tt, xs, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k[0])
+            s = left
+            ahead = False
+            for c in range(N_CONTACTS):
+                if bits & (1 << c):
+                    sc = _contact_time(xs, k[0], p, c, left)
+                    if sc >= 0.0:
+                        ahead = True
+                        s = sc if sc < s else s
+            if not ahead:
+                if j > 0:
+                    # no longer heading for it (a crossing the curvature brought about): look at the rest again
+                    break
+                s = 0.5 * left
+            if s > 0.999 * left:
+                s = 0.5 * left
+            accepted = False
+            for _ in range(60):
+                if not s > cross:
+                    break
+                for i in range(N_STATE):
+                    x[i] = xs[i]
+                sp = _rk4_step(tt, x, s, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+                over = _contact_changed(xs, x, k, s, sp, p)
+                if over == 0:
+                    accepted = True
+                    break
+                # past the event: the secant through the switching functions at the start and the end of the
+                # try (its end slightly off: one stage saw the other side for a short time), a little short
+                s_new = 0.5 * s
+                for c in range(N_CONTACTS):
+                    if over & (1 << c):
+                        sc = _contact_secant(xs, x, p, c, s)
+                        if sc > 0.0:
+                            s_new = sc if sc < s_new or s_new == 0.5 * s else s_new
+                s_new = s_new if s_new > 1e-3 * s else 1e-3 * s
+                s = s_new if s_new < s else 0.5 * s
+            if not accepted:
+                # the event is within ``cross``: step over it
+                s = 2.0 * s + cross
+                s = s if s < left else left
+                for i in range(N_STATE):
+                    x[i] = xs[i]
+                _rk4_step(tt, x, s, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+                crossed = True
+            if p[P_BALL] > 0.0:
+                f0, f1 = _contacts(x, p)
+                ev[0] = f0 if f0 > ev[0] else ev[0]
+                ev[1] = f1 if f1 > ev[1] else ev[1]
+            tt += s
+            left -= s
+            if left <= 0.0:
+                return True
+            for i in range(N_STATE):
+                xs[i] = x[i]
+            if crossed:
+                break
+    # pieces exhausted: integrate the rest
+    _rk4_step(tt, x, left, u1, u2, n1, n2, hold1, hold2, use_hold, g, p, k, xt)
+    return True
+
+
+@nb.njit(cache=True, inline="always", error_model="numpy")
+def _event_peaks(t, ev, aux):
+    """Count the contact forces ``ev`` seen inside a step (:func:`_rk4_contact_step`) in the peak and
+    first-impact measures of ``aux``; :func:`_bookkeeping` then adds the end of the step."""
+    if ev[0] > aux[A_PK1]:
+        aux[A_PK1] = ev[0]
+    if ev[1] > aux[A_PK2]:
+        aux[A_PK2] = ev[1]
+    state = aux[A_FI_STATE]
+    if state == 0.0:
+        if ev[0] > 0.0 or ev[1] > 0.0:
+            aux[A_FI_STATE] = 1.0
+            aux[A_FI_SIDE] = 0.0 if ev[0] > 0.0 else 1.0
+            aux[A_FI_TIME] = t
+            aux[A_FI_PEAK] = ev[0] if ev[0] > 0.0 else ev[1]
+    elif state == 1.0:
+        f = ev[0] if aux[A_FI_SIDE] == 0.0 else ev[1]
+        if f > aux[A_FI_PEAK]:
+            aux[A_FI_PEAK] = f
+
+
 @nb.njit(cache=True, error_model="numpy", _nrt=False)
 def _bookkeeping(t, x, p, aux):
     """Per-step counters: gear-face switches (chatter), peak contact forces, first impact, divergence."""
@@ -612,13 +883,16 @@ def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, re
     before step ``rec_offset``. Returns the number of steps taken (< n_steps if it diverged).
     """
     n = x.shape[0]
-    slopes = np.empty((6, n))
+    slopes = np.empty((7, n))
     xt = np.empty(n)
     scratch = np.empty(n)
     has_noise = noise.shape[0] > 0
     n1 = 0.0
     n2 = 0.0
     use_hold = 1 if hold_steps > 0 else 0
+    # contact events located inside the step (GripperParams.contact_events)
+    events = p[P_CONTACT_EV] > 0.0
+    ev = slopes[6, :2]  # forces inside the step (_rk4_contact_step)
     t = aux[A_TIME]
     j = 0
     for k in range(n_steps):
@@ -639,8 +913,14 @@ def advance(x, h, n_steps, u, noise, g, p, hold_steps, aux, rec_every, rec_x, re
                 rec_x[j, i] = x[i]
             readout(t, x, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, scratch, rec_out[j])
             j += 1
-        _rk4_step(t, x, h, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, slopes, xt)
+        if events:
+            _rk4_contact_step(t, x, h, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, slopes, xt,
+                              ev)
+        else:
+            _rk4_step(t, x, h, u1, u2, n1, n2, aux[A_HOLD1], aux[A_HOLD2], use_hold, g, p, slopes, xt)
         t = aux[A_TIME] + (k + 1) * h
+        if events:
+            _event_peaks(t, ev, aux)
         if _bookkeeping(t, x, p, aux):
             aux[A_TIME] = t
             return k + 1
@@ -679,11 +959,13 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
     taken, steps rejected, next step size).
     """
     n = x.shape[0]
-    slopes = np.empty((6, n))
+    slopes = np.empty((7, n))
     k3 = slopes[2]
     xt = np.empty(n)
     xn = np.empty(n)
     scratch = np.empty(n)
+    events = p[P_CONTACT_EV] > 0.0
+    ev = slopes[6, :2]  # forces inside the step (_rk4_contact_step)
     t = aux[A_TIME]
     h = h0
     j = 0
@@ -706,10 +988,13 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
         while True:
             for i in range(n):
                 xn[i] = x[i]
-            split = _rk4_step(t, xn, h, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, p, slopes, xt)
+            if events:
+                split = _rk4_contact_step(t, xn, h, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, p, slopes, xt, ev)
+            else:
+                split = _rk4_step(t, xn, h, u1, u2, 0.0, 0.0, 0.0, 0.0, 0, g, p, slopes, xt)
             err = 0.0
             if split:
-                # split at a current catch-up: k3 belongs to the last piece, no predictor to compare;
+                # split at a current catch-up or a contact event: k3 belongs to the last piece, no predictor to compare;
                 # accept the step without growing h
                 err = bound / 1000.0
             else:
@@ -728,6 +1013,8 @@ def advance_adaptive(x, t_end, h0, h_min, h_max, alpha, bound, scale, u_grid, u_
             x[i] = xn[i]
         t += h
         steps += 1
+        if events:
+            _event_peaks(t, ev, aux)
         if _bookkeeping(t, x, p, aux):
             break
         if err < bound / 1000.0:
