@@ -31,7 +31,7 @@ from typing import Annotated
 
 import numpy as np
 
-from eval.tune import _git_commit, analog_action, env_timing, evaluate
+from eval.tune import _git_commit, analog_action, cma_seed, env_timing, evaluate
 from impedance_envs._cli import UsageError, at_least, blame, output_dir, run_cli
 
 
@@ -66,7 +66,8 @@ def lockstep_cma(seeds: list[int], x0s: list[np.ndarray], decode, env_id: str, p
     start = [[x0s[o]] + (extra[o] if extra else []) for o in range(n)]
     run(start)
     es = [cma.CMAEvolutionStrategy(np.clip(x0s[o], -1, 1), sigma0,
-                                   {"seed": seed + o, "popsize": popsize, "bounds": [-1, 1], "verbose": -9})
+                                   {"seed": cma_seed(seed + o), "popsize": popsize, "bounds": [-1, 1],
+                                    "verbose": -9})
           for o in range(n)]
     for _ in range(generations):
         xs = [e.ask() for e in es]

@@ -161,6 +161,19 @@ def env_timing(env_id: str, env_kwargs: dict | None = None) -> tuple[float, floa
 # --- search --------------------------------------------------------------------------------------------
 
 
+#: What ``cma`` is given for our seed 0: cma seeds its generator from the clock for 0 (and None), which made a
+#: search with ``--seed 0`` unrepeatable. Every other seed is passed through, so runs with seeds > 0 repeat as
+#: they did.
+CMA_SEED_FOR_ZERO = 2**31 - 1
+
+
+def cma_seed(seed: int) -> int:
+    """The ``seed`` option for ``cma`` that makes our ``seed`` repeatable (:data:`CMA_SEED_FOR_ZERO`)."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    return int(seed) if seed > 0 else CMA_SEED_FOR_ZERO
+
+
 def cma_search(objective, x0, sigma0: float, popsize: int, generations: int, seed: int):
     """Minimize ``objective(list of x) -> list of scores`` with CMA-ES in [-1, 1]^n; returns (best x, best score,
     evaluations). ``x0`` itself is evaluated first, so the result is never worse than it."""
@@ -169,7 +182,7 @@ def cma_search(objective, x0, sigma0: float, popsize: int, generations: int, see
     x0 = np.clip(np.asarray(x0, dtype=float), -1, 1)
     best_x, best_f = x0, float(objective([x0])[0])
     evals = 1
-    es = cma.CMAEvolutionStrategy(x0, sigma0, {"seed": seed, "popsize": popsize, "bounds": [-1, 1],
+    es = cma.CMAEvolutionStrategy(x0, sigma0, {"seed": cma_seed(seed), "popsize": popsize, "bounds": [-1, 1],
                                                "verbose": -9, "maxiter": generations})
     for _ in range(generations):
         xs = es.ask()

@@ -243,3 +243,19 @@ def test_sweep_stores_trials_in_the_database_and_a_rerun_continues_the_study(tmp
     for t in seeds:
         config = yaml.safe_load((Path(t.user_attrs["run_dir"]) / "config.yaml").read_text())
         assert config["args"]["seed"] == t.params["seed"]
+
+
+def test_cma_search_with_seed_zero_repeats():
+    """cma seeds its generator from the clock for seed 0; eval.tune and eval.oracle (object 0 of seed 0) pass
+    a fixed value instead, so the same command finds the same action. Seeds > 0 pass through unchanged."""
+    from eval.tune import CMA_SEED_FOR_ZERO, cma_search, cma_seed
+
+    def objective(xs):
+        return [float(np.sum((np.asarray(x) - 0.3) ** 2)) for x in xs]
+
+    runs = [cma_search(objective, np.zeros(3), 0.5, 6, 4, seed) for seed in (0, 0, 7, 7)]
+    assert np.array_equal(runs[0][0], runs[1][0]) and np.array_equal(runs[2][0], runs[3][0])
+    assert not np.array_equal(runs[0][0], runs[2][0]) and runs[0][2] == 1 + 6 * 4
+    assert cma_seed(0) == CMA_SEED_FOR_ZERO and cma_seed(7) == 7
+    with pytest.raises(ValueError, match="seed must be an integer >= 0, got -1"):
+        cma_seed(-1)

@@ -1,0 +1,1 @@
+"""One-off measurements behind the zoo READMEs (each module docstring: what it measures and its command)."""
