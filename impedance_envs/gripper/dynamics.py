@@ -67,7 +67,7 @@ CURRENT_MODELS = {"first_order": 0.0, "listing": 1.0}
  # current model (CURRENT_MODELS); forced slew direction of each motor (0 = from sign(e); +-1 only used by
  # the event-located reference, reference.py, which holds the mode over a segment)
  P_CURMODEL, P_SLEWDIR1, P_SLEWDIR2,
- # 1.0: locate the on/off events of the ball contacts and gear-tooth faces inside the step (GripperParams.contact_events)
+ # 1.0: locate the on/off events of the ball contacts and gear faces in the step (GripperParams.contact_events)
  P_CONTACT_EV, N_PARAMS) = range(50)
 
 # --- layout of the per-sample readout vector (see :func:`readout`) ---
