@@ -103,11 +103,11 @@ class CMAES(ARS):
         # elitist: the start point is scored once with the first generation (as eval.tune.cma_search does), so
         # the policy is never worse than where the search started on the fixed objects
         start = [self.weights.cpu().double().numpy()] if self.elitist and self.best_x is None else []
-        self.pop_size = len(xs) + len(start)
-        with th.no_grad():
-            returns = self.evaluate_candidates(th.as_tensor(np.array(xs + start), dtype=self.weights.dtype),
-                                               callback, async_eval)
         candidates = xs + start
+        self.pop_size = len(candidates)
+        with th.no_grad():
+            returns = self.evaluate_candidates(th.as_tensor(np.array(candidates), dtype=self.weights.dtype),
+                                               callback, async_eval)
         self.es.tell(xs, [-float(r) for r in returns[:len(xs)]])
         i = int(th.argmax(returns))
         if float(returns[i]) > self.best_return:
