@@ -289,45 +289,66 @@ def _subset_indices(env, space, keep) -> np.ndarray:
     return np.array(out)
 
 
+def _subset_offset(keep: np.ndarray, offset, dtype) -> np.ndarray:
+    if offset is None:
+        return np.zeros(len(keep), dtype=dtype)
+    if isinstance(offset, (str, bytes)) or not hasattr(offset, "__len__") or len(offset) != len(keep):
+        raise ValueError(f"observation_subset: offset must be a list of {len(keep)} numbers (one per kept entry), "
+                         f"got {offset!r}")
+    try:
+        out = np.array([float(v) for v in offset], dtype=dtype)
+    except (TypeError, ValueError):
+        raise ValueError(f"observation_subset: offset must hold numbers, got {offset!r}") from None
+    if not np.all(np.isfinite(out)):
+        raise ValueError(f"observation_subset: offset must be finite, got {offset!r}")
+    return out
+
+
+def _subset_space(space: gym.spaces.Box, keep: np.ndarray, offset: np.ndarray) -> gym.spaces.Box:
+    return gym.spaces.Box(low=space.low[keep] - offset, high=space.high[keep] - offset, dtype=space.dtype)
+
+
 class ObservationSubset(gym.ObservationWrapper):
     """Keep only the observation entries ``keep`` (indices, or the gripper envs' slot names such as
-    ``target_force`` and ``time``), in that order.
+    ``target_force`` and ``time``), in that order, each minus its ``offset`` (default 0).
 
     A linear policy over every sensor (ARS) fits noise in twenty inputs; the information a schedule of the gains
     can use before the first contact is what the task tells the agent (the target force) and the time, so a
     policy on that subset is a gain schedule in the target force and time, searched in far fewer parameters.
+    ``offset`` centres the kept entries (e.g. on the middle of their sampling range): a linear policy
+    ``a = W (o - offset) + b`` then has ``b`` as its action at the centre, and a search step in ``W`` tilts the
+    schedule without moving that action (uncentred, a step in ``W`` shifts every action by ``W`` times the mean
+    of ``o``).
     """
 
-    def __init__(self, env: gym.Env, keep: list | None = None):
+    def __init__(self, env: gym.Env, keep: list | None = None, offset: list | None = None):
         super().__init__(env)
         self.keep = _subset_indices(env, env.observation_space, keep)
-        space = env.observation_space
-        self.observation_space = gym.spaces.Box(low=space.low[self.keep], high=space.high[self.keep],
-                                                dtype=space.dtype)
+        self.offset = _subset_offset(self.keep, offset, env.observation_space.dtype)
+        self.observation_space = _subset_space(env.observation_space, self.keep, self.offset)
 
     def observation(self, observation):
-        return observation[self.keep]
+        return observation[self.keep] - self.offset
 
 
 class VecObservationSubset(VecEnvWrapper):
     """:class:`ObservationSubset` on an SB3 VecEnv (also the finished episodes' ``terminal_observation``)."""
 
-    def __init__(self, venv, keep: list | None = None):
+    def __init__(self, venv, keep: list | None = None, offset: list | None = None):
         self.keep = _subset_indices(venv, venv.observation_space, keep)
-        space = venv.observation_space
-        super().__init__(venv, observation_space=gym.spaces.Box(low=space.low[self.keep], high=space.high[self.keep],
-                                                                dtype=space.dtype))
+        self.offset = _subset_offset(self.keep, offset, venv.observation_space.dtype)
+        super().__init__(venv, observation_space=_subset_space(venv.observation_space, self.keep, self.offset))
 
     def reset(self):
-        return self.venv.reset()[:, self.keep]
+        return self.venv.reset()[:, self.keep] - self.offset
 
     def step_wait(self):
         obs, rewards, dones, infos = self.venv.step_wait()
         for i in np.flatnonzero(dones):
             last = infos[i].get("terminal_observation")
             if last is not None:
-                infos[i]["terminal_observation"] = last[self.keep]
-        return obs[:, self.keep], rewards, dones, infos
+                infos[i]["terminal_observation"] = last[self.keep] - self.offset
+        return obs[:, self.keep] - self.offset, rewards, dones, infos
 
 
 class RewardTermWeights(gym.Wrapper):

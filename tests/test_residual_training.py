@@ -77,6 +77,32 @@ def test_observation_subset_names_the_bad_entry():
                 make_vec_env(GRASP, 2, 0, None, [{"observation_subset": {"keep": keep}}], kind)
 
 
+def test_observation_subset_offset_centres_the_kept_entries():
+    """``offset``: the kept entries minus the offset, batched == single bit for bit (terminal observations too),
+    and the Box bounds moved with them; a wrong offset names the field."""
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-0.3, 0.3, size=(40, 2, 5)).astype(np.float32)
+    keep, offset = ["target_force", "time"], [0.55, 0.5]
+    wrappers = [{"observation_subset": {"keep": keep, "offset": offset}}]
+    plain = _rollout(make_vec_env(GRASP, 2, 11, SHORT, [{"observation_subset": {"keep": keep}}], "batched"), actions)
+    runs = [_rollout(make_vec_env(GRASP, 2, 11, SHORT, wrappers, kind), actions) for kind in ("batched", "dummy")]
+    for (ob, _, db, ib), venv_kind in zip(runs, ("batched", "dummy"), strict=True):
+        assert np.array_equal(ob, plain[0] - np.float32(offset)), venv_kind
+        ends = list(zip(*np.nonzero(db), strict=True))
+        assert len(ends) == 2
+        for t, k in ends:
+            assert np.array_equal(ib[t][k]["terminal_observation"],
+                                  plain[3][t][k]["terminal_observation"] - np.float32(offset))
+    assert np.array_equal(runs[0][0], runs[1][0]) and runs[0][0][0, 0, 1] == np.float32(-0.5)  # time 0 - 0.5
+    space = make_vec_env(GRASP, 2, 0, None, wrappers, "batched").observation_space
+    assert space.shape == (2,) and np.all(np.isinf(space.low))  # unbounded entries stay unbounded
+    for bad, match in (([0.5], "offset must be a list of 2 numbers"), (["x", 1.0], "offset must hold numbers"),
+                       ([float("nan"), 0.0], "offset must be finite"), (0.5, "offset must be a list")):
+        for kind in ("batched", "dummy"):
+            with pytest.raises(ValueError, match=match):
+                make_vec_env(GRASP, 2, 0, None, [{"observation_subset": {"keep": keep, "offset": bad}}], kind)
+
+
 def test_force_band_bonus_refuses_what_it_cannot_measure():
     with pytest.raises(ValueError, match="band"):
         make_vec_env(GRASP, 2, 0, None, [{"force_band_bonus": {"band": 2.5}}], "batched")
