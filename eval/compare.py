@@ -119,6 +119,9 @@ class OraclePolicy:
             raise SystemExit(f"the oracle cache has no schedule for seed {seed} (options {options}); run eval.oracle "
                              "with the same --seed/--n-objects or --objects")
         self.schedule, self.step = entry[self.kind]["schedule"], 0
+        if self.schedule.get("kind") == "contact":
+            raise SystemExit("replaying a contact-switched schedule is not supported (eval.oracle writes constant "
+                             "and two_phase ones)")
 
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         from eval.tune import schedule_action

@@ -14,7 +14,12 @@ wall time.
 The rollouts of a batch of (schedule, seed) rows are shared with :mod:`eval.oracle` (:func:`evaluate`): the
 gripper envs step all rows in one batched env (:class:`~impedance_envs.gripper.envs.base.GripperVectorEnv`), other
 envs loop over one env. A schedule is ``{"kind": "constant", "action": [...]}`` or ``{"kind": "two_phase",
-"action1": [...], "action2": [...], "switch_time": s}`` (action1 for the steps that start before ``switch_time``).
+"action1": [...], "action2": [...], "switch_time": s}`` (action1 for the steps that start before ``switch_time``)
+or, on the supervised gripper envs, ``{"kind": "contact", "action1": [...], "action2": [...]}``: action1 until the
+close-to-force supervisor has found the object (both fingers stopped on it, the state ``CS.HAS_WIDTH`` of
+:func:`impedance_envs.gripper.control.close_to_force_step`: a signal the controller itself computes from the
+measured positions and velocities), action2 from the next step on -- a two-phase schedule switched by the
+device's own contact detection instead of by the clock.
 """
 
 from __future__ import annotations
@@ -40,18 +45,43 @@ from impedance_envs.registry import ENVS, record
 # --- schedules -----------------------------------------------------------------------------------------
 
 
+#: Schedule kinds (module docstring).
+KINDS = ("constant", "two_phase", "contact")
+#: ``switch_step`` of a contact-switched schedule: no clock switch (its switch is the supervisor's)
+NEVER = 2**62
+
+
+def _check_kind(schedule: dict) -> str:
+    kind = schedule.get("kind")
+    if kind not in KINDS:
+        raise ValueError(f"schedule kind must be one of {KINDS}, got {kind!r}")
+    return kind
+
+
 def switch_step(schedule: dict, period: float) -> int:
     """Index of the first step that uses action2 (steps k with k * period < switch_time use action1)."""
-    if schedule["kind"] == "constant":
+    kind = _check_kind(schedule)
+    if kind == "constant":
         return 0
+    if kind == "contact":
+        return NEVER
     return int(math.ceil(schedule["switch_time"] / period - 1e-9))
 
 
-def schedule_action(schedule: dict, step: int, period: float) -> np.ndarray:
-    if schedule["kind"] == "constant":
+def schedule_action(schedule: dict, step: int, period: float, contact: bool = False) -> np.ndarray:
+    """The schedule's action at ``step``; ``contact``: the supervisor has found the object before this step
+    (used by the ``contact`` kind only)."""
+    if _check_kind(schedule) == "constant":
         return np.asarray(schedule["action"], dtype=np.float32)
-    key = "action1" if step < switch_step(schedule, period) else "action2"
-    return np.asarray(schedule[key], dtype=np.float32)
+    second = contact if schedule["kind"] == "contact" else step >= switch_step(schedule, period)
+    return np.asarray(schedule["action2" if second else "action1"], dtype=np.float32)
+
+
+def supervisor_found(core) -> np.ndarray:
+    """Per row of a gripper core: has the close-to-force supervisor found the object (``CS.HAS_WIDTH``)?"""
+    from impedance_envs.gripper.layout import CS
+
+    return core.SS[:, CS.HAS_WIDTH] > 0.0
 
 
 def analog_action(env_id: str) -> np.ndarray:
@@ -92,12 +122,14 @@ def _evaluate_gripper(env_id: str, rows: list[tuple[dict, int]], env_kwargs: dic
     a1 = np.array([s.get("action1", s.get("action")) for s, _ in rows], dtype=np.float32).reshape(n, n_act)
     a2 = np.array([s.get("action2", s.get("action")) for s, _ in rows], dtype=np.float32).reshape(n, n_act)
     ks = np.array([switch_step(s, period) for s, _ in rows])
+    by_contact = np.array([s["kind"] == "contact" for s, _ in rows])
+    found = np.zeros(n, dtype=bool)  # contact rows: the supervisor found the object before this step
     returns = np.zeros(n)
     done = np.zeros(n, dtype=bool)
     out: list[dict | None] = [None] * n
     step = 0
     while not done.all():
-        act = np.where((step < ks)[:, None], a1, a2)
+        act = np.where(((step >= ks) | found)[:, None], a2, a1)
         _, rew, term, trunc, info = venv.step(act)
         live = ~done
         returns[live] += rew[live]
@@ -107,6 +139,8 @@ def _evaluate_gripper(env_id: str, rows: list[tuple[dict, int]], env_kwargs: dic
             out[i]["return"] = float(returns[i])
             out[i]["episode_steps"] = step + 1
         done[ended] = True
+        if by_contact.any():
+            found |= by_contact & supervisor_found(venv.core)
         step += 1
     venv.close()
     return out
@@ -117,6 +151,9 @@ def _evaluate_single(env_id: str, rows: list[tuple[dict, int]], env_kwargs: dict
     period = float(getattr(env.unwrapped, "dt", 1.0))
     out = []
     for (schedule, seed), opts in zip(rows, options, strict=True):
+        if _check_kind(schedule) == "contact":
+            raise ValueError(f"schedule kind 'contact' needs a gripper env's close-to-force supervisor; {env_id} has "
+                             "none")
         env.reset(seed=seed, options=opts)
         ret, step = 0.0, 0
         while True:

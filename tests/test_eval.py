@@ -131,3 +131,40 @@ def test_compare_replays_the_oracle_and_reports_headroom(tmp_path):
     with pytest.raises(SystemExit, match="no schedule for seed"):
         compare(Args(env=env_id, policies=["analog", "oracle"], n_objects=1, seed=7, oracle=str(path),
                      plot_objects=0, out=str(tmp_path / "other")))
+
+
+def test_contact_switched_schedule_switches_when_the_supervisor_finds_the_object():
+    """eval.tune's ``contact`` schedule in the batched rollout == a single env stepped by hand that switches to
+    action2 on the step after its supervisor's ``CS.HAS_WIDTH`` is set (metrics equal to float rounding); with
+    action1 == action2 it is the constant schedule exactly; the switch happens (an object is found) and
+    matters (the metrics differ from either constant); the RCC envs, without a supervisor, refuse it."""
+    import gymnasium as gym
+
+    from eval.tune import evaluate
+    from impedance_envs.gripper.layout import CS
+
+    env_id, seeds = "impedance_envs/GripperGrasp-v0", [3, 4]
+    a1, a2 = [0.2, -0.1, 0.0, 0.1, 0.0], [-0.3, 0.2, 0.1, -0.2, 0.1]
+    rows = [({"kind": "contact", "action1": a1, "action2": a2}, s) for s in seeds]
+    got = evaluate(env_id, rows + [({"kind": "contact", "action1": a1, "action2": a1}, 3),
+                                   ({"kind": "constant", "action": a1}, 3), ({"kind": "constant", "action": a2}, 3)])
+    assert got[2] == got[3]
+    env = gym.make(env_id)
+    for seed, m in zip(seeds, got, strict=False):
+        env.reset(seed=seed)
+        found_at, k, done = None, 0, False
+        while not done:
+            action = np.asarray(a2 if found_at is not None else a1, dtype=np.float32)
+            *_, term, trunc, info = env.step(action)
+            done = term or trunc
+            k += 1
+            if found_at is None and env.unwrapped.core.SS[0, CS.HAS_WIDTH] > 0:
+                found_at = k
+        assert found_at is not None and 5 < found_at < k - 5  # switched, mid-episode
+        for key, v in info["metrics"].items():
+            assert m[key] == pytest.approx(float(v), rel=1e-9, abs=1e-12), key
+    assert got[0]["composite"] not in (got[3]["composite"], got[4]["composite"])
+    with pytest.raises(ValueError, match="schedule kind 'contact' needs a gripper env"):
+        evaluate("impedance_envs/RccContact-v0", [({"kind": "contact", "action1": [0.0], "action2": [0.0]}, 0)])
+    with pytest.raises(ValueError, match="schedule kind must be one of"):
+        evaluate(env_id, [({"kind": "ramp", "action": a1}, 0)])

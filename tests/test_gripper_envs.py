@@ -384,18 +384,28 @@ def test_single_and_batched_rollouts_are_identical(env_id):
     np.testing.assert_array_equal(obs_v, np.array(obs_s))
     rng = np.random.default_rng(0)
     pending = [False] * n
+    resets = 0
     for _ in range(30):  # crosses two episode ends (12 steps each): NEXT_STEP autoreset
         act = rng.uniform(-1, 1, (n, venv.single_action_space.shape[0])).astype(np.float32)
         ov, rv, tv, trv, info = venv.step(act)
         for i, e in enumerate(singles):
             if pending[i]:
-                o, r, te, tr = e.reset()[0], 0.0, False, False
+                (o, si), r, te, tr = e.reset(), 0.0, False, False
+                resets += 1
             else:
-                o, r, te, tr, _ = e.step(act[i])
+                o, r, te, tr, si = e.step(act[i])
             pending[i] = te or tr
             np.testing.assert_array_equal(ov[i], o)
             assert rv[i] == pytest.approx(r, rel=1e-12, abs=1e-15)
             assert (tv[i], trv[i]) == (te, tr)
+            # the privileged state of the returned observation, also on a reset row (its new episode's)
+            vp, sp = info["privileged"], si["privileged"]
+            assert tuple(vp["contact_force"][i]) == sp["contact_force"]
+            assert tuple(vp["finger_position"][i]) == sp["finger_position"]
+            assert (vp["ball_position"][i], vp["ball_velocity"][i]) == (sp["ball_position"], sp["ball_velocity"])
+            if sp["ball"] is not None:
+                assert {k: vp["ball"][k][i] for k in vp["ball"]} == {k: sp["ball"][k] for k in vp["ball"]}
+    assert resets == 2 * n
 
 
 @pytest.mark.parametrize("env_id", GRIPPER_IDS)
@@ -430,8 +440,7 @@ def test_step_infos_are_the_state_and_never_change_afterwards(env_id):
         if term or trunc:
             info = env.reset()[1]
             assert info["privileged"]["finger_position"] == (core.X[0, S.X1], core.X[0, S.X2])
-        # rows that finished the step before are reset after their infos are taken (NEXT_STEP): not compared
-        stepped = ~venv.unwrapped._needs_reset.copy()
+        stepped = slice(None)  # every row, also those reset by this step (NEXT_STEP): their new episode's state
         vobs, _, vterm, vtrunc, vinfo = venv.step(act)
         vp = vinfo["privileged"]
         np.testing.assert_array_equal(vp["contact_force"][stepped], vcore.OUT[stepped][:, [dyn.O_FL, dyn.O_FR]])

@@ -657,8 +657,10 @@ class GripperVectorEnv(_Common, VectorEnv):
     ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` builds it. Env ``i``
     reset with ``seed=s`` equals the single env reset with ``seed=s + i``. Autoreset follows
     ``autoreset_mode`` (default NEXT_STEP, gymnasium's default; SAME_STEP returns the reset observation and puts
-    the final one in ``info["final_obs"]`` and the metrics also in ``info["final_info"]``, as the SB3 adapter
-    uses). ``info["metrics"]`` (dict of arrays, NaN where ``info["_metrics"]`` is False) at every episode end.
+    the final one in ``info["final_obs"]`` and the metrics and the finished episode's privileged state in
+    ``info["final_info"]``, as the SB3 adapter uses). ``info["privileged"]`` is always of the returned
+    observations (a reset row's: its new episode's). ``info["metrics"]`` (dict of arrays, NaN where
+    ``info["_metrics"]`` is False) at every episode end.
 
     Action validation: ``step`` raises ValueError, naming the env row and the index within it
     (``actions[3, 1] (env 3, index 1, 'b')``), for actions that are not a real numeric array of exactly
@@ -718,7 +720,6 @@ class GripperVectorEnv(_Common, VectorEnv):
         truncated = done & ~terminated
         terms = core.REW.T.copy()  # one copy; its rows are the terms' arrays
         info: dict[str, Any] = {name: terms[slot] for name, slot in self._names}
-        info["privileged"] = core.privileged_batch()
         finished = np.flatnonzero(done)
         mode = self.metadata["autoreset_mode"]
         if mode == AutoresetMode.NEXT_STEP and pending.size:
@@ -731,6 +732,8 @@ class GripperVectorEnv(_Common, VectorEnv):
             for name, _ in self._names:
                 info[name][pending] = 0.0
             finished = np.setdiff1d(finished, pending)
+        # after the NEXT_STEP resets: a reset row's privileged state is its new episode's, as its observation
+        info["privileged"] = core.privileged_batch()
         if self._any_needs_reset:
             self._needs_reset[:] = False
             self._any_needs_reset = False
@@ -747,11 +750,13 @@ class GripperVectorEnv(_Common, VectorEnv):
                 final_obs[i] = obs[i].copy()
             info["final_obs"] = final_obs
             info["_final_obs"] = np.isin(np.arange(self.num_envs), finished)
-            info["final_info"] = {"metrics": info["metrics"], "_metrics": info["_metrics"]}
+            info["final_info"] = {"metrics": info["metrics"], "_metrics": info["_metrics"],
+                                  "privileged": info["privileged"]}
             info["_final_info"] = info["_final_obs"]
             for i in finished:
                 core.reset_row(i, self._rngs[i], None)
             obs = core.OBS.astype(np.float32)
+            info["privileged"] = core.privileged_batch()  # of the returned observations (the new episodes)
         elif finished.size:
             self._needs_reset[finished] = True
             self._any_needs_reset = True
