@@ -259,3 +259,27 @@ def test_cma_search_with_seed_zero_repeats():
     assert cma_seed(0) == CMA_SEED_FOR_ZERO and cma_seed(7) == 7
     with pytest.raises(ValueError, match="seed must be an integer >= 0, got -1"):
         cma_seed(-1)
+
+
+def test_sweep_searches_the_cmaes_space(tmp_path):
+    """train.sweep takes every train.train algorithm; a CMA-ES trial trains with the sigma0 and popsize it
+    reports, and its value is its final model's score."""
+    optuna = pytest.importorskip("optuna", reason='train.sweep needs optuna: pip install -e ".[sweep]"')
+    import yaml
+
+    from train.sweep import SEARCH_SPACE, main, score
+
+    storage = f"sqlite:///{tmp_path / 'sweep.db'}"
+    main(["--env", "Pendulum-v1", "--algo", "cmaes", "--total-timesteps", "2400", "--storage", storage,
+          "--eval-episodes", "1", "--eval-seed", "7", "--study", "cma", "--sweep-dir", str(tmp_path / "trials"),
+          "--n-trials", "2", "--train-args", "--n-envs", "1"])
+    space = yaml.safe_load(SEARCH_SPACE.read_text())["cmaes"]
+    trials = optuna.load_study(study_name="cma", storage=storage).get_trials(
+        states=[optuna.trial.TrialState.COMPLETE])
+    assert len(trials) == 2 and all(set(t.params) == {"sigma0", "popsize"} for t in trials)
+    for t in trials:
+        run_dir = Path(t.user_attrs["run_dir"])
+        hp = yaml.safe_load((run_dir / "config.yaml").read_text())["hyperparams"]
+        want = _trial_hp(t.params, space)
+        assert hp["popsize"] == want["popsize"] and hp["sigma0"] == pytest.approx(want["sigma0"])
+        assert 5e-3 <= hp["sigma0"] <= 0.2 and t.value == score(run_dir, 1, 7)

@@ -25,7 +25,7 @@ import yaml
 
 from impedance_envs._cli import REMAINDER, UsageError, at_least, blame, output_dir, run_cli
 from train.envs import make_vec_env
-from train.train import parse_args, resolve_config, train
+from train.train import ALGOS, parse_args, resolve_config, train
 
 SEARCH_SPACE = Path(__file__).parent / "hyperparams" / "search.yml"
 
@@ -90,8 +90,8 @@ class Args:
 
     env: str
     """registered Gymnasium id"""
-    algo: Literal["ppo", "sac", "td3"] = "ppo"
-    """the SB3 algorithm"""
+    algo: Literal[ALGOS] = "ppo"
+    """the algorithm (train.train's --algo; its search space: the YAML's entry of that name)"""
     total_timesteps: Annotated[int | None, at_least(1)] = None
     """env steps per trial (None: the YAML's)"""
     n_trials: Annotated[int, at_least(1)] = 10

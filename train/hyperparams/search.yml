@@ -15,3 +15,11 @@ td3:
   learning_rate: {low: 1.0e-5, high: 3.0e-3, log: true}
   gamma: {choices: [0.95, 0.98, 0.99, 0.995]}
   batch_size: {choices: [64, 128, 256]}
+ars:
+  learning_rate: {low: 1.0e-3, high: 1.0e-1, log: true}
+  delta_std: {low: 5.0e-3, high: 1.0e-1, log: true}
+  n_delta: {choices: [4, 8, 16]}
+cmaes:
+  # sigma0 in parameter units (train.cmaes): below the tuned gripper actions' sharpness (~0.02) up to a broad search
+  sigma0: {low: 5.0e-3, high: 2.0e-1, log: true}
+  popsize: {choices: [6, 10, 16]}
