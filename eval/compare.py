@@ -277,6 +277,8 @@ def add_derived_metrics(rows: dict[str, list], period: float, env_id: str | None
 #: :class:`impedance_envs.registry.EnvRecord`): every ``primary`` metric significantly better and no ``guard``
 #: metric significantly worse.
 CRITERIA = {r.id: r.criteria for r in ENVS if r.criteria is not None}
+#: Non-inferiority margins of guards (the records' ``guard_margins``; metric units), per env.
+GUARD_MARGINS = {r.id: dict(r.guard_margins) for r in ENVS if r.guard_margins}
 #: Composite score per env, lower is better (the records' ``composite``, defined in
 #: :class:`impedance_envs.registry.EnvRecord`).
 COMPOSITE: dict[str, Composite] = {r.id: r.composite for r in ENVS if r.composite is not None}
@@ -328,11 +330,13 @@ def verdicts(env_id: str, paired_results: dict[str, dict]) -> dict[str, dict]:
     crit = CRITERIA.get(env_id)
     if not crit:
         return {}
+    margins = GUARD_MARGINS.get(env_id, {})
     out = {}
     for label, diffs in paired_results.items():
         checks = {}
         for role in ("primary", "guards"):
             for metric, sign in crit[role]:
+                margin = margins.get(metric, 0.0) if role == "guards" else 0.0
                 d = diffs.get(metric)
                 if d is None and metric.endswith("_capped"):  # never infinite here: the metric itself
                     metric = metric[: -len("_capped")]
@@ -343,9 +347,13 @@ def verdicts(env_id: str, paired_results: dict[str, dict]) -> dict[str, dict]:
                 lo, hi = d["ci95"]
                 better = (lo > 0) if sign > 0 else (hi < 0)
                 worse = (hi < 0) if sign > 0 else (lo > 0)
-                ok = better if role == "primary" else not worse
+                # a guard with a margin fails only when the whole interval is worse by more than the margin
+                beyond = (hi < -margin) if sign > 0 else (lo > margin)
+                ok = better if role == "primary" else not beyond
                 checks[metric] = {"role": role, "ok": bool(ok), "difference": d["mean"], "ci95": d["ci95"],
                                   "significantly_better": bool(better), "significantly_worse": bool(worse)}
+                if margin:
+                    checks[metric]["margin"] = margin
         out[label] = {"beats_reference": all(c["ok"] for c in checks.values()), "checks": checks}
     return out
 
@@ -602,6 +610,10 @@ def markdown_summary(results: dict) -> str:
                   "0 = analog):", "", "| policy | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
         for label, row in hr.items():
             lines.append(f"| {label} | " + " | ".join("-" if row[k] is None else f"{row[k]:.3f}" for k in keys) + " |")
+    margins = GUARD_MARGINS.get(results["env"])
+    if margins and results.get("verdict_vs_reference"):
+        lines += ["", "Guards with a non-inferiority margin (worse only beyond it; `eval.compare.GUARD_MARGINS`): "
+                  + ", ".join(f"{m} {v:.4g}" for m, v in margins.items())]
     for label, v in (results.get("verdict_vs_reference") or {}).items():
         lines += ["", f"{label} beats {results['reference']} by eval.compare.CRITERIA: **{v['beats_reference']}**"]
     return "\n".join(lines) + "\n"
@@ -628,8 +640,9 @@ def print_verdicts(results: dict) -> None:
         print(f"\n{label} beats {results['reference']}: {v['beats_reference']}")
         for metric, c in v["checks"].items():
             if "ci95" in c:
+                margin = f" (margin {c['margin']:.4g})" if c.get("margin") else ""
                 print(f"  {c['role']:>7} {metric}: {c['difference']:+.4g} [{c['ci95'][0]:+.4g}, {c['ci95'][1]:+.4g}]"
-                      f" -> {'ok' if c['ok'] else 'FAIL'}")
+                      f"{margin} -> {'ok' if c['ok'] else 'FAIL'}")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -11,6 +11,8 @@ kernel, no MuJoCo model).
 
 from __future__ import annotations
 
+import math
+
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
@@ -33,6 +35,9 @@ class EnvRecord:
     * ``criteria`` -- what "beats the baseline" means: every ``primary`` metric significantly better (the paired
       95 % interval of agent - reference entirely on the good side) and no ``guard`` metric significantly
       worse; each as (metric, +1 if higher is better else -1);
+    * ``guard_margins`` -- metric -> non-inferiority margin (in the metric's units, >= 0) for guards whose
+      differences below some size mean nothing for the task: such a guard counts as worse only when its paired
+      95 % interval lies entirely beyond the margin (default 0: any significant worsening fails);
     * ``composite`` -- the composite score, lower is better: the sum over the terms of min(|metric| / scale,
       cap) (a term "1-<metric>" uses 1 - metric, so a failed episode pays 1; inf counts as the cap); a
       diverged episode scores every cap, the worst total. Scales are the tolerances the env's success uses or
@@ -51,6 +56,16 @@ class EnvRecord:
     criteria: Mapping[str, list[tuple[str, int]]] | None = None
     composite: Composite | None = None
     batched_adapter: str | None = None
+    guard_margins: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self):
+        guards = {m for m, _ in (self.criteria or {}).get("guards", [])}
+        for metric, margin in self.guard_margins.items():
+            if metric not in guards:
+                raise ValueError(f"{self.id}: guard_margins[{metric!r}]: not a guard of the criteria "
+                                 f"(guards: {sorted(guards)})")
+            if isinstance(margin, bool) or not isinstance(margin, (int, float)) or not 0 <= margin < math.inf:
+                raise ValueError(f"{self.id}: guard_margins[{metric!r}] must be a finite number >= 0, got {margin!r}")
 
     def register_kwargs(self) -> dict:
         """Keyword arguments of :func:`gymnasium.register` (besides ``id``)."""
@@ -117,6 +132,10 @@ ENVS: tuple[EnvRecord, ...] = (
         baselines=_GRIPPER_BASELINES,
         criteria={"primary": [("chatter", -1)],
                   "guards": [("settle_time_capped", -1), ("final_position_error", -1)]},
+        # 0.01 of the composite's unit for each term: two 1 ms control periods (the settle time's resolution is
+        # one) and 1 % of the 0.1 mm settle tolerance (the 10-bit command DAC's step is ~40 um, Sec. II). Without
+        # them the privileged oracle fails the verdict against tuned by 0.6 um (agents/zoo/GripperPosition-v0).
+        guard_margins={"settle_time_capped": 2e-3, "final_position_error": 1e-6},
         composite=(
             "settle_time/0.2 s + final_position_error/0.1 mm (cap 10) + chatter/(100/s) (cap 5) + overshoot (cap 2) "
             "+ (1 - success)",

@@ -168,3 +168,37 @@ def test_contact_switched_schedule_switches_when_the_supervisor_finds_the_object
         evaluate("impedance_envs/RccContact-v0", [({"kind": "contact", "action1": [0.0], "action2": [0.0]}, 0)])
     with pytest.raises(ValueError, match="schedule kind must be one of"):
         evaluate(env_id, [({"kind": "ramp", "action": a1}, 0)])
+
+
+def test_guard_margins_fail_a_guard_only_beyond_the_margin():
+    """GripperPosition's guards carry non-inferiority margins (2 ms, 1 um): a guard worse with its whole interval
+    inside the margin passes, one whose interval lies beyond it fails, an unmarked guard fails on any significant
+    worsening; the primary never gets a margin; a margin on a non-guard or a negative one is refused by name."""
+    from eval.compare import GUARD_MARGINS, verdicts
+    from impedance_envs.registry import EnvRecord
+
+    pos, grasp = "impedance_envs/GripperPosition-v0", "impedance_envs/GripperGrasp-v0"
+    assert GUARD_MARGINS[pos] == {"settle_time_capped": 2e-3, "final_position_error": 1e-6}
+    assert grasp not in GUARD_MARGINS
+
+    def d(mean, lo, hi):
+        return {"mean": mean, "ci95": [lo, hi]}
+
+    # the recorded seed-1 differences of agents/zoo/GripperPosition-v0/report_cmaes (seconds, metres)
+    seed1 = {"chatter": d(-4.63, -7.20, -2.07), "settle_time_capped": d(2.0e-3, 1.47e-3, 2.56e-3),
+             "final_position_error": d(2.9e-7, 1.83e-7, 3.97e-7)}
+    v = verdicts(pos, {"s1": seed1})["s1"]
+    assert v["beats_reference"] and v["checks"]["settle_time_capped"]["significantly_worse"]
+    assert v["checks"]["final_position_error"]["margin"] == 1e-6
+    beyond = dict(seed1, final_position_error=d(1.5e-6, 1.1e-6, 1.9e-6))
+    assert not verdicts(pos, {"x": beyond})["x"]["beats_reference"]
+    no_primary = dict(seed1, chatter=d(-1.0, -2.0, 1e-9))  # the primary's interval touches 0: no margin helps
+    assert not verdicts(pos, {"x": no_primary})["x"]["beats_reference"]
+    grasp_worse = {"first_impact_error": d(-0.2, -0.3, -0.1), "settle_time_capped": d(1e-4, 1e-5, 2e-4),
+                   "grip_force_error": d(0.0, -0.1, 0.1)}
+    assert not verdicts(grasp, {"x": grasp_worse})["x"]["beats_reference"]  # no margin: 0.1 ms worse fails
+    crit = {"primary": [("a", -1)], "guards": [("b", -1)]}
+    with pytest.raises(ValueError, match=r"guard_margins\['a'\]: not a guard"):
+        EnvRecord("x/X-v0", "m:C", 10, criteria=crit, guard_margins={"a": 1.0})
+    with pytest.raises(ValueError, match=r"guard_margins\['b'\] must be a finite number >= 0"):
+        EnvRecord("x/X-v0", "m:C", 10, criteria=crit, guard_margins={"b": -1.0})
