@@ -88,6 +88,24 @@ def baseline_names(env_id: str) -> Mapping[str, tuple[str, Mapping]]:
     return BASELINES.get(env_id, {})
 
 
+#: Env kwargs that shape only an agent's training reward (not the dynamics, the observations or the metrics):
+#: an agent is evaluated without them, so its ``return`` is of the same reward as the baselines'.
+TRAINING_REWARD_KWARGS = ("reward_weights",)
+
+
+class TaskReward(gym.Wrapper):
+    """The env's own reward, kept beneath an agent's reward-shaping wrappers (``composite_penalty``,
+    ``force_band_bonus``, ...): :func:`run_episode` reports the return of this reward, so every policy of a
+    report is scored by the same one."""
+
+    last_reward = 0.0
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self.last_reward = float(reward)
+        return obs, reward, terminated, truncated, info
+
+
 @dataclass
 class PolicySpec:
     """How to build one policy and the env it acts in."""
@@ -99,7 +117,7 @@ class PolicySpec:
     build: Any  # callable(env) -> object with predict
 
     def make_env(self, env_id: str) -> gym.Env:
-        return apply_wrappers(gym.make(env_id, **self.env_kwargs), self.wrappers)
+        return apply_wrappers(TaskReward(gym.make(env_id, **self.env_kwargs)), self.wrappers)
 
 
 class OraclePolicy:
@@ -158,7 +176,10 @@ def load_policy(spec: str, env_id: str, env_kwargs: dict, oracle: str | None = N
     if agent.env_id is not None and agent.env_id != env_id:
         raise UsageError(f"--policies {spec}: trained on {agent.env_id}, not {env_id}")
     label = str(path.parent.name + "/" + path.stem) if path.parent.name else path.stem
-    return PolicySpec(label, "agent", agent.env_kwargs, agent.wrappers, lambda env: agent)
+    # the task's reward weights (--env-kwargs' or the env's defaults), not the agent's training ones
+    kwargs = {k: v for k, v in agent.env_kwargs.items() if k not in TRAINING_REWARD_KWARGS}
+    kwargs.update({k: env_kwargs[k] for k in TRAINING_REWARD_KWARGS if k in env_kwargs})
+    return PolicySpec(label, "agent", kwargs, agent.wrappers, lambda env: agent)
 
 
 # --- episodes ----------------------------------------------------------------------------------------
@@ -190,8 +211,19 @@ def _flatten_info(info: dict, prefix: str = "") -> dict[str, Any]:
     return out
 
 
+def _task_reward(env: gym.Env) -> TaskReward | None:
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, TaskReward):
+            return env
+        env = env.env
+    return None
+
+
 def run_episode(env: gym.Env, policy, seed: int, options: dict | None, record: bool = False):
-    """One episode; returns ``(metrics, trace)`` (trace: per-step arrays of numeric info, reward)."""
+    """One episode; returns ``(metrics, trace)`` (trace: per-step arrays of numeric info, reward). The return
+    and the traced reward are the env's own (its :class:`TaskReward`, when the env has one), not what an agent's
+    reward-shaping wrappers make of it."""
+    task = _task_reward(env)
     if hasattr(policy, "begin_episode"):
         policy.begin_episode(seed, options)
     obs, info = env.reset(seed=seed, options=options)
@@ -201,6 +233,8 @@ def run_episode(env: gym.Env, policy, seed: int, options: dict | None, record: b
     while True:
         action, state = policy.predict(obs, state=state, episode_start=start, deterministic=True)
         obs, reward, terminated, truncated, info = env.step(action)
+        if task is not None:
+            reward = task.last_reward
         start = np.zeros((1,), dtype=bool)
         ret += float(reward)
         steps += 1

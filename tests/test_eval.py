@@ -202,3 +202,37 @@ def test_guard_margins_fail_a_guard_only_beyond_the_margin():
         EnvRecord("x/X-v0", "m:C", 10, criteria=crit, guard_margins={"a": 1.0})
     with pytest.raises(ValueError, match=r"guard_margins\['b'\] must be a finite number >= 0"):
         EnvRecord("x/X-v0", "m:C", 10, criteria=crit, guard_margins={"b": -1.0})
+
+
+def test_an_agents_return_is_of_the_task_reward_not_its_training_reward(tmp_path):
+    """An agent trained with its own reward weights and a reward-shaping wrapper (composite_penalty) is scored
+    in the report by the env's own reward, as the baselines are: its ``return`` equals the return of its actions
+    replayed in the env with the default weights, and differs from its training return."""
+    import gymnasium as gym
+
+    from agents.policies import load_agent
+    from agents.wrappers import apply_wrappers
+
+    env_id, kw = "impedance_envs/GripperPosition-v0", {"duration": 0.02}
+    keep = [{"observation_subset": {"keep": ["target1", "target2"]}}]
+    argv = ["--env", env_id, "--algo", "cmaes", "--run-dir", str(tmp_path / "run"), "--total-timesteps", "240",
+            "--n-envs", "2", "--no-progress-bar", "--hp", "popsize=2", "sigma0=0.1",
+            "env_kwargs={duration: 0.02, reward_weights: {position: 0.0, chatter: 0.0}}",
+            "wrappers=[{observation_subset: {keep: [target1, target2]}}, {composite_penalty: {weight: 1.0}}]"]
+    train(*parse_args(argv))
+    res = compare(Args(env=env_id, policies=["analog", str(tmp_path / "run" / "final.zip")], n_objects=2, seed=11,
+                       env_kwargs=json.dumps(kw), plot_objects=0, out=str(tmp_path / "cmp")))
+    rows = res["policies"]["run/final"]["rows"]
+    agent = load_agent(tmp_path / "run" / "final.zip")
+    for row in rows:
+        returns = []
+        for wrappers in (keep, agent.wrappers):  # the task's reward; the agent's training reward
+            env = apply_wrappers(gym.make(env_id, **(kw if wrappers is keep else agent.env_kwargs)), wrappers)
+            obs, _ = env.reset(seed=row["seed"])
+            total, done = 0.0, False
+            while not done:
+                obs, r, term, trunc, _ = env.step(agent.predict(obs, deterministic=True)[0])
+                total, done = total + float(r), term or trunc
+            returns.append(total)
+        assert row["metrics"]["return"] == pytest.approx(returns[0], rel=1e-12)
+        assert abs(returns[0] - returns[1]) > 1e-3
