@@ -213,3 +213,24 @@ def test_tuned_baseline_plays_its_shipped_action_and_refuses_a_mismatched_env():
         TunedFixedBaseline(gym.make(GRASP, action_mode="absolute", control_reference=True))
     with pytest.raises(ValueError, match="no tuned values"):
         tuned_values("impedance_envs/NoSuchEnv-v0")
+
+
+@pytest.mark.xfail(strict=True, reason="GripperPosition's reward is not aligned with its composite yet: chatter costs "
+                   "0.01 per switch and the position term's scale is 1 cm (composite: 0.1 mm); the per-object oracle "
+                   "ranks at or below the tuned constant by return (agents/zoo/GripperPosition-v0, closing note)")
+def test_position_return_orders_policies_as_the_composite_score():
+    """The ordering test of GripperGrasp-v0 on GripperPosition-v0 (analog, tuned, the two-phase oracle): strict
+    xfail while the reward is known to misorder them, so the fix shows as a failure to remove the mark."""
+    from eval.oracle import oracle
+
+    # held-out objects (the report's first four): on training objects the tuned constant is already the oracle's
+    # best at this budget, so the two would tie; nothing is chosen on these objects here
+    env_id, seeds = "impedance_envs/GripperPosition-v0", list(range(5_000_000, 5_000_004))
+    res = oracle(env_id, seeds, None, popsize=6, generations=4, generations_two_phase=4, seed=0,
+                 switch_range=(0.02, 0.8))
+    rows = _score(env_id, {"analog": (AnalogBaseline, {}), "tuned": (TunedFixedBaseline, {})}, seeds)
+    means = {label: (_mean(r, "return"), _mean(r, "composite")) for label, r in rows.items()}
+    means["oracle"] = (float(np.mean([o["two_phase"]["metrics"]["return"] for o in res["objects"]])),
+                       float(np.mean([o["two_phase"]["composite"] for o in res["objects"]])))
+    assert sorted(means, key=lambda k: means[k][1]) == ["oracle", "tuned", "analog"], means  # the composite's
+    assert sorted(means, key=lambda k: -means[k][0]) == ["oracle", "tuned", "analog"], means  # the return's
