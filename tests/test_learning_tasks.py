@@ -176,21 +176,36 @@ def test_untouched_first_impact_is_worse_than_any_touch():
     assert composite_score(GRASP, {**base, "first_impact_error": 0.5, "diverged": True}) == pytest.approx(16.0)
 
 
-def test_return_orders_policies_as_the_composite_score():
+_POSITION_MISORDERED = pytest.mark.xfail(
+    strict=True, reason="GripperPosition's reward is not aligned with its composite yet: chatter costs 0.01 per switch "
+    "and the position term's scale is 1 cm (composite: 0.1 mm); the per-object oracle ranks at or below the tuned "
+    "constant by return (agents/zoo/GripperPosition-v0, closing note). Strict: the fix shows as a failure to remove it")
+
+
+@pytest.mark.parametrize("env_id,seeds,worst", [
+    (GRASP, SEEDS[:4], "never_touch"),
+    # held-out objects (the report's first four): on training objects the tuned constant is already the oracle's
+    # best at this budget, so the two would tie; nothing is chosen on these objects here
+    pytest.param("impedance_envs/GripperPosition-v0", list(range(5_000_000, 5_000_004)), "analog",
+                 marks=_POSITION_MISORDERED)])
+def test_return_orders_policies_as_the_composite_score(env_id, seeds, worst):
+    """analog, tuned, the two-phase oracle (and on Grasp a never-touch policy): the return ranks them as the
+    composite score does, the oracle first and ``worst`` last."""
     from eval.oracle import oracle
 
-    seeds = SEEDS[:4]
-    res = oracle(GRASP, seeds, None, popsize=6, generations=4, generations_two_phase=4, seed=0,
+    res = oracle(env_id, seeds, None, popsize=6, generations=4, generations_two_phase=4, seed=0,
                  switch_range=(0.02, 0.8))
-    rows = _score(GRASP, {"analog": (AnalogBaseline, {}), "tuned": (TunedFixedBaseline, {}),
-                          "never_touch": (NeverTouch, NeverTouch.env_kwargs)}, seeds)
+    policies = {"analog": (AnalogBaseline, {}), "tuned": (TunedFixedBaseline, {})}
+    if worst == "never_touch":
+        policies["never_touch"] = (NeverTouch, NeverTouch.env_kwargs)
+    rows = _score(env_id, policies, seeds)
     means = {label: (_mean(r, "return"), _mean(r, "composite")) for label, r in rows.items()}
     means["oracle"] = (float(np.mean([o["two_phase"]["metrics"]["return"] for o in res["objects"]])),
                        float(np.mean([o["two_phase"]["composite"] for o in res["objects"]])))
     by_return = sorted(means, key=lambda k: -means[k][0])
     by_composite = sorted(means, key=lambda k: means[k][1])
+    assert by_composite[0] == "oracle" and by_composite[-1] == worst, means
     assert by_return == by_composite, means
-    assert by_composite[0] == "oracle" and by_composite[-1] == "never_touch", means
 
 
 def test_tuned_baseline_plays_its_shipped_action_and_refuses_a_mismatched_env():
@@ -213,24 +228,3 @@ def test_tuned_baseline_plays_its_shipped_action_and_refuses_a_mismatched_env():
         TunedFixedBaseline(gym.make(GRASP, action_mode="absolute", control_reference=True))
     with pytest.raises(ValueError, match="no tuned values"):
         tuned_values("impedance_envs/NoSuchEnv-v0")
-
-
-@pytest.mark.xfail(strict=True, reason="GripperPosition's reward is not aligned with its composite yet: chatter costs "
-                   "0.01 per switch and the position term's scale is 1 cm (composite: 0.1 mm); the per-object oracle "
-                   "ranks at or below the tuned constant by return (agents/zoo/GripperPosition-v0, closing note)")
-def test_position_return_orders_policies_as_the_composite_score():
-    """The ordering test of GripperGrasp-v0 on GripperPosition-v0 (analog, tuned, the two-phase oracle): strict
-    xfail while the reward is known to misorder them, so the fix shows as a failure to remove the mark."""
-    from eval.oracle import oracle
-
-    # held-out objects (the report's first four): on training objects the tuned constant is already the oracle's
-    # best at this budget, so the two would tie; nothing is chosen on these objects here
-    env_id, seeds = "impedance_envs/GripperPosition-v0", list(range(5_000_000, 5_000_004))
-    res = oracle(env_id, seeds, None, popsize=6, generations=4, generations_two_phase=4, seed=0,
-                 switch_range=(0.02, 0.8))
-    rows = _score(env_id, {"analog": (AnalogBaseline, {}), "tuned": (TunedFixedBaseline, {})}, seeds)
-    means = {label: (_mean(r, "return"), _mean(r, "composite")) for label, r in rows.items()}
-    means["oracle"] = (float(np.mean([o["two_phase"]["metrics"]["return"] for o in res["objects"]])),
-                       float(np.mean([o["two_phase"]["composite"] for o in res["objects"]])))
-    assert sorted(means, key=lambda k: means[k][1]) == ["oracle", "tuned", "analog"], means  # the composite's
-    assert sorted(means, key=lambda k: -means[k][0]) == ["oracle", "tuned", "analog"], means  # the return's
