@@ -6,7 +6,13 @@
 For every object (reset seed ``--seed + k``, or ``--objects``: a JSON list of reset options, seeds as
 eval.compare gives them) CMA-ES (``cma``, seeded) minimizes that object's composite score
 (the env record's ``composite`` in :mod:`impedance_envs.registry`) by evaluating the candidates on the very
-object -- knowledge no deployable policy has, so its numbers bound what a constant or two-phase gain schedule can reach:
+object -- knowledge no deployable policy has, so its numbers bound what a constant or two-phase gain schedule can reach.
+The oracle knows the object, not the future sensor noise: where the env's episodes carry noise apart from the
+object (GripperPosition-v0; the env's ``sensor_noise``), each candidate is scored on ``--noise-replicas`` (4)
+other noise realizations of the object (reset option ``noise_seed``) and the chosen schedule is then reported on
+the object's own episode, which the search never saw. (Searched on the episode itself, the GripperPosition
+oracle fitted that episode's noise: on 200 objects 7,200,000+ its constant schedules beat tuned by 0.64 in
+composite on their own episodes and by 0.13-0.17 on the same objects under two other noise realizations.)
 
 * ``constant``: one action for the whole episode; start point the shipped tuned action (``eval.tune``), and the
   analog and tuned actions are candidates too (never worse than either on that object);
@@ -35,33 +41,50 @@ from eval.tune import _git_commit, analog_action, cma_seed, env_timing, evaluate
 from impedance_envs._cli import UsageError, at_least, blame, output_dir, run_cli
 
 
-def _rows_for(xs_per_object, seeds, decode):
-    rows, index = [], []
-    for o, xs in enumerate(xs_per_object):
-        for j, x in enumerate(xs):
-            rows.append((decode(x), seeds[o]))
-            index.append((o, j))
-    return rows, index
+#: most noise replicas per object (their noise seeds are ``seed * MAX_REPLICAS + k``)
+MAX_REPLICAS = 64
+
+
+def replica_options(seed: int, options: dict | None, replicas: int) -> list[dict | None]:
+    """The reset options an object is searched on: itself (``replicas`` 0), or ``replicas`` copies under noise
+    seeds ``seed * MAX_REPLICAS + k`` (the gripper envs' ``noise_seed`` option: the same object, other sensor
+    noise), never the evaluated episode's own noise."""
+    if replicas == 0:
+        return [options]
+    return [{**(options or {}), "noise_seed": int(seed) * MAX_REPLICAS + k} for k in range(replicas)]
 
 
 def lockstep_cma(seeds: list[int], x0s: list[np.ndarray], decode, env_id: str, popsize: int, generations: int,
-                 seed: int, sigma0: float, options_list=None, extra: list[list[np.ndarray]] | None = None):
-    """One CMA-ES per object, all evaluated in shared batches. Returns per object (best x, its metrics)."""
+                 seed: int, sigma0: float, options_list=None, extra: list[list[np.ndarray]] | None = None,
+                 replicas: int = 0):
+    """One CMA-ES per object, all evaluated in shared batches; a candidate's score is its composite on the
+    object's :func:`replica_options` (their mean). Returns per object (best x, its score, its metrics: of the
+    object's own episode where ``replicas`` > 0, else of the one it was scored on)."""
     import cma
 
     n = len(seeds)
     best = [None] * n
     options_list = options_list or [None] * n
+    search = [replica_options(seeds[o], options_list[o], replicas) for o in range(n)]
 
     def run(xs_per_object):
-        rows, index = _rows_for(xs_per_object, seeds, decode)
-        ms = evaluate(env_id, rows, options=[options_list[o] for o, _ in index])
-        per = [[None] * len(xs) for xs in xs_per_object]
+        rows, index, opts = [], [], []
+        for o, xs in enumerate(xs_per_object):
+            for j, x in enumerate(xs):
+                for r in search[o]:
+                    rows.append((decode(x), seeds[o]))
+                    index.append((o, j))
+                    opts.append(r)
+        ms = evaluate(env_id, rows, options=opts)
+        per = [[[] for _ in xs] for xs in xs_per_object]
         for (o, j), m in zip(index, ms, strict=True):
-            per[o][j] = m
-            if best[o] is None or m["composite"] < best[o][1]["composite"]:
-                best[o] = (np.asarray(xs_per_object[o][j], float), m)
-        return per
+            per[o][j].append(m)
+        scores = [[float(np.mean([m["composite"] for m in mj])) for mj in po] for po in per]
+        for o, xs in enumerate(xs_per_object):
+            for j, x in enumerate(xs):
+                if best[o] is None or scores[o][j] < best[o][1]:
+                    best[o] = (np.asarray(x, float), scores[o][j], per[o][j][0])
+        return scores
 
     start = [[x0s[o]] + (extra[o] if extra else []) for o in range(n)]
     run(start)
@@ -71,16 +94,34 @@ def lockstep_cma(seeds: list[int], x0s: list[np.ndarray], decode, env_id: str, p
           for o in range(n)]
     for _ in range(generations):
         xs = [e.ask() for e in es]
-        per = run(xs)
+        scores = run(xs)
         for o, e in enumerate(es):
-            e.tell(xs[o], [m["composite"] for m in per[o]])
+            e.tell(xs[o], scores[o])
+    if replicas:  # the found schedules on the objects' own episodes (never searched on)
+        own = evaluate(env_id, [(decode(b[0]), s) for b, s in zip(best, seeds, strict=True)], options=options_list)
+        best = [(b[0], b[1], m) for b, m in zip(best, own, strict=True)]
     return best
 
 
+def default_replicas(env_id: str) -> int:
+    """4 noise replicas per object where the env's episodes carry sensor noise apart from the object (its
+    ``sensor_noise``), else 0 (a noiseless episode is the object itself)."""
+    import gymnasium as gym
+
+    env = gym.make(env_id)
+    noisy = bool(getattr(env.unwrapped, "sensor_noise", False))
+    env.close()
+    return 4 if noisy else 0
+
+
 def oracle(env_id: str, seeds: list[int], options_list: list | None, popsize: int, generations: int,
-           generations_two_phase: int, seed: int, switch_range: tuple[float, float], sigma0: float = 0.3) -> dict:
+           generations_two_phase: int, seed: int, switch_range: tuple[float, float], sigma0: float = 0.3,
+           replicas: int | None = None) -> dict:
     from impedance_envs.baselines.tuned import tuned_values
 
+    replicas = default_replicas(env_id) if replicas is None else replicas
+    if not 0 <= replicas <= MAX_REPLICAS:
+        raise ValueError(f"replicas must be in [0, {MAX_REPLICAS}], got {replicas!r}")
     period, duration = env_timing(env_id)
     analog = analog_action(env_id)
     try:
@@ -102,29 +143,35 @@ def oracle(env_id: str, seeds: list[int], options_list: list | None, popsize: in
     n = len(seeds)
     t0 = time.time()
     best_c = lockstep_cma(seeds, [tuned] * n, const, env_id, popsize, generations, seed, sigma0, options_list,
-                          extra=[[analog]] * n)
+                          extra=[[analog]] * n, replicas=replicas)
     t1 = time.time()
     x0 = [np.r_[b[0], b[0], 0.0] for b in best_c]
     best_t = lockstep_cma(seeds, x0, two, env_id, popsize, generations_two_phase, seed + 10_000, sigma0,
-                          options_list)
+                          options_list, replicas=replicas)
     t2 = time.time()
     objects = []
     for o in range(n):
-        (xc, mc), (xt, mt) = best_c[o], best_t[o]
+        (xc, sc, mc), (xt, st, mt) = best_c[o], best_t[o]
+        constant = {"schedule": const(xc), "composite": mc["composite"], "metrics": mc}
         two_phase = {"schedule": two(xt), "composite": mt["composite"], "metrics": mt}
-        if mc["composite"] <= mt["composite"]:  # the constant schedule as a two-phase one
-            two_phase = {"schedule": const(xc), "composite": mc["composite"], "metrics": mc}
+        if replicas:
+            constant["search_composite"], two_phase["search_composite"] = sc, st
+        if sc <= st:  # the constant schedule as a two-phase one (chosen by the search's scores)
+            two_phase = dict(constant)
         objects.append({"seed": int(seeds[o]), "options": (options_list or [None] * n)[o],
-                        "constant": {"schedule": const(xc), "composite": mc["composite"], "metrics": mc},
-                        "two_phase": two_phase})
+                        "constant": constant, "two_phase": two_phase})
     summary = {kind: {"composite": float(np.mean([ob[kind]["composite"] for ob in objects])),
                       "success": float(np.mean([ob[kind]["metrics"].get("success", 0.0) for ob in objects]))}
                for kind in ("constant", "two_phase")}
+    per_candidate = max(1, replicas)
     return {"env": env_id, "env_kwargs": {}, "objects": objects, "summary": summary,
             "search": {"method": "CMA-ES per object (cma)", "seed": seed, "popsize": popsize,
                        "generations_constant": generations, "generations_two_phase": generations_two_phase,
                        "sigma0": sigma0, "switch_range_fraction": list(switch_range),
-                       "episodes": int(n * (2 + popsize * generations) + n * (1 + popsize * generations_two_phase))},
+                       "noise_replicas": replicas,
+                       "episodes": int(n * per_candidate * ((2 + popsize * generations)
+                                                            + (1 + popsize * generations_two_phase))
+                                       + (2 * n if replicas else 0))},
             "wall_time_s": {"constant": round(t1 - t0, 1), "two_phase": round(t2 - t1, 1)},
             "command": "python -m eval.oracle " + " ".join(sys.argv[1:]), "git_commit": _git_commit()}
 
@@ -153,6 +200,9 @@ class Args:
     """CMA-ES seed (object k: seed + k)"""
     switch_range: tuple[float, float] = (0.02, 0.8)
     """switch time range as fractions of the episode: LOW HIGH"""
+    noise_replicas: Annotated[int, at_least(0)] | None = None
+    """search each object on this many other sensor-noise realizations of it (default: 4 where the env has
+    sensor noise, else 0 = the object's own episode)"""
 
 
 def run(a: Args) -> None:
@@ -170,8 +220,10 @@ def run(a: Args) -> None:
     out = Path(a.out)
     output_dir(out.parent, "--out")
     with blame("--env"):
+        if a.noise_replicas is not None and a.noise_replicas > MAX_REPLICAS:
+            raise UsageError(f"--noise-replicas: at most {MAX_REPLICAS}, got {a.noise_replicas}")
         result = oracle(a.env, seeds, options_list, a.popsize, a.generations, a.generations_two_phase, a.search_seed,
-                        (lo, hi))
+                        (lo, hi), replicas=a.noise_replicas)
     out.write_text(json.dumps(result, indent=1) + "\n")
     print(json.dumps({"summary": result["summary"], "wall_time_s": result["wall_time_s"]}))
     print(f"wrote {out}")

@@ -54,10 +54,34 @@ class BatchedSB3VecEnv(VecEnv):
         raise NotImplementedError
 
     def reset(self):
-        obs, _ = self.venv.reset(seed=self._seed)
+        obs, _ = self.venv.reset(seed=self._seed, options=self._batched_options())
         self._seed = None
+        self._reset_options()
         self.reset_infos = [{} for _ in range(self.num_envs)]
         return obs
+
+    def _batched_options(self) -> dict | None:
+        """SB3's per-env ``set_options`` list as the vector env's one options dict: a key must be given to every
+        env, with one value for all (``noise_seed`` may differ per env: it goes as a sequence, one per row)."""
+        per_env = getattr(self, "_options", None) or []
+        if not any(per_env):
+            return None
+        keys = set(per_env[0])
+        out = {}
+        for i, opts in enumerate(per_env):
+            if set(opts) != keys:
+                raise ValueError(f"set_options: env {i} has the keys {sorted(opts)}, env 0 {sorted(keys)}; the "
+                                 "batched env takes the same keys for every env")
+        for key in sorted(keys):
+            values = [opts[key] for opts in per_env]
+            if key == "noise_seed":
+                out[key] = values
+            elif all(v == values[0] for v in values):
+                out[key] = values[0]
+            else:
+                raise ValueError(f"set_options: {key!r} differs between envs; the batched env takes one value for "
+                                 "every env (only 'noise_seed' per env)")
+        return out
 
     def seed(self, seed=None):
         self._seed = seed

@@ -115,10 +115,16 @@ class ARS(_ARS):
         per_direction = self._draw_common_seed(self.n_delta)
         return per_direction + per_direction
 
+    def _generation_options(self) -> list[dict] | None:
+        """Reset options every candidate of this update starts its episodes with (SB3 ``set_options``), or
+        None (none; :class:`train.cmaes.CMAES` draws noise seeds here)."""
+        return None
+
     def evaluate_candidates(self, candidate_weights: th.Tensor, callback, async_eval) -> th.Tensor:
         """Each candidate's return summed over ``n_eval_episodes`` episodes (sb3_contrib's synchronous path;
         the ``+d_k``/``-d_k`` pair on the same objects when ``common_objects``)."""
         seeds = self._candidate_seeds()
+        options = self._generation_options()
         returns = th.zeros(self.pop_size, device=self.device)
         train_policy = copy.deepcopy(self.policy)
         self.ep_info_buffer = []  # the logs show this update's candidates only (as sb3_contrib does)
@@ -126,6 +132,8 @@ class ARS(_ARS):
             train_policy.load_from_vector(candidate_weights[idx].cpu())
             if seeds is not None:
                 self.env.seed(int(seeds[idx]))
+            if options is not None:
+                self.env.set_options(options)
             rewards, lengths = evaluate_policy(
                 train_policy, self.env, n_eval_episodes=self.n_eval_episodes, return_episode_rewards=True,
                 callback=partial(self._count_env_step, callback=callback), warn=False)

@@ -29,6 +29,12 @@ observations. What it changes:
   generation (one extra candidate's episodes), so the policy is never worse than the start on those objects --
   the choice of :func:`eval.tune.cma_search`; on a sharp optimum the mean can sit worse than the best
   candidates around it.
+* ``fresh_noise`` (default off; needs ``fixed_objects``): the fixed objects meet new sensor-noise realizations
+  each generation (the gripper envs' ``noise_seed`` reset option, one seed per env drawn per generation from
+  torch's RNG), common to that generation's candidates. With the noise fixed as well, a search on a noisy env
+  (GripperPosition-v0) also fits the noise of its training episodes, which no new episode repeats. With
+  ``elitist`` the kept candidate is then re-scored with every generation and replaced by whichever scores best
+  in it (scores of different generations are of different noise; one extra candidate's episodes each time).
 * The search state (``m``, ``sigma``, ``C``, the evolution paths) and its own random generator are saved with
   the model, so a resumed run continues the same search bit for bit.
 """
@@ -59,7 +65,8 @@ class CMAES(ARS):
     """CMA-ES over the policy's parameters, candidates of a generation on common objects (module docstring)."""
 
     def __init__(self, policy, env, popsize: int | None = None, sigma0: float = 0.05, common_objects: bool = True,
-                 fixed_objects: bool = False, elitist: bool = False, zero_policy: bool = True,
+                 fixed_objects: bool = False, elitist: bool = False, fresh_noise: bool = False,
+                 zero_policy: bool = True,
                  n_eval_episodes: int | None = None, policy_kwargs: dict[str, Any] | None = None,
                  stats_window_size: int = 100, tensorboard_log: str | None = None, seed: int | None = None,
                  verbose: int = 0, device="cpu", _init_setup_model: bool = True):
@@ -74,7 +81,12 @@ class CMAES(ARS):
         if elitist and not fixed_objects:
             raise ValueError("elitist needs fixed_objects (scores of one fixed object set are comparable across "
                              "generations; with new objects the best candidate is the luckiest)")
-        self.elitist = elitist
+        if not isinstance(fresh_noise, bool):
+            raise ValueError(f"fresh_noise must be true or false, got {fresh_noise!r}")
+        if fresh_noise and not fixed_objects:
+            raise ValueError("fresh_noise needs fixed_objects (with new objects every generation the noise is new "
+                             "too)")
+        self.elitist, self.fresh_noise = elitist, fresh_noise
         self.best_x, self.best_return = None, -math.inf
         self.popsize, self.sigma0, self.fixed_objects = popsize, float(sigma0), bool(fixed_objects)
         self.es = None
@@ -102,7 +114,9 @@ class CMAES(ARS):
         xs = self.es.ask()
         # elitist: the start point is scored once with the first generation (as eval.tune.cma_search does), so
         # the policy is never worse than where the search started on the fixed objects
-        start = [self.weights.cpu().double().numpy()] if self.elitist and self.best_x is None else []
+        # with fresh_noise the kept candidate is re-scored on this generation's noise (fresh_noise, docstring)
+        start = [] if not self.elitist else [self.weights.cpu().double().numpy()] if self.best_x is None \
+            else [self.best_x] if self.fresh_noise else []
         candidates = xs + start
         self.pop_size = len(candidates)
         with th.no_grad():
@@ -110,7 +124,7 @@ class CMAES(ARS):
                                                callback, async_eval)
         self.es.tell(xs, [-float(r) for r in returns[:len(xs)]])
         i = int(th.argmax(returns))
-        if float(returns[i]) > self.best_return:
+        if float(returns[i]) > self.best_return or self.fresh_noise:  # fresh_noise: this generation decides
             self.best_x, self.best_return = np.array(candidates[i], dtype=float), float(returns[i])
         x = self.best_x if self.elitist else self.es.mean
         self.weights = th.as_tensor(x, dtype=self.weights.dtype).clone()
@@ -121,6 +135,14 @@ class CMAES(ARS):
         self.logger.record("rollout/return_best", float(returns.max()))
         self.logger.record("rollout/return_best_so_far", self.best_return)
         self._n_updates += 1
+
+    def _generation_options(self) -> list[dict] | None:
+        """``fresh_noise``: per env ``{"noise_seed": k}``, new for this generation, else None."""
+        if not self.fresh_noise:
+            return None
+        n = self.env.num_envs
+        base = self._draw_common_seed()
+        return [{"noise_seed": base * n + i} for i in range(n)]
 
     def _candidate_seeds(self) -> list[int] | None:
         """One reset seed for the whole generation (common objects; with ``fixed_objects`` the same one for every

@@ -3,7 +3,8 @@
 # scoring (see its docstring): a generation scores `popsize` candidates (None: cma's default 4 + 3 ln n), each
 # for n_eval_episodes episodes (default: n_envs, one batched pass), all on the same objects (common_objects);
 # fixed_objects: the same objects in every generation too; elitist (with fixed_objects): the best candidate
-# scored so far is the policy instead of the search mean;
+# scored so far is the policy instead of the search mean; fresh_noise (with fixed_objects): new sensor-noise
+# realizations of the fixed objects each generation (elitist then re-scores the kept candidate each time);
 # sigma0 is the start step in parameter units. Meta keys as in ppo.yml.
 default:
   n_timesteps: 1000000

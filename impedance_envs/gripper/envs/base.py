@@ -200,6 +200,26 @@ class Task:
         return {"success": False}
 
 
+#: Entropy tag of the sensor-noise streams of ``reset(options={"noise_seed": k})`` (so that no noise seed gives
+#: the stream of a reset seed: ``seeding.np_random(s)`` seeds from ``s`` alone).
+NOISE_STREAM = 0x6E6F697365
+
+
+def check_noise_seed(value, name: str = "options['noise_seed']") -> int:
+    """``value`` as a noise seed (an integer >= 0; bools refused), else ValueError naming ``name``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
+    return int(value)
+
+
+def noise_rng(noise_seed) -> np.random.Generator:
+    """The generator of an episode's sensor noise under ``reset(options={"noise_seed": k})``: the object is
+    drawn from the reset seed as without the option, the noise from ``k`` instead (the same object under other
+    noise realizations, e.g. for :mod:`eval.oracle`, which must not search on the evaluated episode's noise).
+    No effect when the sensor is noiseless."""
+    return np.random.default_rng([NOISE_STREAM, check_noise_seed(noise_seed)])
+
+
 class GripperCore:
     """N grippers and their task state as arrays, stepped by :mod:`~impedance_envs.gripper.envs.kernel`."""
 
@@ -392,6 +412,13 @@ class GripperCore:
 
     # --- reset and step ---
     def reset_row(self, i: int, rng: np.random.Generator, options: dict | None) -> None:
+        """Start row ``i``'s next episode from ``rng`` (the object, then the sensor noise), or with ``options``
+        (the task's keys, and ``noise_seed``: :func:`noise_rng`)."""
+        noise_seed = None
+        if options and "noise_seed" in options:
+            options = dict(options)
+            noise_seed = check_noise_seed(options.pop("noise_seed"))
+            options = options or None
         episode = self.task.sample(rng, options)
         self.episodes[i] = episode
         self.AUX[i] = 0.0
@@ -406,7 +433,9 @@ class GripperCore:
                               physics_step_for(self.params, ball, self.period, max_step=self.task.max_physics_step))
         if self.params.sensor_noise_rms > 0:
             sigma = self.params.sensor_noise_rms
-            self.NOISE_EP[i] = rng.normal(0.0, sigma, size=(self.noise_rows, 2))
+            self.NOISE_EP[i] = rng.normal(0.0, sigma, size=(self.noise_rows, 2))  # always drawn: rng's stream
+            if noise_seed is not None:  # stays that of the seed, whatever the option
+                self.NOISE_EP[i] = noise_rng(noise_seed).normal(0.0, sigma, size=(self.noise_rows, 2))
         self._observe_reset(self.X[i], self.AUX[i], self.P[i], self.SS[i], self.SC[i], self.BASE[i], self.APPLIED[i],
                          self.k, self.TASK[i], self.NOISE_EP[i], self.HIST[i], self.OBS[i], self.INFO[i],
                          self.SCRATCH[i], self.OUT[i])
@@ -578,7 +607,13 @@ class GripperEnv(_Common, gym.Env):
     @property
     def reset_option_keys(self) -> tuple:
         """The keys ``reset(options=...)`` accepts (see the task's docstring)."""
-        return self.core.task.option_keys
+        return self.core.task.option_keys + ("noise_seed",)
+
+    @property
+    def sensor_noise(self) -> bool:
+        """Whether episodes carry sensor noise, drawn apart from the object under ``options["noise_seed"]``
+        (:func:`noise_rng`; tools that must not see an episode's own noise, such as :mod:`eval.oracle`, ask)."""
+        return self.core.params.sensor_noise_rms > 0
 
     @property
     def episode(self) -> dict | None:
@@ -704,8 +739,15 @@ class GripperVectorEnv(_Common, VectorEnv):
         mask = options.pop("reset_mask", None)
         opts = options
         rows = range(self.num_envs) if mask is None else np.flatnonzero(mask)
+        per_row = None  # noise_seed: one for every reset row, or a sequence of num_envs (row i takes entry i)
+        if isinstance(opts.get("noise_seed"), (list, tuple, np.ndarray)):
+            per_row = list(opts.pop("noise_seed"))
+            if len(per_row) != self.num_envs:
+                raise ValueError(f"options['noise_seed'] as a sequence must have {self.num_envs} entries (one per "
+                                 f"env), got {len(per_row)}")
         for i in rows:
-            self.core.reset_row(i, self._rngs[i], opts or None)
+            row_opts = opts if per_row is None else {**opts, "noise_seed": per_row[i]}
+            self.core.reset_row(i, self._rngs[i], row_opts or None)
             self._needs_reset[i] = False
         self._any_needs_reset = bool(self._needs_reset.any())
         return self.core.OBS.astype(np.float32), {"privileged": self.core.privileged_batch()}

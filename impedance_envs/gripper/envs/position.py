@@ -198,6 +198,10 @@ class GripperPositionEnv(GripperEnv):
     ## Starting State
     Left finger at rest at U(``start_range`` = (-3.175, -0.5) cm), right mirrored independently; targets
     U(``target_range`` = (-3.175, -0.2) cm) likewise. ``reset(options={"start": (l, r), "target": (l, r)})``.
+    The sensor noise is drawn from the reset seed after the targets; ``reset(seed=s, options={"noise_seed": k})``
+    keeps seed s's start and targets and draws the noise from k instead (an integer >= 0; the vector env takes
+    one per row as a sequence): the same episode under another noise realization (``eval.oracle`` searches on
+    such replicas, never on the evaluated episode's own noise).
 
     ## Episode End
     Truncation after ``duration`` (0.2 s, 200 steps); termination if the simulation diverges.
