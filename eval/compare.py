@@ -35,7 +35,7 @@ import impedance_envs  # noqa: F401  (registers the ids)
 from agents.policies import find_vecnormalize, load_agent  # noqa: F401  (find_vecnormalize: re-export)
 from agents.wrappers import apply_wrappers
 from impedance_envs._cli import UsageError, blame, output_dir, run_cli
-from impedance_envs.registry import ENVS, Composite
+from impedance_envs.registry import ENVS, Composite, composite_score
 
 #: env id -> baseline name -> ("module:Class", env kwargs it needs): the records' ``baselines``
 #: (:class:`impedance_envs.registry.EnvRecord` says how a baseline is built).
@@ -316,25 +316,6 @@ GUARD_MARGINS = {r.id: dict(r.guard_margins) for r in ENVS if r.guard_margins}
 #: Composite score per env, lower is better (the records' ``composite``, defined in
 #: :class:`impedance_envs.registry.EnvRecord`).
 COMPOSITE: dict[str, Composite] = {r.id: r.composite for r in ENVS if r.composite is not None}
-
-
-def composite_score(env_id: str, metrics: dict) -> float:
-    """The composite score (the record's ``composite``) of one episode's metrics (lower is better; diverged = the
-    worst)."""
-    _, terms = COMPOSITE[env_id]
-    if metrics.get("diverged"):
-        return float(sum(cap for _, _, cap in terms))
-    total = 0.0
-    for name, scale, cap in terms:
-        if name.startswith("1-"):
-            v = 1.0 - float(metrics[name[2:]])
-        else:
-            v = metrics.get(name)
-            if v is None:
-                raise KeyError(f"composite score of {env_id} needs the metric {name!r}")
-            v = float(v)
-        total += cap if not math.isfinite(v) else min(abs(v) / scale, cap)
-    return float(total)
 
 
 def headroom(results: dict, analog: str = "analog", oracle: str = "oracle") -> dict[str, dict]:

@@ -41,9 +41,10 @@ class EnvRecord:
     * ``composite`` -- the composite score, lower is better: the sum over the terms of min(|metric| / scale,
       cap) (a term "1-<metric>" uses 1 - metric, so a failed episode pays 1; inf counts as the cap); a
       diverged episode scores every cap, the worst total. Scales are the tolerances the env's success uses or
-      its default episode duration (settle times). One definition used by eval.tune (the tuned baseline's
-      objective), eval.oracle (the per-object search), the report (``composite`` row, headroom) and
-      tests/test_learning_tasks.py;
+      its default episode duration (settle times). One definition (:func:`composite_score`) used by eval.tune
+      (the tuned baseline's objective), eval.oracle (the per-object search), the report (``composite`` row,
+      headroom), GripperPosition-v0's reward (its terminal ``composite`` term settles the return to minus
+      this score) and tests/test_learning_tasks.py;
     * ``batched_adapter`` -- "module:function(env_id, n_envs, seed, **env_kwargs)" building the SB3 VecEnv over
       the env's own batched VectorEnv (the env package owns the adapter; SB3 needs same-step autoreset).
     """
@@ -182,3 +183,25 @@ if len(BY_ID) != len(ENVS):
 def record(env_id: str) -> EnvRecord | None:
     """The record of ``env_id``, or None for an env outside the registry (e.g. Gymnasium's Pendulum-v1)."""
     return BY_ID.get(env_id)
+
+
+def composite_score(env_id: str, metrics: dict) -> float:
+    """The composite score (the record's ``composite``) of one episode's metrics (lower is better; diverged = the
+    worst, the sum of the caps)."""
+    composite = BY_ID[env_id].composite
+    if composite is None:
+        raise KeyError(f"{env_id} has no composite score")
+    _, terms = composite
+    if metrics.get("diverged"):
+        return float(sum(cap for _, _, cap in terms))
+    total = 0.0
+    for name, scale, cap in terms:
+        if name.startswith("1-"):
+            v = 1.0 - float(metrics[name[2:]])
+        else:
+            v = metrics.get(name)
+            if v is None:
+                raise KeyError(f"composite score of {env_id} needs the metric {name!r}")
+            v = float(v)
+        total += cap if not math.isfinite(v) else min(abs(v) / scale, cap)
+    return float(total)

@@ -133,6 +133,36 @@ def test_compare_replays_the_oracle_and_reports_headroom(tmp_path):
                      plot_objects=0, out=str(tmp_path / "other")))
 
 
+def test_oracle_searches_a_noisy_env_on_other_noise_realizations_of_each_object():
+    """GripperPosition-v0 carries sensor noise: the oracle scores candidates on replicas of the object under
+    other noise seeds (``search_composite`` their mean) and reports the chosen schedule on the object's own
+    episode, which eval.tune's rollout of that schedule reproduces; noiseless envs search on the episode."""
+    from eval.oracle import default_replicas, oracle, replica_options
+    from eval.tune import evaluate
+
+    env_id = "impedance_envs/GripperPosition-v0"
+    assert default_replicas(env_id) == 4 and default_replicas("impedance_envs/GripperGrasp-v0") == 0
+    assert replica_options(5, {"target": (-0.01, 0.01)}, 2) == [
+        {"target": (-0.01, 0.01), "noise_seed": 320}, {"target": (-0.01, 0.01), "noise_seed": 321}]
+    seeds = [5_000_000, 5_000_001]
+    res = oracle(env_id, seeds, None, popsize=4, generations=1, generations_two_phase=1, seed=0,
+                 switch_range=(0.02, 0.8), replicas=2)
+    assert res["search"]["noise_replicas"] == 2
+    for entry in res["objects"]:
+        for kind in ("constant", "two_phase"):
+            got = entry[kind]
+            own = evaluate(env_id, [(got["schedule"], entry["seed"])])[0]
+            assert got["composite"] == pytest.approx(own["composite"], abs=1e-12)
+            reps = evaluate(env_id, [(got["schedule"], entry["seed"])] * 2,
+                            options=replica_options(entry["seed"], None, 2))
+            assert got["search_composite"] == pytest.approx(np.mean([m["composite"] for m in reps]), abs=1e-12)
+            assert got["search_composite"] != got["composite"]  # other noise, another score
+        assert entry["two_phase"]["search_composite"] <= entry["constant"]["search_composite"]
+    with pytest.raises(ValueError, match="replicas"):
+        oracle(env_id, seeds, None, popsize=4, generations=1, generations_two_phase=1, seed=0,
+               switch_range=(0.02, 0.8), replicas=65)
+
+
 def test_contact_switched_schedule_switches_when_the_supervisor_finds_the_object():
     """eval.tune's ``contact`` schedule in the batched rollout == a single env stepped by hand that switches to
     action2 on the step after its supervisor's ``CS.HAS_WIDTH`` is set (metrics equal to float rounding); with
@@ -217,7 +247,7 @@ def test_an_agents_return_is_of_the_task_reward_not_its_training_reward(tmp_path
     keep = [{"observation_subset": {"keep": ["target1", "target2"]}}]
     argv = ["--env", env_id, "--algo", "cmaes", "--run-dir", str(tmp_path / "run"), "--total-timesteps", "240",
             "--n-envs", "2", "--no-progress-bar", "--hp", "popsize=2", "sigma0=0.1",
-            "env_kwargs={duration: 0.02, reward_weights: {position: 0.0, chatter: 0.0}}",
+            "env_kwargs={duration: 0.02, reward_weights: {position: 0.0, chatter: 0.0, composite: 0.0}}",
             "wrappers=[{observation_subset: {keep: [target1, target2]}}, {composite_penalty: {weight: 1.0}}]"]
     train(*parse_args(argv))
     res = compare(Args(env=env_id, policies=["analog", str(tmp_path / "run" / "final.zip")], n_objects=2, seed=11,

@@ -171,6 +171,82 @@ def test_reset_options_fix_object_and_target():
         env.reset(options={"colour": 1})
 
 
+def _position_rollout(env, seed, options=None, steps=40):
+    obs, _ = env.reset(seed=seed, options=options)
+    rows = [obs] + [env.step(np.zeros(5, np.float32))[0] for _ in range(steps)]
+    return np.array(rows), np.array(env.unwrapped.core.TASK[0, :2]), env.unwrapped.core.NOISE_EP[0].copy()
+
+
+def test_noise_seed_keeps_the_object_and_redraws_only_the_sensor_noise():
+    """``options={"noise_seed": k}``: the start and targets of the reset seed, another noise sequence (the same
+    for the same k), the reset seed's random stream afterwards as without the option; per row in the vector
+    env; no effect without sensor noise; bad values name the option."""
+    env = _make("impedance_envs/GripperPosition-v0")
+    assert env.unwrapped.sensor_noise and "noise_seed" in env.unwrapped.reset_option_keys
+    obs0, task0, noise0 = _position_rollout(env, 3)
+    obs7, task7, noise7 = _position_rollout(env, 3, {"noise_seed": 7})
+    again, _, noise7b = _position_rollout(env, 3, {"noise_seed": 7})
+    _, _, noise8 = _position_rollout(env, 3, {"noise_seed": 8})
+    np.testing.assert_array_equal(task0, task7)
+    np.testing.assert_array_equal(obs0[0, 18:20], obs7[0, 18:20])  # the observed targets
+    np.testing.assert_array_equal(again, obs7)
+    np.testing.assert_array_equal(noise7, noise7b)
+    assert not np.array_equal(noise0, noise7) and not np.array_equal(noise7, noise8)
+    # the measured positions differ by the noise only: its rms is 1.3 um at 90 dB (GripperParams.sensor_noise_rms)
+    sigma = env.unwrapped.core.params.sensor_noise_rms
+    assert sigma == pytest.approx(0.038 / (2 * math.sqrt(2)) * 10 ** (-90 / 20), rel=0.01)
+    assert 0 < np.abs(obs0[1:, :2] - obs7[1:, :2]).max() * 0.03175 < 10 * sigma
+    assert np.std(noise7) == pytest.approx(sigma, rel=0.1)
+    # the option does not consume the reset seed's stream: the next episode (autoreset) is the same
+    vec = gym.make_vec("impedance_envs/GripperPosition-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                       duration=0.003)
+    firsts = []
+    for opts in (None, {"noise_seed": [7, 8]}):
+        vec.reset(seed=[3, 3], options=opts)
+        if opts:  # row i took noise seed i's entry, as the single env does
+            short = _make("impedance_envs/GripperPosition-v0", duration=0.003)
+            short.reset(seed=3, options={"noise_seed": 8})
+            np.testing.assert_array_equal(vec.unwrapped.core.NOISE_EP[1], short.unwrapped.core.NOISE_EP[0])
+        for _ in range(4):  # 3 steps end the episode; the 4th is the NEXT_STEP reset
+            vec.step(np.zeros((2, 5), np.float32))
+        firsts.append(vec.unwrapped.core.TASK[:, :2].copy())
+    np.testing.assert_array_equal(firsts[0], firsts[1])
+    with pytest.raises(ValueError, match="2 entries"):
+        vec.reset(seed=0, options={"noise_seed": [1, 2, 3]})
+    for bad in (-1, True, 1.5, "3"):
+        with pytest.raises(ValueError, match=r"options\['noise_seed'\]"):
+            env.reset(seed=0, options={"noise_seed": bad})
+    grasp = _make("impedance_envs/GripperGrasp-v0")
+    assert not grasp.unwrapped.sensor_noise
+    runs = []
+    for opts in (None, {"noise_seed": 5}):
+        grasp.reset(seed=1, options=opts)
+        runs.append([grasp.step(np.zeros(5, np.float32))[0] for _ in range(20)])
+    np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_sb3_adapter_passes_set_options_with_a_noise_seed_per_env():
+    venv = make_sb3_vec_env("impedance_envs/GripperPosition-v0", n_envs=2, seed=0, duration=0.003)
+    venv.seed(3)
+    venv.set_options([{"noise_seed": 7}, {"noise_seed": 8}])
+    venv.reset()
+    core = venv.venv.unwrapped.core
+    single = _make("impedance_envs/GripperPosition-v0", duration=0.003)
+    for i, k in enumerate((7, 8)):
+        single.reset(seed=3 + i, options={"noise_seed": k})
+        np.testing.assert_array_equal(core.NOISE_EP[i], single.unwrapped.core.NOISE_EP[0])
+    venv.seed(3)
+    venv.reset()  # the options were for one reset (SB3's semantics)
+    single.reset(seed=3)
+    np.testing.assert_array_equal(core.NOISE_EP[0], single.unwrapped.core.NOISE_EP[0])
+    venv.set_options([{"noise_seed": 1, "target": (-0.01, 0.01)}, {"noise_seed": 2, "target": (-0.02, 0.02)}])
+    with pytest.raises(ValueError, match="'target' differs"):
+        venv.reset()
+    venv.set_options([{"noise_seed": 1}, {}])
+    with pytest.raises(ValueError, match="same keys"):
+        venv.reset()
+
+
 def test_sampled_objects_cover_the_issue_ranges():
     env = GripperGraspEnv()
     balls = []

@@ -176,18 +176,11 @@ def test_untouched_first_impact_is_worse_than_any_touch():
     assert composite_score(GRASP, {**base, "first_impact_error": 0.5, "diverged": True}) == pytest.approx(16.0)
 
 
-_POSITION_MISORDERED = pytest.mark.xfail(
-    strict=True, reason="GripperPosition's reward is not aligned with its composite yet: chatter costs 0.01 per switch "
-    "and the position term's scale is 1 cm (composite: 0.1 mm); the per-object oracle ranks at or below the tuned "
-    "constant by return (agents/zoo/GripperPosition-v0, closing note). Strict: the fix shows as a failure to remove it")
-
-
 @pytest.mark.parametrize("env_id,seeds,worst", [
     (GRASP, SEEDS[:4], "never_touch"),
     # held-out objects (the report's first four): on training objects the tuned constant is already the oracle's
     # best at this budget, so the two would tie; nothing is chosen on these objects here
-    pytest.param("impedance_envs/GripperPosition-v0", list(range(5_000_000, 5_000_004)), "analog",
-                 marks=_POSITION_MISORDERED)])
+    ("impedance_envs/GripperPosition-v0", list(range(5_000_000, 5_000_004)), "analog")])
 def test_return_orders_policies_as_the_composite_score(env_id, seeds, worst):
     """analog, tuned, the two-phase oracle (and on Grasp a never-touch policy): the return ranks them as the
     composite score does, the oracle first and ``worst`` last."""

@@ -237,6 +237,29 @@ def test_cmaes_elitist_scores_the_start_point_so_it_never_ends_worse_than_it(tmp
     assert again[0] == pytest.approx(model.best_return, rel=1e-6)
 
 
+def test_cmaes_fresh_noise_meets_the_fixed_objects_under_new_noise_each_generation(tmp_path):
+    """``fresh_noise`` on the noisy GripperPosition-v0: a generation's candidates share one noise realization
+    (the same policy returns exactly the same), the next generation meets the same objects under other noise
+    (returns differ, by less than between objects: 1e-3 of the return here), and the elitist kept candidate is
+    re-scored each generation (one extra candidate's episodes every generation, not only the first)."""
+    from train.train import build_model, parse_args, resolve_config
+
+    hp = ["init_action=tuned", "n_envs=3", "popsize=4", "fixed_objects=true", "elitist=true", "fresh_noise=true",
+          "env_kwargs={duration: 0.03}"]
+    config = resolve_config(parse_args(["--env", "impedance_envs/GripperPosition-v0", "--algo", "cmaes", "--seed",
+                                        "3", "--hp", *hp])[0])
+    model = build_model(config, tmp_path)
+    _, callback = model._setup_learn(100, None)
+    model.pop_size = 4
+    first, second = (model.evaluate_candidates(model.weights.repeat(4, 1), callback, None).numpy() for _ in "12")
+    assert len(set(first.tolist())) == 1 and len(set(second.tolist())) == 1
+    assert first[0] != second[0] and abs(first[0] - second[0]) < 1e-3 * abs(first[0])
+    model = build_model(config, tmp_path / "learn")
+    model.learn(3 * 5 * 3 * 30)  # three generations of 4 candidates + the kept one, 3 envs x 30 steps
+    assert model._n_updates == 3 and model.num_timesteps == 3 * 5 * 3 * 30
+    assert np.array_equal(model.weights.double().numpy(), model.best_x.astype(np.float32).astype(float))
+
+
 def test_init_action_refuses_another_action_parametrization(capsys):
     from train.train import main
 

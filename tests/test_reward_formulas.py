@@ -22,6 +22,7 @@ from impedance_envs.gripper import dynamics as dyn
 from impedance_envs.rcc.deburr import DeburrParams
 from impedance_envs.rcc.envs import H_N_MAX, RccContactEnv, RccDeburrEnv
 from impedance_envs.rcc.model import driving_map
+from impedance_envs.registry import composite_score
 
 #: registered id -> the test functions below that check its reward formula (tests/test_registered_envs.py
 #: fails for a registered id missing here)
@@ -48,7 +49,7 @@ FORCE_TASKS = {
                                                w=dict(force=1.0, overshoot=1.0, centering=0.1, chatter=0.002,
                                                       diverged=100.0)),
 }
-POSITION_W = dict(position=1.0, chatter=0.01, diverged=100.0)
+POSITION_W = dict(position=1.0, chatter=0.01, composite=1.0, diverged=100.0)
 POSITION_SCALE = 0.01  # 1 cm
 
 #: off centre by 6 mm so that the two fingers touch at different times (the left- and right-finger forces
@@ -121,20 +122,28 @@ class _FirstImpact:
         return before < 2 and self.state == 2
 
 
-def _expected_gripper_terms(env_id, info, states, forces, faces, target, diverged, n, done=False, impact=None):
-    """The documented terms of one step (n steps per episode; ``done``: the episode's last step); on the step
-    that diverges the period is discarded (docstring): the terms are those of the last finite state (its contact
-    force as the peak, no switches, no impact term)."""
+def _expected_gripper_terms(env_id, info, states, forces, faces, target, diverged, n, done=False, impact=None,
+                            paid=0.0):
+    """The documented terms of one step (n steps per episode; ``done``: the episode's last step; ``paid``: the
+    per-step terms of the episode's earlier steps); on the step that diverges the period is discarded
+    (docstring): the terms are those of the last finite state (its contact force as the peak, no switches, no
+    impact term)."""
     if diverged:
         switches, peak = 0, max(info["privileged"]["contact_force"])
     else:
         switches, peak = faces.count(states), float(forces.max())
     if env_id == "impedance_envs/GripperPosition-v0":
         x1, x2 = info["privileged"]["finger_position"]
-        return {"reward_position": -POSITION_W["position"] * min((abs(x1 - target[0]) + abs(x2 - target[1]))
-                                                                 / POSITION_SCALE, 2.0) / n,
-                "reward_chatter": -POSITION_W["chatter"] * switches,
-                "reward_diverged": -POSITION_W["diverged"] if diverged else 0.0}
+        terms = {"reward_position": -POSITION_W["position"] * min((abs(x1 - target[0]) + abs(x2 - target[1]))
+                                                                  / POSITION_SCALE, 2.0) / n,
+                 "reward_chatter": -POSITION_W["chatter"] * switches,
+                 "reward_composite": 0.0,
+                 "reward_diverged": -POSITION_W["diverged"] if diverged else 0.0}
+        if done or diverged:  # settles the return to minus the composite score of the episode's metrics
+            this = terms["reward_position"] + terms["reward_chatter"]
+            terms["reward_composite"] = POSITION_W["composite"] * (
+                -composite_score(env_id, info["metrics"]) - paid - this)
+        return terms
     spec = FORCE_TASKS[env_id]
     w = spec["w"]
     fl, fr = info["privileged"]["contact_force"]
@@ -187,14 +196,18 @@ def test_gripper_reward_terms_follow_the_docstring(env_id):
     rng = np.random.default_rng(0)
     seen = {}
     asym = 0.0
+    paid = ret = 0.0
     for k in range(10_000):
         # the analog baseline (zero residual) alternating with random gain schedules
         a = np.zeros(env.action_space.shape, np.float32) if (k // 20) % 2 == 0 else \
             rng.uniform(-1, 1, env.action_space.shape).astype(np.float32)
         _, r, term, trunc, info, states, forces = _step_recorded(env, a)
         assert not term
-        expected = _expected_gripper_terms(env_id, info, states, forces, faces, target, False, n, trunc, impact)
+        expected = _expected_gripper_terms(env_id, info, states, forces, faces, target, False, n, trunc, impact,
+                                           paid)
         _assert_terms(info, r, expected, f"{env_id} step {k}")
+        paid += sum(v for name, v in expected.items() if name not in ("reward_composite", "reward_diverged"))
+        ret += r
         for name, v in expected.items():
             seen[name] = min(seen.get(name, 0.0), v)
         fl, fr = info["privileged"]["contact_force"]
@@ -206,6 +219,8 @@ def test_gripper_reward_terms_follow_the_docstring(env_id):
     assert all(v < 0 for name, v in seen.items() if name != "reward_diverged"), seen
     if env_id != "impedance_envs/GripperPosition-v0":
         assert asym > 0.5 * target  # the fingers' forces differ: the force term must use their mean
+    else:  # the return is minus the composite score, to rounding
+        assert ret == pytest.approx(-composite_score(env_id, info["metrics"]), rel=1e-12)
 
 
 #: gear teeth of 1e12 N/m on the 23 g armature: omega*h = 130 at the 20 us physics step, far past RK4's
@@ -223,12 +238,15 @@ def test_gripper_divergence_is_penalized_and_terminates(env_id):
     faces = _GearFaces(env.unwrapped.params)
     impact = _FirstImpact()
     n = env.unwrapped.core.n_steps
+    paid = 0.0
     for k in range(100):
         prev = env.unwrapped.core.X[0].copy()
         obs, r, term, trunc, info, states, forces = _step_recorded(env, np.zeros(env.action_space.shape, np.float32))
         diverged = bool(term)
-        expected = _expected_gripper_terms(env_id, info, states, forces, faces, target, diverged, n, trunc, impact)
+        expected = _expected_gripper_terms(env_id, info, states, forces, faces, target, diverged, n, trunc, impact,
+                                           paid)
         _assert_terms(info, r, expected, f"{env_id} step {k}")
+        paid += sum(v for name, v in expected.items() if name not in ("reward_composite", "reward_diverged"))
         if term or trunc:
             break
     assert term and not trunc and info["metrics"]["diverged"] and not info["metrics"]["success"]

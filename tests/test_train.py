@@ -276,7 +276,9 @@ def test_cmaes_refuses_a_bad_population_or_step(tmp_path):
                       (["sigma0=-0.1"], "--hp sigma0=-0.1: sigma0 must be a finite number > 0"),
                       (["fixed_objects=true", "common_objects=false"], "fixed_objects needs common_objects"),
                       (["elitist=true"], "elitist needs fixed_objects"),
-                      (["elitist=1", "fixed_objects=true"], "elitist must be true or false, got 1")):
+                      (["elitist=1", "fixed_objects=true"], "elitist must be true or false, got 1"),
+                      (["fresh_noise=true"], "fresh_noise needs fixed_objects"),
+                      (["fresh_noise=1", "fixed_objects=true"], "fresh_noise must be true or false, got 1")):
         config = resolve_config(parse_args(["--env", "impedance_envs/GripperGrasp-v0", "--algo", "cmaes", "--hp",
                                             "n_envs=2", *hp])[0])
         with pytest.raises(UsageError, match=match):

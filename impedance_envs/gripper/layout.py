@@ -71,10 +71,11 @@ K = layout("Config", "H NSUB TASK GAIN_BITS CMD_LSB BMAX CMAX EMAX FMAX AMIN DMA
            "VSCALE ASCALE FSCALE DURATION PRIV W0 W1 W2 W3 W4 POS_SCALE CENTER_SCALE NOISE")
 
 #: Per-env task vector: targets, step count and end, diverged flag, the first impact (state, side, time, peak;
-#: copied from the integrator's ``dynamics.A_FI_*``), and this env's physics step [s], substeps per agent
-#: period, control-sample hold and sensor-noise hold [steps] (set at reset, per object).
+#: copied from the integrator's ``dynamics.A_FI_*``), this env's physics step [s], substeps per agent
+#: period, control-sample hold and sensor-noise hold [steps] (set at reset, per object), and the episode's sum
+#: of the task's per-step reward terms so far (what a task's terminal term settles, ``Task.terminal_term``).
 T = layout("Task", "TARGET_FORCE TARGET1 TARGET2 STEP DONE DIVERGED FI_STATE FI_SIDE FI_TIME FI_PEAK "
-           "H NSUB HOLD NOISE_HOLD")
+           "H NSUB HOLD NOISE_HOLD REW_SUM")
 
 #: Per-step episode history (row k: after agent step k; row 0: at reset).
 H = layout("History", "TIME FL FR XB X1 X2 SWITCHES PEAK U1 U2")

@@ -25,6 +25,7 @@ from impedance_envs.gripper.control import N_CTF_CONFIG, N_CTF_STATE, PAPER_ACCE
 from impedance_envs.gripper.layout import (ACT, INFO, KIND, N_OBS_COMMON, N_PRIVILEGED, N_REWARD, SLOT, H, K, R, T,
                                             pack)
 from impedance_envs.gripper.params import TRAVEL, Gains, GripperParams
+from impedance_envs.registry import composite_score
 
 #: Physics step of the envs: "auto" chooses it per episode from the object (:func:`physics_step_for`); a
 #: number [s] fixes it for every episode.
@@ -172,6 +173,13 @@ class Task:
     default_weights: tuple
     task_obs: tuple  # names of the task entries after the common 18 (the last one "time")
     option_keys: tuple = ()  # the keys reset(options=...) accepts
+    #: the reward term paid once, at the end of an episode, that settles the return to minus the env's composite
+    #: score (:func:`impedance_envs.registry.composite_score` of the episode's metrics): w * (-composite - the
+    #: per-step terms paid), so with weight 1 the return is exactly -composite (+ the divergence penalty) and
+    #: the per-step terms only shape it; None: no such term
+    terminal_term: str | None = None
+    #: the registered id whose composite score the terminal term settles to
+    composite_env: str | None = None
     #: scale of the contact forces in the observation (the task's own target force and the privileged forces)
     force_scale: float = 20.0
     #: scales of the position and centring reward terms [m] (``K.POS_SCALE``, ``K.CENTER_SCALE``)
@@ -296,6 +304,7 @@ class GripperCore:
                     raise ValueError(f"reward_weights[{name!r}] must be a finite number, got {w!r}")
                 by_slot[slot] = w
         self.term_slots = [(f"reward_{name}", slot) for slot, name in enumerate(task.reward_terms) if name]
+        self._terminal_slot = task.reward_terms.index(task.terminal_term) if task.terminal_term else None
         return by_slot
 
     def _config(self, h0: float, common_mode_acceleration: bool, privileged_obs: bool,
@@ -503,6 +512,15 @@ class GripperCore:
             return np.zeros((self.n, self.n_act), dtype=np.float32)
         return self.encode(self.BASE)
 
+    def terminal_reward(self, i: int, metrics: dict) -> float:
+        """Row ``i``'s terminal term (:attr:`Task.terminal_term`) at the end of its episode with ``metrics``
+        (0 without one): ``w * (-composite - the per-step terms paid)``."""
+        slot = self._terminal_slot
+        if slot is None:
+            return 0.0
+        w = self.k[K.W0 + slot]
+        return float(w * (-composite_score(self.task.composite_env, metrics) - self.TASK[i, T.REW_SUM])) if w else 0.0
+
     def metrics(self, i: int) -> dict:
         n = int(self.TASK[i, T.STEP])
         m = self.task.metrics(self.HIST[i, : n + 1], self.TASK[i], n)
@@ -597,6 +615,7 @@ class GripperEnv(_Common, gym.Env):
         self.core, self.observation_space, self.action_space = self._build(1, False, kwargs)
         self._act_shape = self.action_space.shape
         self._names = self.core.term_slots
+        self._terminal_name = f"reward_{self.core.task.terminal_term}"
         self._renderer = None
         self._trace: list | None = None
 
@@ -644,11 +663,16 @@ class GripperEnv(_Common, gym.Env):
         info = {name: r[slot] for name, slot in self._names}  # (cheaper than dict(zip(...)))
         info["privileged"] = _privileged(r, core.episodes[0].get("ball_dict"))
         truncated = False
+        reward = sum(r[:N_REWARD])
         if core.DONE[0]:
             info["metrics"] = core.metrics(0)
             truncated = not terminated
+            if core._terminal_slot is not None:  # the task's terminal term (Task.terminal_term)
+                extra = core.terminal_reward(0, info["metrics"])
+                info[self._terminal_name] += extra
+                reward += extra
         # a fresh float32 array: an observation returned earlier is never changed by a later step
-        return obs.astype(np.float32), sum(r[:N_REWARD]), terminated, truncated, info
+        return obs.astype(np.float32), reward, terminated, truncated, info
 
     def baseline_action(self) -> np.ndarray:
         """The action that applies the analog baseline for the next period (zeros in residual mode)."""
@@ -726,6 +750,7 @@ class GripperVectorEnv(_Common, VectorEnv):
         self._needs_reset = np.zeros(self.num_envs, dtype=bool)
         self._any_needs_reset = False  # _needs_reset.any(), kept beside it (a numpy call less per step)
         self._names = self.core.term_slots
+        self._terminal_name = f"reward_{self.core.task.terminal_term}"
 
     def reset(self, *, seed: int | list | None = None, options: dict | None = None):
         if seed is not None:
@@ -781,6 +806,11 @@ class GripperVectorEnv(_Common, VectorEnv):
             self._any_needs_reset = False
         if finished.size:
             metrics = {i: core.metrics(i) for i in finished}
+            if core._terminal_slot is not None:  # the task's terminal term (Task.terminal_term)
+                for i in finished:
+                    extra = core.terminal_reward(i, metrics[i])
+                    rewards[i] += extra
+                    info[self._terminal_name][i] += extra
             keys = list(next(iter(metrics.values())).keys())
             info["metrics"] = {key: np.array([metrics[i][key] if i in metrics else np.nan
                                               for i in range(self.num_envs)], dtype=float) for key in keys}

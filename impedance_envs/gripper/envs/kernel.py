@@ -237,6 +237,8 @@ def _step_one(x, aux, p, ss, sc, base, applied, act, slots, kinds, p0, p1, k, ta
         transport.reward(x, task, k, fl, fr, peak, switches, fi_before, done, diverged, inv_n, rew)
     else:
         position.reward(x, task, k, fl, fr, peak, switches, fi_before, done, diverged, inv_n, rew)
+    for i in range(REW_DIVERGED):
+        task[T.REW_SUM] += rew[i]
     if diverged:
         rew[REW_DIVERGED] = -k[K.W0 + REW_DIVERGED]
     _write_info(x, out, task, info)

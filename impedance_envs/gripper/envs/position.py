@@ -17,8 +17,9 @@ from impedance_envs.gripper.layout import CF, TASK_POSITION, H, K, S, T, observa
 from impedance_envs.gripper.metrics import settle_time
 from impedance_envs.gripper.params import FULLY_OPEN, TRAVEL, GripperParams
 
-REWARD_TERMS = ("position", "chatter", None, None, "diverged")
-#: Reward slots of GripperPosition-v0 (``REW.POSITION``, ``REW.CHATTER``, ``REW.DIVERGED``).
+REWARD_TERMS = ("position", "chatter", "composite", None, "diverged")
+#: Reward slots of GripperPosition-v0 (``REW.POSITION``, ``REW.CHATTER``, ``REW.COMPOSITE`` (paid in Python at the
+#: episode's end: ``Task.terminal_term``), ``REW.DIVERGED``).
 REW = reward_slots(REWARD_TERMS)
 #: Observation of GripperPosition-v0: the common entries, the two target positions, the time, the privileged.
 OBS = observation_layout("TARGET1", "TARGET2")
@@ -52,7 +53,9 @@ class PositionTask(Task):
     task_id = TASK_POSITION
     default_duration = 0.2
     reward_terms = REWARD_TERMS
-    default_weights = (1.0, 0.01, 0.0, 0.0, 100.0)
+    default_weights = (1.0, 0.01, 1.0, 0.0, 100.0)
+    terminal_term = "composite"
+    composite_env = "impedance_envs/GripperPosition-v0"
     task_obs = ("target_left", "target_right", "time")
     option_keys = ("start", "target")  # reset(options=...) keys
     #: the observation layout and the reward slots (this module's)
@@ -179,8 +182,15 @@ class GripperPositionEnv(GripperEnv):
 
     ## Rewards
     n is the number of steps of the episode (200): ``position`` = -w*min((|x1 - target1| + |x2 - target2|)/1 cm,
-    2)/n (w 1); ``chatter`` = -w*gear-face switches in the step (w 0.01); ``diverged`` = -w once if the
-    simulation diverges (w 100; that period is discarded as in GripperGrasp-v0). They sum to the reward.
+    2)/n (w 1); ``chatter`` = -w*gear-face switches in the step (w 0.01); ``composite`` = w*(-composite - the
+    position and chatter terms the episode paid), once, on its last step (w 1); ``diverged`` = -w once if the
+    simulation diverges (w 100; that period is discarded as in GripperGrasp-v0). They sum to the reward. With
+    the default weights the return is exactly minus the episode's composite score (the registry's, below, as
+    eval.compare reports it; minus 100 more if it diverged): the per-step terms only shape it, and the return
+    orders policies as the composite does. (Without the composite term, the earlier reward, the position term's
+    1 cm scale and chatter's 0.01 per switch made the return rank the oracle below the tuned constant on held-out
+    targets although its composite is half of tuned's.) ``reward_weights={"composite": 0}`` gives the per-step
+    terms alone.
 
     ## Metrics
     ``target_left``, ``target_right`` [m]; ``settle_time`` first time after which both fingers stay within
