@@ -200,9 +200,12 @@ class GripperPositionEnv(GripperEnv):
     settled; clipped to 1000 /s) [1/s]; ``diverged``; ``success`` = settled within ``success_settle_time``
     (0.15 s) and chatter <= ``success_chatter`` (20 /s). Calibration: with 0.1 s a per-object oracle
     (``eval.oracle``) succeeded on 17 of 20 training targets, the long moves needing longer at a chatter-free
-    gain; with 0.15 s its two-phase schedules succeed on 20 of 20 training and 20 of 20 held-out targets
-    (constant gains the same), the tuned constant action on 88 % of 24 training targets and the analog
-    baseline on none (its high-gain hold chatters at ~130 /s). A diverged episode never settles (settle_time
+    gain; with 0.15 s, searched on 4 other noise realizations of each target (the oracle knows the targets,
+    not the noise), its constant schedules succeed on 20 of 20 training and 16 of 20 held-out targets, its
+    two-phase ones on 16 of 20 and 18 of 20 (``eval/reports/GripperPosition-v0``), the tuned constant action
+    on 88 % of 24 training targets and the analog baseline on none (its high-gain hold chatters at ~130 /s).
+    Success thresholds a chatter count that depends on the noise realization: the same gains on the same
+    targets can pass with one and fail with another, which is why the oracle's held-out rates are below 100 %. A diverged episode never settles (settle_time
     inf) and scores final_position_error 3.8 cm (the travel), overshoot 2 and chatter 1000 /s, no success.
 
     ## Starting State

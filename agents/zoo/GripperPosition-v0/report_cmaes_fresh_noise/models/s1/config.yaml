@@ -1,0 +1,57 @@
+args:
+  env: impedance_envs/GripperPosition-v0
+  algo: cmaes
+  seed: 1
+  total_timesteps: 6400000
+  n_envs: 128
+  vectorization: auto
+  hyperparams: null
+  hp:
+  - popsize=10
+  - sigma0=0.05
+  - fixed_objects=true
+  - elitist=true
+  - fresh_noise=true
+  - 'env_kwargs={reward_weights: {position: 0.0, chatter: 0.0}}'
+  - 'wrappers=[{observation_subset: {keep: [target1, target2], offset: [-0.5315, 0.5315]}},
+    {composite_penalty: {weight: 1.0}}]'
+  run_dir: runs/cmaes/position_T128fn_s1
+  resume: null
+  checkpoint_freq: 1280000
+  keep_checkpoints: 2
+  eval_freq: 0
+  eval_episodes: 5
+  eval_seed: 1000000
+  curve_freq: 1280000
+  curve_objects: 20
+  curve_seed: 2000000
+  torch_threads: 1
+  progress_bar: false
+  verbose: 1
+hyperparams:
+  n_timesteps: 16000000
+  n_envs: 64
+  policy: LinearPolicy
+  normalize: false
+  sigma0: 0.05
+  policy_kwargs:
+    with_bias: true
+  popsize: 10
+  init_action: tuned
+  fixed_objects: true
+  elitist: true
+  fresh_noise: true
+  env_kwargs:
+    reward_weights:
+      position: 0.0
+      chatter: 0.0
+  wrappers:
+  - observation_subset:
+      keep:
+      - target1
+      - target2
+      offset:
+      - -0.5315
+      - 0.5315
+  - composite_penalty:
+      weight: 1.0
