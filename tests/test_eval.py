@@ -248,8 +248,8 @@ def test_an_agents_return_is_of_the_task_reward_not_its_training_reward(tmp_path
     argv = ["--env", env_id, "--algo", "cmaes", "--run-dir", str(tmp_path / "run"), "--total-timesteps", "240",
             "--n-envs", "2", "--no-progress-bar", "--hp", "popsize=2", "sigma0=0.1",
             "env_kwargs={duration: 0.02, reward_weights: {position: 0.0, chatter: 0.0, composite: 0.0}}",
-            "wrappers=[{observation_subset: {keep: [target1, target2]}}, {composite_penalty: {weight: 1.0}}]"]
-    train(*parse_args(argv))
+            "wrappers=[{observation_subset: {keep: [target1, target2]}}, {composite_penalty: {weight: 2.0}}]"]
+    train(*parse_args(argv))  # (weight 2: the env's own return is minus the composite, the training one twice it)
     res = compare(Args(env=env_id, policies=["analog", str(tmp_path / "run" / "final.zip")], n_objects=2, seed=11,
                        env_kwargs=json.dumps(kw), plot_objects=0, out=str(tmp_path / "cmp")))
     rows = res["policies"]["run/final"]["rows"]

@@ -58,7 +58,9 @@ def _episode_hash(env_id: str, batched: bool, **kw) -> str:
 @pytest.mark.parametrize("env_name, batched", sorted(MAIN_HASHES))
 def test_default_is_the_physics_before_the_option_bit_for_bit(env_name, batched):
     assert GripperParams().contact_events is False
-    assert _episode_hash("impedance_envs/" + env_name, batched) == MAIN_HASHES[env_name, batched]
+    # GripperPosition's terminal composite term came later (a reward change, not physics): off, the rest is as then
+    kw = {"reward_weights": {"composite": 0.0}} if env_name == "GripperPosition-v0" else {}
+    assert _episode_hash("impedance_envs/" + env_name, batched, **kw) == MAIN_HASHES[env_name, batched]
 
 
 def test_option_on_changes_an_episode_and_single_equals_batched():
