@@ -180,7 +180,11 @@ def test_untouched_first_impact_is_worse_than_any_touch():
     (GRASP, SEEDS[:4], "never_touch"),
     # held-out objects (the report's first four): on training objects the tuned constant is already the oracle's
     # best at this budget, so the two would tie; nothing is chosen on these objects here
-    ("impedance_envs/GripperPosition-v0", list(range(5_000_000, 5_000_004)), "analog")])
+    ("impedance_envs/GripperPosition-v0", list(range(5_000_000, 5_000_004)), "analog"),
+    ("impedance_envs/GripperTransport-v0", list(range(5_000_000, 5_000_004)), "analog"),
+    # on these four surfaces the tuned constant H scores worse than the paper's fixed H (composite 1.81 vs 1.74;
+    # it was tuned on 120 training surfaces, the README's RCC rows): the return ranks it last too
+    ("impedance_envs/RccContact-v0", list(range(5_000_000, 5_000_004)), "tuned")])
 def test_return_orders_policies_as_the_composite_score(env_id, seeds, worst):
     """analog, tuned, the two-phase oracle (and on Grasp a never-touch policy): the return ranks them as the
     composite score does, the oracle first and ``worst`` last."""
@@ -188,7 +192,8 @@ def test_return_orders_policies_as_the_composite_score(env_id, seeds, worst):
 
     res = oracle(env_id, seeds, None, popsize=6, generations=4, generations_two_phase=4, seed=0,
                  switch_range=(0.02, 0.8))
-    policies = {"analog": (AnalogBaseline, {}), "tuned": (TunedFixedBaseline, {})}
+    analog = RccFixedHBaseline if "Rcc" in env_id else AnalogBaseline
+    policies = {"analog": (analog, {}), "tuned": (TunedFixedBaseline, {})}
     if worst == "never_touch":
         policies["never_touch"] = (NeverTouch, NeverTouch.env_kwargs)
     rows = _score(env_id, policies, seeds)
