@@ -205,8 +205,9 @@ class GripperPositionEnv(GripperEnv):
     two-phase ones on 16 of 20 and 18 of 20 (``eval/reports/GripperPosition-v0``), the tuned constant action
     on 88 % of 24 training targets and the analog baseline on none (its high-gain hold chatters at ~130 /s).
     Success thresholds a chatter count that depends on the noise realization: the same gains on the same
-    targets can pass with one and fail with another, which is why the oracle's held-out rates are below 100 %. A diverged episode never settles (settle_time
-    inf) and scores final_position_error 3.8 cm (the travel), overshoot 2 and chatter 1000 /s, no success.
+    targets can pass with one and fail with another, which is why the oracle's held-out rates are below 100 %.
+    A diverged episode never settles (settle_time inf) and scores final_position_error 3.8 cm (the travel),
+    overshoot 2 and chatter 1000 /s, no success.
 
     ## Starting State
     Left finger at rest at U(``start_range`` = (-3.175, -0.5) cm), right mirrored independently; targets
