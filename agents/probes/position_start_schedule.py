@@ -89,8 +89,7 @@ def main() -> None:
            "validation": {"objects": "8,100,000..8,100,099", "probe": float(probe.mean()), "tuned": float(ref.mean()),
                           "difference": float(d.mean()), "half_95": float(1.98 * d.std(ddof=1) / np.sqrt(len(d)))},
            "x": [float(v) for v in kept], "wall_time_s": round(time.time() - t0, 1),
-           "command": "python -m agents.probes.position_start_schedule --kind %s --generations %d" % (a.kind,
-                                                                                                  a.generations)}
+           "command": f"python -m agents.probes.position_start_schedule --kind {a.kind} --generations {a.generations}"}
     print(json.dumps(out["validation"]))
     if a.out:
         with open(a.out, "w") as fh:
