@@ -114,9 +114,11 @@ class CMAES(ARS):
         xs = self.es.ask()
         # elitist: the start point is scored once with the first generation (as eval.tune.cma_search does), so
         # the policy is never worse than where the search started on the fixed objects
-        # with fresh_noise the kept candidate is re-scored on this generation's noise (fresh_noise, docstring)
-        start = [] if not self.elitist else [self.weights.cpu().double().numpy()] if self.best_x is None \
-            else [self.best_x] if self.fresh_noise else []
+        start = []
+        if self.elitist and self.best_x is None:
+            start = [self.weights.cpu().double().numpy()]
+        elif self.elitist and self.fresh_noise:  # the kept candidate, re-scored on this generation's noise
+            start = [self.best_x]
         candidates = xs + start
         self.pop_size = len(candidates)
         with th.no_grad():

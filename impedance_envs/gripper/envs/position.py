@@ -189,8 +189,8 @@ class GripperPositionEnv(GripperEnv):
     eval.compare reports it; minus 100 more if it diverged): the per-step terms only shape it, and the return
     orders policies as the composite does. (Without the composite term, the earlier reward, the position term's
     1 cm scale and chatter's 0.01 per switch made the return rank the oracle below the tuned constant on held-out
-    targets although its composite is half of tuned's.) ``reward_weights={"composite": 0}`` gives the per-step
-    terms alone.
+    targets although its composite is well below tuned's: 0.93 against 1.50 on four of them.)
+    ``reward_weights={"composite": 0}`` gives the per-step terms alone.
 
     ## Metrics
     ``target_left``, ``target_right`` [m]; ``settle_time`` first time after which both fingers stay within
