@@ -43,6 +43,8 @@ class _Reference:
         self.sim.run_command(*self._act(*check_action(action, (3,), labels=ACTION_NAMES).tolist()))
         return self._finish_step()
 
+    step_count = property(lambda self: self.r_step)  # read by the batched env's max_episode_steps
+
     def _act(self, a0, a1, a2):
         lo, hi = math.log10(CORNER_RANGE_HZ[0]), math.log10(CORNER_RANGE_HZ[1])
         h_max = self.h_max
@@ -247,24 +249,40 @@ def test_deburr_compiled_step_equals_python_reference(seed, kick_at, kw):
     _assert_same(a, b)
 
 
-@pytest.mark.parametrize("vec_name,ref_cls,kw", [("RccContactVectorEnv", _RefContact, {}),
-                                                 ("RccDeburrVectorEnv", _RefDeburr, {"deburr_params": SHORT_DEBURR})])
-def test_batched_step_equals_python_reference(vec_name, ref_cls, kw):
+@pytest.mark.parametrize("vec_name,ref_cls,kw,mode,cap", [
+    ("RccContactVectorEnv", _RefContact, {}, "NextStep", None),
+    ("RccContactVectorEnv", _RefContact, {}, "SameStep", 37),
+    ("RccDeburrVectorEnv", _RefDeburr, {"deburr_params": SHORT_DEBURR}, "NextStep", 200),
+    ("RccDeburrVectorEnv", _RefDeburr, {"deburr_params": SHORT_DEBURR}, "SameStep", 37)])
+def test_batched_step_equals_python_reference(vec_name, ref_cls, kw, mode, cap):
+    """The batched env's one compiled call per step (its infos read from the kernel's output rows) against the
+    per-env path through the Python reference's pieces: both autoreset modes, episodes ended by the env, by
+    ``max_episode_steps`` and by a divergence (env 1 kicked at step 60)."""
     from impedance_envs.rcc.envs import vector
 
     class RefVector(getattr(vector, vec_name)):
         env_class = ref_cls
 
-    n, seed, steps = 3, 40, 500
+    n, seed, steps = 3, 40, 560  # 300-step RccContact episodes, ~500-step RccDeburr passes (SHORT_DEBURR)
     rng = np.random.default_rng(seed)
     actions = rng.uniform(-1.2, 1.2, (steps, n, 3)).astype(np.float32)
-    runs = []
+    runs, ends = [], []
     for cls in (getattr(vector, vec_name), RefVector):
-        venv = cls(n, **kw)
+        venv = cls(n, autoreset_mode=mode, max_episode_steps=cap, **kw)
+        assert venv._fused == (cls is not RefVector)
         out = [_canon(venv.reset(seed=seed))]
-        out += [_canon(venv.step(a)) for a in actions]
+        for k, a in enumerate(actions):
+            if k == 60:
+                sim = venv.envs[1].sim
+                sim.data.qvel[:] = 1e3 * driving_map(sim.model, sim.data)[:, 0]
+            r = venv.step(a)
+            out.append(_canon(r))
+            ends.append((k, r[2].tolist(), r[3].tolist()))
         runs.append(out)
     _assert_same(*runs)
+    ends = ends[:steps]
+    assert ends[60][1][1]  # the kick diverged env 1
+    assert sum(te + tr for _, term, trunc in ends for te, tr in zip(term, trunc, strict=True)) >= 4  # kick + 3
 
 
 def _plain_bisection(s, fin_top, apex, fin_w, cell, xt, yt, radius, k_c, dt, fn_per_q):

@@ -168,12 +168,21 @@ class _RccEnv(gym.Env):
         return (_bound(self.params, 1, E_n, self._wall_damping(E_n, 1)),
                 _bound(self.params, 0, E_t, self._wall_damping(E_t, 0)))
 
-    def _violation(self, actual_stiffness: tuple[float, float], h_n: float, h_t: float) -> bool:
-        """``info["stability_violation"]``: H = (h_n, h_t) exceeds the bound of the actual environment."""
+    def _actual_stiffness(self) -> tuple[float, float]:
+        """(E_t, E_n) [N/m] of the episode's environment, whose bound ``info["stability_violation"]`` checks."""
+        raise NotImplementedError
+
+    def _episode_bound(self, actual_stiffness: tuple[float, float]) -> tuple[float, float]:
+        """:meth:`_actual_bound` of ``actual_stiffness``, kept while it stays the same (an episode)."""
         if self._ep_bound_key != actual_stiffness:
             self._ep_bound_key = actual_stiffness
             self._ep_bound = self._actual_bound(actual_stiffness)
-        bn, bt = self._ep_bound
+        return self._ep_bound
+
+    def _violation(self, actual_stiffness: tuple[float, float], h_n: float, h_t: float) -> bool:
+        """``info["stability_violation"]``: H = (h_n, h_t) exceeds the bound of the actual environment (the
+        batched env compares the same way, :meth:`_episode_bound` per row)."""
+        bn, bt = self._episode_bound(actual_stiffness)
         return h_n > bn or h_t > bt
 
     # -- rendering -----------------------------------------------------------------------------

@@ -211,13 +211,26 @@ class RccContactEnv(_RccEnv):
             self._hist = self._grown(self._hist, n)
         metrics = self._metrics(diverged) if diverged or truncated else None
         r_succ = -self.SUCCESS_WEIGHT if truncated and not metrics["success"] else 0.0
-        info = {"reward_force": r_force, "reward_chatter": r_chat, "reward_separation": r_sep,
-                "reward_success": r_succ, "reward_diverged": r_div, "diverged": diverged, "contact_force": fn,
-                "h_n": h_n, "h_t": h_t, "stability_bound": self._bound,
-                "stability_violation": self._violation((0.0, self.wall.stiffness), h_n, h_t)}
+        info = {key: out[i] for key, i in self.FINISH_INFO.items()}
+        info.update(reward_success=r_succ, stability_bound=self._bound,
+                    stability_violation=self._violation(self._actual_stiffness(), h_n, h_t))
         if metrics is not None:
             info["metrics"] = metrics
-        return obs, r_force + r_chat + r_sep + r_succ + r_div, diverged, truncated, info
+        return obs, self._reward(r_force, r_chat, r_sep, r_succ, r_div), diverged, truncated, info
+
+    #: the entries of a step's info that :func:`.kernel.contact_finish` returns, by their place in what it returns
+    #: (the batched env reads them from its output rows); the others: ``reward_success`` (0 but at a missed
+    #: success), ``stability_bound``, ``stability_violation`` and, at the end, ``metrics``
+    FINISH_INFO = {"reward_force": 3, "reward_chatter": 4, "reward_separation": 5, "reward_diverged": 6,
+                   "diverged": 1, "contact_force": 0, "h_n": 7, "h_t": 8}
+
+    @staticmethod
+    def _reward(r_force, r_chat, r_sep, r_succ, r_div):
+        """The step's reward from its terms (class docstring, ## Rewards); floats or arrays (the batched env)."""
+        return r_force + r_chat + r_sep + r_succ + r_div
+
+    def _actual_stiffness(self) -> tuple[float, float]:
+        return (0.0, self.wall.stiffness)  # free space along Xt, the wall along Xn
 
     #: relative force errors are clipped to this in the metrics (as in the reward); a diverged episode scores it
     FORCE_ERROR_CAP = 2.0

@@ -233,12 +233,21 @@ class RccDeburrEnv(_RccEnv):
         if n >= len(self._hist):
             self._hist = self._grown(self._hist, n)
         terminated = diverged or completed
-        info = {"reward_surface": surf, "reward_stall": r_stall, "reward_force": r_force, "reward_diverged": r_div,
-                "diverged": diverged, "stalled": stalled, "h_n": h_n, "h_t": h_t, "stability_bound": self._bound,
-                "stability_violation": self._violation((1.0e3, self.dp.contact_stiffness), h_n, h_t)}
+        info = {key: out[i] for key, i in self.FINISH_INFO.items()}
+        info.update(stability_bound=self._bound,
+                    stability_violation=self._violation(self._actual_stiffness(), h_n, h_t))
         if terminated or truncated:
             info["metrics"] = self._metrics(completed, diverged)
         return obs, reward, terminated, truncated, info
+
+    #: the entries of a step's info that :func:`.kernel.deburr_finish` returns, by their place in what it returns
+    #: (the batched env reads them from its output rows); the others: ``stability_bound``,
+    #: ``stability_violation`` and, at the end, ``metrics``
+    FINISH_INFO = {"reward_surface": 5, "reward_stall": 6, "reward_force": 7, "reward_diverged": 8, "diverged": 1,
+                   "stalled": 4, "h_n": 9, "h_t": 10}
+
+    def _actual_stiffness(self) -> tuple[float, float]:
+        return (1.0e3, self.dp.contact_stiffness)  # a soft contact along Xt, the stalled wheel on the part along Xn
 
     OSCILLATION_FLOOR = 0.02e-3  # [m] A_r below this is normalized by it (small A_r: noise dominates)
 

@@ -12,6 +12,10 @@ RccDeburr): constants set at construction or reset, and the episode's state. The
 through its address row (``ptr``, :attr:`impedance_envs.rcc.sim.RccSim.address_row`). The per-step history the
 end-of-episode metrics need (RccContact's normal forces, RccDeburr's normal forces) goes into a float64 buffer
 ``hist`` that the env grows in Python (at most one entry per step).
+
+The batched envs (:mod:`~impedance_envs.rcc.envs.vector`) run whole steps of many envs in one call,
+:func:`contact_step_batch` and :func:`deburr_step_batch`: per env the single env's step function above, threads
+over the envs, each env's vectors found through a row of addresses (``B_*``) as the simulator's are.
 """
 
 from __future__ import annotations
@@ -57,6 +61,14 @@ from impedance_envs.rcc.sim import (
  N_DEBURR) = range(N_COMMON, N_COMMON + 20)
 
 OBS_BOUND = 10.0
+
+# the batched step's row of one env's step arrays: the env vector ``e``, the force history ``hist`` (address and
+# length) and RccDeburr's scratch (address and length)
+B_E, B_HIST, B_N_HIST, B_SCRATCH, B_N_SCRATCH, N_B = range(6)
+#: the types of the values :func:`contact_finish` returns (a batched step's output row: these, then the step count)
+CONTACT_FINISH_TYPES = (float, bool, bool, float, float, float, float, float, float, int)
+#: the types of the values :func:`deburr_finish` returns (a batched step's output row: these, then the step count)
+DEBURR_FINISH_TYPES = (float, bool, bool, bool, bool, float, float, float, float, float, float, int)
 
 
 @numba.njit(cache=True, inline="always")
@@ -315,3 +327,36 @@ def deburr_step(ptr, e, hist, scratch, a0, a1, a2, obs):  # pragma: no cover
     n, r_t, r_n, rate, r_max, h_t, h_n, a_c = deburr_act(ptr, e, a0, a1, a2)
     _periods_kernel(ptr, n, r_t, r_n, rate, r_max, h_t, h_n, a_c)
     return deburr_finish(ptr, e, hist, scratch, obs)
+
+
+# -- batched steps ------------------------------------------------------------------------------------------
+
+@numba.njit(cache=True, parallel=True)
+def contact_step_batch(ptrs, bufs, rows, actions, obs, out):  # pragma: no cover
+    """:func:`contact_step` for the envs ``rows`` (threads over them): env ``i`` with simulator address row
+    ``ptrs[i]``, step arrays at ``bufs[i]`` (B_*), action ``actions[i]`` (float64, already checked), observation
+    into ``obs[i]`` and the returned values (CONTACT_FINISH_TYPES), then the step count, into ``out[i]``."""
+    for j in numba.prange(rows.shape[0]):
+        i = rows[j]
+        b = bufs[i]
+        e = numba.carray(_f64_ptr(b[B_E]), N_CONTACT)
+        hist = numba.carray(_f64_ptr(b[B_HIST]), b[B_N_HIST])
+        r = contact_step(ptrs[i], e, hist, actions[i, 0], actions[i, 1], actions[i, 2], obs[i])
+        o = out[i]
+        o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], o[8], o[9] = r
+        o[10] = e[E_STEP]
+
+
+@numba.njit(cache=True, parallel=True)
+def deburr_step_batch(ptrs, bufs, rows, actions, obs, out):  # pragma: no cover
+    """:func:`deburr_step` for the envs ``rows``, as :func:`contact_step_batch` (DEBURR_FINISH_TYPES)."""
+    for j in numba.prange(rows.shape[0]):
+        i = rows[j]
+        b = bufs[i]
+        e = numba.carray(_f64_ptr(b[B_E]), N_DEBURR)
+        hist = numba.carray(_f64_ptr(b[B_HIST]), b[B_N_HIST])
+        scratch = numba.carray(_f64_ptr(b[B_SCRATCH]), b[B_N_SCRATCH])
+        r = deburr_step(ptrs[i], e, hist, scratch, actions[i, 0], actions[i, 1], actions[i, 2], obs[i])
+        o = out[i]
+        o[0], o[1], o[2], o[3], o[4], o[5], o[6], o[7], o[8], o[9], o[10], o[11] = r
+        o[12] = e[E_STEP]
