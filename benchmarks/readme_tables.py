@@ -80,23 +80,29 @@ def rcc(data: dict) -> str:
 
 
 def gripper_core(data: dict) -> str:
-    """``benchmarks.bench_gripper_core``: each compiled RK4 run, with plain scipy LSODA at matched accuracy."""
+    """``benchmarks.bench_gripper_core``: each compiled RK4 run, with LSODA at matched accuracy: plain scipy (the
+    interpreted functions) and on the compiled functions."""
     rows = data["results"]
     lines = ["| Fig. 5 closure, 0.25 s | wall | simulated s / wall s | peak-force error | "
-             "vs plain scipy LSODA at matched accuracy |", "| --- | --- | --- | --- | --- |"]
+             "vs plain scipy LSODA at matched accuracy | vs LSODA on the compiled functions, matched |",
+             "| --- | --- | --- | --- | --- | --- |"]
+
+    def matched(r: dict, prefix: str, solver: str) -> str:
+        if f"{prefix}_matched" not in r:
+            return "-"
+        rtol = r[f"{prefix}_matched_rtol"]
+        ref = next(s for s in rows if s["case"] == r["case"] and s["solver"] == f"{solver}, rtol {rtol}")
+        return f"{r[f'{prefix}_matched']:.0f}x (rtol {rtol}: {ref['wall_s']:.2g} s)"
+
     for r in rows:
         if not r["solver"].startswith("compiled RK4"):
             continue
         case = re.search(r"\((.*)\)", r["case"])
         label = f"{case.group(1) if case else r['case']}, RK4 {r['solver'].split('h = ')[-1]}"
         label += " (default)" if r.get("default_step") else ""
-        matched = "-"
-        if "vs_scipy_matched" in r:
-            rtol = r["vs_scipy_matched_rtol"]
-            scipy = next(s for s in rows if s["case"] == r["case"] and s["solver"].endswith(f"rtol {rtol}"))
-            matched = f"{r['vs_scipy_matched']:.0f}x (scipy needs rtol {rtol}: {scipy['wall_s']:.2g} s)"
         lines.append(f"| {label} | {r['wall_s'] * 1e3:.1f} ms | {r['sim_per_wall']:.0f} | "
-                     f"{r['peak_error'] * 100:.2g} % | {matched} |")
+                     f"{r['peak_error'] * 100:.2g} % | {matched(r, 'vs_scipy', 'plain scipy LSODA')} | "
+                     f"{matched(r, 'vs_compiled_lsoda', 'LSODA on the compiled functions')} |")
     return "\n".join(lines)
 
 

@@ -63,6 +63,16 @@ def test_default_rk4_agrees_with_lsoda(a):
         first_impact(ref.time, ref.contact_force).peak, rel=1e-3)
 
 
+def test_interpreted_reference_is_the_compiled_one():
+    """``simulate_lsoda(interpreted=True)`` (the plain-scipy side of benchmarks.bench_gripper_core) runs the same
+    functions' Python source: the same LSODA steps and, to rounding, the same trajectory (the first 50 ms of the
+    Fig. 5b closure: first impact and the driver's slew at the voltage limit both inside)."""
+    args = (0.05, Gains(a=-0.11, b=14.95, c=500.0), FIG5_BALL, (0.0, 0.0), FIG5_PARAMS)
+    compiled, interpreted = (simulate_lsoda(*args, rtol=1e-6, interpreted=i) for i in (False, True))
+    assert interpreted.steps == compiled.steps and len(interpreted.time) == len(compiled.time)
+    np.testing.assert_allclose(interpreted.state, compiled.state, rtol=1e-9, atol=1e-12)
+
+
 def test_adaptive_step_of_appendix_a_agrees_with_fixed_step():
     fixed = fig5(-0.11)
     adaptive = fig5(-0.11, integrator="adaptive")

@@ -49,14 +49,17 @@ def test_rcc_core_and_training_tables():
                                            "| RccContact-v0 (frame_skip=1) | 59,217 | 1.40x |"]
     core = {"results": [
         {"case": "Fig. 5a (a = 0)", "solver": "compiled RK4, h = 5 us", "default_step": True, "wall_s": 8.4e-3,
-         "sim_per_wall": 29.76, "peak_error": 3e-6, "vs_scipy_matched": 52.6, "vs_scipy_matched_rtol": "1e-07"},
+         "sim_per_wall": 29.76, "peak_error": 3e-6, "vs_scipy_matched": 52.6, "vs_scipy_matched_rtol": "1e-07",
+         "vs_compiled_lsoda_matched": 20.2, "vs_compiled_lsoda_matched_rtol": "1e-06"},
         {"case": "Fig. 5a (a = 0)", "solver": "compiled RK4, h = 20 us", "default_step": False, "wall_s": 2.8e-3,
          "sim_per_wall": 89.3, "peak_error": 1.7e-3},
         {"case": "Fig. 5a (a = 0)", "solver": "plain scipy LSODA, rtol 1e-07", "wall_s": 0.442,
-         "sim_per_wall": 0.57, "peak_error": 1e-6}]}
+         "sim_per_wall": 0.57, "peak_error": 1e-6},
+        {"case": "Fig. 5a (a = 0)", "solver": "LSODA on the compiled functions, rtol 1e-06", "wall_s": 0.17,
+         "sim_per_wall": 1.47, "peak_error": 2e-6}]}
     assert rt.gripper_core(core).split("\n")[2:] == [
-        "| a = 0, RK4 5 us (default) | 8.4 ms | 30 | 0.0003 % | 53x (scipy needs rtol 1e-07: 0.44 s) |",
-        "| a = 0, RK4 20 us | 2.8 ms | 89 | 0.17 % | - |"]
+        "| a = 0, RK4 5 us (default) | 8.4 ms | 30 | 0.0003 % | 53x (rtol 1e-07: 0.44 s) | 20x (rtol 1e-06: 0.17 s) |",
+        "| a = 0, RK4 20 us | 2.8 ms | 89 | 0.17 % | - | - |"]
     ppo = {"algo": "ppo", "hyperparams": {"n_steps": 32, "batch_size": 2048, "n_epochs": 5}, "wall_s": 10.0,
            "profile_s": {"env": 2.7, "policy": 1.0, "buffer": 0.1, "update": 5.5, "other": 0.7}}
     runs = [{**ppo, "n_envs": n, "torch_threads": t, "env_steps_per_s": 1000.0 * n * t} for n in (16, 256)

@@ -41,7 +41,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
                    rtol: float = 1e-7, atol: float | np.ndarray | None = None,
                    sample_interval: float = 1e-5, max_step: float = np.inf,
                    initial_state: np.ndarray | None = None, inputs: tuple | None = None,
-                   event_samples: bool = False) -> Trajectory:
+                   event_samples: bool = False, interpreted: bool = False) -> Trajectory:
     """Integrate the model with ``scipy.integrate.solve_ivp(method="LSODA")`` and sample it like
     :func:`~impedance_envs.gripper.simulate`. ``atol`` defaults to rtol times a per-state scale (1 cm, 1 m/s,
     their angular equivalents, 1 A).
@@ -51,9 +51,14 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
     piecewise-constant commands U (n, 2) [m] and gains G (n, 6), row j held from t[j] to t[j + 1] (t[0] = 0;
     e.g. an environment's applied inputs per agent period, taken as they are: no quantisation); overrides
     ``gains`` and ``reference``. LSODA restarts at each t[j], and the t[j] are added to the sample times.
-    event_samples: add a sample ``PROBE`` after each contact switch (module docstring)."""
+    event_samples: add a sample ``PROBE`` after each contact switch (module docstring). interpreted: run
+    :func:`~impedance_envs.gripper.dynamics.derivative`, ``readout`` and ``_contact_phi`` in the Python interpreter
+    (their ``py_func``; the small helpers they call and the readout of the samples stay compiled), the "plain
+    scipy" baseline of ``benchmarks.bench_gripper_core``; the same arithmetic, so the same trajectory."""
     if params.control_sample_rate > 0 or params.sensor_noise_rms > 0 or params.dither_amplitude > 0:
         raise ValueError("the LSODA reference covers the continuous, noiseless model only")
+    derivative, readout, contact_phi = ((dyn.derivative.py_func, dyn.readout.py_func, dyn._contact_phi.py_func)
+                                        if interpreted else (dyn.derivative, dyn.readout, dyn._contact_phi))
     p = dyn.pack_params(params, ball)
     g = gains.quantized(params).to_array()
     x0 = dyn.initial_state(params, ball) if initial_state is None else np.array(initial_state, dtype=float)
@@ -103,7 +108,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
             for s in range(2):
                 if listing and modes[s] == 0:
                     xx[S.SLEW1 + s] = 0.0
-            dyn.derivative(t, xx, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, dx)
+            derivative(t, xx, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, dx)
             r = dx.copy()
             for s in range(2):
                 if listing and modes[s] == 0:
@@ -122,7 +127,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
         if contacts:
             for s in range(2):
                 def contact(t, x, s=s):
-                    return dyn._contact_phi(x, q, s)[0]
+                    return contact_phi(x, q, s)[0]
                 fs.append(contact)
         if not listing:
             return fs
@@ -133,7 +138,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
                     u = u_at(t)
                     xx = x.copy()
                     xx[S.SLEW1 + s] = 0.0
-                    dyn.readout(t, xx, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, out)
+                    readout(t, xx, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, out)
                     return vmax - abs(out[dyn.O_VREQ1 + s])
             else:
                 def margin(t, x, s=s):
@@ -180,7 +185,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
             if modes[s] == 0:
                 probe[S.SLEW1 + s] = 0.0
                 u = u_at(t + PROBE)
-                dyn.readout(t + PROBE, probe, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, out)
+                readout(t + PROBE, probe, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, out)
                 if abs(out[dyn.O_VREQ1 + s]) > vmax:
                     modes[s] = 1 if out[dyn.O_VREQ1 + s] > 0 else -1
 
@@ -235,7 +240,7 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
             elif i % 2 == 0:
                 # the command needs the voltage limit: slew at +-Vmax
                 u = u_at(t0)
-                dyn.readout(t0, x, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, out)
+                readout(t0, x, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, g, q, scratch, out)
                 modes[s] = 1 if out[dyn.O_VREQ1 + s] > 0 else -1
         if t0 >= duration:
             break
@@ -250,6 +255,6 @@ def simulate_lsoda(duration: float, gains: Gains = Gains(), ball: Ball | None = 
     for i, (t, xs, q, ug) in enumerate(zip(t_all, states, q_all, ug_all, strict=False)):
         u = ug[:2] if inputs is not None else u_at(t)
         u_rec[i] = u
-        dyn.readout(t, xs, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, ug[2:], q, scratch, outs[i])
+        dyn.readout(t, xs, u[0], u[1], 0.0, 0.0, 0.0, 0.0, 0, ug[2:], q, scratch, outs[i])  # compiled: not integration
     return Trajectory(time=t_all, state=states, outputs=outs, reference=u_rec, params=params, ball=ball,
                       steps=nfev)
