@@ -283,3 +283,10 @@ def test_sweep_searches_the_cmaes_space(tmp_path):
         want = _trial_hp(t.params, space)
         assert hp["popsize"] == want["popsize"] and hp["sigma0"] == pytest.approx(want["sigma0"])
         assert 5e-3 <= hp["sigma0"] <= 0.2 and t.value == score(run_dir, 1, 7)
+    # a second worker with its own --sampler-seed starts elsewhere (with seed 0 it repeated trial 0's parameters)
+    main(["--env", "Pendulum-v1", "--algo", "cmaes", "--total-timesteps", "2400", "--storage", storage,
+          "--eval-episodes", "1", "--eval-seed", "7", "--study", "cma-worker1", "--sampler-seed", "1",
+          "--sweep-dir", str(tmp_path / "trials1"), "--n-trials", "1", "--train-args", "--n-envs", "1"])
+    other = optuna.load_study(study_name="cma-worker1", storage=storage).trials[0]
+    first = min(trials, key=lambda t: t.number)
+    assert other.params != first.params

@@ -8,7 +8,9 @@
 
 As in rl-baselines3-zoo, every worker started with the same ``--storage`` and ``--study`` (on this machine
 or others sharing a database such as ``postgresql://...``) pulls the next trial from the study, so the same
-command run N times runs N trials in parallel. A trial is an ordinary run under ``<sweep-dir>/trial_<n>``
+command run N times, each with its own ``--sampler-seed``, runs N trials in parallel (with one seed the workers'
+TPE samplers draw the same parameters: measured, two workers' first trials were identical). A trial is an
+ordinary run under ``<sweep-dir>/trial_<n>``
 (config, checkpoints, TensorBoard) scored by the mean reward of its final model, normalization frozen, on
 ``--eval-episodes`` held-out episodes. ``--seeds`` turns the sweep into a grid over seeds with the YAML's
 hyperparameters; otherwise the space of ``train/hyperparams/search.yml`` for the algorithm is searched (TPE).
@@ -113,6 +115,9 @@ class Args:
     held-out objects"""
     space: str | None = None
     """search-space YAML (None: search.yml beside the hyperparameter files)"""
+    sampler_seed: int = 0
+    """seed of this worker's TPE sampler: give each worker of one study its own (0, 1, ...); workers with one
+    seed draw the same trials"""
     train_args: Annotated[list[str], REMAINDER] = field(default_factory=list)
     """the rest of the command line, passed on to train.train (e.g. --train-args --hp n_steps=256)"""
 
@@ -162,7 +167,7 @@ def sweep(args: Args) -> None:
         sampler = optuna.samplers.GridSampler({"seed": list(args.seeds)})
         n_trials = min(args.n_trials, len(args.seeds)) if args.n_trials else len(args.seeds)
     else:
-        sampler = optuna.samplers.TPESampler(seed=0)
+        sampler = optuna.samplers.TPESampler(seed=args.sampler_seed)
         n_trials = args.n_trials
     study = _open_study(optuna, args, study_name, sampler)
     output_dir(sweep_dir, "--sweep-dir")
