@@ -161,6 +161,30 @@ def test_resume_from_a_mid_run_checkpoint_is_bit_exact(tmp_path, algo, vectoriza
     _assert_same_training_state(full, resumed, tmp_path / "a", tmp_path / "b")
 
 
+def test_eval_of_a_batched_run_with_vec_wrappers_and_normalization(tmp_path):
+    """The training-time evaluation (--eval-freq) of a run on the batched env with a vec wrapper and VecNormalize:
+    the eval env (a DummyVecEnv of wrapped single envs) has a shorter wrapper chain than the training env, and
+    SB3's sync_envs_normalization refused it at the first evaluation. Its statistics are the training env's."""
+    import train.train as tt
+
+    seen = []
+    sync = tt._sync_normalization
+
+    def spy(train_env, eval_env):
+        sync(train_env, eval_env)
+        seen.append((train_env.obs_rms.mean.copy(), eval_env.obs_rms.mean.copy()))
+
+    tt._sync_normalization = spy
+    try:
+        train(*parse_args(_argv("impedance_envs/GripperGrasp-v0", "ppo", "batched", tmp_path / "r", 256,
+                                "--eval-freq", "128", "--eval-episodes", "1", "--hp",
+                                "wrappers=[{history: {length: 2}}]")))
+    finally:
+        tt._sync_normalization = sync
+    assert len(seen) == 2 and all(np.array_equal(a, b) and a.shape == (40,) for a, b in seen)
+    assert (tmp_path / "r" / "best.zip").exists()
+
+
 def test_ars_resume_from_a_mid_run_checkpoint_is_bit_exact(tmp_path):
     """ARS on the batched gripper env (common objects, normalized observations, a linearly decaying step
     size), resumed at the checkpoint before its second of three updates, ends exactly where the uninterrupted

@@ -12,6 +12,8 @@ that saved copy, never the (possibly edited) YAML.
 
 from __future__ import annotations
 
+import copy
+
 import dataclasses
 import os
 import pickle
@@ -369,11 +371,21 @@ def save_model_with_stats(model, path: Path) -> None:
         os.replace(stats.with_suffix(".tmp"), stats)
 
 
+def _sync_normalization(train_env, eval_env) -> None:
+    """The eval env's VecNormalize statistics set to the training env's (as SB3's ``sync_envs_normalization``,
+    which needs both wrapper chains to have the same depth; the batched training env has VecMonitor and the vec
+    wrappers under its VecNormalize, the eval env a DummyVecEnv of wrapped single envs)."""
+    from stable_baselines3.common.vec_env import unwrap_vec_normalize
+
+    src, dst = unwrap_vec_normalize(train_env), unwrap_vec_normalize(eval_env)
+    if src is not None and dst is not None:
+        dst.obs_rms = copy.deepcopy(src.obs_rms)
+        dst.ret_rms = copy.deepcopy(src.ret_rms)
+
+
 def _make_callback(config: dict[str, Any], run_dir: Path, state: dict[str, Any]):
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.evaluation import evaluate_policy
-    from stable_baselines3.common.vec_env import sync_envs_normalization
-
     a, hp = config["args"], config["hyperparams"]
     identity = identity_of(config)
 
@@ -435,7 +447,7 @@ def _make_callback(config: dict[str, Any], run_dir: Path, state: dict[str, Any])
         def _on_step(self) -> bool:
             if self.eval_env is not None and self.model.num_timesteps >= state["next_eval"]:
                 state["next_eval"] += a["eval_freq"]
-                sync_envs_normalization(self.training_env, self.eval_env)
+                _sync_normalization(self.training_env, self.eval_env)
                 mean, std = evaluate_policy(self.model, self.eval_env, n_eval_episodes=a["eval_episodes"],
                                             deterministic=True, warn=False)
                 self.logger.record("eval/mean_reward", mean)
