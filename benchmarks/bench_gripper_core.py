@@ -104,12 +104,12 @@ def bench(args: Args, argv: list[str] | None = None) -> None:
             rows.append(row)
         rows.extend(scipy_rows + compiled_rows)
 
-    print(f"machine: {cpu_model()}, python {platform.python_version()}")
-    print(f"{'case':22s} {'solver':44s} {'wall [s]':>9s} {'sim s/wall s':>12s} {'peak err':>9s} "
-          f"{'vs scipy matched':>22s} {'vs scipy @0.5%':>20s} {'vs compiled LSODA matched':>26s}")
     def ratio(r, key):
         return f"{r[key]:.0f}x (rtol {r[key + '_rtol']})" if key in r else ""
 
+    print(f"machine: {cpu_model()}, python {platform.python_version()}")
+    print(f"{'case':22s} {'solver':44s} {'wall [s]':>9s} {'sim s/wall s':>12s} {'peak err':>9s} "
+          f"{'vs scipy matched':>22s} {'vs scipy @0.5%':>20s} {'vs compiled LSODA matched':>26s}")
     for r in rows:
         print(f"{r['case']:22s} {r['solver']:44s} {r['wall_s']:9.4f} {r['sim_per_wall']:12.2f} "
               f"{100 * r['peak_error']:8.4f}% {ratio(r, 'vs_scipy_matched'):>22s} {ratio(r, 'vs_scipy_0.5%'):>20s} "

@@ -13,7 +13,6 @@ that saved copy, never the (possibly edited) YAML.
 from __future__ import annotations
 
 import copy
-
 import dataclasses
 import os
 import pickle
@@ -386,6 +385,7 @@ def _sync_normalization(train_env, eval_env) -> None:
 def _make_callback(config: dict[str, Any], run_dir: Path, state: dict[str, Any]):
     from stable_baselines3.common.callbacks import BaseCallback
     from stable_baselines3.common.evaluation import evaluate_policy
+
     a, hp = config["args"], config["hyperparams"]
     identity = identity_of(config)
 
