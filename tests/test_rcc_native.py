@@ -157,6 +157,32 @@ def test_batched_same_step_autoreset_and_sb3_adapter():
     assert rew[0] == pytest.approx(sum(v for k, v in infos[0].items() if k.startswith("reward_")))
 
 
+def test_sb3_adapter_infos_are_each_envs_step_info():
+    """The SB3 adapter's per-env infos (reward terms; a finished env's from its final_info, with its metrics) as a
+    per-env reading of the batched infos gives them, on steps where some envs end and others go on."""
+    from impedance_envs.rcc.envs.sb3 import make_sb3_vec_env
+
+    sb3 = make_sb3_vec_env("impedance_envs/RccContact-v0", n_envs=3, seed=4, duration=0.01)  # 5-step episodes
+    sb3.reset()
+    venv = sb3.venv
+    venv.envs[1].reset(seed=9)  # env 1 two steps ahead: it ends while the others go on
+    for _ in range(2):
+        venv.envs[1].step(np.zeros(3, np.float32))
+    checked = set()
+    for _ in range(7):
+        _, _, term, trunc, info = venv.step(np.full((3, 3), 0.3, np.float32))
+        done = term | trunc
+        want = []
+        for i in range(3):
+            src = info["final_info"] if done[i] else info
+            want.append({k: float(v[i]) for k, v in src.items() if k.startswith("reward_") and src[f"_{k}"][i]})
+            if done[i]:
+                want[i]["metrics"] = {k: v[i].item() for k, v in src["metrics"].items() if not k.startswith("_")}
+        assert sb3.env_infos(info, done) == want
+        checked.add((bool(done.any()), bool(done.all())))
+    assert (True, False) in checked and (False, False) in checked
+
+
 def test_batched_env_pickles_and_continues_identically():
     import pickle
 

@@ -18,8 +18,8 @@ class GripperSB3VecEnv(BatchedSB3VecEnv):
         infos = [{} for _ in range(self.num_envs)]
         for key, v in info.items():
             if key.startswith("reward_"):
-                for i in range(self.num_envs):
-                    infos[i][key] = float(v[i])
+                for row, value in zip(infos, v.tolist(), strict=True):  # one conversion per key, not per env
+                    row[key] = value
         metrics = info.get("metrics", {})
         for i in np.flatnonzero(done):
             infos[i]["metrics"] = {k: v[i].item() for k, v in metrics.items()}

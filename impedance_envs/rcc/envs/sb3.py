@@ -18,11 +18,12 @@ class RccSB3VecEnv(BatchedSB3VecEnv):
     def env_infos(self, info: dict, done: np.ndarray) -> list[dict]:
         final = info.get("final_info", {})
         infos = [{} for _ in range(self.num_envs)]
-        for i in range(self.num_envs):
-            src = final if done[i] else info  # a finished env's step info is its final_info
+        for src, rows in ((info, ~done), (final, done)):  # a finished env's step info is its final_info
             for key, v in src.items():
-                if key.startswith("reward_") and src[f"_{key}"][i]:
-                    infos[i][key] = float(v[i])
+                if key.startswith("reward_"):
+                    values = v.tolist()  # one conversion per key, not per env
+                    for i in np.flatnonzero(src[f"_{key}"] & rows).tolist():
+                        infos[i][key] = values[i]
         metrics = final.get("metrics", {})
         for i in np.flatnonzero(done):
             infos[i]["metrics"] = {k: v[i].item() for k, v in metrics.items() if not k.startswith("_")}
