@@ -129,7 +129,7 @@ class Args:
     """Training throughput of PPO and SAC on the batched gripper env, and where the time goes."""
 
     env: str = "impedance_envs/GripperGrasp-v0"
-    """a gripper id with a batched env"""
+    """an id with a batched env and an SB3 adapter (the gripper and RCC ids)"""
     algos: list[Literal["ppo", "sac"]] = field(default_factory=lambda: ["ppo", "sac"])
     """algorithms"""
     n_envs: list[Annotated[int, at_least(1)]] = field(default_factory=lambda: [16, 64, 256])
