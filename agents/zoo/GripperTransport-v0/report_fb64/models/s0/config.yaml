@@ -1,0 +1,58 @@
+args:
+  env: impedance_envs/GripperTransport-v0
+  algo: cmaes
+  seed: 0
+  total_timesteps: 6400000
+  n_envs: 64
+  vectorization: auto
+  hyperparams: null
+  hp:
+  - popsize=10
+  - sigma0=0.1
+  - fixed_objects=true
+  - 'env_kwargs={reward_weights: {force: 0.0, overshoot: 0.0, centering: 0.0, chatter:
+    0.0}}'
+  - 'wrappers=[{observation_subset: {keep: [0, 1, target_force], offset: [-0.445,
+    0.444, 0.427]}}, {composite_penalty: {weight: 1.0}}]'
+  run_dir: /work/runs/s7/transport_fb64_s0
+  resume: null
+  checkpoint_freq: 1280000
+  keep_checkpoints: 2
+  eval_freq: 0
+  eval_episodes: 5
+  eval_seed: 1000000
+  curve_freq: 1280000
+  curve_objects: 20
+  curve_seed: 2000000
+  torch_threads: 1
+  progress_bar: false
+  verbose: 1
+hyperparams:
+  n_timesteps: 16000000
+  n_envs: 64
+  policy: LinearPolicy
+  normalize: false
+  sigma0: 0.1
+  policy_kwargs:
+    with_bias: true
+  popsize: 10
+  init_action: tuned
+  fixed_objects: true
+  env_kwargs:
+    reward_weights:
+      force: 0.0
+      overshoot: 0.0
+      centering: 0.0
+      chatter: 0.0
+  wrappers:
+  - observation_subset:
+      keep:
+      - 0
+      - 1
+      - target_force
+      offset:
+      - -0.445
+      - 0.444
+      - 0.427
+  - composite_penalty:
+      weight: 1.0
