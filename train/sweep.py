@@ -10,10 +10,10 @@ As in rl-baselines3-zoo, every worker started with the same ``--storage`` and ``
 or others sharing a database such as ``postgresql://...``) pulls the next trial from the study, so the same
 command run N times, each with its own ``--sampler-seed``, runs N trials in parallel (with one seed the workers'
 TPE samplers draw the same parameters: measured, two workers' first trials were identical). A trial is an
-ordinary run under ``<sweep-dir>/trial_<n>``
-(config, checkpoints, TensorBoard) scored by the mean reward of its final model, normalization frozen, on
-``--eval-episodes`` held-out episodes. ``--seeds`` turns the sweep into a grid over seeds with the YAML's
-hyperparameters; otherwise the space of ``train/hyperparams/search.yml`` for the algorithm is searched (TPE).
+ordinary run under ``<sweep-dir>/trial_<n>`` (config, checkpoints, TensorBoard) scored by the mean reward of its
+final model (``--score composite``: minus its mean composite score), normalization frozen, on ``--eval-episodes``
+held-out episodes. ``--seeds`` turns the sweep into a grid over seeds with the YAML's hyperparameters; otherwise
+the space of ``train/hyperparams/search.yml`` for the algorithm is searched (TPE).
 """
 
 from __future__ import annotations
