@@ -215,6 +215,72 @@ class VecCompositePenalty(VecEnvWrapper):
         return obs, rewards, dones, infos
 
 
+def _check_hinge(metric, above: float, weight: float, cap: float | None) -> float:
+    if not isinstance(metric, str) or not metric:
+        raise ValueError(f"metric_hinge: metric must be a metric name, got {metric!r}")
+    if not np.isfinite(above):
+        raise ValueError(f"metric_hinge: above must be finite, got {above!r}")
+    if not (np.isfinite(weight) and weight >= 0):
+        raise ValueError(f"metric_hinge: weight must be finite and >= 0, got {weight!r}")
+    cap = abs(float(above)) if cap is None else cap
+    if not (np.isfinite(cap) and cap > 0):
+        raise ValueError(f"metric_hinge: cap must be finite and > 0, got {cap!r}")
+    return float(cap)
+
+
+def _hinge_penalty(metrics: dict, metric: str, above: float, weight: float, cap: float) -> float:
+    if metric not in metrics:
+        raise KeyError(f"metric_hinge: the episode's metrics have no {metric!r} (they have {sorted(metrics)})")
+    v = float(metrics[metric])
+    excess = min(max(v - above, 0.0), cap) if np.isfinite(v) else cap  # a non-finite metric pays the cap
+    return -weight * excess
+
+
+class MetricHinge(gym.Wrapper):
+    """Training-time shaping: ``-weight * min(max(metric - above, 0), cap)`` once, on the last step of every
+    episode, for one of the episode's metrics (``info["metrics"][metric]``; a non-finite value pays the cap),
+    logged as ``info["reward_hinge"]`` (0 on the other steps).
+
+    A report's guard (e.g. RccDeburr's peak normal force) asks that a policy be no worse than the reference; the
+    composite score does not contain it, so a search on the composite alone trades the guard away. The hinge
+    at the reference's level on training objects costs nothing below it. ``cap`` defaults to ``|above|``.
+    :class:`VecMetricHinge` is the same on the batched envs."""
+
+    def __init__(self, env: gym.Env, metric: str, above: float, weight: float = 1.0, cap: float | None = None):
+        super().__init__(env)
+        self.cap = _check_hinge(metric, above, weight, cap)
+        self.metric, self.above, self.weight = metric, float(above), float(weight)
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        term = (_hinge_penalty(info["metrics"], self.metric, self.above, self.weight, self.cap)
+                if "metrics" in info else 0.0)
+        info["reward_hinge"] = term
+        return obs, reward + term, terminated, truncated, info
+
+
+class VecMetricHinge(VecEnvWrapper):
+    """:class:`MetricHinge` on an SB3 VecEnv over a batched env (``infos[i]["metrics"]``)."""
+
+    def __init__(self, venv, metric: str, above: float, weight: float = 1.0, cap: float | None = None):
+        super().__init__(venv)
+        self.cap = _check_hinge(metric, above, weight, cap)
+        self.metric, self.above, self.weight = metric, float(above), float(weight)
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        rewards = np.array(rewards, copy=True)
+        for i, info in enumerate(infos):
+            term = (_hinge_penalty(info["metrics"], self.metric, self.above, self.weight, self.cap)
+                    if "metrics" in info else 0.0)
+            info["reward_hinge"] = term
+            rewards[i] += term
+        return obs, rewards, dones, infos
+
+
 class VecObservationHistory(VecEnvWrapper):
     """:class:`ObservationHistory` on an SB3 VecEnv: the last ``length`` observations of each env, newest last,
     filled with the first observation at every reset (also at auto-resets, where SB3 puts the finished episode's
@@ -404,10 +470,11 @@ class NormalForcePenalty(gym.Wrapper):
 #: name in a hyperparameter file -> wrapper class (constructed as ``cls(env, **kwargs)``).
 WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus, "composite_penalty": CompositePenalty,
             "reward_terms": RewardTermWeights, "normal_force_penalty": NormalForcePenalty,
-            "observation_subset": ObservationSubset}
+            "observation_subset": ObservationSubset, "metric_hinge": MetricHinge}
 #: the same names -> their SB3 ``VecEnvWrapper`` (``cls(venv, **kwargs)``) for the batched envs.
 VEC_WRAPPERS = {"history": VecObservationHistory, "force_band_bonus": VecForceBandBonus,
-                "composite_penalty": VecCompositePenalty, "observation_subset": VecObservationSubset}
+                "composite_penalty": VecCompositePenalty, "observation_subset": VecObservationSubset,
+                "metric_hinge": VecMetricHinge}
 
 
 def _specs(specs: list | None):

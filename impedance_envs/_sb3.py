@@ -21,6 +21,10 @@ class BatchedSB3VecEnv(VecEnv):
 
     #: The vector env class this adapter wraps (set by each device's subclass).
     VECTOR_ENV: type = gym.vector.VectorEnv
+    #: dtype of the returned rewards: float32 as SB3's DummyVecEnv stores them; ``train.envs.make_vec_env`` sets
+    #: float64 under reward-shaping VecEnv wrappers, which then add their terms in float64 and round once at the
+    #: end, as a wrapped single env's reward is rounded once by DummyVecEnv.
+    reward_dtype: type = np.float32
 
     def __init__(self, venv):
         if not isinstance(venv, self.VECTOR_ENV):
@@ -98,7 +102,7 @@ class BatchedSB3VecEnv(VecEnv):
             infos[i]["terminal_observation"] = info["final_obs"][i]
             infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
             infos[i]["episode_done"] = True
-        return obs, rew.astype(np.float32), done, infos
+        return obs, rew.astype(self.reward_dtype), done, infos
 
     def close(self):
         self.venv.close()

@@ -30,6 +30,8 @@ def _rollout(venv, actions):
     [{"history": {"length": 3}}, {"composite_penalty": {"weight": 0.5}},
      {"force_band_bonus": {"band": 0.05, "weight": 0.5}}],
     [{"observation_subset": {"keep": ["target_force", "time", 0]}}, {"force_band_bonus": {"band": 0.5, "weight": 1.0}}],
+    [{"metric_hinge": {"metric": "grip_force_error", "above": 1.0, "weight": 2.0, "cap": 3.0}},
+     {"force_band_bonus": {"band": 0.5, "weight": 1.0}}],
 ])
 def test_batched_wrappers_equal_the_single_env_wrappers(wrappers):
     """Batched env + VecEnv wrappers == DummyVecEnv of wrapped single envs, bit for bit: observations (with
@@ -65,8 +67,31 @@ def test_batched_wrappers_equal_the_single_env_wrappers(wrappers):
 
             expected = -0.5 * composite_score(GRASP, {m: float(v) for m, v in is_[t][k]["metrics"].items()})
             assert ib[t][k]["reward_composite"] == is_[t][k]["reward_composite"] == expected < -1.0
+        if "metric_hinge" in wrappers[0]:  # -2 x min(max(grip force error - 1 N, 0), 3 N), on the last step only
+            err = float(is_[t][k]["metrics"]["grip_force_error"])
+            expected = -2.0 * min(max(err - 1.0, 0.0), 3.0)
+            assert ib[t][k]["reward_hinge"] == is_[t][k]["reward_hinge"] == expected
+    if "metric_hinge" in wrappers[0]:
+        hinge = np.array([[i["reward_hinge"] for i in step] for step in ib])
+        assert np.all(hinge[~db] == 0.0) and np.all(hinge[db] < 0.0)  # paid at episode ends, and it bit
         assert {m: float(v) for m, v in ib[t][k]["metrics"].items()} == {
             m: float(v) for m, v in is_[t][k]["metrics"].items()}
+
+
+def test_metric_hinge_names_the_bad_field():
+    for kwargs, err, match in (({"metric": "grip_force_eror", "above": 1.0}, KeyError, "no 'grip_force_eror'"),
+                               ({"metric": "grip_force_error", "above": 1.0, "weight": -1}, ValueError, "weight"),
+                               ({"metric": "grip_force_error", "above": float("nan")}, ValueError, "above"),
+                               ({"metric": "grip_force_error", "above": 0.0}, ValueError, "cap")):
+        for kind in ("batched", "dummy"):
+            venv = None
+            with pytest.raises(err, match=match):
+                venv = make_vec_env(GRASP, 2, 0, SHORT, [{"metric_hinge": kwargs}], kind)
+                venv.reset()
+                for _ in range(31):  # the metric is read at the episode's end
+                    venv.step(np.zeros((2, 5), np.float32))
+            if venv is not None:
+                venv.close()
 
 
 def test_observation_subset_names_the_bad_entry():

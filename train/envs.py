@@ -6,6 +6,8 @@ from typing import Any
 from collections.abc import Callable
 
 import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnvWrapper
 
 import impedance_envs  # noqa: F401  (registers the impedance_envs/ ids)
 from agents.wrappers import VEC_WRAPPERS, apply_vec_wrappers, apply_wrappers
@@ -66,14 +68,28 @@ def make_vec_env(
         if not vec_ok:
             raise ValueError(f"wrappers {names}: not all have a VecEnv form for the batched env "
                              f"({sorted(VEC_WRAPPERS)}); use --vectorization dummy")
-        inner = apply_vec_wrappers(_batched_sb3_vec_env(env_id, n_envs, seed, dict(env_kwargs or {})), wrappers)
-        return VecMonitor(inner)
+        base = _batched_sb3_vec_env(env_id, n_envs, seed, dict(env_kwargs or {}))
+        if not wrappers:
+            return VecMonitor(base)
+        base.reward_dtype = np.float64  # the wrappers' terms added in float64, rounded once (as DummyVecEnv does)
+        return VecMonitor(_VecRewardsFloat32(apply_vec_wrappers(base, wrappers)))
     if vectorization not in ("dummy", "subproc"):
         raise ValueError(f"vectorization must be auto, batched, dummy or subproc, got {vectorization!r}")
     env_fn: Callable[[], gym.Env] = _EnvFactory(env_id, env_kwargs, wrappers)
     return sb3_make_vec_env(
         env_fn, n_envs=n_envs, seed=seed, vec_env_cls=SubprocVecEnv if vectorization == "subproc" else DummyVecEnv
     )
+
+
+class _VecRewardsFloat32(VecEnvWrapper):
+    """The rewards of a batched chain rounded to float32 once, after its reward-shaping VecEnv wrappers."""
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        return obs, np.asarray(rewards, dtype=np.float32), dones, infos
 
 
 class _EnvFactory:
