@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from impedance_envs.baselines import RccFixedHBaseline
+from impedance_envs.rcc import deburr as rcc_deburr
 from impedance_envs.rcc.deburr import (DeburrParams, DeburrProcess, Part, grinding_forces, initial_surface,
                                        part_from_options)
 from impedance_envs.rcc.envs import RccDeburrEnv
@@ -149,6 +150,7 @@ def test_spindle_follows_torque_speed_line_and_stalls_when_load_exceeds_stall_to
     ("force_ratio_range", {"force_ratio_range": (1e-300, 1e-300)}),  # F_t = 1e300 F_n
     ("chamfer", {"chamfer": 1e-300}), ("chamfer", {"chamfer": 1e300}),
     ("burr_height_range", {"burr_height_range": (0.0, 1e300)}),
+    ("program_ramp", {"program_ramp": 0.0}), ("exit_ramp", {"exit_ramp": -1e-3}), ("exit_ramp", {"exit_ramp": math.nan}),
 ])
 def test_bad_deburr_params_raise_naming_field(field, kwargs):
     with pytest.raises(ValueError, match=field):
@@ -165,6 +167,40 @@ def test_bad_deburr_params_raise_naming_field(field, kwargs):
 def test_bad_part_options_raise_naming_key(key, value):
     with pytest.raises(ValueError, match=key):
         part_from_options({key: value}, DP)
+
+
+@pytest.mark.parametrize("x,scale", [
+    (-1e-3, 0.0), (0.0, 0.0), (0.125e-3, 0.25), (0.5e-3, 1.0), (8e-3, 1.0),  # ramp in over 0.5 mm
+    (DP.pass_length - 0.25e-3, 0.5), (DP.pass_length - 1e-9, 2e-6), (DP.pass_length, 0.0), (0.02, 0.0),  # out
+])
+def test_program_scale_ramps_the_normal_command_with_the_wheel_position(x, scale):
+    """The robot program's scale of r_n (DeburrParams.program_ramp, exit_ramp = 0.5 mm): linear in the wheel
+    front's position x over the first and last 0.5 mm of the edge, 1 between, 0 off the part."""
+    pr = DeburrProcess(DP, _part())
+    pr._st[rcc_deburr.S_TOOL_X] = x
+    assert pr.program_scale() == pytest.approx(scale, rel=1e-9, abs=1e-15)
+
+
+def test_the_program_updates_r_n_every_control_period_whatever_the_frame_skip():
+    """The simulator scales r_n by the program at the start of every 1 ms period (as a robot controller
+    would), so the agent's period does not turn the ramp-in into a staircase of force steps: with the tuned
+    H the peak normal force of a pass at frame_skip 10 is within 3 % of frame_skip 1's (each 1 ms period's
+    reading). With the program held for each 10 ms step instead, it was 2.2-3.3 N against 1.1-1.3 N
+    (six parts, measured 2026-12-17; issue 9's closing note)."""
+    from impedance_envs.baselines import TunedFixedBaseline
+
+    peaks = {}
+    for fs in (1, 10):
+        env = RccDeburrEnv(frame_skip=fs)
+        policy = TunedFixedBaseline(env, env_id="impedance_envs/RccDeburr-v0")
+        obs, _ = env.reset(options={"part_seed": 3})
+        done = False
+        while not done:
+            obs, _, term, trunc, info = env.step(policy.predict(obs, deterministic=True)[0])
+            done = term or trunc
+        peaks[fs] = info["metrics"]["peak_normal_force"]
+    assert 0.5 < peaks[1] < 2.0
+    assert peaks[10] == pytest.approx(peaks[1], rel=0.03)
 
 
 def test_steady_cut_of_a_plain_part_lands_near_the_line():

@@ -300,3 +300,31 @@ def test_deburr_zero_action_pass_has_finite_rewards():
         if term or trunc:
             break
     assert info["metrics"]["completed"] and math.isfinite(total)
+
+
+def test_deburr_force_metrics_cover_every_control_period_whatever_the_frame_skip():
+    """peak_normal_force and rms_normal_force are of the reading of every 1 ms control period: at frame_skip 1
+    (one period per step) they equal the per-step force history's max and rms; at frame_skip 10 that history
+    sees every tenth period only, and the metrics its bound (the peak at least its max), not its value."""
+    action = np.zeros(3, dtype=np.float32)
+    found_higher = False
+    for part_seed in (3, 4):
+        metrics, hist = {}, {}
+        for fs in (1, 10):
+            env = RccDeburrEnv(frame_skip=fs)
+            env.reset(options={"part_seed": part_seed})
+            done = False
+            while not done:
+                _, _, term, trunc, info = env.step(action)
+                done = term or trunc
+            metrics[fs], hist[fs] = info["metrics"], env.unwrapped._forces.copy()
+            assert not metrics[fs]["diverged"]
+        m1, f1 = metrics[1], hist[1]
+        assert m1["peak_normal_force"] == pytest.approx(f1.max(), rel=1e-12)
+        assert m1["rms_normal_force"] == pytest.approx(np.sqrt(np.mean(f1 ** 2)), rel=1e-9)
+        assert metrics[10]["peak_normal_force"] >= hist[10].max()
+        found_higher |= metrics[10]["peak_normal_force"] > hist[10].max() + 1e-3
+        # the two frame skips run different programs (r_n held per step), so the peaks agree to the program's
+        # effect only: within 5 % here (measured 2026-12-17: see the closing note of issue 9)
+        assert metrics[10]["peak_normal_force"] == pytest.approx(m1["peak_normal_force"], rel=0.05)
+    assert found_higher  # the per-step history misses the peak at frame_skip 10

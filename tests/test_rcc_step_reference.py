@@ -131,16 +131,9 @@ class _RefDeburr(_Reference, RccDeburrEnv):
         return _clip_obs([xt / 1e-3, xn / 1e-3, vt / 0.02, vn / 0.02, 2.0 * ft * f, fn * f, progress,
                           pr.spindle_speed_ratio, h_n / H_N_MAX, h_t / H_T_MAX, self.r_a2, sim.force_filtered_n * f])
 
-    def _ref_program(self):
-        x, L = self.process.tool[0], self.dp.pass_length
-        if x >= L:
-            return 0.0
-        rho_out = min((L - x) / self.EXIT_RAMP, 1.0) if self.EXIT_RAMP > 0 else 1.0
-        return min(max(x / self.PROGRAM_RAMP, 0.0), 1.0, rho_out)
-
-    def _ref_command(self):
+    def _ref_command(self):  # the simulator scales r_n by the program in every period (test_rcc_deburr)
         h_n, h_t, corner = self.r_h
-        return self.sim.command(self.frame_skip, 0.0, self._ref_program() * self.command_depth, h_t, h_n, corner)
+        return self.sim.command(self.frame_skip, 0.0, self.command_depth, h_t, h_n, corner)
 
     def _finish_step(self):
         h_n, h_t, _ = self.r_h

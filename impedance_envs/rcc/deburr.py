@@ -359,6 +359,11 @@ class DeburrParams:
     normal_preload: float = 2.0e-3
     """r_n [m]: the robot program's normal command past the finished line (the X_0 of eq. (10)); the
     compliance S_n + H_n then sets the cutting force, about r_n / (S_n + H_n)."""
+    program_ramp: float = 0.5e-3
+    """[m] of the wheel front's travel on the part over which the program ramps r_n in (:func:`program_scale`):
+    0 before the part, so the tool meets the part's end face at the line instead of preloaded 2 mm into it."""
+    exit_ramp: float = 0.5e-3
+    """[m] before the part's end over which the program ramps r_n out (0: none; no roll-over of the exit corner)."""
     tolerance: float = 0.07e-3
     """Surface tolerance about the commanded line [m] (+-0.1 mm on the chamfer leg)."""
     normal_force_limit: float = 3.0
@@ -376,8 +381,10 @@ class DeburrParams:
     def __post_init__(self) -> None:
         for name in ("chamfer", "pass_length", "lead_in", "feed_speed", "wheel_radius", "free_speed",
                      "spindle_stall_torque", "spindle_inertia", "contact_stiffness", "burr_width", "normal_preload",
-                     "tolerance", "normal_force_limit", "cell"):
+                     "tolerance", "normal_force_limit", "cell", "program_ramp"):
             _check_positive("DeburrParams", name, getattr(self, name))
+        if not (math.isfinite(self.exit_ramp) and self.exit_ramp >= 0.0):
+            raise ValueError(f"DeburrParams.exit_ramp must be a finite number >= 0, got {self.exit_ramp!r}")
         for name in (*self._POSITIVE_RANGES, "fixture_offset_range", "fixture_slope_range"):
             r = getattr(self, name)
             try:
@@ -546,7 +553,7 @@ def burr_height(x: np.ndarray, part: Part) -> np.ndarray:
 
 # the packed constants (C_*) and state (S_*) of _process_force; DeburrProcess names them
 (C_XB0, C_VF, C_E0, C_E1, C_AMP, C_W, C_PHASE, C_R, C_KC, C_CELL, C_WB, C_TS, C_WF, C_J, C_KAPPA, C_U, C_APEX, C_DT,
- N_CONST) = range(19)
+ C_PASS, C_PROG_RAMP, C_EXIT_RAMP, N_CONST) = range(22)
 (S_OMEGA, S_STALLS, S_STALLED, S_FAULTED, S_TOOL_X, S_TOOL_Y, S_BASE_X, S_BASE_Y, S_TOOL_X_MAX, S_REMOVAL, S_FT, S_FN,
  N_STATE) = range(13)
 
@@ -556,6 +563,20 @@ def _base_position(c, t):  # pragma: no cover
     """Eq. (2) [m]: the robot's base in the part frame at time t [s]."""
     xb = c[C_XB0] + c[C_VF] * t
     return xb, c[C_E0] + c[C_E1] * xb + c[C_AMP] * math.sin(c[C_W] * t + c[C_PHASE])
+
+
+@numba.njit(cache=True)
+def program_scale(c, st):  # pragma: no cover
+    """The robot program's scale of the normal command r_n (0..1) at the wheel front's position x along the edge
+    (``st[S_TOOL_X]``, the base plus the deflection, at the last physics step): 0 before the part, ramping to 1
+    over the first ``program_ramp`` of the edge, to 0 over the last ``exit_ramp``, 0 past the end. The
+    simulator applies it to r_n at the start of every 1 ms control period (:func:`impedance_envs.rcc.sim.
+    _periods_kernel`), as a robot controller updates its program at its own rate, not at an agent's."""
+    x, L = st[S_TOOL_X], c[C_PASS]
+    if x >= L:
+        return 0.0
+    rho_out = min((L - x) / c[C_EXIT_RAMP], 1.0) if c[C_EXIT_RAMP] > 0 else 1.0
+    return min(min(max(x / c[C_PROG_RAMP], 0.0), 1.0), rho_out)
 
 
 @numba.njit(cache=True)
@@ -634,6 +655,7 @@ class DeburrProcess(Environment):
         c[[C_R, C_KC, C_CELL, C_WB, C_TS, C_WF, C_J]] = (dp.wheel_radius, dp.contact_stiffness, dp.cell, dp.burr_width,
                                                          dp.spindle_stall_torque, dp.free_speed, dp.spindle_inertia)
         c[[C_KAPPA, C_U, C_APEX, C_DT]] = (part.force_ratio, part.specific_energy, -dp.apex_depth, self.dt)
+        c[[C_PASS, C_PROG_RAMP, C_EXIT_RAMP]] = (dp.pass_length, dp.program_ramp, dp.exit_ramp)
         self._c = c
         self._st = np.zeros(N_STATE)
         self.reset()
@@ -682,6 +704,10 @@ class DeburrProcess(Environment):
     def spindle_speed_ratio(self) -> float:
         """omega / omega_f."""
         return self.omega / self.dp.free_speed
+
+    def program_scale(self) -> float:
+        """The robot program's scale of r_n now (:func:`program_scale`)."""
+        return program_scale(self._c, self._st)
 
     def force(self, x, y, vx, vy, t):
         return _process_force(self._c, self._st, self.s, self.fin_top, x, y, t)

@@ -81,7 +81,10 @@ _NO_ARRAY = np.zeros(1)
 N_PR, N_ST = 11, 6
 (P_NX, P_NY, P_DT, P_INV_DT, P_NSUB, P_MOTOR_LIMIT, P_FORCE_LIMIT, P_PERIOD, P_WARN0, P_WARN1, P_WARN2, P_STATE_TIME,
  N_PHYS) = range(13)
-S_TIME, S_X_PREV, S_Y_PREV, S_FX, S_FY, S_SATURATED, S_DIVERGED, N_SIM = range(8)
+# S_FN_MAX, S_FN_SQ, S_FN_N: the largest normal force reading of the periods since reset, the sum of their
+# squares and their number (:func:`_record_reading`): metrics over every 1 ms control period, whatever the
+# env's frame_skip
+S_TIME, S_X_PREV, S_Y_PREV, S_FX, S_FY, S_SATURATED, S_DIVERGED, S_FN_MAX, S_FN_SQ, S_FN_N, N_SIM = range(11)
 O_PR, O_ST = 0, N_PR
 O_PP = O_ST + N_ST
 O_SS = O_PP + N_PHYS
@@ -235,6 +238,19 @@ def _physics_kernel(ptr, qpos, qvel, xpos_e, xfrc, warn, pp, ss, kind, env_p, en
 
 
 @numba.njit(cache=True)
+def _record_reading(ss, st):  # pragma: no cover
+    """The period's normal force reading (``st[1]``, what the controller used) into the running peak, sum of
+    squares and count of the simulator state (S_FN_MAX, S_FN_SQ, S_FN_N); a non-finite reading is left out
+    (the step that read it is flagged as diverged by its env)."""
+    fn = st[1]
+    if math.isfinite(fn):
+        if ss[S_FN_N] == 0.0 or fn > ss[S_FN_MAX]:
+            ss[S_FN_MAX] = fn
+        ss[S_FN_SQ] += fn * fn
+        ss[S_FN_N] += 1.0
+
+
+@numba.njit(cache=True)
 def _periods_kernel(ptr, n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n, a_corner):  # pragma: no cover
     """``n`` control periods (:meth:`RccSim.run`) of the simulator whose address row is ``ptr`` (A_*): per
     period the command r_n (``r_n``, or :func:`ramp_command` at the period's end when ``r_n_rate`` != 0),
@@ -250,8 +266,11 @@ def _periods_kernel(ptr, n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n, a_corner):  #
     prof_fin = numba.carray(_f64_ptr(ptr[A_PROF_FIN]), ptr[A_N_PROF])
     for k in range(n):
         rn = _ramp_command(r_n_rate, ss[S_TIME] + pp[P_PERIOD], r_n_max) if r_n_rate != 0.0 else r_n
+        if kind == ENV_DEBURR:  # the robot program, at the wheel's position now
+            rn *= rcc_deburr.program_scale(env_p, env_s)
         sat = _controller_kernel(qpos, qvel, sens, xmat_f, st, pr, ctrl, r_t, rn, h_t, h_n, a_corner)
         ss[S_SATURATED] = 1.0 if sat else 0.0
+        _record_reading(ss, st)
         _physics_kernel(ptr, qpos, qvel, xpos_e, xfrc, warn, pp, ss, kind, env_p, env_s, prof_s, prof_fin)
         if ss[S_DIVERGED] != 0.0 or (kind == ENV_DEBURR and env_s[rcc_deburr.S_FAULTED] != 0.0):
             return k + 1
@@ -508,9 +527,12 @@ class RccSim:
         ss, T = self._ss, self.params.control_period
         for k in range(n):
             rn = ramp_command(r_n_rate, ss[S_TIME] + T, r_n_max) if r_n_rate != 0.0 else r_n
+            if self._env_kind == ENV_DEBURR:  # the robot program, at the wheel's position now
+                rn *= self._environment.program_scale()
             sat = _controller_kernel(self._qpos, self._qvel, self._sens, self._xmat_f, self._st, self._pr,
                                      self._ctrl, r_t, rn, h_t, h_n, a_corner)
             ss[S_SATURATED] = 1.0 if sat else 0.0
+            _record_reading(ss, st=self._st)
             self.step_physics()
             if ss[S_DIVERGED] != 0.0 or self._environment.faulted:
                 return k + 1
@@ -520,6 +542,16 @@ class RccSim:
     def force_reading(self) -> tuple[float, float]:
         """The low-passed force reading (Ft, Fn) [N] the controller used in the last period."""
         return float(self._st[0]), float(self._st[1])
+
+    @property
+    def normal_reading_stats(self) -> tuple[float, float, int]:
+        """(peak, rms, count) of the normal force reading [N] over every control period since :meth:`reset`
+        (0, 0, 0 before the first): the force the controller saw at its 1 ms rate, independent of how many
+        periods an env step runs."""
+        n = int(self._ss[S_FN_N])
+        if n == 0:
+            return 0.0, 0.0, 0
+        return float(self._ss[S_FN_MAX]), math.sqrt(float(self._ss[S_FN_SQ]) / n), n
 
     @property
     def force_filtered_n(self) -> float:

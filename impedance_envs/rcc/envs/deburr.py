@@ -97,7 +97,8 @@ class RccDeburrEnv(_RccEnv):
     any non-finite value in the linkage, the force reading or the process counts). Truncated by the
     time limit (1.5x the base's pass duration, 3.3 s). ``info["metrics"]`` at the end:
     surface_error_max [mm], surface_error_rms [mm], within_tolerance (fraction of the edge with
-    |s| <= tol), success (see below), stalls, peak_normal_force [N], rms_normal_force [N],
+    |s| <= tol), success (see below), stalls, peak_normal_force [N] and rms_normal_force [N] (of the
+    normal force reading over every 1 ms control period, so that they do not depend on ``frame_skip``),
     min_spindle_speed (fraction of free speed), time [s], completed, diverged,
     oscillation_transmission (amplitude of the surface error at the robot oscillation over its
     amplitude A_r, floored at 0.02 mm: 1 = copied, 0 = compensated), closure_violation [m] (the 5-bar's
@@ -151,11 +152,11 @@ class RccDeburrEnv(_RccEnv):
         # the compiled step's numbers (kernel.D_*), the episode's normal forces (at most one per step) and scratch
         # for the surface sums
         dp, e = self.dp, self._new_vector(K.N_DEBURR, self.n_steps)
-        e[[K.D_DEPTH, K.D_INV_F_NOM, K.D_PASS, K.D_LEAD_IN, K.D_PROG_RAMP, K.D_EXIT_RAMP, K.D_CELL, K.D_RADIUS,
+        e[[K.D_DEPTH, K.D_INV_F_NOM, K.D_PASS, K.D_LEAD_IN, K.D_CELL, K.D_RADIUS,
            K.D_FINAL_MARGIN, K.D_INV_TOL, K.D_N_X, K.D_F_LIM, K.D_MAX_STEPS, K.D_FREE_SPEED]] = (
-            dp.normal_preload, 1.0 / self.nominal_force, dp.pass_length, dp.lead_in, self.PROGRAM_RAMP,
-            self.EXIT_RAMP, dp.cell, dp.wheel_radius, self.FINAL_MARGIN, 1.0 / dp.tolerance, len(self.process.x),
-            dp.normal_force_limit, self.max_steps, dp.free_speed)
+            dp.normal_preload, 1.0 / self.nominal_force, dp.pass_length, dp.lead_in, dp.cell, dp.wheel_radius,
+            self.FINAL_MARGIN, 1.0 / dp.tolerance, len(self.process.x), dp.normal_force_limit, self.max_steps,
+            dp.free_speed)
         self._e = e
         self._hist = np.zeros(self.max_steps + 1)
         self._scratch = np.zeros(len(self.process.x))
@@ -193,14 +194,6 @@ class RccDeburrEnv(_RccEnv):
         obs = np.empty(12, dtype=np.float32)
         K.deburr_observe(self.sim.address_row, self._e, obs)
         return obs, {"diverged": False}
-
-    #: [m] of the wheel front's travel on the part over which r_n ramps in. The robot program's scale of the
-    #: normal command (0..1, :func:`.kernel.deburr_act`) follows the wheel front's position (base plus the measured
-    #: deflection Xt): 0 before the part, so the tool meets the part's end face at the line instead of preloaded
-    #: 2 mm into it; ramps to 1 over the first 0.5 mm of the edge; 0 again once the front has passed the part's
-    #: end (no roll-over of the exit corner).
-    PROGRAM_RAMP = 0.5e-3
-    EXIT_RAMP = 0.5e-3     # [m] before the part's end over which r_n ramps out
 
     def step(self, action):
         a0, a1, a2 = _action_floats(action)
@@ -271,15 +264,15 @@ class RccDeburrEnv(_RccEnv):
         err = np.abs(pr.surface_error())
         if not np.all(np.isfinite(err)):
             err = np.abs(pr.s0)  # a non-finite profile (never expected) reports the raw stock
-        fn = self._forces if len(self._forces) else np.zeros(1)
+        fn_peak, fn_rms, _ = self.sim.normal_reading_stats  # every 1 ms period, whatever the frame_skip
         within = float(np.mean(err <= tol))
         e_max = float(err.max())
         e_rms = e_max * float(np.sqrt(np.mean((err / e_max) ** 2))) if e_max > 0 else 0.0  # no overflow
         return {"surface_error_max": e_max * 1e3, "surface_error_rms": e_rms * 1e3,
                 "within_tolerance": within,
                 "success": bool(completed and not diverged and pr.stalls == 0 and within >= self.SUCCESS_FRACTION),
-                "stalls": int(pr.stalls), "peak_normal_force": float(fn.max()),
-                "rms_normal_force": _rms(fn), "min_spindle_speed": float(self._w_min),
+                "stalls": int(pr.stalls), "peak_normal_force": fn_peak,
+                "rms_normal_force": fn_rms, "min_spindle_speed": float(self._w_min),
                 "time": float(self.sim.time), "completed": bool(completed), "diverged": bool(diverged),
                 "oscillation_transmission": self._oscillation_transmission() if not diverged else 0.0,
                 "closure_violation": self.sim.closure_violation() if not diverged else 0.0}

@@ -55,10 +55,11 @@ from impedance_envs.rcc.sim import (
  E_STEP, E_H_N, E_H_T, E_CORNER, E_A2, E_A_CORNER, N_COMMON) = range(18)
 # RccContact: ramp, target force, contact tracking and the length of the force history
 (C_SPEED, C_CMD_MAX, C_F, C_F_PREV, C_CONTACT, C_SEPARATIONS, C_N_HIST, N_CONTACT) = range(N_COMMON, N_COMMON + 8)
-# RccDeburr: program, observation scales, profile bookkeeping and the length of the force history
-(D_DEPTH, D_INV_F_NOM, D_PASS, D_LEAD_IN, D_PROG_RAMP, D_EXIT_RAMP, D_CELL, D_RADIUS, D_FINAL_MARGIN, D_INV_TOL,
- D_N_X, D_F_LIM, D_MAX_STEPS, D_FREE_SPEED, D_FINAL, D_STALLS_SEEN, D_W_MIN, D_N_HIST, D_R_N,
- N_DEBURR) = range(N_COMMON, N_COMMON + 20)
+# RccDeburr: the program's preload (its scale is the process's, rcc.deburr.program_scale), observation scales,
+# profile bookkeeping and the length of the force history
+(D_DEPTH, D_INV_F_NOM, D_PASS, D_LEAD_IN, D_CELL, D_RADIUS, D_FINAL_MARGIN, D_INV_TOL,
+ D_N_X, D_F_LIM, D_MAX_STEPS, D_FREE_SPEED, D_FINAL, D_STALLS_SEEN, D_W_MIN, D_N_HIST,
+ N_DEBURR) = range(N_COMMON, N_COMMON + 17)
 
 OBS_BOUND = 10.0
 
@@ -224,19 +225,10 @@ def contact_step(ptr, e, hist, a0, a1, a2, obs):  # pragma: no cover
 @numba.njit(cache=True)
 def deburr_act(ptr, e, a0, a1, a2):  # pragma: no cover
     """The action, then the :meth:`RccSim.command` row of the step: ``frame_skip`` periods at the robot
-    program's normal preload, scaled by the program (``RccDeburrEnv._program``) at the wheel front's position."""
+    program's normal preload, which the simulator scales in every period by the program at the wheel front's
+    position (:func:`impedance_envs.rcc.deburr.program_scale`)."""
     _act(e, a0, a1, a2)
-    env_s = numba.carray(_f64_ptr(ptr[A_ENV_S]), ptr[A_N_ENV_S])
-    x = env_s[rcc_deburr.S_TOOL_X]
-    L = e[D_PASS]
-    if x >= L:
-        prog = 0.0
-    else:
-        rho_out = _min((L - x) / e[D_EXIT_RAMP], 1.0) if e[D_EXIT_RAMP] > 0 else 1.0
-        prog = _min(_min(_max(x / e[D_PROG_RAMP], 0.0), 1.0), rho_out)
-    r_n = prog * e[D_DEPTH]
-    e[D_R_N] = r_n
-    return (int(e[E_FRAME_SKIP]), 0.0, r_n, 0.0, math.inf, e[E_H_T], e[E_H_N], e[E_A_CORNER])
+    return (int(e[E_FRAME_SKIP]), 0.0, e[D_DEPTH], 0.0, math.inf, e[E_H_T], e[E_H_N], e[E_A_CORNER])
 
 
 @numba.njit(cache=True)
