@@ -150,7 +150,8 @@ def test_spindle_follows_torque_speed_line_and_stalls_when_load_exceeds_stall_to
     ("force_ratio_range", {"force_ratio_range": (1e-300, 1e-300)}),  # F_t = 1e300 F_n
     ("chamfer", {"chamfer": 1e-300}), ("chamfer", {"chamfer": 1e300}),
     ("burr_height_range", {"burr_height_range": (0.0, 1e300)}),
-    ("program_ramp", {"program_ramp": 0.0}), ("exit_ramp", {"exit_ramp": -1e-3}), ("exit_ramp", {"exit_ramp": math.nan}),
+    ("program_ramp", {"program_ramp": 0.0}), ("exit_ramp", {"exit_ramp": -1e-3}),
+    ("exit_ramp", {"exit_ramp": math.nan}),
 ])
 def test_bad_deburr_params_raise_naming_field(field, kwargs):
     with pytest.raises(ValueError, match=field):

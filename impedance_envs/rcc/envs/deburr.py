@@ -19,7 +19,6 @@ from impedance_envs.rcc.envs.base import (
     _action_floats,
     _add_box,
     _RccEnv,
-    _rms,
 )
 from impedance_envs.rcc.model import TOOL_RADIUS
 from impedance_envs.rcc.params import RccParams
