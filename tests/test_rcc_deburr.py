@@ -185,13 +185,13 @@ def test_program_scale_ramps_the_normal_command_with_the_wheel_position(x, scale
 def test_the_program_updates_r_n_every_control_period_whatever_the_frame_skip():
     """The simulator scales r_n by the program at the start of every 1 ms period (as a robot controller
     would), so the agent's period does not turn the ramp-in into a staircase of force steps: with the tuned
-    H the peak normal force of a pass at frame_skip 10 is within 3 % of frame_skip 1's (each 1 ms period's
-    reading). With the program held for each 10 ms step instead, it was 2.2-3.3 N against 1.1-1.3 N
-    (six parts, measured 2026-12-17; issue 9's closing note)."""
+    H a pass runs the same periods at frame_skip 1, 2 and 10 -- the same peak normal force and surface.
+    With the program held for each 10 ms step instead, the peak was 2.2-3.3 N against 1.1-1.3 N at
+    frame_skip 1 (six parts, measured 2026-12-17; issue 9's closing note)."""
     from impedance_envs.baselines import TunedFixedBaseline
 
     peaks = {}
-    for fs in (1, 10):
+    for fs in (1, 2, 10):
         env = RccDeburrEnv(frame_skip=fs)
         policy = TunedFixedBaseline(env, env_id="impedance_envs/RccDeburr-v0")
         obs, _ = env.reset(options={"part_seed": 3})
@@ -199,9 +199,9 @@ def test_the_program_updates_r_n_every_control_period_whatever_the_frame_skip():
         while not done:
             obs, _, term, trunc, info = env.step(policy.predict(obs, deterministic=True)[0])
             done = term or trunc
-        peaks[fs] = info["metrics"]["peak_normal_force"]
-    assert 0.5 < peaks[1] < 2.0
-    assert peaks[10] == pytest.approx(peaks[1], rel=0.03)
+        peaks[fs] = info["metrics"]["peak_normal_force"], info["metrics"]["surface_error_rms"]
+    assert 0.5 < peaks[1][0] < 2.0
+    assert peaks[10] == peaks[2] == peaks[1]
 
 
 def test_steady_cut_of_a_plain_part_lands_near_the_line():

@@ -324,7 +324,8 @@ def test_deburr_force_metrics_cover_every_control_period_whatever_the_frame_skip
         assert m1["rms_normal_force"] == pytest.approx(np.sqrt(np.mean(f1 ** 2)), rel=1e-9)
         assert metrics[10]["peak_normal_force"] >= hist[10].max()
         found_higher |= metrics[10]["peak_normal_force"] > hist[10].max() + 1e-3
-        # the two frame skips run different programs (r_n held per step), so the peaks agree to the program's
-        # effect only: within 5 % here (measured 2026-12-17: see the closing note of issue 9)
-        assert metrics[10]["peak_normal_force"] == pytest.approx(m1["peak_normal_force"], rel=0.05)
+        # a constant action runs the same periods at either frame skip (the program too: per period), so the same
+        # peak; the rms differs by the few periods after the pass's end that the longer last step adds
+        assert metrics[10]["peak_normal_force"] == m1["peak_normal_force"]
+        assert metrics[10]["rms_normal_force"] == pytest.approx(m1["rms_normal_force"], rel=5e-3)
     assert found_higher  # the per-step history misses the peak at frame_skip 10
