@@ -38,7 +38,8 @@ class RccDeburrEnv(_RccEnv):
     the device cannot press). The plain edge of a mid-range part takes F_n = 1.0 N at 10 mm/s.
 
     The robot program presses the tool a fixed ``normal_preload`` r_n = 2 mm past the line (ramped in
-    over the first 0.5 mm of the edge and out over the last 0.5 mm, from the wheel front's position),
+    over the first 0.5 mm of the edge and out over the last 0.5 mm, from the wheel front's position in
+    every 1 ms control period, whatever the agent's period: :func:`impedance_envs.rcc.deburr.program_scale`),
     so the compensator sets the cutting force, F_n ~ r_n / (S_n + H_n) (eq. (10): the cut is far
     stiffer than the device). The agent schedules H: the normal compliance (force level and thus depth
     for the part's unknown hardness; compliant at the robot oscillation frequencies, stiff at the burr
@@ -121,7 +122,10 @@ class RccDeburrEnv(_RccEnv):
     * v0: initial version, then revised in place: handbook grinding energies on a light edge break
       instead of scaled energies on a 1 mm chamfer, wheel envelope and contact stiffness, spindle
       state, fixed program preload, reachable success (same spaces; observations 4, 5, 7, 11 changed
-      meaning or scale). Agents trained on the earlier process need retraining.
+      meaning or scale). Agents trained on the earlier process need retraining. Later, in place: the
+      program's scale of r_n updated every control period instead of once per agent step (at frame_skip 10
+      the ramp-in had been a staircase of 0.3 mm steps, 2-3 N force spikes); peak_normal_force and
+      rms_normal_force over every control period instead of the steps' ends.
     """
 
     SUCCESS_FRACTION = 0.95
