@@ -185,8 +185,8 @@ def test_untouched_first_impact_is_worse_than_any_touch():
     # on these four surfaces the tuned constant H scores worse than the paper's fixed H (composite 1.81 vs 1.74;
     # it was tuned on 120 training surfaces, the README's RCC rows): the return ranks it last too
     ("impedance_envs/RccContact-v0", list(range(5_000_000, 5_000_004)), "tuned"),
-    # measured (the oracle at this test's budget): return / composite analog -0.315 / 0.373, tuned -0.263 / 0.310,
-    # oracle -0.165 / 0.211; the oracle's search is the cost (47-66 s with the machine loaded by three other jobs)
+    # measured (the oracle at this test's budget): return / composite analog -0.316 / 0.374, tuned -0.260 / 0.307,
+    # oracle -0.145 / 0.189; the oracle's search is the cost (47-66 s with the machine loaded by three other jobs)
     ("impedance_envs/RccDeburr-v0", list(range(5_000_000, 5_000_004)), "analog")])
 def test_return_orders_policies_as_the_composite_score(env_id, seeds, worst):
     """analog, tuned, the two-phase oracle (and on Grasp a never-touch policy): the return ranks them as the
