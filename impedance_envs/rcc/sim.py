@@ -516,7 +516,9 @@ class RccSim:
             r_n_rate: float = 0.0, r_n_max: float = math.inf) -> int:
         """Up to ``n`` control periods as :meth:`tick`, stopping after the period that diverged or in which
         the environment faulted; returns the number run. ``r_n_rate`` [m/s] != 0 replaces the constant
-        normal command by :func:`ramp_command` at the period's end, t + T (t the time at its start)."""
+        normal command by :func:`ramp_command` at the period's end, t + T (t the time at its start). With a
+        :class:`~impedance_envs.rcc.deburr.DeburrProcess` environment r_n is scaled in every period by its robot
+        program at the wheel's position then (:func:`impedance_envs.rcc.deburr.program_scale`)."""
         return self.run_command(n, r_t, r_n, r_n_rate, r_n_max, h_t, h_n, self._corner_coefficient(normal_corner))
 
     def run_command(self, n: int, r_t: float, r_n: float, r_n_rate: float, r_n_max: float, h_t: float, h_n: float,
