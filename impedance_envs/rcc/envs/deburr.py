@@ -106,7 +106,7 @@ class RccDeburrEnv(_RccEnv):
 
     ``success``: the pass completed without divergence or stall and at least 95 % of the edge lies
     within the tolerance (|s| <= 0.07 mm; ``SUCCESS_FRACTION``). Measured (``eval.deburr_h_search``,
-    96 held-out parts, seeds 2000-2095): the paper's fixed H 83 %, the best constant H of a grid on 32
+    96 held-out parts, seeds 2000-2095): the paper's fixed H 84 %, the best constant H of a grid on 32
     training parts (H_n = 8.65e-4 m/N, H_t = 0) 89 %; the failures are the hardest parts (cut short)
     and, for the best H, the softest (over-cut).
 
