@@ -1,0 +1,59 @@
+args:
+  env: impedance_envs/RccDeburr-v0
+  algo: cmaes
+  seed: 2
+  total_timesteps: 7000000
+  n_envs: 64
+  vectorization: auto
+  hyperparams: null
+  hp:
+  - 'env_kwargs={frame_skip: 10}'
+  - init_action=tuned
+  - popsize=10
+  - sigma0=0.2
+  - fixed_objects=true
+  - 'wrappers=[{observation_subset: {keep: [1, 4, 5], offset: [0.013, 0.761, 0.750]}},
+    {composite_penalty: {weight: 1.0}}, {metric_hinge: {metric: peak_normal_force,
+    above: 1.124, weight: 2.0}}]'
+  run_dir: /work/runs/s8/L/deburrL_s2
+  resume: null
+  checkpoint_freq: 1400000
+  keep_checkpoints: 2
+  eval_freq: 0
+  eval_episodes: 5
+  eval_seed: 1000000
+  curve_freq: 1400000
+  curve_objects: 20
+  curve_seed: 7000000
+  torch_threads: 1
+  progress_bar: false
+  verbose: 1
+hyperparams:
+  n_timesteps: 1000000
+  n_envs: 1
+  policy: LinearPolicy
+  normalize: false
+  sigma0: 0.2
+  policy_kwargs:
+    with_bias: true
+  env_kwargs:
+    frame_skip: 10
+  init_action: tuned
+  popsize: 10
+  fixed_objects: true
+  wrappers:
+  - observation_subset:
+      keep:
+      - 1
+      - 4
+      - 5
+      offset:
+      - 0.013
+      - 0.761
+      - 0.75
+  - composite_penalty:
+      weight: 1.0
+  - metric_hinge:
+      metric: peak_normal_force
+      above: 1.124
+      weight: 2.0
