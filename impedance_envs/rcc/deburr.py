@@ -570,8 +570,8 @@ def program_scale(c, st):  # pragma: no cover
     """The robot program's scale of the normal command r_n (0..1) at the wheel front's position x along the edge
     (``st[S_TOOL_X]``, the base plus the deflection, at the last physics step): 0 before the part, ramping to 1
     over the first ``program_ramp`` of the edge, to 0 over the last ``exit_ramp``, 0 past the end. The
-    simulator applies it to r_n at the start of every 1 ms control period (:func:`impedance_envs.rcc.sim.
-    _periods_kernel`), as a robot controller updates its program at its own rate, not at an agent's."""
+    simulator applies it to r_n at the start of every 1 ms control period (``rcc.sim._periods_kernel``), as a
+    robot controller updates its program at its own rate, not at an agent's."""
     x, L = st[S_TOOL_X], c[C_PASS]
     if x >= L:
         return 0.0
