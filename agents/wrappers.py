@@ -166,41 +166,29 @@ def _composite_penalty(env_id: str, metrics: dict, weight: float) -> float:
     return -weight * composite_score(env_id, {k: float(v) for k, v in metrics.items()})
 
 
-class CompositePenalty(gym.Wrapper):
-    """Training-time shaping: ``-weight * composite`` once, on the last step of every episode, logged as
-    ``info["reward_composite"]`` (0 on the other steps).
+class _EpisodeEndTerm(gym.Wrapper):
+    """A reward term paid once, on the last step of every episode, from its ``info["metrics"]`` (left untouched),
+    logged as ``info[INFO_KEY]`` (0 on the other steps). Subclasses give :meth:`term`."""
 
-    The composite score (the env record's, :func:`eval.compare.composite_score`, the number every report ranks
-    policies by) counts the settle time and the success that the env's per-step reward does not; paying it at
-    the end makes the return rank policies as the reports do. It reads ``info["metrics"]`` and leaves it
-    untouched. :class:`VecCompositePenalty` is the same on the batched env."""
+    INFO_KEY = ""
 
-    def __init__(self, env: gym.Env, weight: float = 1.0):
-        super().__init__(env)
-        if not (np.isfinite(weight) and weight >= 0):
-            raise ValueError(f"composite_penalty: weight must be finite and >= 0, got {weight!r}")
-        self.weight = float(weight)
-        self._env_id = _composite_env_id(env.unwrapped.spec)
+    def term(self, metrics: dict) -> float:
+        raise NotImplementedError
 
     def step(self, action):
         obs, reward, terminated, truncated, info = self.env.step(action)
-        term = _composite_penalty(self._env_id, info["metrics"], self.weight) if "metrics" in info else 0.0
-        info["reward_composite"] = term
+        term = self.term(info["metrics"]) if "metrics" in info else 0.0
+        info[self.INFO_KEY] = term
         return obs, reward + term, terminated, truncated, info
 
 
-class VecCompositePenalty(VecEnvWrapper):
-    """:class:`CompositePenalty` on an SB3 VecEnv over the batched gripper env (``infos[i]["metrics"]``)."""
+class _VecEpisodeEndTerm(VecEnvWrapper):
+    """:class:`_EpisodeEndTerm` on an SB3 VecEnv over a batched env (``infos[i]["metrics"]``)."""
 
-    def __init__(self, venv, weight: float = 1.0):
-        super().__init__(venv)
-        if not (np.isfinite(weight) and weight >= 0):
-            raise ValueError(f"composite_penalty: weight must be finite and >= 0, got {weight!r}")
-        self.weight = float(weight)
-        inner = venv
-        while not hasattr(inner, "core") and hasattr(inner, "venv"):
-            inner = inner.venv
-        self._env_id = _composite_env_id(getattr(inner, "spec", None))
+    INFO_KEY = ""
+
+    def term(self, metrics: dict) -> float:
+        raise NotImplementedError
 
     def reset(self):
         return self.venv.reset()
@@ -209,23 +197,65 @@ class VecCompositePenalty(VecEnvWrapper):
         obs, rewards, dones, infos = self.venv.step_wait()
         rewards = np.array(rewards, copy=True)
         for i, info in enumerate(infos):
-            term = _composite_penalty(self._env_id, info["metrics"], self.weight) if "metrics" in info else 0.0
-            info["reward_composite"] = term
+            term = self.term(info["metrics"]) if "metrics" in info else 0.0
+            info[self.INFO_KEY] = term
             rewards[i] += term
         return obs, rewards, dones, infos
 
 
-def _check_hinge(metric, above: float, weight: float, cap: float | None) -> float:
+def _check_weight(name: str, weight: float) -> float:
+    if not (np.isfinite(weight) and weight >= 0):
+        raise ValueError(f"{name}: weight must be finite and >= 0, got {weight!r}")
+    return float(weight)
+
+
+class CompositePenalty(_EpisodeEndTerm):
+    """Training-time shaping: ``-weight * composite`` once, on the last step of every episode, logged as
+    ``info["reward_composite"]`` (0 on the other steps).
+
+    The composite score (the env record's, :func:`eval.compare.composite_score`, the number every report ranks
+    policies by) counts the settle time and the success that the env's per-step reward does not; paying it at
+    the end makes the return rank policies as the reports do. It reads ``info["metrics"]`` and leaves it
+    untouched. :class:`VecCompositePenalty` is the same on the batched env."""
+
+    INFO_KEY = "reward_composite"
+
+    def __init__(self, env: gym.Env, weight: float = 1.0):
+        super().__init__(env)
+        self.weight = _check_weight("composite_penalty", weight)
+        self._env_id = _composite_env_id(env.unwrapped.spec)
+
+    def term(self, metrics: dict) -> float:
+        return _composite_penalty(self._env_id, metrics, self.weight)
+
+
+class VecCompositePenalty(_VecEpisodeEndTerm):
+    """:class:`CompositePenalty` on an SB3 VecEnv over the batched gripper env (``infos[i]["metrics"]``)."""
+
+    INFO_KEY = "reward_composite"
+
+    def __init__(self, venv, weight: float = 1.0):
+        super().__init__(venv)
+        self.weight = _check_weight("composite_penalty", weight)
+        inner = venv
+        while not hasattr(inner, "core") and hasattr(inner, "venv"):
+            inner = inner.venv
+        self._env_id = _composite_env_id(getattr(inner, "spec", None))
+
+    def term(self, metrics: dict) -> float:
+        return _composite_penalty(self._env_id, metrics, self.weight)
+
+
+def _check_hinge(metric, above: float, weight: float, cap: float | None) -> tuple[str, float, float, float]:
     if not isinstance(metric, str) or not metric:
         raise ValueError(f"metric_hinge: metric must be a metric name, got {metric!r}")
     if not np.isfinite(above):
         raise ValueError(f"metric_hinge: above must be finite, got {above!r}")
-    if not (np.isfinite(weight) and weight >= 0):
-        raise ValueError(f"metric_hinge: weight must be finite and >= 0, got {weight!r}")
+    weight = _check_weight("metric_hinge", weight)
     cap = abs(float(above)) if cap is None else cap
     if not (np.isfinite(cap) and cap > 0):
         raise ValueError(f"metric_hinge: cap must be finite and > 0, got {cap!r}")
-    return float(cap)
+    return metric, float(above), weight, float(cap)
 
 
 def _hinge_penalty(metrics: dict, metric: str, above: float, weight: float, cap: float) -> float:
@@ -236,7 +266,7 @@ def _hinge_penalty(metrics: dict, metric: str, above: float, weight: float, cap:
     return -weight * excess
 
 
-class MetricHinge(gym.Wrapper):
+class MetricHinge(_EpisodeEndTerm):
     """Training-time shaping: ``-weight * min(max(metric - above, 0), cap)`` once, on the last step of every
     episode, for one of the episode's metrics (``info["metrics"][metric]``; a non-finite value pays the cap),
     logged as ``info["reward_hinge"]`` (0 on the other steps).
@@ -246,39 +276,27 @@ class MetricHinge(gym.Wrapper):
     at the reference's level on training objects costs nothing below it. ``cap`` defaults to ``|above|``.
     :class:`VecMetricHinge` is the same on the batched envs."""
 
+    INFO_KEY = "reward_hinge"
+
     def __init__(self, env: gym.Env, metric: str, above: float, weight: float = 1.0, cap: float | None = None):
         super().__init__(env)
-        self.cap = _check_hinge(metric, above, weight, cap)
-        self.metric, self.above, self.weight = metric, float(above), float(weight)
+        self.metric, self.above, self.weight, self.cap = _check_hinge(metric, above, weight, cap)
 
-    def step(self, action):
-        obs, reward, terminated, truncated, info = self.env.step(action)
-        term = (_hinge_penalty(info["metrics"], self.metric, self.above, self.weight, self.cap)
-                if "metrics" in info else 0.0)
-        info["reward_hinge"] = term
-        return obs, reward + term, terminated, truncated, info
+    def term(self, metrics: dict) -> float:
+        return _hinge_penalty(metrics, self.metric, self.above, self.weight, self.cap)
 
 
-class VecMetricHinge(VecEnvWrapper):
+class VecMetricHinge(_VecEpisodeEndTerm):
     """:class:`MetricHinge` on an SB3 VecEnv over a batched env (``infos[i]["metrics"]``)."""
+
+    INFO_KEY = "reward_hinge"
 
     def __init__(self, venv, metric: str, above: float, weight: float = 1.0, cap: float | None = None):
         super().__init__(venv)
-        self.cap = _check_hinge(metric, above, weight, cap)
-        self.metric, self.above, self.weight = metric, float(above), float(weight)
+        self.metric, self.above, self.weight, self.cap = _check_hinge(metric, above, weight, cap)
 
-    def reset(self):
-        return self.venv.reset()
-
-    def step_wait(self):
-        obs, rewards, dones, infos = self.venv.step_wait()
-        rewards = np.array(rewards, copy=True)
-        for i, info in enumerate(infos):
-            term = (_hinge_penalty(info["metrics"], self.metric, self.above, self.weight, self.cap)
-                    if "metrics" in info else 0.0)
-            info["reward_hinge"] = term
-            rewards[i] += term
-        return obs, rewards, dones, infos
+    def term(self, metrics: dict) -> float:
+        return _hinge_penalty(metrics, self.metric, self.above, self.weight, self.cap)
 
 
 class VecObservationHistory(VecEnvWrapper):
