@@ -352,24 +352,24 @@ def _observation_layout(env):
     return None
 
 
-def _subset_indices(env, space, keep) -> np.ndarray:
+def _subset_indices(env, space, keep, who: str = "observation_subset") -> np.ndarray:
     if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
-        raise TypeError(f"observation_subset needs a flat Box observation, got {space}")
+        raise TypeError(f"{who} needs a flat Box observation, got {space}")
     if isinstance(keep, (str, int)) or not keep:
-        raise ValueError(f"observation_subset: keep must be a non-empty list of indices or names, got {keep!r}")
+        raise ValueError(f"{who}: keep must be a non-empty list of indices or names, got {keep!r}")
     layout = _observation_layout(env)
     out = []
     for k in keep:
         if isinstance(k, str):
             if layout is None or k.upper() not in layout._fields:
                 known = sorted(f.lower() for f in layout._fields) if layout is not None else "none (use indices)"
-                raise ValueError(f"observation_subset: unknown observation name {k!r}; known: {known}")
+                raise ValueError(f"{who}: unknown observation name {k!r}; known: {known}")
             k = getattr(layout, k.upper())
         if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 0 <= k < space.shape[0]:
-            raise ValueError(f"observation_subset: index {k!r} outside the observation (size {space.shape[0]})")
+            raise ValueError(f"{who}: index {k!r} outside the observation (size {space.shape[0]})")
         out.append(int(k))
     if len(set(out)) != len(out):
-        raise ValueError(f"observation_subset: keep {keep!r} names an entry twice")
+        raise ValueError(f"{who}: {keep!r} names an entry twice")
     return np.array(out)
 
 
@@ -435,6 +435,112 @@ class VecObservationSubset(VecEnvWrapper):
         return obs[:, self.keep] - self.offset, rewards, dones, infos
 
 
+def _peak_sums(env, space, sums) -> list[np.ndarray]:
+    if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+        raise TypeError(f"observation_peak needs a flat Box observation, got {space}")
+    if isinstance(sums, (str, int)) or not sums or not all(isinstance(g, (list, tuple)) and g for g in sums):
+        raise ValueError(f"observation_peak: sums must be a non-empty list of non-empty lists of observation "
+                         f"indices or names, got {sums!r}")
+    return [_subset_indices(env, space, list(g), "observation_peak") for g in sums]
+
+
+def _peak_space(space: gym.spaces.Box, n: int) -> gym.spaces.Box:
+    return gym.spaces.Box(low=np.concatenate([space.low, np.zeros(n, space.dtype)]),
+                          high=np.concatenate([space.high, np.full(n, np.inf, space.dtype)]), dtype=space.dtype)
+
+
+def _peak_scale(scale, n: int, dtype) -> np.ndarray:
+    if scale is None:
+        return np.ones(n, dtype=dtype)
+    if isinstance(scale, (str, bytes)) or not hasattr(scale, "__len__") or len(scale) != n:
+        raise ValueError(f"observation_peak: scale must be a list of {n} numbers (one per group), got {scale!r}")
+    try:
+        out = np.array([float(v) for v in scale], dtype=dtype)
+    except (TypeError, ValueError):
+        raise ValueError(f"observation_peak: scale must hold numbers, got {scale!r}") from None
+    if not np.all(np.isfinite(out) & (out > 0)):
+        raise ValueError(f"observation_peak: scale must be finite and > 0, got {scale!r}")
+    return out
+
+
+def _abs_sums(obs: np.ndarray, groups: list[np.ndarray], scale: np.ndarray) -> np.ndarray:
+    """|sum of each group's entries| / its scale, of ``obs`` (last axis), added left to right in the observation's
+    dtype (the same operations for one observation and for a batch of them)."""
+    out = []
+    for g, c in zip(groups, scale, strict=True):
+        s = obs[..., g[0]]
+        for j in g[1:]:
+            s = s + obs[..., j]
+        out.append(np.abs(s) / c)
+    return np.stack(out, axis=-1).astype(obs.dtype, copy=False)
+
+
+class ObservationPeak(gym.Wrapper):
+    """Append, for each group of observation entries in ``sums``, the largest ``|sum of the group| / scale`` seen
+    since the episode's reset (its first observation included; ``scale``: one positive number per group, default
+    1): a memory of how hard the episode has shaken the sensors so far, which a memoryless (e.g. linear) gain
+    schedule cannot form from the present sample.
+
+    The case it was made for (GripperTransport-v0): the arm's swing loads a held ball by its inertial force
+    m*alpha*sin(2 pi f t); the fingers' common-mode velocity (the sum of the two velocity estimates, entries 2
+    and 3) swings with it, and on a heavy ball under strong shaking stiff common-mode feedback loses the ball
+    within the first half period. A schedule linear in the peak common-mode velocity so far can turn the
+    common-mode gains down once, and for the rest of the episode, on exactly those objects. Entries are indices
+    or the gripper envs' slot names (``vest1``); the peaks follow the env's own entries, the space's bounds
+    [0, inf).
+    """
+
+    def __init__(self, env: gym.Env, sums: list | None = None, scale: list | None = None):
+        super().__init__(env)
+        self.groups = _peak_sums(env, env.observation_space, sums)
+        self.scale = _peak_scale(scale, len(self.groups), env.observation_space.dtype)
+        self.observation_space = _peak_space(env.observation_space, len(self.groups))
+        self._peak = None
+
+    def _observe(self, obs: np.ndarray) -> np.ndarray:
+        cur = _abs_sums(obs, self.groups, self.scale)
+        self._peak = cur if self._peak is None else np.maximum(self._peak, cur)
+        return np.concatenate([obs, self._peak])
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._peak = None
+        return self._observe(obs), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._observe(obs), reward, terminated, truncated, info
+
+
+class VecObservationPeak(VecEnvWrapper):
+    """:class:`ObservationPeak` on an SB3 VecEnv: each env's peaks restart at its reset, also at the auto-resets
+    (the finished episode's ``terminal_observation`` carries its own peaks). Equal to the single wrapper under
+    DummyVecEnv on the same seeds."""
+
+    def __init__(self, venv, sums: list | None = None, scale: list | None = None):
+        self.groups = _peak_sums(venv, venv.observation_space, sums)
+        self.scale = _peak_scale(scale, len(self.groups), venv.observation_space.dtype)
+        super().__init__(venv, observation_space=_peak_space(venv.observation_space, len(self.groups)))
+        self._peak = None
+
+    def reset(self):
+        obs = self.venv.reset()
+        self._peak = _abs_sums(obs, self.groups, self.scale)
+        return np.concatenate([obs, self._peak], axis=1)
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        peak = np.maximum(self._peak, _abs_sums(obs, self.groups, self.scale))
+        for i in np.flatnonzero(dones):
+            last = infos[i].get("terminal_observation")
+            if last is not None:
+                last_peak = np.maximum(self._peak[i], _abs_sums(last, self.groups, self.scale))
+                infos[i]["terminal_observation"] = np.concatenate([last, last_peak])
+            peak[i] = _abs_sums(obs[i], self.groups, self.scale)  # obs[i] is the new episode's first observation
+        self._peak = peak
+        return np.concatenate([obs, peak], axis=1), rewards, dones, infos
+
+
 class RewardTermWeights(gym.Wrapper):
     """Training-time reweighting of the env's named reward terms: ``reward + sum_k (w_k - 1) info[k]``.
 
@@ -488,11 +594,12 @@ class NormalForcePenalty(gym.Wrapper):
 #: name in a hyperparameter file -> wrapper class (constructed as ``cls(env, **kwargs)``).
 WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus, "composite_penalty": CompositePenalty,
             "reward_terms": RewardTermWeights, "normal_force_penalty": NormalForcePenalty,
-            "observation_subset": ObservationSubset, "metric_hinge": MetricHinge}
+            "observation_subset": ObservationSubset, "metric_hinge": MetricHinge,
+            "observation_peak": ObservationPeak}
 #: the same names -> their SB3 ``VecEnvWrapper`` (``cls(venv, **kwargs)``) for the batched envs.
 VEC_WRAPPERS = {"history": VecObservationHistory, "force_band_bonus": VecForceBandBonus,
                 "composite_penalty": VecCompositePenalty, "observation_subset": VecObservationSubset,
-                "metric_hinge": VecMetricHinge}
+                "metric_hinge": VecMetricHinge, "observation_peak": VecObservationPeak}
 
 
 def _specs(specs: list | None):

@@ -339,3 +339,47 @@ def test_sweep_scores_trials_by_the_held_out_composite(tmp_path):
     scorer = HeldoutScorer(GRASP, None, None, 2, 2_000_000)
     expected = scorer.score(PPO.load(run / "final.zip", device="cpu"), vecnorm)["composite"]
     assert trial.value == -expected and 0 < expected < 30
+
+
+def test_observation_peak_is_the_running_peak_of_the_summed_entries():
+    """``observation_peak``: the env's entries, then per group max over the episode so far of |sum of the group|
+    (computed here from the plain observations), restarting at every reset (auto-resets and the finished
+    episode's terminal observation too); batched == single bit for bit; bad groups name the field."""
+    rng = np.random.default_rng(2)
+    actions = rng.uniform(-1.0, 1.0, size=(70, 2, 5)).astype(np.float32)
+    sums = [["vest1", "aest1"], [6]]  # entries 2 + 4, 6 (Grasp closes symmetrically: vest1 + vest2 = 0)
+    wrappers = [{"observation_peak": {"sums": sums, "scale": [0.5, 1.0]}}]
+    plain = _rollout(make_vec_env(GRASP, 2, 11, SHORT, None, "batched"), actions)
+    runs = [_rollout(make_vec_env(GRASP, 2, 11, SHORT, wrappers, kind), actions) for kind in ("batched", "dummy")]
+    po, _, pd, pi = plain
+    expected = np.zeros(po.shape[:2] + (2,), np.float32)
+    for k in range(2):
+        peak = None
+        for t in range(len(po)):
+            cur = np.abs(np.array([po[t, k, 2] + po[t, k, 4], po[t, k, 6]], np.float32)) / np.float32([0.5, 1.0])
+            if t > 0 and pd[t - 1, k]:  # the terminal observation closes the old episode, then a new one starts
+                last = pi[t - 1][k]["terminal_observation"]
+                term = np.maximum(peak, np.abs(np.array([last[2] + last[4], last[6]], np.float32))
+                                  / np.float32([0.5, 1.0]))
+                for _, _, _, ib in runs:
+                    assert np.array_equal(ib[t - 1][k]["terminal_observation"], np.concatenate([last, term]))
+                peak = None
+            peak = cur if peak is None else np.maximum(peak, cur)
+            expected[t, k] = peak
+    for ob, _, db, _ in runs:
+        assert np.array_equal(ob[..., :20], po) and np.array_equal(ob[..., 20:], expected) and np.array_equal(db, pd)
+    assert pd.sum() == 4 and pd[29, 0] and np.all(np.diff(expected[:30, 0, 0]) >= 0)  # 30-step episodes
+    assert expected[29, 0, 0] > expected[0, 0, 0] and expected[30, 0, 0] < expected[29, 0, 0]  # restarted at reset
+    space = make_vec_env(GRASP, 2, 0, None, wrappers, "batched").observation_space
+    assert space.shape == (22,) and np.all(space.low[20:] == 0) and np.all(np.isinf(space.high[20:]))
+    for bad, match in (([], "sums must be a non-empty list"), ([[]], "sums must be"), ([["vest3"]], "observation_peak: "
+                       "unknown observation name 'vest3'"), ([[2, 2]], "observation_peak: .* names an entry twice"),
+                       ([[25]], "observation_peak: index 25 outside")):
+        for kind in ("batched", "dummy"):
+            with pytest.raises(ValueError, match=match):
+                make_vec_env(GRASP, 2, 0, None, [{"observation_peak": {"sums": bad}}], kind)
+    for bad, match in (([1.0], "scale must be a list of 2 numbers"), (["x", 1.0], "scale must hold numbers"),
+                       ([0.0, 1.0], "scale must be finite and > 0"), ([1.0, float("inf")], "finite and > 0")):
+        for kind in ("batched", "dummy"):
+            with pytest.raises(ValueError, match=match):
+                make_vec_env(GRASP, 2, 0, None, [{"observation_peak": {"sums": sums, "scale": bad}}], kind)
