@@ -65,7 +65,9 @@ class HeldoutScorer:
 
 
 def train_return(model) -> float:
-    """Mean return of the last (up to 100) finished training episodes, NaN before the first."""
+    """Mean return of the episodes in the model's episode buffer, NaN before the first: SB3's last (up to 100)
+    finished training episodes for PPO/SAC/TD3, every episode of the last generation's candidates for ARS and CMA-ES
+    (train.ars resets the buffer each generation)."""
     buf = getattr(model, "ep_info_buffer", None) or []
     return float(np.mean([e["r"] for e in buf])) if len(buf) else math.nan
 
