@@ -373,19 +373,25 @@ def _subset_indices(env, space, keep, who: str = "observation_subset") -> np.nda
     return np.array(out)
 
 
-def _subset_offset(keep: np.ndarray, offset, dtype) -> np.ndarray:
-    if offset is None:
-        return np.zeros(len(keep), dtype=dtype)
-    if isinstance(offset, (str, bytes)) or not hasattr(offset, "__len__") or len(offset) != len(keep):
-        raise ValueError(f"observation_subset: offset must be a list of {len(keep)} numbers (one per kept entry), "
-                         f"got {offset!r}")
+def _number_list(who: str, field: str, value, n: int, per: str, dtype, default: float,
+                 positive: bool = False) -> np.ndarray:
+    """``value`` as ``n`` finite numbers (``> 0`` if ``positive``; ``default`` each when None), or a ValueError
+    naming ``who`` and ``field``."""
+    if value is None:
+        return np.full(n, default, dtype=dtype)
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != n:
+        raise ValueError(f"{who}: {field} must be a list of {n} numbers (one per {per}), got {value!r}")
     try:
-        out = np.array([float(v) for v in offset], dtype=dtype)
+        out = np.array([float(v) for v in value], dtype=dtype)
     except (TypeError, ValueError):
-        raise ValueError(f"observation_subset: offset must hold numbers, got {offset!r}") from None
-    if not np.all(np.isfinite(out)):
-        raise ValueError(f"observation_subset: offset must be finite, got {offset!r}")
+        raise ValueError(f"{who}: {field} must hold numbers, got {value!r}") from None
+    if not np.all(np.isfinite(out) & ((out > 0) if positive else True)):
+        raise ValueError(f"{who}: {field} must be finite{' and > 0' if positive else ''}, got {value!r}")
     return out
+
+
+def _subset_offset(keep: np.ndarray, offset, dtype) -> np.ndarray:
+    return _number_list("observation_subset", "offset", offset, len(keep), "kept entry", dtype, 0.0)
 
 
 def _subset_space(space: gym.spaces.Box, keep: np.ndarray, offset: np.ndarray) -> gym.spaces.Box:
@@ -436,8 +442,6 @@ class VecObservationSubset(VecEnvWrapper):
 
 
 def _peak_sums(env, space, sums) -> list[np.ndarray]:
-    if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
-        raise TypeError(f"observation_peak needs a flat Box observation, got {space}")
     if isinstance(sums, (str, int)) or not sums or not all(isinstance(g, (list, tuple)) and g for g in sums):
         raise ValueError(f"observation_peak: sums must be a non-empty list of non-empty lists of observation "
                          f"indices or names, got {sums!r}")
@@ -450,17 +454,7 @@ def _peak_space(space: gym.spaces.Box, n: int) -> gym.spaces.Box:
 
 
 def _peak_scale(scale, n: int, dtype) -> np.ndarray:
-    if scale is None:
-        return np.ones(n, dtype=dtype)
-    if isinstance(scale, (str, bytes)) or not hasattr(scale, "__len__") or len(scale) != n:
-        raise ValueError(f"observation_peak: scale must be a list of {n} numbers (one per group), got {scale!r}")
-    try:
-        out = np.array([float(v) for v in scale], dtype=dtype)
-    except (TypeError, ValueError):
-        raise ValueError(f"observation_peak: scale must hold numbers, got {scale!r}") from None
-    if not np.all(np.isfinite(out) & (out > 0)):
-        raise ValueError(f"observation_peak: scale must be finite and > 0, got {scale!r}")
-    return out
+    return _number_list("observation_peak", "scale", scale, n, "group", dtype, 1.0, positive=True)
 
 
 def _abs_sums(obs: np.ndarray, groups: list[np.ndarray], scale: np.ndarray) -> np.ndarray:
@@ -484,10 +478,11 @@ class ObservationPeak(gym.Wrapper):
     The case it was made for (GripperTransport-v0): the arm's swing loads a held ball by its inertial force
     m*alpha*sin(2 pi f t); the fingers' common-mode velocity (the sum of the two velocity estimates, entries 2
     and 3) swings with it, and on a heavy ball under strong shaking stiff common-mode feedback loses the ball
-    within the first half period. A schedule linear in the peak common-mode velocity so far can turn the
-    common-mode gains down once, and for the rest of the episode, on exactly those objects. Entries are indices
-    or the gripper envs' slot names (``vest1``); the peaks follow the env's own entries, the space's bounds
-    [0, inf).
+    early in the episode. With the peak common-mode velocity so far, a schedule can turn the common-mode gains
+    down once and for the rest of the episode on those objects (a hand-made latch of that kind lowered the
+    grip-force std; the CMA-ES searches given this feature did not find it: agents/zoo/GripperTransport-v0).
+    Entries are indices or the gripper envs' slot names (``vest1``); the peaks follow the env's own entries, the
+    space's bounds [0, inf).
     """
 
     def __init__(self, env: gym.Env, sums: list | None = None, scale: list | None = None):
