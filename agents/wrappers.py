@@ -448,54 +448,104 @@ def _peak_sums(env, space, sums) -> list[np.ndarray]:
     return [_subset_indices(env, space, list(g), "observation_peak") for g in sums]
 
 
-def _peak_space(space: gym.spaces.Box, n: int) -> gym.spaces.Box:
+def _peak_space(space: gym.spaces.Box, n: int, clip: np.ndarray | None = None) -> gym.spaces.Box:
+    high = np.full(n, np.inf, space.dtype) if clip is None else np.where(np.isnan(clip), np.inf, clip)
     return gym.spaces.Box(low=np.concatenate([space.low, np.zeros(n, space.dtype)]),
-                          high=np.concatenate([space.high, np.full(n, np.inf, space.dtype)]), dtype=space.dtype)
+                          high=np.concatenate([space.high, high.astype(space.dtype)]), dtype=space.dtype)
 
 
 def _peak_scale(scale, n: int, dtype) -> np.ndarray:
     return _number_list("observation_peak", "scale", scale, n, "group", dtype, 1.0, positive=True)
 
 
-def _abs_sums(obs: np.ndarray, groups: list[np.ndarray], scale: np.ndarray) -> np.ndarray:
-    """|sum of each group's entries| / its scale, of ``obs`` (last axis), added left to right in the observation's
-    dtype (the same operations for one observation and for a batch of them)."""
+def _peak_over(env, space, over, n: int) -> list:
+    """One divisor entry (index, name or None) per group, or None for no divisors."""
+    if over is None:
+        return [None] * n
+    if isinstance(over, (str, bytes, int)) or not hasattr(over, "__len__") or len(over) != n:
+        raise ValueError(f"observation_peak: over must be a list of {n} entries (one per group; an observation "
+                         f"index, a name or null), got {over!r}")
+    return [None if o is None else int(_subset_indices(env, space, [o], "observation_peak: over")[0])
+            for o in over]
+
+
+def _peak_clip(clip, n: int, dtype) -> np.ndarray | None:
+    """One positive cap per group (NaN for a group given null), or None for no caps."""
+    if clip is None:
+        return None
+    if isinstance(clip, (str, bytes)) or not hasattr(clip, "__len__") or len(clip) != n:
+        raise ValueError(f"observation_peak: clip must be a list of {n} numbers or nulls (one per group), "
+                         f"got {clip!r}")
+    vals = [np.nan if c is None else c for c in clip]
+    try:
+        out = np.array([float(v) for v in vals], dtype=dtype)
+    except (TypeError, ValueError):
+        raise ValueError(f"observation_peak: clip must hold numbers or nulls, got {clip!r}") from None
+    given = ~np.isnan(out)
+    if not np.all(np.isfinite(out[given]) & (out[given] > 0)):
+        raise ValueError(f"observation_peak: clip must be finite and > 0 (or null), got {clip!r}")
+    return out
+
+
+def _abs_sums(obs: np.ndarray, groups: list[np.ndarray], scale: np.ndarray, over: list | None = None) -> np.ndarray:
+    """|sum of each group's entries| / its scale (and / |its ``over`` entry|, where given), of ``obs`` (last
+    axis), added left to right in the observation's dtype (the same operations for one observation and for a
+    batch of them). A zero divisor raises ValueError naming it."""
     out = []
-    for g, c in zip(groups, scale, strict=True):
+    for k, (g, c) in enumerate(zip(groups, scale, strict=True)):
         s = obs[..., g[0]]
         for j in g[1:]:
             s = s + obs[..., j]
-        out.append(np.abs(s) / c)
+        v = np.abs(s) / c
+        if over is not None and over[k] is not None:
+            d = np.abs(obs[..., over[k]])
+            if np.any(d == 0):
+                raise ValueError(f"observation_peak: group {k}'s divisor, observation entry {over[k]} (over), is 0")
+            v = v / d
+        out.append(v)
     return np.stack(out, axis=-1).astype(obs.dtype, copy=False)
+
+
+def _clipped(peak: np.ndarray, clip: np.ndarray | None) -> np.ndarray:
+    """The peaks as observed: each capped at its group's ``clip`` (NaN: not capped)."""
+    return peak if clip is None else np.where(np.isnan(clip), peak, np.minimum(peak, clip)).astype(peak.dtype)
 
 
 class ObservationPeak(gym.Wrapper):
     """Append, for each group of observation entries in ``sums``, the largest ``|sum of the group| / scale`` seen
     since the episode's reset (its first observation included; ``scale``: one positive number per group, default
     1): a memory of how hard the episode has shaken the sensors so far, which a memoryless (e.g. linear) gain
-    schedule cannot form from the present sample.
+    schedule cannot form from the present sample. Optional, per group: ``over``, an entry whose absolute value
+    divides the sum (null: none), and ``clip``, a cap on the appended peak (null: none; a linear schedule in a
+    capped peak switches fully once the peak reaches the cap and stays switched).
 
     The case it was made for (GripperTransport-v0): the arm's swing loads a held ball by its inertial force
-    m*alpha*sin(2 pi f t); the fingers' common-mode velocity (the sum of the two velocity estimates, entries 2
-    and 3) swings with it, and on a heavy ball under strong shaking stiff common-mode feedback loses the ball
-    early in the episode. With the peak common-mode velocity so far, a schedule can turn the common-mode gains
-    down once and for the rest of the episode on those objects (a hand-made latch of that kind lowered the
-    grip-force std; the CMA-ES searches given this feature did not find it: agents/zoo/GripperTransport-v0).
-    Entries are indices or the gripper envs' slot names (``vest1``); the peaks follow the env's own entries, the
-    space's bounds [0, inf).
+    m*alpha*sin(2 pi f t). The fingers carry that load on top of the grip, so the common-mode armature current
+    (entries ``ia1 + ia2``) over the target force (``over: [target_force]``) estimates the load ratio
+    m*alpha/F_target; above about 1 stiff common-mode feedback loses the ball and the gains that hold it are
+    softer ones (the privileged oracle's). The peak of that ratio lets a schedule turn the common-mode gains down
+    once and for the rest of the episode (a hand-made latch of that kind beat the tuned constant on the
+    primary metric, guards tied or better, on 200 objects: agents/zoo/GripperTransport-v0, "The load ratio").
+    The peak common-mode velocity (``vest1 + vest2``) was tried first: it does not separate those objects (the
+    CMA-ES searches given it did not find a latch). Entries are indices or the gripper envs' slot names; the
+    space's bounds are [0, clip] ([0, inf) uncapped).
     """
 
-    def __init__(self, env: gym.Env, sums: list | None = None, scale: list | None = None):
+    def __init__(self, env: gym.Env, sums: list | None = None, scale: list | None = None, over: list | None = None,
+                 clip: list | None = None):
         super().__init__(env)
         self.groups = _peak_sums(env, env.observation_space, sums)
-        self.scale = _peak_scale(scale, len(self.groups), env.observation_space.dtype)
-        self.observation_space = _peak_space(env.observation_space, len(self.groups))
+        n = len(self.groups)
+        self.scale = _peak_scale(scale, n, env.observation_space.dtype)
+        self.over = _peak_over(env, env.observation_space, over, n)
+        self.clip = _peak_clip(clip, n, env.observation_space.dtype)
+        self.observation_space = _peak_space(env.observation_space, n, self.clip)
         self._peak = None
 
     def _observe(self, obs: np.ndarray) -> np.ndarray:
-        cur = _abs_sums(obs, self.groups, self.scale)
+        cur = _abs_sums(obs, self.groups, self.scale, self.over)
         self._peak = cur if self._peak is None else np.maximum(self._peak, cur)
-        return np.concatenate([obs, self._peak])
+        return np.concatenate([obs, _clipped(self._peak, self.clip)])
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
@@ -512,28 +562,35 @@ class VecObservationPeak(VecEnvWrapper):
     (the finished episode's ``terminal_observation`` carries its own peaks). Equal to the single wrapper under
     DummyVecEnv on the same seeds."""
 
-    def __init__(self, venv, sums: list | None = None, scale: list | None = None):
+    def __init__(self, venv, sums: list | None = None, scale: list | None = None, over: list | None = None,
+                 clip: list | None = None):
         self.groups = _peak_sums(venv, venv.observation_space, sums)
-        self.scale = _peak_scale(scale, len(self.groups), venv.observation_space.dtype)
-        super().__init__(venv, observation_space=_peak_space(venv.observation_space, len(self.groups)))
+        n = len(self.groups)
+        self.scale = _peak_scale(scale, n, venv.observation_space.dtype)
+        self.over = _peak_over(venv, venv.observation_space, over, n)
+        self.clip = _peak_clip(clip, n, venv.observation_space.dtype)
+        super().__init__(venv, observation_space=_peak_space(venv.observation_space, n, self.clip))
         self._peak = None
+
+    def _sums(self, obs):
+        return _abs_sums(obs, self.groups, self.scale, self.over)
 
     def reset(self):
         obs = self.venv.reset()
-        self._peak = _abs_sums(obs, self.groups, self.scale)
-        return np.concatenate([obs, self._peak], axis=1)
+        self._peak = self._sums(obs)
+        return np.concatenate([obs, _clipped(self._peak, self.clip)], axis=1)
 
     def step_wait(self):
         obs, rewards, dones, infos = self.venv.step_wait()
-        peak = np.maximum(self._peak, _abs_sums(obs, self.groups, self.scale))
+        peak = np.maximum(self._peak, self._sums(obs))
         for i in np.flatnonzero(dones):
             last = infos[i].get("terminal_observation")
             if last is not None:
-                last_peak = np.maximum(self._peak[i], _abs_sums(last, self.groups, self.scale))
-                infos[i]["terminal_observation"] = np.concatenate([last, last_peak])
-            peak[i] = _abs_sums(obs[i], self.groups, self.scale)  # obs[i] is the new episode's first observation
+                last_peak = np.maximum(self._peak[i], self._sums(last))
+                infos[i]["terminal_observation"] = np.concatenate([last, _clipped(last_peak, self.clip)])
+            peak[i] = self._sums(obs[i])  # obs[i] is the new episode's first observation
         self._peak = peak
-        return np.concatenate([obs, peak], axis=1), rewards, dones, infos
+        return np.concatenate([obs, _clipped(peak, self.clip)], axis=1), rewards, dones, infos
 
 
 class RewardTermWeights(gym.Wrapper):
