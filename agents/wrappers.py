@@ -506,8 +506,16 @@ def _abs_sums(obs: np.ndarray, groups: list[np.ndarray], scale: np.ndarray, over
     return np.stack(out, axis=-1).astype(obs.dtype, copy=False)
 
 
-def _clipped(peak: np.ndarray, clip: np.ndarray | None) -> np.ndarray:
-    """The peaks as observed: each capped at its group's ``clip`` (NaN: not capped)."""
+def _peak_above(above, n: int, dtype) -> np.ndarray | None:
+    """One finite threshold per group, subtracted from the peak (floored at 0), or None for none."""
+    return None if above is None else _number_list("observation_peak", "above", above, n, "group", dtype, 0.0)
+
+
+def _observed(peak: np.ndarray, above: np.ndarray | None, clip: np.ndarray | None) -> np.ndarray:
+    """The peaks as observed: each less its group's ``above`` (floored at 0), then capped at its ``clip`` (NaN:
+    not capped)."""
+    if above is not None:
+        peak = np.maximum(peak - above, 0)
     return peak if clip is None else np.where(np.isnan(clip), peak, np.minimum(peak, clip)).astype(peak.dtype)
 
 
@@ -516,8 +524,10 @@ class ObservationPeak(gym.Wrapper):
     since the episode's reset (its first observation included; ``scale``: one positive number per group, default
     1): a memory of how hard the episode has shaken the sensors so far, which a memoryless (e.g. linear) gain
     schedule cannot form from the present sample. Optional, per group: ``over``, an entry whose absolute value
-    divides the sum (null: none), and ``clip``, a cap on the appended peak (null: none; a linear schedule in a
-    capped peak switches fully once the peak reaches the cap and stays switched).
+    divides the sum (null: none); ``above``, a threshold subtracted from the peak (floored at 0: the entry is 0
+    until the peak passes it); ``clip``, a cap on what is appended (null: none). With both, a linear schedule
+    in the entry is exactly its bias until the peak passes ``above``, switches fully by ``above + clip`` and
+    stays switched.
 
     The case it was made for (GripperTransport-v0): the arm's swing loads a held ball by its inertial force
     m*alpha*sin(2 pi f t). The fingers carry that load on top of the grip, so the common-mode armature current
@@ -532,12 +542,13 @@ class ObservationPeak(gym.Wrapper):
     """
 
     def __init__(self, env: gym.Env, sums: list | None = None, scale: list | None = None, over: list | None = None,
-                 clip: list | None = None):
+                 above: list | None = None, clip: list | None = None):
         super().__init__(env)
         self.groups = _peak_sums(env, env.observation_space, sums)
         n = len(self.groups)
         self.scale = _peak_scale(scale, n, env.observation_space.dtype)
         self.over = _peak_over(env, env.observation_space, over, n)
+        self.above = _peak_above(above, n, env.observation_space.dtype)
         self.clip = _peak_clip(clip, n, env.observation_space.dtype)
         self.observation_space = _peak_space(env.observation_space, n, self.clip)
         self._peak = None
@@ -545,7 +556,7 @@ class ObservationPeak(gym.Wrapper):
     def _observe(self, obs: np.ndarray) -> np.ndarray:
         cur = _abs_sums(obs, self.groups, self.scale, self.over)
         self._peak = cur if self._peak is None else np.maximum(self._peak, cur)
-        return np.concatenate([obs, _clipped(self._peak, self.clip)])
+        return np.concatenate([obs, _observed(self._peak, self.above, self.clip)])
 
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
@@ -563,11 +574,12 @@ class VecObservationPeak(VecEnvWrapper):
     DummyVecEnv on the same seeds."""
 
     def __init__(self, venv, sums: list | None = None, scale: list | None = None, over: list | None = None,
-                 clip: list | None = None):
+                 above: list | None = None, clip: list | None = None):
         self.groups = _peak_sums(venv, venv.observation_space, sums)
         n = len(self.groups)
         self.scale = _peak_scale(scale, n, venv.observation_space.dtype)
         self.over = _peak_over(venv, venv.observation_space, over, n)
+        self.above = _peak_above(above, n, venv.observation_space.dtype)
         self.clip = _peak_clip(clip, n, venv.observation_space.dtype)
         super().__init__(venv, observation_space=_peak_space(venv.observation_space, n, self.clip))
         self._peak = None
@@ -578,7 +590,7 @@ class VecObservationPeak(VecEnvWrapper):
     def reset(self):
         obs = self.venv.reset()
         self._peak = self._sums(obs)
-        return np.concatenate([obs, _clipped(self._peak, self.clip)], axis=1)
+        return np.concatenate([obs, _observed(self._peak, self.above, self.clip)], axis=1)
 
     def step_wait(self):
         obs, rewards, dones, infos = self.venv.step_wait()
@@ -587,10 +599,10 @@ class VecObservationPeak(VecEnvWrapper):
             last = infos[i].get("terminal_observation")
             if last is not None:
                 last_peak = np.maximum(self._peak[i], self._sums(last))
-                infos[i]["terminal_observation"] = np.concatenate([last, _clipped(last_peak, self.clip)])
+                infos[i]["terminal_observation"] = np.concatenate([last, _observed(last_peak, self.above, self.clip)])
             peak[i] = self._sums(obs[i])  # obs[i] is the new episode's first observation
         self._peak = peak
-        return np.concatenate([obs, _clipped(peak, self.clip)], axis=1), rewards, dones, infos
+        return np.concatenate([obs, _observed(peak, self.above, self.clip)], axis=1), rewards, dones, infos
 
 
 class RewardTermWeights(gym.Wrapper):

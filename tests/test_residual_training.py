@@ -386,14 +386,14 @@ def test_observation_peak_is_the_running_peak_of_the_summed_entries():
 
 
 def test_observation_peak_divides_by_an_entry_and_caps():
-    """``observation_peak`` with ``over`` and ``clip``: per group min(max over the episode so far of |sum| / scale
-    / |over entry|, clip), computed here from the plain observations; batched == single bit for bit; the cap
-    bites in this rollout (so the test can fail) and is the space's bound; bad over/clip and a zero divisor
-    name the field."""
+    """``observation_peak`` with ``over``, ``above`` and ``clip``: per group min(max(P - above, 0), clip), P the
+    max over the episode so far of |sum| / scale / |over entry|, computed here from the plain observations;
+    batched == single bit for bit; the floor and the cap both bite in this rollout (so the test can fail) and the
+    cap is the space's bound; bad over/above/clip and a zero divisor name the field."""
     rng = np.random.default_rng(3)
     actions = rng.uniform(-1.0, 1.0, size=(70, 2, 5)).astype(np.float32)
     peak_cfg = {"sums": [["ia1", "vest1"], [7]], "scale": [0.5, 1.0], "over": ["target_force", None],
-                "clip": [2.0, None]}
+                "above": [0.5, 0.0], "clip": [2.0, None]}
     wrappers = [{"observation_peak": peak_cfg}]
     po, _, pd, pi = _rollout(make_vec_env(GRASP, 2, 11, SHORT, None, "batched"), actions)
     runs = [_rollout(make_vec_env(GRASP, 2, 11, SHORT, wrappers, kind), actions) for kind in ("batched", "dummy")]
@@ -410,10 +410,11 @@ def test_observation_peak_divides_by_an_entry_and_caps():
                 peak = None
             cur = ratio(po[t, k])
             peak = cur if peak is None else np.maximum(peak, cur)
-            expected[t, k] = [min(peak[0], np.float32(2.0)), peak[1]]
+            expected[t, k] = [min(max(peak[0] - np.float32(0.5), 0), np.float32(2.0)), peak[1]]
     for ob, _, db, _ in runs:
         assert np.array_equal(ob[..., :20], po) and np.array_equal(ob[..., 20:], expected) and np.array_equal(db, pd)
     assert np.any(expected[..., 0] == 2.0) and np.any((expected[..., 0] > 0) & (expected[..., 0] < 2.0))
+    assert np.any(expected[..., 0] == 0.0)  # the floor: the peak below 0.5
     space = make_vec_env(GRASP, 2, 0, None, wrappers, "batched").observation_space
     assert space.high[20] == 2.0 and np.isinf(space.high[21]) and np.all(space.low[20:] == 0)
     for bad, match in (({"over": ["target_force"]}, "over must be a list of 2 entries"),
@@ -421,6 +422,8 @@ def test_observation_peak_divides_by_an_entry_and_caps():
                        ({"clip": [2.0]}, "clip must be a list of 2 numbers or nulls"),
                        ({"clip": ["x", None]}, "clip must hold numbers or nulls"),
                        ({"clip": [0.0, None]}, "clip must be finite and > 0"),
+                       ({"above": [0.5]}, "above must be a list of 2 numbers"),
+                       ({"above": [float("nan"), 0.0]}, "above must be finite"),
                        ({"over": ["time", None]}, r"group 0's divisor, observation entry 19 \(over\), is 0")):
         for kind in ("batched", "dummy"):
             with pytest.raises(ValueError, match=match):
