@@ -605,6 +605,82 @@ class VecObservationPeak(VecEnvWrapper):
         return np.concatenate([obs, _observed(peak, self.above, self.clip)], axis=1), rewards, dones, infos
 
 
+def _offset_action(env_id: str | None, action, space: gym.spaces.Box) -> np.ndarray:
+    """``action: tuned`` (the env's shipped tuned action) or a list of numbers, checked against ``space``."""
+    if action == "tuned":
+        from impedance_envs.baselines.tuned import tuned_values
+
+        if env_id is None:
+            raise ValueError("action_offset: action: tuned needs a registered env id")
+        action = tuned_values(env_id)["action"]
+    if isinstance(action, (str, bytes)) or not hasattr(action, "__len__"):
+        raise ValueError(f"action_offset: action must be 'tuned' or a list of numbers, got {action!r}")
+    out = _number_list("action_offset", "action", list(action), space.shape[0], "action entry", np.float64, 0.0)
+    if np.any(out < space.low) or np.any(out > space.high):
+        raise ValueError(f"action_offset: action {out.tolist()} lies outside the action space {space}")
+    return out
+
+
+def _offset_space(space: gym.spaces.Box, offset: np.ndarray) -> gym.spaces.Box:
+    return gym.spaces.Box(low=(space.low - offset).astype(space.dtype), high=(space.high - offset).astype(space.dtype),
+                          dtype=space.dtype)
+
+
+def _inner_env_id(env) -> str | None:
+    for _ in range(32):
+        spec = getattr(env, "spec", None)
+        if getattr(spec, "id", None):
+            return spec.id
+        inner = getattr(env, "venv", None) or getattr(env, "env", None)
+        if inner is None:
+            return None
+        env = inner
+    return None
+
+
+class ActionOffset(gym.ActionWrapper):
+    """Residual actions around a fixed one: the env receives ``offset + action`` (``action: tuned``, the env's
+    shipped tuned constant, or a list), and the action space is the env's shifted by ``-offset``, so a policy's
+    output clipped to it is exactly the env's box (a residual can reach every action, none outside).
+
+    With a policy without a bias (``policy_kwargs: {with_bias: false}``, ``init_action: null``) and zero weights
+    at the start, the first policy IS the offset action, and whatever the search learns acts only through the
+    observations: on an observation that is 0 (a latch that has not fired, ``observation_peak``'s ``above``) the
+    action stays the offset exactly. A search over the bias instead moves the action on every episode.
+    """
+
+    def __init__(self, env: gym.Env, action="tuned"):
+        super().__init__(env)
+        if not isinstance(env.action_space, gym.spaces.Box) or len(env.action_space.shape) != 1:
+            raise TypeError(f"action_offset needs a flat Box action space, got {env.action_space}")
+        self.offset = _offset_action(_inner_env_id(env), action, env.action_space)
+        self.action_space = _offset_space(env.action_space, self.offset)
+
+    def action(self, action):
+        return (np.asarray(action, dtype=np.float64) + self.offset).astype(self.env.action_space.dtype)
+
+
+class VecActionOffset(VecEnvWrapper):
+    """:class:`ActionOffset` on an SB3 VecEnv (each env's action plus the offset, the same operations)."""
+
+    def __init__(self, venv, action="tuned"):
+        space = venv.action_space
+        if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
+            raise TypeError(f"action_offset needs a flat Box action space, got {space}")
+        self.offset = _offset_action(_inner_env_id(venv), action, space)
+        self._dtype = space.dtype
+        super().__init__(venv, action_space=_offset_space(space, self.offset))
+
+    def reset(self):
+        return self.venv.reset()
+
+    def step_async(self, actions):
+        self.venv.step_async((np.asarray(actions, dtype=np.float64) + self.offset).astype(self._dtype))
+
+    def step_wait(self):
+        return self.venv.step_wait()
+
+
 class RewardTermWeights(gym.Wrapper):
     """Training-time reweighting of the env's named reward terms: ``reward + sum_k (w_k - 1) info[k]``.
 
@@ -659,11 +735,12 @@ class NormalForcePenalty(gym.Wrapper):
 WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus, "composite_penalty": CompositePenalty,
             "reward_terms": RewardTermWeights, "normal_force_penalty": NormalForcePenalty,
             "observation_subset": ObservationSubset, "metric_hinge": MetricHinge,
-            "observation_peak": ObservationPeak}
+            "observation_peak": ObservationPeak, "action_offset": ActionOffset}
 #: the same names -> their SB3 ``VecEnvWrapper`` (``cls(venv, **kwargs)``) for the batched envs.
 VEC_WRAPPERS = {"history": VecObservationHistory, "force_band_bonus": VecForceBandBonus,
                 "composite_penalty": VecCompositePenalty, "observation_subset": VecObservationSubset,
-                "metric_hinge": VecMetricHinge, "observation_peak": VecObservationPeak}
+                "metric_hinge": VecMetricHinge, "observation_peak": VecObservationPeak,
+                "action_offset": VecActionOffset}
 
 
 def _specs(specs: list | None):

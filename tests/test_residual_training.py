@@ -428,3 +428,32 @@ def test_observation_peak_divides_by_an_entry_and_caps():
         for kind in ("batched", "dummy"):
             with pytest.raises(ValueError, match=match):
                 make_vec_env(GRASP, 2, 0, None, [{"observation_peak": {**peak_cfg, **bad}}], kind).reset()
+
+
+def test_action_offset_plays_residuals_around_the_tuned_action():
+    """``action_offset: {action: tuned}``: a zero residual plays the shipped tuned action exactly (the rollout
+    equals the plain env's under the tuned action, bit for bit), a residual r plays tuned + r (checked against the
+    plain env, so an offset that is not added fails), batched == single; the action space is the env's box less
+    the offset (so its low end reaches the box's -1); a wrong action names the field."""
+    from impedance_envs.baselines.tuned import tuned_values
+
+    tuned = np.asarray(tuned_values(GRASP)["action"])
+    rng = np.random.default_rng(4)
+    resid = rng.uniform(-0.5, 0.5, size=(40, 2, 5)).astype(np.float32)
+    resid[:10] = 0.0
+    wrappers = [{"action_offset": {"action": "tuned"}}]
+    played = (resid.astype(np.float64) + tuned).astype(np.float32)
+    po, pr, pd, _ = _rollout(make_vec_env(GRASP, 2, 11, SHORT, None, "batched"), played)
+    for kind in ("batched", "dummy"):
+        venv = make_vec_env(GRASP, 2, 11, SHORT, wrappers, kind)
+        assert np.allclose(venv.action_space.low, -1.0 - tuned, atol=1e-6)
+        assert np.allclose(venv.action_space.high, 1.0 - tuned, atol=1e-6)
+        ob, rb, db, _ = _rollout(venv, resid)
+        assert np.array_equal(ob, po) and np.array_equal(rb, pr) and np.array_equal(db, pd)
+    zero = _rollout(make_vec_env(GRASP, 2, 11, SHORT, None, "batched"), np.zeros_like(resid))[0]
+    assert not np.array_equal(zero, po)  # the offset changes the rollout
+    for bad, match in (("x", "action must be 'tuned' or a list"), ([0.0] * 4, "action must be a list of 5 numbers"),
+                       ([2.0, 0, 0, 0, 0], "lies outside the action space")):
+        for kind in ("batched", "dummy"):
+            with pytest.raises(ValueError, match=match):
+                make_vec_env(GRASP, 2, 0, None, [{"action_offset": {"action": bad}}], kind)
