@@ -18,7 +18,10 @@ def gl_context() -> tuple[bool, str]:
     """Probe an offscreen OpenGL context for MuJoCo in a subprocess (a failing GLFW/EGL backend may abort)."""
     code = "import mujoco; r = mujoco.Renderer(mujoco.MjModel.from_xml_string('<mujoco/>'), 16, 16); r.close()"
     env = dict(os.environ)
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    try:
+        res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120, env=env)
+    except subprocess.TimeoutExpired:  # seen on a 2-core machine under 7 training processes: skip, saying so
+        return False, f"the offscreen OpenGL probe (MUJOCO_GL={env['MUJOCO_GL']!r}) did not finish in 120 s"
     if res.returncode != 0:
         return False, (f"no offscreen OpenGL context with MUJOCO_GL={env['MUJOCO_GL']!r} (install libegl1 or "
                        f"libosmesa6 and set MUJOCO_GL=egl or osmesa): {res.stderr.strip()[-200:]}")
