@@ -605,14 +605,18 @@ class VecObservationPeak(VecEnvWrapper):
         return np.concatenate([obs, _observed(peak, self.above, self.clip)], axis=1), rewards, dones, infos
 
 
-def _offset_action(env_id: str | None, action, space: gym.spaces.Box) -> np.ndarray:
-    """``action: tuned`` (the env's shipped tuned action) or a list of numbers, checked against ``space``."""
-    if action == "tuned":
-        from impedance_envs.baselines.tuned import tuned_values
+def _offset_action(spec, action, space: gym.spaces.Box) -> np.ndarray:
+    """``action: tuned`` (the env's shipped tuned action, refused where the env's kwargs change what an action
+    means, as ``init_action: tuned`` is) or a list of numbers, checked against ``space``."""
+    if isinstance(action, str) and action == "tuned":
+        from train.init_action import resolve_init_action
 
-        if env_id is None:
+        if getattr(spec, "id", None) is None:
             raise ValueError("action_offset: action: tuned needs a registered env id")
-        action = tuned_values(env_id)["action"]
+        try:
+            action = resolve_init_action("tuned", spec.id, dict(spec.kwargs or {}), space.shape).tolist()
+        except ValueError as err:
+            raise ValueError(f"action_offset: {err}") from None
     if isinstance(action, (str, bytes)) or not hasattr(action, "__len__"):
         raise ValueError(f"action_offset: action must be 'tuned' or a list of numbers, got {action!r}")
     out = _number_list("action_offset", "action", list(action), space.shape[0], "action entry", np.float64, 0.0)
@@ -626,11 +630,12 @@ def _offset_space(space: gym.spaces.Box, offset: np.ndarray) -> gym.spaces.Box:
                           dtype=space.dtype)
 
 
-def _inner_env_id(env) -> str | None:
+def _inner_spec(env):
+    """The env spec of ``env`` or of the first env under its wrappers that has one (None if none)."""
     for _ in range(32):
         spec = getattr(env, "spec", None)
         if getattr(spec, "id", None):
-            return spec.id
+            return spec
         inner = getattr(env, "venv", None) or getattr(env, "env", None)
         if inner is None:
             return None
@@ -653,7 +658,7 @@ class ActionOffset(gym.ActionWrapper):
         super().__init__(env)
         if not isinstance(env.action_space, gym.spaces.Box) or len(env.action_space.shape) != 1:
             raise TypeError(f"action_offset needs a flat Box action space, got {env.action_space}")
-        self.offset = _offset_action(_inner_env_id(env), action, env.action_space)
+        self.offset = _offset_action(_inner_spec(env), action, env.action_space)
         self.action_space = _offset_space(env.action_space, self.offset)
 
     def action(self, action):
@@ -667,7 +672,7 @@ class VecActionOffset(VecEnvWrapper):
         space = venv.action_space
         if not isinstance(space, gym.spaces.Box) or len(space.shape) != 1:
             raise TypeError(f"action_offset needs a flat Box action space, got {space}")
-        self.offset = _offset_action(_inner_env_id(venv), action, space)
+        self.offset = _offset_action(_inner_spec(venv), action, space)
         self._dtype = space.dtype
         super().__init__(venv, action_space=_offset_space(space, self.offset))
 

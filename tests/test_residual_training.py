@@ -457,3 +457,5 @@ def test_action_offset_plays_residuals_around_the_tuned_action():
         for kind in ("batched", "dummy"):
             with pytest.raises(ValueError, match=match):
                 make_vec_env(GRASP, 2, 0, None, [{"action_offset": {"action": bad}}], kind)
+        with pytest.raises(ValueError, match="action_offset: init_action: tuned: the tuned action of .* action_mode"):
+            make_vec_env(GRASP, 2, 0, {"action_mode": "absolute"}, wrappers, kind)
