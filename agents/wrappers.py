@@ -519,6 +519,17 @@ def _observed(peak: np.ndarray, above: np.ndarray | None, clip: np.ndarray | Non
     return peak if clip is None else np.where(np.isnan(clip), peak, np.minimum(peak, clip)).astype(peak.dtype)
 
 
+def _peak_config(env, sums, scale, over, above, clip) -> tuple:
+    """The checked options of :class:`ObservationPeak` on ``env`` (a gym env or a VecEnv): groups, scale, over,
+    above, clip and the observation space with the peaks appended."""
+    space = env.observation_space
+    groups = _peak_sums(env, space, sums)
+    n = len(groups)
+    clip = _peak_clip(clip, n, space.dtype)
+    return (groups, _peak_scale(scale, n, space.dtype), _peak_over(env, space, over, n),
+            _peak_above(above, n, space.dtype), clip, _peak_space(space, n, clip))
+
+
 class ObservationPeak(gym.Wrapper):
     """Append, for each group of observation entries in ``sums``, the largest ``|sum of the group| / scale`` seen
     since the episode's reset (its first observation included; ``scale``: one positive number per group, default
@@ -544,13 +555,8 @@ class ObservationPeak(gym.Wrapper):
     def __init__(self, env: gym.Env, sums: list | None = None, scale: list | None = None, over: list | None = None,
                  above: list | None = None, clip: list | None = None):
         super().__init__(env)
-        self.groups = _peak_sums(env, env.observation_space, sums)
-        n = len(self.groups)
-        self.scale = _peak_scale(scale, n, env.observation_space.dtype)
-        self.over = _peak_over(env, env.observation_space, over, n)
-        self.above = _peak_above(above, n, env.observation_space.dtype)
-        self.clip = _peak_clip(clip, n, env.observation_space.dtype)
-        self.observation_space = _peak_space(env.observation_space, n, self.clip)
+        self.groups, self.scale, self.over, self.above, self.clip, self.observation_space = _peak_config(
+            env, sums, scale, over, above, clip)
         self._peak = None
 
     def _observe(self, obs: np.ndarray) -> np.ndarray:
@@ -575,13 +581,9 @@ class VecObservationPeak(VecEnvWrapper):
 
     def __init__(self, venv, sums: list | None = None, scale: list | None = None, over: list | None = None,
                  above: list | None = None, clip: list | None = None):
-        self.groups = _peak_sums(venv, venv.observation_space, sums)
-        n = len(self.groups)
-        self.scale = _peak_scale(scale, n, venv.observation_space.dtype)
-        self.over = _peak_over(venv, venv.observation_space, over, n)
-        self.above = _peak_above(above, n, venv.observation_space.dtype)
-        self.clip = _peak_clip(clip, n, venv.observation_space.dtype)
-        super().__init__(venv, observation_space=_peak_space(venv.observation_space, n, self.clip))
+        self.groups, self.scale, self.over, self.above, self.clip, space = _peak_config(
+            venv, sums, scale, over, above, clip)
+        super().__init__(venv, observation_space=space)
         self._peak = None
 
     def _sums(self, obs):
