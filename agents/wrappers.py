@@ -374,19 +374,22 @@ def _subset_indices(env, space, keep, who: str = "observation_subset") -> np.nda
 
 
 def _number_list(who: str, field: str, value, n: int, per: str, dtype, default: float,
-                 positive: bool = False) -> np.ndarray:
-    """``value`` as ``n`` finite numbers (``> 0`` if ``positive``; ``default`` each when None), or a ValueError
-    naming ``who`` and ``field``."""
+                 positive: bool = False, nulls: bool = False) -> np.ndarray:
+    """``value`` as ``n`` finite numbers (``> 0`` if ``positive``; ``default`` each when None; with ``nulls`` an
+    entry may be None, returned as NaN), or a ValueError naming ``who`` and ``field``."""
     if value is None:
         return np.full(n, default, dtype=dtype)
+    what = "numbers or nulls" if nulls else "numbers"
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != n:
-        raise ValueError(f"{who}: {field} must be a list of {n} numbers (one per {per}), got {value!r}")
+        raise ValueError(f"{who}: {field} must be a list of {n} {what} (one per {per}), got {value!r}")
     try:
-        out = np.array([float(v) for v in value], dtype=dtype)
+        out = np.array([np.nan if nulls and v is None else float(v) for v in value], dtype=dtype)
     except (TypeError, ValueError):
-        raise ValueError(f"{who}: {field} must hold numbers, got {value!r}") from None
-    if not np.all(np.isfinite(out) & ((out > 0) if positive else True)):
-        raise ValueError(f"{who}: {field} must be finite{' and > 0' if positive else ''}, got {value!r}")
+        raise ValueError(f"{who}: {field} must hold {what}, got {value!r}") from None
+    given = ~np.isnan(out) if nulls else np.ones(n, dtype=bool)
+    if not np.all(np.isfinite(out[given]) & ((out[given] > 0) if positive else True)):
+        raise ValueError(f"{who}: {field} must be finite{' and > 0' if positive else ''}"
+                         f"{' (or null)' if nulls else ''}, got {value!r}")
     return out
 
 
@@ -471,20 +474,8 @@ def _peak_over(env, space, over, n: int) -> list:
 
 def _peak_clip(clip, n: int, dtype) -> np.ndarray | None:
     """One positive cap per group (NaN for a group given null), or None for no caps."""
-    if clip is None:
-        return None
-    if isinstance(clip, (str, bytes)) or not hasattr(clip, "__len__") or len(clip) != n:
-        raise ValueError(f"observation_peak: clip must be a list of {n} numbers or nulls (one per group), "
-                         f"got {clip!r}")
-    vals = [np.nan if c is None else c for c in clip]
-    try:
-        out = np.array([float(v) for v in vals], dtype=dtype)
-    except (TypeError, ValueError):
-        raise ValueError(f"observation_peak: clip must hold numbers or nulls, got {clip!r}") from None
-    given = ~np.isnan(out)
-    if not np.all(np.isfinite(out[given]) & (out[given] > 0)):
-        raise ValueError(f"observation_peak: clip must be finite and > 0 (or null), got {clip!r}")
-    return out
+    return None if clip is None else _number_list("observation_peak", "clip", clip, n, "group", dtype, 0.0,
+                                                  positive=True, nulls=True)
 
 
 def _abs_sums(obs: np.ndarray, groups: list[np.ndarray], scale: np.ndarray, over: list | None = None) -> np.ndarray:
