@@ -16,7 +16,7 @@ class BatchedSB3VecEnv(VecEnv):
     SB3 conventions: ``step`` auto-resets finished envs and returns their last observation in
     ``infos[i]["terminal_observation"]`` and ``infos[i]["TimeLimit.truncated"]``; per-env info dicts carry the
     ``reward_*`` terms and, at episode end, ``metrics`` and ``episode_done``. ``seed(s)`` seeds env i with s + i
-    at the next reset.
+    at the next reset, ``seed([s_0, ..., s_{n-1}])`` env i with s_i (a chosen object per env).
     """
 
     #: The vector env class this adapter wraps (set by each device's subclass).
@@ -88,8 +88,16 @@ class BatchedSB3VecEnv(VecEnv):
         return out
 
     def seed(self, seed=None):
-        self._seed = seed
-        return [None if seed is None else seed + i for i in range(self.num_envs)]
+        if seed is None or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool)):
+            self._seed = seed
+            return [None if seed is None else seed + i for i in range(self.num_envs)]
+        seeds = list(seed) if isinstance(seed, (list, tuple, np.ndarray)) else None
+        if seeds is None or len(seeds) != self.num_envs or not all(
+                isinstance(s, (int, np.integer)) and not isinstance(s, bool) and s >= 0 for s in seeds):
+            raise ValueError(f"seed must be an integer or a list of {self.num_envs} integers >= 0 (one per env), "
+                             f"got {seed!r}")
+        self._seed = [int(s) for s in seeds]
+        return list(self._seed)
 
     def step_async(self, actions):
         self._actions = np.asarray(actions)

@@ -247,6 +247,23 @@ def test_sb3_adapter_passes_set_options_with_a_noise_seed_per_env():
         venv.reset()
 
 
+def test_sb3_adapter_seeds_each_env_from_a_list():
+    """``seed([s_0, s_1])``: env i meets the object of reset seed s_i (as a single env reset with it); a list of
+    the wrong length or with a non-integer is refused, naming what it needs."""
+    venv = make_sb3_vec_env("impedance_envs/GripperGrasp-v0", n_envs=2, seed=0, duration=0.003)
+    assert venv.seed([11, 5]) == [11, 5]
+    venv.reset()
+    single = _make("impedance_envs/GripperGrasp-v0", duration=0.003)
+    for i, s in enumerate((11, 5)):
+        single.reset(seed=s)
+        for table in ("TASK", "BALL_PARAMS"):  # the target force, the ball
+            np.testing.assert_array_equal(getattr(venv.venv.unwrapped.core, table)[i],
+                                          getattr(single.unwrapped.core, table)[0])
+    for bad in ([1], [1, 2.5], [1, -1], [True, 2]):
+        with pytest.raises(ValueError, match="list of 2 integers >= 0 .one per env."):
+            venv.seed(bad)
+
+
 def test_sampled_objects_cover_the_issue_ranges():
     env = GripperGraspEnv()
     balls = []

@@ -217,6 +217,36 @@ def test_cmaes_common_objects_score_every_candidate_of_a_generation_on_the_same_
         assert np.array_equal(first, second) and first[0] != again[0]
 
 
+def test_cmaes_fixed_objects_as_reset_seeds_plays_each_envs_chosen_object(tmp_path):
+    """``fixed_objects`` as a list of reset seeds: env i plays the object of seed s_i in every generation, so a
+    candidate's score is the sum of single-env episodes reset with those seeds (one 50-step episode each)."""
+    import gymnasium as gym
+
+    from impedance_envs.baselines.tuned import TunedFixedBaseline
+    from train.train import build_model, parse_args, resolve_config
+
+    seeds = [7, 1_000_003]
+    config = resolve_config(parse_args(["--env", GRASP, "--algo", "cmaes", "--hp", "init_action=tuned", "n_envs=2",
+                                        "popsize=4", f"fixed_objects={seeds}", "env_kwargs={duration: 0.05}"])[0])
+    model = build_model(config, tmp_path)
+    _, callback = model._setup_learn(400, None)
+    model.pop_size = 2
+    first, second = (model.evaluate_candidates(model.weights.repeat(2, 1), callback, None).numpy() for _ in "12")
+    expected = 0.0
+    for s in seeds:  # the same objects one at a time, tuned's constant action
+        env = gym.make(GRASP, duration=0.05)
+        obs, _ = env.reset(seed=s)
+        action, done = TunedFixedBaseline(env).predict(obs)[0], False
+        while not done:
+            obs, reward, terminated, truncated, _ = env.step(action)
+            expected += float(np.float32(reward))
+            done = terminated or truncated
+        env.close()
+    assert np.array_equal(first, second) and first[0] == first[1]
+    assert first[0] == pytest.approx(expected, rel=1e-6, abs=1e-6)
+    assert model.num_timesteps == 2 * 2 * 2 * 50
+
+
 def test_cmaes_elitist_keeps_the_best_candidate_scored_on_the_fixed_objects(tmp_path):
     """``elitist``: after each generation the policy is the best candidate scored so far (its return is the
     best of every generation's returns); without it, the distribution mean."""

@@ -302,7 +302,12 @@ def test_cmaes_refuses_a_bad_population_or_step(tmp_path):
                       (["elitist=true"], "elitist needs fixed_objects"),
                       (["elitist=1", "fixed_objects=true"], "elitist must be true or false, got 1"),
                       (["fresh_noise=true"], "fresh_noise needs fixed_objects"),
-                      (["fresh_noise=1", "fixed_objects=true"], "fresh_noise must be true or false, got 1")):
+                      (["fresh_noise=1", "fixed_objects=true"], "fresh_noise must be true or false, got 1"),
+                      (["fixed_objects=2"], "fixed_objects must be true, false or a list of reset seeds, got 2"),
+                      (["fixed_objects=[3, -1]"], "non-empty list of reset seeds .integers >= 0., got \\[3, -1\\]"),
+                      (["fixed_objects=[3, 4, 5]"], "3 reset seeds for 2 envs and n_eval_episodes 2"),
+                      (["fixed_objects=[3, 4]", "n_eval_episodes=4"], "2 reset seeds for 2 envs and "
+                                                                       "n_eval_episodes 4")):
         config = resolve_config(parse_args(["--env", "impedance_envs/GripperGrasp-v0", "--algo", "cmaes", "--hp",
                                             "n_envs=2", *hp])[0])
         with pytest.raises(UsageError, match=match):

@@ -131,7 +131,8 @@ class ARS(_ARS):
         for idx in range(self.pop_size):
             train_policy.load_from_vector(candidate_weights[idx].cpu())
             if seeds is not None:
-                self.env.seed(int(seeds[idx]))
+                seed = seeds[idx]  # an int (env i: seed + i) or train.cmaes's list of one seed per env
+                self.env.seed(list(seed) if isinstance(seed, list) else int(seed))
             if options is not None:
                 self.env.set_options(options)
             rewards, lengths = evaluate_policy(

@@ -21,7 +21,13 @@ observations. What it changes:
   which objects each candidate drew.
 * ``fixed_objects`` (default off): every generation meets the same objects too (a fixed training set of
   ``n_eval_episodes`` objects, drawn once): the search then minimizes one deterministic function, whose
-  optimum generalizes as far as that set represents the distribution (judge it on held-out objects).
+  optimum generalizes as far as that set represents the distribution (judge it on held-out objects). A list
+  of reset seeds instead of ``true`` chooses that set: env i plays the object of reset seed ``s_i`` (one
+  episode per env: as many seeds as envs, ``n_eval_episodes`` = ``n_envs``; a batched env of this package,
+  whose ``seed`` takes one seed per env). Where a policy class plays the same actions on some objects
+  whatever its parameters (a residual latch that has not fired), those objects add the same to every
+  candidate's score and only cost steps: a set chosen among the others is the same search with more of the
+  objects that decide it.
 * The policy between generations (and the one saved) is the distribution mean ``m`` (cma's mean): with new
   objects each generation the mean is what the search believes in, a best candidate the luckiest.
   ``elitist`` (default off; needs ``fixed_objects``, where every score is of the same deterministic function,
@@ -74,6 +80,15 @@ class CMAES(ARS):
             raise ValueError(f"popsize must be an integer >= 2 (or None: cma's default), got {popsize!r}")
         if not (isinstance(sigma0, (int, float)) and math.isfinite(sigma0) and sigma0 > 0):
             raise ValueError(f"sigma0 must be a finite number > 0, got {sigma0!r}")
+        seeds = None
+        if isinstance(fixed_objects, (list, tuple)):
+            seeds = list(fixed_objects)
+            if not seeds or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in seeds):
+                raise ValueError("fixed_objects must be true, false or a non-empty list of reset seeds (integers "
+                                 f">= 0), got {fixed_objects!r}")
+            fixed_objects = True
+        elif not isinstance(fixed_objects, bool):
+            raise ValueError(f"fixed_objects must be true, false or a list of reset seeds, got {fixed_objects!r}")
         if fixed_objects and not common_objects:
             raise ValueError("fixed_objects needs common_objects (one object set for every candidate)")
         if not isinstance(elitist, bool):
@@ -95,6 +110,17 @@ class CMAES(ARS):
                          n_eval_episodes=n_eval_episodes, common_objects=common_objects, policy_kwargs=policy_kwargs,
                          stats_window_size=stats_window_size, tensorboard_log=tensorboard_log, seed=seed,
                          verbose=verbose, device=device, _init_setup_model=_init_setup_model)
+        if seeds is not None:
+            from impedance_envs._sb3 import BatchedSB3VecEnv
+
+            if self.env is None or not isinstance(self.env.unwrapped, BatchedSB3VecEnv):
+                raise ValueError("fixed_objects as a list of reset seeds needs a batched env of this package (one "
+                                 "seed per env); use --vectorization batched")
+            if len(seeds) != self.n_envs or self.n_eval_episodes != self.n_envs:
+                raise ValueError(f"fixed_objects: {len(seeds)} reset seeds for {self.n_envs} envs and "
+                                 f"n_eval_episodes {self.n_eval_episodes}; give one seed per env, one episode each "
+                                 "(n_eval_episodes = n_envs)")
+            self.fixed_seed = seeds
 
     def _start(self):
         import cma
@@ -146,9 +172,9 @@ class CMAES(ARS):
         base = self._draw_common_seed()
         return [{"noise_seed": base * n + i} for i in range(n)]
 
-    def _candidate_seeds(self) -> list[int] | None:
+    def _candidate_seeds(self) -> list | None:
         """One reset seed for the whole generation (common objects; with ``fixed_objects`` the same one for every
-        generation), else None."""
+        generation, or its list of one seed per env), else None."""
         if not self.common_objects:
             return None
         if not self.fixed_objects:
