@@ -35,7 +35,7 @@ import impedance_envs  # noqa: F401  (registers the ids)
 from agents.policies import find_vecnormalize, load_agent  # noqa: F401  (find_vecnormalize: re-export)
 from agents.wrappers import apply_wrappers
 from impedance_envs._cli import UsageError, blame, output_dir, run_cli
-from impedance_envs.registry import ENVS, Composite, composite_score
+from impedance_envs.registry import ENVS, Composite, composite_score, composite_terms
 
 #: env id -> baseline name -> ("module:Class", env kwargs it needs): the records' ``baselines``
 #: (:class:`impedance_envs.registry.EnvRecord` says how a baseline is built).
@@ -284,7 +284,8 @@ def add_derived_metrics(rows: dict[str, list], period: float, env_id: str | None
       diverged episode), ``<m>_capped`` replaces inf by the full episode duration ``full_duration`` (never the
       shorter length of a diverged episode, so diverging never scores better than never settling), and
       ``<m>_finite`` is the fraction of episodes where it is finite;
-    * ``composite`` (:data:`COMPOSITE`, lower is better) where the env has one.
+    * ``composite`` (:data:`COMPOSITE`, lower is better) where the env has one, and each of its terms as
+      ``composite[<term>]`` (:func:`composite_terms`; they sum to it), so a report shows which term moves it.
     """
     all_rows = [r for rs in rows.values() for r in rs]
     for r in all_rows:
@@ -293,7 +294,9 @@ def add_derived_metrics(rows: dict[str, list], period: float, env_id: str | None
             m["first_impact_ratio"] = m["first_impact_force"] / m["target_force"]
             m.setdefault("first_impact_error", abs(m["first_impact_ratio"] - 1.0))
         if env_id in COMPOSITE:
+            terms = composite_terms(env_id, m)
             m["composite"] = composite_score(env_id, m)
+            m.update({f"composite[{name}]": v for name, v in terms.items()})
     names = {k for r in all_rows for k in r["metrics"]}
     for name in sorted(names):
         values = [r["metrics"].get(name) for r in all_rows]
@@ -607,7 +610,8 @@ def markdown_summary(results: dict) -> str:
     first = ["composite", "success"] + [m if m in results["metric_names"] else m.replace("_capped", "")
                                         for role in ("primary", "guards") for m, _ in crit.get(role, [])]
     names = [m for m in dict.fromkeys(first) if m in results["metric_names"]]
-    names += [m for m in results["metric_names"] if m not in names]
+    terms = [m for m in results["metric_names"] if m.startswith("composite[")]
+    names += [m for m in results["metric_names"] if m not in names and m not in terms]
     lines = [f"# {results['env']}: {results['n_episodes']} episodes ({results['objects_source']})", ""]
     if results.get("composite_definition"):
         lines += [f"composite (lower is better) = {results['composite_definition']}", ""]
@@ -618,6 +622,17 @@ def markdown_summary(results: dict) -> str:
             s = results["policies"][label]["summary"].get(m, {})
             cells.append("-" if s.get("mean") is None else f"{s['mean']:.4g} [{s['ci95'][0]:.4g}, {s['ci95'][1]:.4g}]")
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    paired_terms = {label: d for label, d in results.get("paired_vs_reference", {}).items()
+                    if all(d.get(t, {}).get("mean") is not None for t in terms)}
+    if terms and paired_terms:
+        ref = results["reference"]
+        lines += ["", f"The composite by term (each min(|metric| / scale, cap); they sum to it): {ref}'s mean, and "
+                  f"each policy's paired mean difference from {ref}:", "",
+                  "| term | " + ref + " | " + " | ".join(paired_terms) + " |", "|---|---|" + "---|" * len(paired_terms)]
+        for t in terms + ["composite"]:
+            base = results["policies"][ref]["summary"][t]["mean"]
+            lines.append(f"| {t} | {base:.4g} | " + " | ".join(f"{d[t]['mean']:+.4g}" for d in paired_terms.values())
+                         + " |")
     hr = results.get("headroom_captured") or {}
     if hr:
         keys = list(next(iter(hr.values())))

@@ -185,16 +185,17 @@ def record(env_id: str) -> EnvRecord | None:
     return BY_ID.get(env_id)
 
 
-def composite_score(env_id: str, metrics: dict) -> float:
-    """The composite score (the record's ``composite``) of one episode's metrics (lower is better; diverged = the
-    worst, the sum of the caps)."""
+def composite_terms(env_id: str, metrics: dict) -> dict[str, float]:
+    """Each term of the composite score (the record's ``composite``) of one episode's metrics: ``min(|metric| /
+    scale, cap)`` by the term's name (``1-success`` for the success term), the cap where the metric is not
+    finite; every term at its cap when the episode diverged. :func:`composite_score` is their sum."""
     composite = BY_ID[env_id].composite
     if composite is None:
         raise KeyError(f"{env_id} has no composite score")
     _, terms = composite
     if metrics.get("diverged"):
-        return float(sum(cap for _, _, cap in terms))
-    total = 0.0
+        return {name: float(cap) for name, _, cap in terms}
+    out = {}
     for name, scale, cap in terms:
         if name.startswith("1-"):
             v = 1.0 - float(metrics[name[2:]])
@@ -203,5 +204,11 @@ def composite_score(env_id: str, metrics: dict) -> float:
             if v is None:
                 raise KeyError(f"composite score of {env_id} needs the metric {name!r}")
             v = float(v)
-        total += cap if not math.isfinite(v) else min(abs(v) / scale, cap)
-    return float(total)
+        out[name] = float(cap) if not math.isfinite(v) else min(abs(v) / scale, cap)
+    return out
+
+
+def composite_score(env_id: str, metrics: dict) -> float:
+    """The composite score (the record's ``composite``) of one episode's metrics (lower is better; diverged = the
+    worst, the sum of the caps): the sum of :func:`composite_terms`."""
+    return float(sum(composite_terms(env_id, metrics).values()))

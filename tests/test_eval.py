@@ -97,6 +97,31 @@ def test_baselines_on_a_fixed_object_set_are_deterministic(tmp_path):
     assert [r["metrics"]["target_force"] for r in rows] == [5.0, 12.0]  # the given objects were used
 
 
+def test_compare_reports_the_composite_by_term(tmp_path):
+    """Each episode's ``composite[<term>]`` is the registry's term (min(|metric| / scale, cap)), the terms sum to
+    the composite, and summary.md tabulates each term's paired difference from the reference."""
+    env_id = "impedance_envs/GripperGrasp-v0"
+    objects = tmp_path / "objects.json"
+    objects.write_text(json.dumps(GRASP_OBJECTS))
+    results = compare(Args(env=env_id, policies=["analog", "naive"], objects=str(objects), plot_objects=0,
+                           out=str(tmp_path / "r")))
+    pols = results["policies"]
+    for label in pols:
+        for r in pols[label]["rows"]:
+            m = r["metrics"]
+            terms = {k: v for k, v in m.items() if k.startswith("composite[")}
+            assert len(terms) == 6 and sum(terms.values()) == pytest.approx(m["composite"], abs=1e-12)
+            assert m["composite[centering_error]"] == min(abs(m["centering_error"]) / 0.01, 1.0)
+            assert m["composite[1-success]"] == 1.0 - m["success"]
+    d = [b["metrics"]["composite[first_impact_error]"] - a["metrics"]["composite[first_impact_error]"]
+         for a, b in zip(pols["analog"]["rows"], pols["naive"]["rows"], strict=True)]
+    assert d[0] != 0.0
+    summary = (tmp_path / "r" / "summary.md").read_text()
+    assert f"| composite[first_impact_error] | {pols['analog']['summary']['composite[first_impact_error]']['mean']:.4g} " \
+           f"| {np.mean(d):+.4g} |" in summary
+    assert "| composite[first_impact_error] | " not in summary.split("The composite by term")[0]  # not in the main table
+
+
 def test_compare_replays_the_oracle_and_reports_headroom(tmp_path):
     """``--policies tuned oracle oracle_constant --oracle <eval.oracle JSON>``: the oracle's schedules replayed by
     eval.compare (single env, SB3 predict path) score exactly what the batched search measured on the same
