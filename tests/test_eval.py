@@ -117,9 +117,10 @@ def test_compare_reports_the_composite_by_term(tmp_path):
          for a, b in zip(pols["analog"]["rows"], pols["naive"]["rows"], strict=True)]
     assert d[0] != 0.0
     summary = (tmp_path / "r" / "summary.md").read_text()
-    assert f"| composite[first_impact_error] | {pols['analog']['summary']['composite[first_impact_error]']['mean']:.4g} " \
-           f"| {np.mean(d):+.4g} |" in summary
-    assert "| composite[first_impact_error] | " not in summary.split("The composite by term")[0]  # not in the main table
+    base = pols["analog"]["summary"]["composite[first_impact_error]"]["mean"]
+    assert f"| composite[first_impact_error] | {base:.4g} | {np.mean(d):+.4g} |" in summary
+    main_table = summary.split("The composite by term")[0]
+    assert "| composite[first_impact_error] | " not in main_table
 
 
 def test_compare_replays_the_oracle_and_reports_headroom(tmp_path):
