@@ -247,6 +247,29 @@ def test_cmaes_fixed_objects_as_reset_seeds_plays_each_envs_chosen_object(tmp_pa
     assert model.num_timesteps == 2 * 2 * 2 * 50
 
 
+def test_init_parameters_start_the_search_at_the_given_policy(tmp_path):
+    """``init_parameters``: the CMA-ES search point and the policy are the given vector (a linear policy
+    without bias on one observation: action = W x o); a wrong length, another algorithm or both starts at once
+    are refused, naming the key."""
+    from train.train import build_model, parse_args, resolve_config
+
+    w = [0.1, -0.2, 0.3, -0.4, 0.5]
+    hp = ["n_envs=2", "init_action=null", "policy_kwargs={with_bias: false}", "env_kwargs={duration: 0.05}",
+          "wrappers=[{observation_subset: {keep: [8]}}]"]
+    config = resolve_config(parse_args(["--env", GRASP, "--algo", "cmaes", "--hp", *hp, f"init_parameters={w}"])[0])
+    model = build_model(config, tmp_path / "ok")
+    assert np.allclose(model.weights.numpy(), w) and model.weights.dtype == th.float32
+    obs = np.array([[0.5], [-1.0]], np.float32)
+    action, _ = model.predict(obs, deterministic=True)
+    np.testing.assert_allclose(action, np.clip(obs * np.array(w, np.float32), -1, 1), rtol=1e-6)
+    for algo, extra, match in (("cmaes", [f"init_parameters={w[:4]}"], "expected a list of 5 finite numbers"),
+                               ("cmaes", [f"init_parameters={w}", "init_action=tuned"], "both set a start"),
+                               ("ppo", ["init_parameters=[0.0]"], "only for ars and cmaes")):
+        args = ["--env", GRASP, "--algo", algo, "--hp", *(hp if algo == "cmaes" else hp[:1]), *extra]
+        with pytest.raises(ValueError, match=match):
+            build_model(resolve_config(parse_args(args)[0]), tmp_path / algo)
+
+
 def test_cmaes_elitist_keeps_the_best_candidate_scored_on_the_fixed_objects(tmp_path):
     """``elitist``: after each generation the policy is the best candidate scored so far (its return is the
     best of every generation's returns); without it, the distribution mean."""

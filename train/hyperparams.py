@@ -30,7 +30,8 @@ HYPERPARAMS_DIR = Path(__file__).parent / "hyperparams"
 
 ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU", "gelu": "GELU"}
 #: Keys of a YAML entry that are not SB3 algorithm kwargs.
-META_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "env_kwargs", "wrappers", "action_noise", "init_action")
+META_KEYS = ("n_timesteps", "n_envs", "policy", "normalize", "env_kwargs", "wrappers", "action_noise", "init_action",
+             "init_parameters")
 SCHEDULE_KEYS = ("learning_rate", "clip_range", "clip_range_vf", "delta_std")
 
 

@@ -81,3 +81,22 @@ def set_initial_action(model, action: np.ndarray) -> None:
         layer.bias.copy_(th.as_tensor(bias, dtype=layer.bias.dtype))
     if hasattr(model, "sync_weights"):  # ARS searches around its own copy of the parameters
         model.sync_weights()
+
+
+def set_initial_parameters(model, values: Any) -> None:
+    """``init_parameters: [w_1, ..., w_n]``: the policy's whole parameter vector (in the order of
+    ``torch.nn.utils.parameters_to_vector(policy.parameters())``; a linear policy without bias: the weight
+    matrix row by row, one row per action) for the searches of :mod:`train.ars` and :mod:`train.cmaes`, whose
+    start point it is -- e.g. a hand-designed schedule the search refines. Other algorithms are refused."""
+    import torch as th
+
+    if not hasattr(model, "sync_weights"):
+        raise ValueError(f"init_parameters: only for ars and cmaes (their search point), not {type(model).__name__}")
+    n = sum(p.numel() for p in model.policy.parameters())
+    if not (isinstance(values, (list, tuple)) and len(values) == n and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in values)):
+        raise ValueError(f"init_parameters: expected a list of {n} finite numbers (the policy's parameters), got "
+                         f"{values!r}")
+    with th.no_grad():
+        th.nn.utils.vector_to_parameters(th.as_tensor(values, dtype=th.float32), model.policy.parameters())
+    model.sync_weights()

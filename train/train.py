@@ -275,11 +275,17 @@ def build_model(config: dict[str, Any], run_dir: Path):
         kwargs["action_noise"] = make_action_noise(meta["action_noise"], env.action_space.shape[0])
     model = algo_class(a["algo"])(meta["policy"], env, seed=a["seed"], tensorboard_log=str(run_dir / "tb"),
                                   verbose=a["verbose"], device="cpu", **kwargs)
+    if meta.get("init_action") is not None and meta.get("init_parameters") is not None:
+        raise ValueError("init_action and init_parameters both set a start; give one (init_parameters: null)")
     if meta.get("init_action") is not None:
         from train.init_action import resolve_init_action, set_initial_action
 
         set_initial_action(model, resolve_init_action(meta["init_action"], a["env"], hp.get("env_kwargs"),
                                                       env.action_space.shape))
+    if meta.get("init_parameters") is not None:
+        from train.init_action import set_initial_parameters
+
+        set_initial_parameters(model, meta["init_parameters"])
     return model
 
 
