@@ -1,5 +1,5 @@
 """Probe (zoo README, after recipe LSRFH256): which gains the hand latch should switch. The oracle's constant gains on
-the objects where the latch fires (10 of the first 50 of 10,200,000+) keep e near tuned's (0.61-0.98 on 8 of them)
+the objects where the latch fires (10 of the first 50 of 10,200,000+) keep e near tuned's (0.82-0.98 on 8 of them)
 and lower f; the hand latch lowers both, and its centering was worse than tuned's on 10,200,000+. Here tuned with
 the latch of ``load_ratio.py`` at theta 5.5 (the middle of LSR256's feature ramp, 5 to 6), switching (e, f) to
 (-0.70, -0.65) or f alone to -0.65 (e kept at tuned's), on the training-range objects 1,000-1,199 of that probe;
