@@ -88,12 +88,15 @@ def ship(args: Args) -> None:
     config = yaml.safe_load((run / "config.yaml").read_text())
     dest = output_dir(Path(args.zoo) / config["args"]["env"].split("/")[-1], "--zoo")
     shutil.copy(run / f"{args.model}.zip", dest / "model.zip")
+    # what the run has replaces the zoo's; what it lacks is removed, so nothing of an earlier agent (its
+    # normalization statistics above all, which load_agent would apply to this model) stays beside it
     stats = run / f"{args.model}_vecnormalize.pkl"
-    if stats.exists():
-        shutil.copy(stats, dest / "model_vecnormalize.pkl")
-    for name in ("config.yaml", "command.txt", "versions.yaml", "timing.txt"):
-        if (run / name).exists():
-            shutil.copy(run / name, dest / name)
+    for src, name in ((stats, "model_vecnormalize.pkl"),
+                      *((run / n, n) for n in ("config.yaml", "command.txt", "versions.yaml", "timing.txt"))):
+        if src.exists():
+            shutil.copy(src, dest / name)
+        elif (dest / name).exists():
+            (dest / name).unlink()
     print(f"shipped {run}/{args.model}.zip -> {dest}")
 
 

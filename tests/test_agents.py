@@ -195,6 +195,21 @@ def test_loaded_agent_acts_as_the_trained_model(tmp_path, where):
     assert np.array_equal(agent.vecnorm.obs_rms.mean, trained_norm.obs_rms.mean)
 
 
+def test_shipping_over_an_earlier_agent_leaves_none_of_its_files(tmp_path):
+    """A run without normalization shipped where a normalized agent was: the earlier statistics are removed
+    (load_agent would apply them to the new model), the new model loads without any."""
+    from agents import ship
+
+    for name, norm in (("normed", "true"), ("plain", "false")):
+        train(*parse_args(["--env", "Pendulum-v1", "--algo", "ppo", "--run-dir", str(tmp_path / name),
+                           "--total-timesteps", "64", "--no-progress-bar", "--hp", "n_steps=64", "batch_size=64",
+                           "n_epochs=1", f"normalize={norm}", "policy_kwargs={net_arch: [8]}"]))
+        ship.main([str(tmp_path / name), "--model", "final", "--zoo", str(tmp_path / "zoo")])
+        shipped = tmp_path / "zoo" / "Pendulum-v1"
+        assert (shipped / "model_vecnormalize.pkl").exists() == (norm == "true")
+    assert load_agent(shipped / "model.zip").vecnorm is None
+
+
 def _trial_hp(study_params: dict, space: dict) -> dict:
     """The hyperparameter values a search trial's params stand for (categoricals are stored as indices)."""
     return {k: space[k]["choices"][v] if "choices" in space[k] else v for k, v in study_params.items()}
