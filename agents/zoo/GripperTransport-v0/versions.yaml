@@ -1,5 +1,5 @@
 sb3_system_info:
-  OS: 'Linux-6.18.44-fc-v1607-x86_64-with-glibc2.36 # 1 SMP PREEMPT_DYNAMIC @0'
+  OS: 'Linux-6.18.44-fc-v2771-x86_64-with-glibc2.36 # 1 SMP PREEMPT_DYNAMIC @0'
   Python: 3.11.7
   Stable-Baselines3: 2.9.2
   PyTorch: 2.13.0+cpu
@@ -15,5 +15,6 @@ packages:
   numpy: 2.4.6
   numba: 0.68.1
   scipy: 1.17.1
-  mujoco: 4.0.1
-git_commit: a22c75541c101f972d938d6f81d8ee96e93f6354
+  mujoco: 4.1.0
+git_commit: f9ad291c6ddf6cae4d4b7515c5a38c71da9fc6a8
+git_uncommitted_library_files: []
