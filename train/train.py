@@ -276,7 +276,8 @@ def build_model(config: dict[str, Any], run_dir: Path):
     model = algo_class(a["algo"])(meta["policy"], env, seed=a["seed"], tensorboard_log=str(run_dir / "tb"),
                                   verbose=a["verbose"], device="cpu", **kwargs)
     if meta.get("init_action") is not None and meta.get("init_parameters") is not None:
-        raise ValueError("init_action and init_parameters both set a start; give one (init_parameters: null)")
+        raise ValueError("init_action and init_parameters both set a start; give one (init_action: null to start at "
+                         "init_parameters)")
     if meta.get("init_action") is not None:
         from train.init_action import resolve_init_action, set_initial_action
 
