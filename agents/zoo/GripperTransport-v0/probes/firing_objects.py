@@ -1,8 +1,9 @@
 """Training objects of recipe LSRF256 (zoo README): the first 256 training-range reset seeds on which LSR256's
 latch fires.
 
-LSR256's policy (``action_offset`` tuned, a linear map without bias of one feature, the load-ratio estimate
-|i1 + i2| Km / F_target above 5, capped at 1 after ``observation_peak``'s scale) plays tuned's action exactly
+LSR256's policy (``action_offset`` tuned, a linear map without bias of one feature: the running peak of the
+load-ratio estimate |i1 + i2| Km / F_target through ``observation_peak``, 0 up to an estimate of 5, rising to 5
+at 6 and capped there) plays tuned's action exactly
 while that feature is 0, whatever its weights: until the feature leaves 0 the episode is tuned's. So the objects
 on which it ever leaves 0 under tuned are exactly the objects on which some weights change anything; on every
 other object all candidates score the same. This probe plays tuned (residual 0) through the recipe's wrappers
