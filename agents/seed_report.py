@@ -6,7 +6,9 @@ Per policy: the composite score, success and the env's criteria metrics (mean [9
 captured on the composite and each criteria metric against ``analog`` and ``oracle``,
 (analog - policy) / (analog - oracle) on the means; for every policy but the reference, the paired differences
 against the report's reference (``--reference`` of eval.compare) and the verdict of ``eval.compare.CRITERIA``;
-and the mean over the agents (the seeds) of each per-seed number.
+and the mean over the agents (the seeds) of each per-seed number. ``--seeds LABEL ...`` names the policies
+that are seeds (by default every agent of the report): a start point or an earlier model evaluated beside the
+seeds is then reported in its row without entering their mean.
 """
 
 from __future__ import annotations
@@ -35,7 +37,8 @@ def _headroom(pols: dict, label: str, metric: str) -> float | None:
     return None if None in (a, o, v) or abs(a - o) < 1e-12 else (a - v) / (a - o)
 
 
-def report(results: dict) -> str:
+def report(results: dict, seeds: list[str] | None = None) -> str:
+    """The tables (module docstring); ``seeds``: the labels averaged in the mean row (None: every agent)."""
     from eval.compare import CRITERIA
 
     pols, ref = results["policies"], results["reference"]
@@ -44,6 +47,11 @@ def report(results: dict) -> str:
               for role in ("primary", "guards") for m, _ in crit.get(role, [])]
     metrics = ["composite", "success"] + [m for m, _ in checks]
     agents = [k for k, v in pols.items() if v["kind"] == "agent"]
+    if seeds is not None:
+        unknown = [x for x in seeds if x not in agents]
+        if unknown or not seeds:
+            raise ValueError(f"seeds: {unknown or seeds!r} not among the report's agents {agents}")
+        agents = list(seeds)
     lines = [f"{results['n_episodes']} episodes ({results['objects_source']}); mean [95 % interval]; headroom = "
              "(analog - policy) / (analog - oracle) on the means:", "",
              "| policy | " + " | ".join(metrics) + " | headroom: " + " / ".join(["composite"] + [m for m, _ in checks])
@@ -79,13 +87,19 @@ class Args:
 
     results: Annotated[str, tyro.conf.Positional]
     """results.json written by eval.compare"""
+    seeds: list[str] | None = None
+    """labels of the agents averaged in the mean row (default: every agent of the report)"""
 
 
 def run(a: Args) -> None:
     path = Path(a.results)
     if not path.is_file():
         raise UsageError(f"results {path}: no such file")
-    print(report(json.loads(path.read_text())), end="")
+    try:
+        text = report(json.loads(path.read_text()), a.seeds)
+    except ValueError as e:
+        raise UsageError(str(e)) from None
+    print(text, end="")
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -121,6 +121,12 @@ def test_seed_report_tables_per_seed_mean_and_verdict():
     assert "| s0 | 0.8 [0.8, 0.8] |" in text and "| 0.75 / 1.00 / 0.67 |" in text  # (2 - 0.8) / (2 - 0.4)
     assert "| **mean of the 2 seeds** | 1 | 0.7 | 0.1 | 0.3 | 0.62 / 1.00 / 0.67 |" in text
     assert "| s0 | -0.1 [-0.12, -0.08] | -0.1 [-0.12, -0.08] | -0.1 [-0.12, -0.08] | yes |" in text
+    # a start point evaluated beside the seeds keeps its row and leaves the mean
+    text = report(results, seeds=["s0"])
+    assert "| s1 | 1.2 [1.2, 1.2] |" in text
+    assert "| **mean of the 1 seeds** | 0.8 | 0.8 | 0.1 | 0.3 | 0.75 / 1.00 / 0.67 |" in text
+    with pytest.raises(ValueError, match="seeds: .*'s9'"):
+        report(results, seeds=["s0", "s9"])
 
 
 def test_learning_curve_scores_every_kept_checkpoint(tmp_path):
