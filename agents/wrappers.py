@@ -752,6 +752,33 @@ def _specs(specs: list | None):
         yield name, kwargs or {}
 
 
+def pin_tuned_offsets(specs: list | None, env_id: str, env_kwargs: dict | None) -> tuple[list | None, list[str]]:
+    """``specs`` with every ``action_offset: {action: tuned}`` replaced by the tuned action's numbers as they are
+    now (``impedance_envs/baselines/tuned/<Name>.json``, refused as ``action: tuned`` is where ``env_kwargs``
+    change what an action means), and a note per replacement. train.train saves a run's wrappers pinned, so
+    re-tuning the constant later does not change a trained or shipped agent whose actions are residuals around
+    it."""
+    from impedance_envs.baselines.tuned import tuned_values
+    from train.init_action import resolve_init_action
+
+    out, notes = [], []
+    for i, spec in enumerate(specs or []):
+        if isinstance(spec, dict) and len(spec) == 1 and "action_offset" in spec \
+                and (spec["action_offset"] or {}).get("action", "tuned") == "tuned":
+            values = tuned_values(env_id)
+            shape = (len(values["action"]),)
+            try:
+                action = resolve_init_action("tuned", env_id, env_kwargs, shape)
+            except ValueError as err:
+                raise ValueError(f"action_offset: {err}") from None
+            spec = {"action_offset": {**spec["action_offset"], "action": [float(v) for v in action]}}
+            notes.append(f"wrappers[{i}].action_offset.action: tuned, pinned from "
+                         f"impedance_envs/baselines/tuned/{env_id.split('/')[-1]}.json "
+                         f"(its training_score {values.get('training_score')})")
+        out.append(spec)
+    return (out if specs is not None else None), notes
+
+
 def apply_wrappers(env: gym.Env, specs: list | None) -> gym.Env:
     """Wrap ``env`` by ``[{name: kwargs}, ...]`` (or plain names), innermost first."""
     for name, kwargs in _specs(specs):

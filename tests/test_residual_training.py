@@ -512,3 +512,36 @@ def test_action_offset_plays_residuals_around_the_tuned_action():
                 make_vec_env(GRASP, 2, 0, None, [{"action_offset": {"action": bad}}], kind)
         with pytest.raises(ValueError, match="action_offset: init_action: tuned: the tuned action of .* action_mode"):
             make_vec_env(GRASP, 2, 0, {"action_mode": "absolute"}, wrappers, kind)
+
+
+def test_a_run_saves_its_tuned_offset_pinned(monkeypatch):
+    """train.train resolves ``action_offset: {action: tuned}`` when the run is configured and saves the numbers:
+    an env built from the saved config plays the offset of the tuned file at training time even after the file
+    changes (a re-tuned constant does not change a trained agent); where env_kwargs change what an action means,
+    the refusal names the wrappers."""
+    import impedance_envs.baselines.tuned as tuned_mod
+    from impedance_envs._cli import UsageError
+    from train.train import parse_args, resolve_config
+
+    tuned = [float(v) for v in tuned_mod.tuned_values(GRASP)["action"]]
+    hp = ["wrappers=[{action_offset: {action: tuned}}, {composite_penalty: {weight: 1.0}}]"]
+    config = resolve_config(parse_args(["--env", GRASP, "--algo", "cmaes", "--hp", *hp])[0])
+    assert config["hyperparams"]["wrappers"] == [{"action_offset": {"action": tuned}},
+                                                 {"composite_penalty": {"weight": 1.0}}]
+    assert "wrappers[0].action_offset.action: tuned" in config["pinned"][0]
+    real = tuned_mod.tuned_values
+    monkeypatch.setattr(tuned_mod, "tuned_values", lambda env_id: {**real(env_id), "action": [0.0] * 5})
+
+    def offset(env):  # the action_offset wrapper's offset, wherever the vectorization put it
+        while not hasattr(env, "offset"):
+            env = env.envs[0] if hasattr(env, "envs") else getattr(env, "venv", None) or env.env
+        return env.offset
+
+    for kind in ("batched", "dummy"):
+        venv = make_vec_env(GRASP, 2, 0, None, config["hyperparams"]["wrappers"], kind)
+        assert np.array_equal(offset(venv), np.asarray(tuned))
+        moved = make_vec_env(GRASP, 2, 0, None, [{"action_offset": {"action": "tuned"}}], kind)
+        assert np.array_equal(offset(moved), np.zeros(5))  # unpinned: the file as it is now
+    with pytest.raises(UsageError, match="wrappers .*action_offset: init_action: tuned: .*action_mode"):
+        resolve_config(parse_args(["--env", GRASP, "--algo", "cmaes", "--hp", *hp,
+                                   "env_kwargs={action_mode: absolute}"])[0])

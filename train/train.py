@@ -200,10 +200,19 @@ def resolve_config(args: Args) -> dict[str, Any]:
             hp[key] = yaml.safe_load(value)
         where[key] = f"--hp {item}"
     check_hyperparams(args.algo, hp, where)
+    pinned = []
+    if hp.get("wrappers"):
+        from agents.wrappers import pin_tuned_offsets
+
+        with blame(f"wrappers ({where.get('wrappers', '--hyperparams')})", ValueError):
+            hp["wrappers"], pinned = pin_tuned_offsets(hp["wrappers"], args.env, hp.get("env_kwargs"))
     n_envs = args.n_envs or int(hp.get("n_envs", 1))
     total = args.total_timesteps or int(float(hp.get("n_timesteps", 100_000)))
     args = dataclasses.replace(args, n_envs=n_envs, total_timesteps=total)
-    return {"args": dataclasses.asdict(args), "hyperparams": hp}
+    config = {"args": dataclasses.asdict(args), "hyperparams": hp}
+    if pinned:
+        config["pinned"] = pinned
+    return config
 
 
 def identity_of(config: dict[str, Any]) -> dict[str, Any]:

@@ -340,7 +340,12 @@ hyperparams:
       chatter: 0.0
   wrappers:
   - action_offset:
-      action: tuned
+      action:
+      - 0.9591096317137618
+      - 0.9577707811342066
+      - -0.0003825523758790583
+      - 0.972385209166535
+      - 0.7472893440942304
   - observation_peak:
       sums:
       - - ia1
@@ -371,3 +376,7 @@ hyperparams:
       above: 0.0
       weight: 500.0
       cap: 0.03175
+pinned:
+- 'wrappers[0].action_offset.action: tuned, pinned from impedance_envs/baselines/tuned/GripperTransport-v0.json
+  (its training_score 2.691655515556208); pinned in the zoo copy after training (2026-12-17),
+  the file unchanged since c4c9671, before this run'
