@@ -1,5 +1,5 @@
 sb3_system_info:
-  OS: 'Linux-6.18.44-fc-v2633-x86_64-with-glibc2.36 # 1 SMP PREEMPT_DYNAMIC @0'
+  OS: 'Linux-6.18.44-fc-v2836-x86_64-with-glibc2.36 # 1 SMP PREEMPT_DYNAMIC @0'
   Python: 3.11.7
   Stable-Baselines3: 2.9.2
   PyTorch: 2.13.0+cpu
@@ -16,5 +16,5 @@ packages:
   numba: 0.68.1
   scipy: 1.17.1
   mujoco: 4.1.0
-git_commit: 6fe3d21adbbe288646813d634e98a5bd0df1750f
+git_commit: debdb3aab1976386c357950c85293fd46cce6fc8
 git_uncommitted_library_files: []
