@@ -598,6 +598,106 @@ class VecObservationPeak(VecEnvWrapper):
         return np.concatenate([obs, _observed(peak, self.above, self.clip)], axis=1), rewards, dones, infos
 
 
+def _settled_config(env, space, pairs, tolerance, hold) -> tuple:
+    """(measured indices, reference indices, tolerance, hold, the space with the latch appended) of
+    ``observation_settled``, or a ValueError naming the field."""
+    who = "observation_settled"
+    if isinstance(pairs, (str, int)) or not pairs or not all(
+            isinstance(p, (list, tuple)) and len(p) == 2 for p in pairs):
+        raise ValueError(f"{who}: pairs must be a non-empty list of [measured, reference] observation entries "
+                         f"(indices or names), got {pairs!r}")
+    measured = _subset_indices(env, space, [p[0] for p in pairs], who)
+    reference = _subset_indices(env, space, [p[1] for p in pairs], who)
+    if np.any(measured == reference):
+        raise ValueError(f"{who}: a pair compares an entry with itself: {pairs!r}")
+    tol = _number_list(who, "tolerance", [tolerance], 1, "latch", np.float64, 0.0, positive=True)[0]
+    if isinstance(hold, bool) or not isinstance(hold, (int, np.integer)) or hold < 1:
+        raise ValueError(f"{who}: hold must be an integer >= 1 (consecutive observations), got {hold!r}")
+    out = gym.spaces.Box(low=np.concatenate([space.low, np.zeros(1, space.dtype)]),
+                         high=np.concatenate([space.high, np.ones(1, space.dtype)]), dtype=space.dtype)
+    return measured, reference, float(tol), int(hold), out
+
+
+def _within(obs: np.ndarray, measured: np.ndarray, reference: np.ndarray, tol: float) -> np.ndarray:
+    """Per row of ``obs`` (or for one observation): is every |measured - reference| <= tol?"""
+    obs = np.asarray(obs, dtype=np.float64)
+    return np.all(np.abs(obs[..., measured] - obs[..., reference]) <= tol, axis=-1)
+
+
+class ObservationSettled(gym.Wrapper):
+    """Append a latch: 0 until every pair ``[measured, reference]`` of observation entries has agreed within
+    ``tolerance`` (observation units) on ``hold`` consecutive observations since the reset (the reset's own
+    included), then 1 for the rest of the episode.
+
+    The case it was made for (GripperPosition-v0): the env settles a move when both fingers stay within 0.1 mm
+    of their targets, and its primary metric, the gear chatter, is counted while holding after that. The
+    measured positions (``pos1``, ``pos2``, with the sensor noise) and the targets (``target1``, ``target2``) are
+    both observed on the same scale (/0.03175 m), so ``pairs: [[pos1, target1], [pos2, target2]]``,
+    ``tolerance: 0.00315`` (0.1 mm) gives a linear schedule a switch it can make once the move is over -- as a
+    residual around the tuned action without bias (``action_offset``), exactly tuned until the latch sets.
+    What the latch sees is the noisy measurement, never the true position.
+    """
+
+    def __init__(self, env: gym.Env, pairs: list | None = None, tolerance: float = 1.0, hold: int = 1):
+        super().__init__(env)
+        self.measured, self.reference, self.tolerance, self.hold, self.observation_space = _settled_config(
+            env, env.observation_space, pairs, tolerance, hold)
+        self._count, self._latched = 0, False
+
+    def _observe(self, obs: np.ndarray) -> np.ndarray:
+        self._count = self._count + 1 if _within(obs, self.measured, self.reference, self.tolerance) else 0
+        self._latched = self._latched or self._count >= self.hold
+        return np.concatenate([obs, np.array([float(self._latched)], dtype=obs.dtype)])
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._count, self._latched = 0, False
+        return self._observe(obs), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._observe(obs), reward, terminated, truncated, info
+
+
+class VecObservationSettled(VecEnvWrapper):
+    """:class:`ObservationSettled` on an SB3 VecEnv: each env's latch restarts at its reset, also at the
+    auto-resets (the finished episode's ``terminal_observation`` carries its own latch). Equal to the single
+    wrapper under DummyVecEnv on the same seeds."""
+
+    def __init__(self, venv, pairs: list | None = None, tolerance: float = 1.0, hold: int = 1):
+        self.measured, self.reference, self.tolerance, self.hold, space = _settled_config(
+            venv, venv.observation_space, pairs, tolerance, hold)
+        super().__init__(venv, observation_space=space)
+        self._count = self._latched = None
+
+    def _advance(self, obs, count, latched):
+        count = np.where(_within(obs, self.measured, self.reference, self.tolerance), count + 1, 0)
+        return count, latched | (count >= self.hold)
+
+    def _append(self, obs, latched):
+        return np.concatenate([obs, np.asarray(latched, dtype=obs.dtype).reshape(obs.shape[:-1] + (1,))], axis=-1)
+
+    def reset(self):
+        obs = self.venv.reset()
+        n = obs.shape[0]
+        self._count, self._latched = self._advance(obs, np.zeros(n, dtype=np.int64), np.zeros(n, dtype=bool))
+        return self._append(obs, self._latched)
+
+    def step_wait(self):
+        obs, rewards, dones, infos = self.venv.step_wait()
+        count, latched = self._advance(obs, self._count, self._latched)
+        for i in np.flatnonzero(dones):
+            last = infos[i].get("terminal_observation")
+            if last is not None:
+                _, last_latched = self._advance(last, self._count[i], self._latched[i])
+                infos[i]["terminal_observation"] = self._append(last, last_latched)
+            # obs[i] is the new episode's first observation
+            c, lt = self._advance(obs[i], np.int64(0), np.bool_(False))
+            count[i], latched[i] = c, lt
+        self._count, self._latched = count, latched
+        return self._append(obs, latched), rewards, dones, infos
+
+
 def _offset_action(spec, action, space: gym.spaces.Box) -> np.ndarray:
     """``action: tuned`` (the env's shipped tuned action, refused where the env's kwargs change what an action
     means, as ``init_action: tuned`` is) or a list of numbers, checked against ``space``."""
@@ -733,12 +833,13 @@ class NormalForcePenalty(gym.Wrapper):
 WRAPPERS = {"history": ObservationHistory, "force_band_bonus": ForceBandBonus, "composite_penalty": CompositePenalty,
             "reward_terms": RewardTermWeights, "normal_force_penalty": NormalForcePenalty,
             "observation_subset": ObservationSubset, "metric_hinge": MetricHinge,
-            "observation_peak": ObservationPeak, "action_offset": ActionOffset}
+            "observation_peak": ObservationPeak, "action_offset": ActionOffset,
+            "observation_settled": ObservationSettled}
 #: the same names -> their SB3 ``VecEnvWrapper`` (``cls(venv, **kwargs)``) for the batched envs.
 VEC_WRAPPERS = {"history": VecObservationHistory, "force_band_bonus": VecForceBandBonus,
                 "composite_penalty": VecCompositePenalty, "observation_subset": VecObservationSubset,
                 "metric_hinge": VecMetricHinge, "observation_peak": VecObservationPeak,
-                "action_offset": VecActionOffset}
+                "action_offset": VecActionOffset, "observation_settled": VecObservationSettled}
 
 
 def _specs(specs: list | None):

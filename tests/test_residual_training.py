@@ -545,3 +545,69 @@ def test_a_run_saves_its_tuned_offset_pinned(monkeypatch):
     with pytest.raises(UsageError, match="wrappers .*action_offset: init_action: tuned: .*action_mode"):
         resolve_config(parse_args(["--env", GRASP, "--algo", "cmaes", "--hp", *hp,
                                    "env_kwargs={action_mode: absolute}"])[0])
+
+
+@pytest.mark.parametrize("case", ["position", "grasp"])
+def test_observation_settled_latches_once_the_measured_positions_agree(case):
+    """``observation_settled``: the env's entries, then 0 until every |measured - reference| <= tolerance on
+    ``hold`` consecutive observations since the reset (computed here from the plain observations), then 1 for the
+    rest of the episode; it restarts at every reset (auto-resets and the finished episode's terminal observation
+    too); batched == single bit for bit. The position case (the tuned move, measured positions against the
+    targets) sets the latch in some episodes and not in others; the grasp case (random actions, two estimates
+    that cross often) has runs of agreement shorter than ``hold`` that leave it 0, so the count can fail. Bad
+    fields are named."""
+    from impedance_envs.baselines.tuned import tuned_values
+
+    if case == "position":
+        env_id, kwargs, n_obs = "impedance_envs/GripperPosition-v0", {"duration": 0.15}, 21  # settles at ~0.1 s
+        actions = np.broadcast_to(np.asarray(tuned_values(env_id)["action"], np.float32), (330, 2, 5)).copy()
+        cfg, pairs = {"pairs": [["pos1", "target1"], ["pos2", "target2"]], "tolerance": 0.01, "hold": 4}, [(0, 18),
+                                                                                                             (1, 19)]
+    else:
+        env_id, kwargs, n_obs = GRASP, SHORT, 20
+        actions = np.random.default_rng(5).uniform(-1.0, 1.0, size=(70, 2, 5)).astype(np.float32)
+        cfg, pairs = {"pairs": [["vest1", "aest1"]], "tolerance": 0.3, "hold": 5}, [(2, 4)]
+    tol, hold = cfg["tolerance"], cfg["hold"]
+    po, _, pd, pi = _rollout(make_vec_env(env_id, 2, 11, kwargs, None, "batched"), actions)
+    runs = [_rollout(make_vec_env(env_id, 2, 11, kwargs, [{"observation_settled": cfg}], kind), actions)
+            for kind in ("batched", "dummy")]
+
+    def within(o):
+        return all(abs(float(o[m]) - float(o[r])) <= tol for m, r in pairs)
+
+    expected = np.zeros(po.shape[:2] + (1,), np.float32)
+    short_runs = 0
+    for k in range(2):
+        count, latched = 0, False
+        for t in range(len(po)):
+            if t > 0 and pd[t - 1, k]:
+                last = pi[t - 1][k]["terminal_observation"]
+                c = count + 1 if within(last) else 0
+                term = float(latched or c >= hold)
+                for _, _, _, ib in runs:
+                    assert np.array_equal(ib[t - 1][k]["terminal_observation"], np.append(last, np.float32(term)))
+                count, latched = 0, False
+            was = count
+            count = count + 1 if within(po[t, k]) else 0
+            short_runs += int(0 < was < hold and count == 0 and not latched)
+            latched = latched or count >= hold
+            expected[t, k] = float(latched)
+    for ob, _, db, _ in runs:
+        assert np.array_equal(ob[..., :n_obs], po) and np.array_equal(ob[..., n_obs:], expected)
+        assert np.array_equal(db, pd)
+    assert pd.sum() >= 4
+    if case == "position":
+        assert expected.any() and not expected.all()
+    else:
+        assert short_runs > 0
+    space = make_vec_env(env_id, 2, 0, None, [{"observation_settled": cfg}], "batched").observation_space
+    assert space.shape == (n_obs + 1,) and space.low[n_obs] == 0 and space.high[n_obs] == 1
+    for bad, match in (({"pairs": []}, "pairs must be a non-empty list"),
+                       ({"pairs": [["pos1"]]}, "pairs must be a non-empty list of \\[measured, reference\\]"),
+                       ({"pairs": [["pos3", "target_force"]]}, "observation_settled: unknown observation name 'pos3'"),
+                       ({"pairs": [["pos1", "pos1"]]}, "compares an entry with itself"),
+                       ({"tolerance": 0.0}, "tolerance must be finite and > 0"),
+                       ({"hold": 0}, "hold must be an integer >= 1"), ({"hold": 2.5}, "hold must be an integer")):
+        for kind in ("batched", "dummy"):
+            with pytest.raises(ValueError, match=match):
+                make_vec_env(env_id, 2, 0, None, [{"observation_settled": {**cfg, **bad}}], kind)
