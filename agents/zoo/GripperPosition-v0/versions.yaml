@@ -1,5 +1,5 @@
 sb3_system_info:
-  OS: 'Linux-6.18.44-fc-v1607-x86_64-with-glibc2.36 # 1 SMP PREEMPT_DYNAMIC @0'
+  OS: 'Linux-6.18.44-fc-v2836-x86_64-with-glibc2.36 # 1 SMP PREEMPT_DYNAMIC @0'
   Python: 3.11.7
   Stable-Baselines3: 2.9.2
   PyTorch: 2.13.0+cpu
@@ -15,5 +15,6 @@ packages:
   numpy: 2.4.6
   numba: 0.68.1
   scipy: 1.17.1
-  mujoco: 4.0.1
-git_commit: 79d6c2cc59055e67b956823a21d27d1a74ec4dbd
+  mujoco: 4.1.0
+git_commit: ab9fc630a4158fdf97fc8f7f2997fafd861dea6c
+git_uncommitted_library_files: []
