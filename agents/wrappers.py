@@ -633,8 +633,9 @@ class ObservationSettled(gym.Wrapper):
     of their targets, and its primary metric, the gear chatter, is counted while holding after that. The
     measured positions (``pos1``, ``pos2``, with the sensor noise) and the targets (``target1``, ``target2``) are
     both observed on the same scale (/0.03175 m), so ``pairs: [[pos1, target1], [pos2, target2]]``,
-    ``tolerance: 0.00315`` (0.1 mm) gives a linear schedule a switch it can make once the move is over -- as a
-    residual around the tuned action without bias (``action_offset``), exactly tuned until the latch sets.
+    ``tolerance: 0.00314961`` (0.1 mm / 31.75 mm) gives a linear schedule a switch it can make once the move is
+    over -- as a residual around the tuned action without bias (``action_offset``), exactly tuned until the latch
+    sets.
     What the latch sees is the noisy measurement, never the true position.
     """
 
@@ -862,9 +863,14 @@ def pin_tuned_offsets(specs: list | None, env_id: str, env_kwargs: dict | None) 
     from impedance_envs.baselines.tuned import tuned_values
     from train.init_action import resolve_init_action
 
+    if not isinstance(specs, list):  # None, or malformed: left for the wrappers' own checks to name
+        return specs, []
     out, notes = [], []
-    for i, spec in enumerate(specs or []):
+    for i, spec in enumerate(specs):
+        if spec == "action_offset":  # a plain name: its default, action: tuned
+            spec = {"action_offset": {}}
         if isinstance(spec, dict) and len(spec) == 1 and "action_offset" in spec \
+                and isinstance(spec["action_offset"] or {}, dict) \
                 and (spec["action_offset"] or {}).get("action", "tuned") == "tuned":
             values = tuned_values(env_id)
             shape = (len(values["action"]),)
@@ -872,12 +878,12 @@ def pin_tuned_offsets(specs: list | None, env_id: str, env_kwargs: dict | None) 
                 action = resolve_init_action("tuned", env_id, env_kwargs, shape)
             except ValueError as err:
                 raise ValueError(f"action_offset: {err}") from None
-            spec = {"action_offset": {**spec["action_offset"], "action": [float(v) for v in action]}}
+            spec = {"action_offset": {**(spec["action_offset"] or {}), "action": [float(v) for v in action]}}
             notes.append(f"wrappers[{i}].action_offset.action: tuned, pinned from "
                          f"impedance_envs/baselines/tuned/{env_id.split('/')[-1]}.json "
                          f"(its training_score {values.get('training_score')})")
         out.append(spec)
-    return (out if specs is not None else None), notes
+    return out, notes
 
 
 def apply_wrappers(env: gym.Env, specs: list | None) -> gym.Env:

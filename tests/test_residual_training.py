@@ -529,6 +529,8 @@ def test_a_run_saves_its_tuned_offset_pinned(monkeypatch):
     assert config["hyperparams"]["wrappers"] == [{"action_offset": {"action": tuned}},
                                                  {"composite_penalty": {"weight": 1.0}}]
     assert "wrappers[0].action_offset.action: tuned" in config["pinned"][0]
+    plain = resolve_config(parse_args(["--env", GRASP, "--algo", "cmaes", "--hp", "wrappers=[action_offset]"])[0])
+    assert plain["hyperparams"]["wrappers"] == [{"action_offset": {"action": tuned}}]  # the plain name's default
     real = tuned_mod.tuned_values
     monkeypatch.setattr(tuned_mod, "tuned_values", lambda env_id: {**real(env_id), "action": [0.0] * 5})
 
