@@ -24,9 +24,13 @@ import sys
 import time
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
+import impedance_envs  # noqa: F401  (registers the ids)
+from eval.compare import env_period
 from eval.tune import cma_search, evaluate
+from impedance_envs.baselines.tuned import tuned_values
 
 ENV = "impedance_envs/GripperGrasp-v0"
 HERE = Path(__file__).resolve().parent
@@ -49,7 +53,12 @@ def paired(a: np.ndarray, b: np.ndarray) -> dict:
     return {"mean": float(d.mean()), "ci95": [float(d.mean() - h), float(d.mean() + h)], "n": int(len(d))}
 
 
-DURATION = 0.5  # the env's episode [s]: a settle time that never came counts as the whole episode (eval.compare)
+#: the env's episode [s]: a settle time that never came counts as the whole episode (as eval.compare caps it)
+DURATION = gym.spec(ENV).max_episode_steps * env_period(gym.make(ENV))
+
+
+def tuned_action() -> np.ndarray:
+    return np.array(tuned_values(ENV)["action"])
 
 
 def metric(row: dict, name: str) -> float:
@@ -72,8 +81,7 @@ def heldout(results: dict, f_held: np.ndarray, held_tuned: list[dict]) -> None:
 
 
 def main(which: list[int]) -> None:
-    tuned_file = Path("impedance_envs/baselines/tuned") / "GripperGrasp-v0.json"
-    tuned = np.array(json.loads(tuned_file.read_text())["action"])
+    tuned = tuned_action()
     f_train, _ = targets(TRAIN, tuned)
     f_held, held_tuned = targets(HELD, tuned)
     out = {}
@@ -105,8 +113,7 @@ def main(which: list[int]) -> None:
 def reevaluate(paths: list[str]) -> None:
     """``--from-json A.json B.json ...``: the saved bands' gains evaluated again on the held-out objects (no
     search), merged into ``target_force_bins.json``."""
-    tuned = np.array(json.loads((Path("impedance_envs/baselines/tuned") / "GripperGrasp-v0.json").read_text())
-                     ["action"])
+    tuned = tuned_action()
     f_held, held_tuned = targets(HELD, tuned)
     out = {}
     for p in paths:
