@@ -78,3 +78,20 @@ def test_close_to_force_without_acceleration_feedback_settles_on_the_target():
 def test_close_to_force_rejects_bad_settings():
     with pytest.raises(ValueError, match="grip_force"):
         CloseToForce(grip_force=-1.0)
+
+
+def test_config_overrides_equal_a_new_instance():
+    """The envs build one CloseToForce per task and set each episode's target force / close target through
+    config(): it must pack exactly what a new instance with those values packs (no derived gain depends on
+    them), and a Ball's to_dict must round-trip."""
+    base = dict(stiffness=3000.0, acceleration_gain=-0.05, cm_velocity_gain=0.4, cm_position_gain=20.0)
+    closer = CloseToForce(**base)
+    for grip in (2.0, 7.3, 19.9):
+        np.testing.assert_array_equal(closer.config(grip_force=grip), CloseToForce(grip_force=grip, **base).config())
+    target = (-0.004, 0.012)
+    np.testing.assert_array_equal(closer.config(force_phase=False, close_target=target),
+                                  CloseToForce(close_target=target, **base).config(force_phase=False))
+    assert not np.array_equal(closer.config(grip_force=3.0), closer.config())
+    ball = Ball(radius=0.02, mass=0.3, stiffness=5e3, damping=2.0, position=0.001)
+    assert Ball.from_dict(ball.to_dict()) == ball
+    assert ball.to_dict() == {"radius": 0.02, "mass": 0.3, "stiffness": 5e3, "damping": 2.0, "position": 0.001}

@@ -266,10 +266,14 @@ class CloseToForce(Supervisor):
         self._out = np.zeros(8)
         self._started = False
 
-    def config(self, force_phase: bool = True) -> np.ndarray:
-        """The configuration vector (layout ``CF``) of :func:`close_to_force_step`."""
-        target1, target2 = self.close_target
-        return pack(CF, GRIP=self.grip_force, KF=self.params.force_per_amp, C=self.position_gain, A=self.full.a,
+    def config(self, force_phase: bool = True, grip_force: float | None = None,
+               close_target: tuple | None = None) -> np.ndarray:
+        """The configuration vector (layout ``CF``) of :func:`close_to_force_step`; ``grip_force`` and
+        ``close_target`` (default: this instance's) give an episode's own, which no derived gain depends on: the
+        envs build one validated instance per task and call this at every reset (the caller validates them)."""
+        target1, target2 = self.close_target if close_target is None else close_target
+        grip = self.grip_force if grip_force is None else grip_force
+        return pack(CF, GRIP=grip, KF=self.params.force_per_amp, C=self.position_gain, A=self.full.a,
                     B_FULL=self.full.b, B_HOLD=self.hold.b, E=self.full.e, F=self.full.f, TAU=self.closing_tau,
                     HIGH=self.high_velocity_time, MOVING_SPEED=self.moving_speed,
                     CONTACT_SPEED=self.contact_speed, CONTACT_ERROR=self.contact_error,

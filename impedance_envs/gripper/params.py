@@ -339,7 +339,8 @@ class Ball:
         return cls(**d)
 
     def to_dict(self) -> dict:
-        return dataclasses.asdict(self)
+        # the fields are plain numbers: no deep copy (dataclasses.asdict's cost 0.2 ms at every env reset)
+        return {f.name: getattr(self, f.name) for f in fields(self)}
 
 
 def critical_velocity_gain(c: float, params: GripperParams = GripperParams(), a: float = 0.0) -> float:

@@ -10,6 +10,7 @@ over both, so a batch row and a single env with the same seed produce identical 
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -112,7 +113,14 @@ def check_sample_rate(rate: float, period: float, physics_step) -> None:
 def acceleration_gain_limit(params: GripperParams) -> float:
     """Most negative a allowed: the paper's -0.11 A s^2/m scaled to ``params``' effective mass, i.e. the same
     ~3 % of the mass left (Sec. II (17): mass M + m/rg^2 + a*Km/rg; beyond it the finger mass turns negative)."""
-    return PAPER_ACCELERATION_GAIN * params.effective_mass / GripperParams().effective_mass
+    return PAPER_ACCELERATION_GAIN * params.effective_mass / _paper_effective_mass()
+
+
+@functools.cache
+def _paper_effective_mass() -> float:
+    """The paper's M + m/rg^2 [kg] (the default params'), computed once: building GripperParams validates every
+    field, which cost every episode reset about 0.6 ms when done here per call."""
+    return GripperParams().effective_mass
 
 
 def check_baseline(params: GripperParams, stiffness: float, acceleration_gain: float,

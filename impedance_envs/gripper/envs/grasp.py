@@ -77,7 +77,7 @@ class GraspTask(Task):
         stiffness, a = check_baseline(params, stiffness, a)
         self.baseline = dict(stiffness=stiffness, acceleration_gain=a, params=params,
                              period=period)
-        CloseToForce(**self.baseline)  # validates
+        self.closer = CloseToForce(**self.baseline)  # validates; an episode's config sets its target force
         (self.success_impact_ratio, self.success_centering, self.success_force_tolerance,
          self.success_settle_fraction) = check_positive(
             success_impact_ratio=success_impact_ratio, success_centering=success_centering,
@@ -94,7 +94,7 @@ class GraspTask(Task):
         ball = episode["ball"]
         core.P[i] = dyn.pack_params(self.params, ball)
         core.X[i] = dyn.initial_state(self.params, ball)
-        core.SC[i] = CloseToForce(grip_force=episode["target_force"], **self.baseline).config()
+        core.SC[i] = self.closer.config(grip_force=episode["target_force"])
         close_to_force_reset(core.SS[i], core.SC[i], 0.0, core.X[i, S.X1], core.X[i, S.X2])
         core.TASK[i, T.TARGET_FORCE] = episode["target_force"]
 

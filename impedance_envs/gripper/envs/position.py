@@ -79,7 +79,7 @@ class PositionTask(Task):
                      high=params.max_position_gain)  # the position-gain MDAC's range (Sec. II, 8 bits)
         self.baseline = dict(stiffness=baseline_position_gain * params.force_per_amp, acceleration_gain=0.0,
                              params=params, period=period)
-        CloseToForce(**self.baseline)
+        self.closer = CloseToForce(**self.baseline)  # validates; an episode's config sets its targets
         self.settle_tolerance, self.success_settle_time = check_positive(
             settle_tolerance=settle_tolerance, success_settle_time=success_settle_time)
         self.success_chatter = check_number("success_chatter", success_chatter, low=0.0)
@@ -112,7 +112,7 @@ class PositionTask(Task):
         core.P[i] = dyn.pack_params(self.params, None)
         core.X[i] = dyn.initial_state(self.params, None, left, r)
         # "move finger" (Sec. V): a step of the commands, critical damping, high velocity gain for 50 ms only
-        cfg = CloseToForce(close_target=(t1, t2), **self.baseline).config(force_phase=False)
+        cfg = self.closer.config(force_phase=False, close_target=(t1, t2))
         cfg[CF.TAU] = 0.0  # a step input, not the closing exponential
         core.SC[i] = cfg
         close_to_force_reset(core.SS[i], cfg, 0.0, left, r)

@@ -93,7 +93,7 @@ class TransportTask(Task):
         a = acceleration_gain_limit(params) if baseline_acceleration_gain is None else baseline_acceleration_gain
         self.baseline = dict(stiffness=c * params.force_per_amp, acceleration_gain=a,
                              cm_velocity_gain=e, cm_position_gain=f, params=params, period=period)
-        CloseToForce(**self.baseline)
+        self.closer = CloseToForce(**self.baseline)  # validates; an episode's config sets its target force
         self.success_centering, self.success_force_error = check_positive(
             success_centering=success_centering, success_force_error=success_force_error)
         super().__init__(params, period)
@@ -117,7 +117,7 @@ class TransportTask(Task):
     def setup(self, core, i, episode):
         ball, force = episode["ball"], episode["target_force"]
         params = self.params
-        cfg = CloseToForce(grip_force=force, **self.baseline).config()
+        cfg = self.closer.config(grip_force=force)
         c = Gains(c=cfg[CF.C]).quantized(params).c
         x, (u1, u2) = held_state(params, ball, force, c)
         u1, u2 = (float(v) for v in params.quantize_command(np.array([u1, u2])))
