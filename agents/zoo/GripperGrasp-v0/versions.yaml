@@ -1,5 +1,6 @@
 sb3_system_info:
-  OS: 'Linux-6.18.44-fc-v2633-x86_64-with-glibc2.36 # 1 SMP PREEMPT_DYNAMIC @0'
+  OS: 'Linux-7.3.0-fc-v793-x86_64-with-glibc2.36 # 1 SMP PREEMPT_DYNAMIC Tue Jan  1
+    00:00:00 UTC 1980'
   Python: 3.11.7
   Stable-Baselines3: 2.9.2
   PyTorch: 2.13.0+cpu
@@ -15,6 +16,6 @@ packages:
   numpy: 2.4.6
   numba: 0.68.1
   scipy: 1.17.1
-  mujoco: 4.1.0
-git_commit: c59d692f6bea8fb7d9c59bb5511429a34c388090
+  mujoco: 4.2.0
+git_commit: 84c13a2b99e85512f84311671a64055de0d844a6
 git_uncommitted_library_files: []
