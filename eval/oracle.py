@@ -58,11 +58,16 @@ def lockstep_cma(seeds: list[int], x0s: list[np.ndarray], decode, env_id: str, p
                  seed: int, sigma0: float, options_list=None, extra: list[list[np.ndarray]] | None = None,
                  replicas: int = 0):
     """One CMA-ES per object, all evaluated in shared batches; a candidate's score is its composite on the
-    object's :func:`replica_options` (their mean). Returns per object (best x, its score, its metrics: of the
-    object's own episode where ``replicas`` > 0, else of the one it was scored on)."""
+    object's :func:`replica_options` (their mean). ``decode`` maps a search point to a schedule: one callable for
+    every object, or a list of one per object (a schedule with per-object parts, e.g. a fixed first phase).
+    Returns per object (best x, its score, its metrics: of the object's own episode where ``replicas`` > 0, else
+    of the one it was scored on)."""
     import cma
 
     n = len(seeds)
+    decoders = list(decode) if isinstance(decode, (list, tuple)) else [decode] * n
+    if len(decoders) != n:
+        raise ValueError(f"decode: {len(decoders)} decoders for {n} objects")
     best = [None] * n
     options_list = options_list or [None] * n
     search = [replica_options(seeds[o], options_list[o], replicas) for o in range(n)]
@@ -72,7 +77,7 @@ def lockstep_cma(seeds: list[int], x0s: list[np.ndarray], decode, env_id: str, p
         for o, xs in enumerate(xs_per_object):
             for j, x in enumerate(xs):
                 for r in search[o]:
-                    rows.append((decode(x), seeds[o]))
+                    rows.append((decoders[o](x), seeds[o]))
                     index.append((o, j))
                     opts.append(r)
         ms = evaluate(env_id, rows, options=opts)
@@ -98,7 +103,8 @@ def lockstep_cma(seeds: list[int], x0s: list[np.ndarray], decode, env_id: str, p
         for o, e in enumerate(es):
             e.tell(xs[o], scores[o])
     if replicas:  # the found schedules on the objects' own episodes (never searched on)
-        own = evaluate(env_id, [(decode(b[0]), s) for b, s in zip(best, seeds, strict=True)], options=options_list)
+        own = evaluate(env_id, [(decoders[o](b[0]), s) for o, (b, s) in enumerate(zip(best, seeds, strict=True))],
+                       options=options_list)
         best = [(b[0], b[1], m) for b, m in zip(best, own, strict=True)]
     return best
 

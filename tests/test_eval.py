@@ -189,6 +189,35 @@ def test_oracle_searches_a_noisy_env_on_other_noise_realizations_of_each_object(
                switch_range=(0.02, 0.8), replicas=65)
 
 
+def test_lockstep_cma_takes_one_decoder_per_object():
+    """eval.oracle.lockstep_cma with a list of decoders decodes each object's candidates with its own: two
+    objects whose decoders pin different first phases end at schedules with those first phases, each scored as
+    eval.tune's rollout scores it; a list of the wrong length is refused."""
+    from eval.oracle import lockstep_cma
+    from eval.tune import evaluate
+
+    env_id = "impedance_envs/GripperGrasp-v0"
+    seeds = [5_000_000, 5_000_001]
+    firsts = [[0.2, 0.0, 0.0, 0.0, 0.0], [0.0, -0.3, 0.1, 0.0, 0.0]]
+
+    def decoder(o):
+        def decode(x):
+            return {"kind": "two_phase", "action1": firsts[o], "action2": [float(v) for v in np.clip(x, -1, 1)],
+                    "switch_time": 0.05}
+        return decode
+
+    decoders = [decoder(0), decoder(1)]
+    best = lockstep_cma(seeds, [np.zeros(5)] * 2, decoders, env_id, popsize=4, generations=1, seed=0, sigma0=0.3)
+    for o, (x, score, metrics) in enumerate(best):
+        sched = decoders[o](x)
+        assert sched["action1"] == firsts[o]
+        assert evaluate(env_id, [(sched, seeds[o])])[0]["composite"] == pytest.approx(score, abs=1e-12)
+        assert metrics["composite"] == score
+    with pytest.raises(ValueError, match="2 decoders for 3 objects"):
+        lockstep_cma(seeds + [5_000_002], [np.zeros(5)] * 3, decoders, env_id, popsize=4, generations=1, seed=0,
+                     sigma0=0.3)
+
+
 def test_contact_switched_schedule_switches_when_the_supervisor_finds_the_object():
     """eval.tune's ``contact`` schedule in the batched rollout == a single env stepped by hand that switches to
     action2 on the step after its supervisor's ``CS.HAS_WIDTH`` is set (metrics equal to float rounding); with

@@ -4,9 +4,11 @@
 
 Before the first contact every policy's actions are a function of the target force alone (the only entry of the
 observation that differs between objects before anything is touched; the Grasp env has no sensor noise by default),
-and the first impact is over inside the agent step in which contact begins (``impact_rise.py``). So the
-first-impact error a policy can reach is that of the best pre-contact schedule for each target force. This probe
-bounds it from below within one class, one constant gain vector per band of target force, searched for the
+and the written reason for this probe was that the first impact is over inside the agent step in which contact
+begins (``impact_rise.py``; corrected since: on 92 % of the objects the first-impact peak comes later, while the
+fingers squeeze, so the gains after the touch-down decide most of it). What this probe measures stands: the
+first-impact error of the best schedule of the target force alone, bounded from below within one class, one
+constant gain vector per band of target force, searched for the
 first-impact error ALONE (no guard: settling and grip force are free to get worse, so the number is more than any
 policy that keeps the guards can have): CMA-ES (``eval.tune.cma_search``, elitist from the tuned action, sigma 0.2,
 popsize 8, 15 generations) on the training objects of reset seeds 0..1535 whose sampled target force falls in
