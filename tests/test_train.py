@@ -31,6 +31,10 @@ TINY = {
     "ppo": ["--n-envs", "2", "--hp", "n_steps=64", "batch_size=64", "n_epochs=2", "policy_kwargs={net_arch: [16]}"],
     "sac": ["--hp", "learning_starts=64", "buffer_size=2000", "batch_size=32", "policy_kwargs={net_arch: [16]}"],
     "td3": ["--hp", "learning_starts=64", "buffer_size=2000", "batch_size=32", "policy_kwargs={net_arch: [16]}"],
+    "recurrentppo": ["--n-envs", "2", "--hp", "n_steps=64", "batch_size=64", "n_epochs=2",
+                     "policy_kwargs={lstm_hidden_size: 8, net_arch: [16]}", "learning_rate=0.0003", "init_action=null",
+                     "wrappers=[]",
+                     "env_kwargs={}"],
 }
 
 
@@ -120,6 +124,8 @@ def _assert_same_training_state(a, b, run_a: Path, run_b: Path) -> None:
     # the envs: where they are (last observation) and their RNGs
     _assert_equal_tree(a._last_obs, b._last_obs, "last_obs")
     _assert_equal_tree(_env_rng_states(a), _env_rng_states(b), "env rng")
+    if hasattr(a, "_last_lstm_states"):  # RecurrentPPO: the running episodes' hidden states
+        _assert_equal_tree(list(a._last_lstm_states), list(b._last_lstm_states), "lstm_states")
     if hasattr(a, "replay_buffer"):
         for name in ("observations", "actions", "rewards", "next_observations", "dones", "pos", "full"):
             _assert_equal_tree(getattr(a.replay_buffer, name), getattr(b.replay_buffer, name), f"buffer.{name}")
@@ -142,6 +148,7 @@ def _resume_copy(src_run: Path, checkpoint: Path, dst_run: Path) -> None:
 @pytest.mark.parametrize("algo,vectorization,env_id", [
     ("ppo", "dummy", "Pendulum-v1"), ("sac", "dummy", "Pendulum-v1"),
     ("ppo", "batched", "impedance_envs/GripperGrasp-v0"),
+    ("recurrentppo", "dummy", "Pendulum-v1"), ("recurrentppo", "batched", "impedance_envs/GripperGrasp-v0"),
     # ~15 s on the shared machine (one batched-kernel call per SAC step): run with -m slow
     pytest.param("sac", "batched", "impedance_envs/GripperGrasp-v0", marks=pytest.mark.slow)])
 def test_resume_from_a_mid_run_checkpoint_is_bit_exact(tmp_path, algo, vectorization, env_id):

@@ -11,7 +11,7 @@ Layout of a run directory (``runs/<name>/``)::
         replay_buffer.pkl    SAC / TD3 only
         env_state.pkl        the (unnormalized) VecEnv itself with its wrappers (VecMonitor), pickled, if it
                              can be: the envs' states and RNGs, so a resume continues the same episodes
-        state.pkl            python / numpy / torch RNG states, callback state
+        state.pkl            python / numpy / torch RNG states, callback state, RecurrentPPO's LSTM states
         MANIFEST.json        step, env, algo, config + hash, sha256 of every file above
 
 A checkpoint is written into ``step_N.tmp/`` and renamed into place (``os.replace``) only once every file
@@ -129,6 +129,11 @@ def _env_from_tree(tree: tuple):
     return venv
 
 
+def _lstm_states_copy(states, device=None):
+    """A detached copy of sb3-contrib's ``RNNStates`` (actor and critic (h, c) tensors), on ``device``."""
+    return type(states)(*(tuple(t.detach().clone().to(device or t.device) for t in pair) for pair in states))
+
+
 def save_checkpoint(
     ckpt_root: str | Path,
     model,
@@ -152,6 +157,9 @@ def save_checkpoint(
     model.save(tmp / "model.zip")
     vecnorm = model.get_vec_normalize_env()
     state: dict[str, Any] = {"rng": rng_state(), "extra": extra_state or {}, "vecnorm_returns": None}
+    if getattr(model, "_last_lstm_states", None) is not None:
+        # RecurrentPPO's hidden states of the envs' running episodes: not in its zip (_setup_model zeroes them)
+        state["lstm_states"] = _lstm_states_copy(model._last_lstm_states)
     if vecnorm is not None:
         _write_bytes(tmp / "vecnormalize.pkl", pickle.dumps(vecnorm))
         state["vecnorm_returns"] = np.array(vecnorm.returns, copy=True)
@@ -293,6 +301,8 @@ def load_checkpoint(path: str | Path, identity: dict[str, Any], algo_cls, make_e
         model.load_replay_buffer(path / "replay_buffer.pkl")
     if not exact:
         model._last_obs = None  # learn() resets the envs
+    elif state.get("lstm_states") is not None:
+        model._last_lstm_states = _lstm_states_copy(state["lstm_states"], model.device)
     if model.num_timesteps != manifest["step"]:
         raise CheckpointError(f"checkpoint {path}: model step {model.num_timesteps} != manifest {manifest['step']}")
     set_rng_state(state["rng"])  # last: building the policy above drew from torch's RNG

@@ -1,4 +1,4 @@
-"""Train an SB3 agent (PPO, SAC, TD3, ARS, CMA-ES) on any registered Gymnasium id, with exact resume.
+"""Train an SB3 agent (PPO, RecurrentPPO, SAC, TD3, ARS, CMA-ES) on any registered Gymnasium id, with exact resume.
 
     python -m train.train --env impedance_envs/GripperGrasp-v0 --algo ppo --seed 0
     python -m train.train --resume runs/GripperGrasp-v0_ppo_s0            # after a crash or kill -9
@@ -39,17 +39,19 @@ from train.hyperparams import (
 
 
 #: The ``--algo`` names (:func:`algo_class` maps each to its class; agents.policies loads zips with them).
-ALGOS = ("ppo", "sac", "td3", "ars", "cmaes")
+ALGOS = ("ppo", "recurrentppo", "sac", "td3", "ars", "cmaes")
 
 
 @dataclass
 class Args:
-    """Train an SB3 agent (PPO, SAC, TD3, sb3-contrib's ARS or CMA-ES) on a registered Gymnasium id, exact resume."""
+    """Train an SB3 agent (PPO, sb3-contrib's RecurrentPPO, SAC, TD3, ARS or CMA-ES) on a registered Gymnasium id,
+    exact resume."""
 
     env: str = "Pendulum-v1"
     """registered Gymnasium id, e.g. impedance_envs/GripperGrasp-v0"""
     algo: Literal[ALGOS] = "ppo"
-    """the algorithm: ppo, sac, td3, ars (augmented random search, train.ars) or cmaes (CMA-ES, train.cmaes)"""
+    """the algorithm: ppo, recurrentppo (sb3-contrib's LSTM PPO), sac, td3, ars (augmented random search, train.ars)
+    or cmaes (CMA-ES, train.cmaes)"""
     seed: int = 0
     """seeds python, numpy, torch and env i with seed + i"""
     total_timesteps: int | None = None
@@ -120,6 +122,10 @@ def algo_class(name: str):
         from train.cmaes import CMAES
 
         return CMAES
+    if name == "recurrentppo":
+        from sb3_contrib import RecurrentPPO
+
+        return RecurrentPPO
     return {"ppo": PPO, "sac": SAC, "td3": TD3}[name]
 
 
@@ -344,7 +350,7 @@ def _unsupported_action_space(config: dict[str, Any]) -> str | None:
     import gymnasium as gym
 
     a = config["args"]
-    if a["algo"] in ("ppo", "ars", "cmaes"):  # they act in Box and Discrete spaces
+    if a["algo"] in ("ppo", "recurrentppo", "ars", "cmaes"):  # they act in Box and Discrete spaces
         return None
     env = gym.make(a["env"])
     space = env.action_space
