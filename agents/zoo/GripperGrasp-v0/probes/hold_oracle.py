@@ -45,6 +45,7 @@ HERE = Path(__file__).resolve().parent
 ZOO = HERE.parent
 SEEDS = list(range(12_600_000, 12_600_050))
 AGENT_LABEL = "grasp_lb384g1_s0/final"  # the shipped model's row label in report/
+WINDOW = 0.25  # the hold's switch is searched up to this long after the earliest moment [s]
 
 
 def agent_actions(seeds: list[int]) -> np.ndarray:
@@ -65,6 +66,42 @@ def agent_actions(seeds: list[int]) -> np.ndarray:
 
 def constant(a) -> dict:
     return {"kind": "constant", "action": [float(v) for v in a]}
+
+
+def search_holds(seeds: list[int], first: np.ndarray, first_rows: list[dict], generations: int,
+                 starts: list[list[np.ndarray]] | None = None):
+    """Per object, the constant hold action (and its switch time, from the first agent step after the one in
+    which the first contact began, up to ``WINDOW`` later) that minimizes the composite after the approach
+    ``first[o]`` (whose episodes are ``first_rows``), searched on that very object (``eval.oracle.lockstep_cma``:
+    popsize 8, sigma 0.3; starts the approach itself, the tuned action, and ``starts[o]``). Returns (best per
+    object as lockstep_cma gives it, the earliest switch [s] per object or None if never touched, the decoders)."""
+    period, _ = env_timing(ENV)
+    tuned = np.array(tuned_values(ENV)["action"], dtype=np.float32)
+    earliest = []  # first agent step after the one holding the first contact's start [s]; None: never touched
+    for m in first_rows:
+        t = m["first_impact_time"]
+        earliest.append((math.floor(t / period + 1e-9) + 1) * period if m["touched"] > 0 and math.isfinite(t)
+                        else None)
+    n_act = tuned.size
+
+    def decoder(o):
+        a1 = [float(v) for v in first[o]]
+
+        def decode(x):
+            x = np.clip(np.asarray(x, float), -1, 1)
+            if earliest[o] is None:
+                return constant(a1)
+            t = earliest[o] + 0.5 * (x[-1] + 1.0) * WINDOW
+            return {"kind": "two_phase", "action1": a1, "action2": [float(v) for v in x[:n_act]],
+                    "switch_time": float(round(t / period) * period)}
+        return decode
+
+    decoders = [decoder(o) for o in range(len(seeds))]
+    x0 = [np.r_[first[o], -1.0] for o in range(len(seeds))]
+    extra = [[np.r_[tuned, -1.0]] + [np.r_[a, -1.0] for a in (starts[o] if starts else [])]
+             for o in range(len(seeds))]
+    best = lockstep_cma(seeds, x0, decoders, ENV, 8, generations, 0, 0.3, extra=extra)
+    return best, earliest, decoders
 
 
 def main(argv=None) -> None:
@@ -90,31 +127,9 @@ def main(argv=None) -> None:
 
     first = acts if a.approach == "agent" else np.tile(tuned, (len(SEEDS), 1))
     first_rows = agent_rows if a.approach == "agent" else evaluate(ENV, [(constant(tuned), s) for s in SEEDS])
-    earliest = []  # first agent step after the one holding the first impact [s]; None: never touched
-    for m in first_rows:
-        t = m["first_impact_time"]
-        earliest.append((math.floor(t / period + 1e-9) + 1) * period if m["touched"] > 0 and math.isfinite(t)
-                        else None)
-    n_act = tuned.size
-    window = 0.25
-
-    def decoder(o):
-        a1 = [float(v) for v in first[o]]
-
-        def decode(x):
-            x = np.clip(np.asarray(x, float), -1, 1)
-            if earliest[o] is None:
-                return constant(a1)
-            t = earliest[o] + 0.5 * (x[-1] + 1.0) * window
-            return {"kind": "two_phase", "action1": a1, "action2": [float(v) for v in x[:n_act]],
-                    "switch_time": float(round(t / period) * period)}
-        return decode
-
-    x0 = [np.r_[first[o], -1.0] for o in range(len(SEEDS))]
-    extra = [[np.r_[tuned, -1.0], np.r_[np.asarray(oracle["objects"][o]["constant"]["schedule"]["action"]), -1.0]]
-             for o in range(len(SEEDS))]
-    best = lockstep_cma(SEEDS, x0, [decoder(o) for o in range(len(SEEDS))], ENV, 8, a.generations, 0, 0.3,
-                        extra=extra)
+    starts = [[np.asarray(ob["constant"]["schedule"]["action"])] for ob in oracle["objects"]]
+    best, earliest, decoders = search_holds(SEEDS, first, first_rows, a.generations, starts)
+    decoder = decoders.__getitem__
     comp = {"approach only (phase 1 throughout)": float(np.mean([m["composite"] for m in first_rows])),
             "hold oracle": float(np.mean([b[2]["composite"] for b in best]))}
     analog = report["policies"]["analog"]["summary"]["composite"]["mean"]
@@ -132,7 +147,7 @@ def main(argv=None) -> None:
                                                              for ob in oracle["objects"]]))}
     out = {"approach": a.approach, "seeds": [SEEDS[0], SEEDS[-1]], "composite": comp, "analog": analog,
            "oracle_two_phase": two_phase, "headroom": headroom, "by_term": by_term,
-           "search": {"popsize": 8, "generations": a.generations, "sigma0": 0.3, "switch_window_s": window},
+           "search": {"popsize": 8, "generations": a.generations, "sigma0": 0.3, "switch_window_s": WINDOW},
            "agent_replay_max_difference": replay, "seconds": round(time.time() - t0, 1),
            "objects": [{"seed": s, "earliest_switch_s": e, "schedule": decoder(o)(best[o][0]),
                         "composite": best[o][2]["composite"]}

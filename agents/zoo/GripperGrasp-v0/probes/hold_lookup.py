@@ -1,0 +1,91 @@
+"""Probe: the hold oracle's gains looked up from the nearest training object (perfect identification, a
+nonparametric map).
+
+    PYTHONPATH=. NUMBA_NUM_THREADS=2 python agents/zoo/GripperGrasp-v0/probes/hold_lookup.py   # ~6 min
+
+``identified_hold.py`` maps the object's true parameters to hold gains linearly and takes little of the hold
+oracle's headroom (0.61 -> 0.64 against 0.88). Is the map's form the limit, or do per-object hold gains not
+transfer between similar objects? Here ``hold_oracle.search_holds`` runs on the training objects of reset seeds
+0..511 (the shipped agent's approach); each of the hold oracle's 50 held-out objects (12,600,000..12,600,049)
+then gets the hold action and switch delay of its nearest training object in the centred parameters of
+``identified_hold.features`` (log k, log p, log m, radius, target force; Euclidean), or the mean hold action of
+its 5 nearest, switched at its own earliest moment plus the neighbour's delay. Privileged (the true parameters);
+a bound for what an identifier plus a lookup table could reach. Writes ``hold_lookup.json`` and the training
+objects' hold-oracle schedules, ``hold_oracle_train512.json``, beside this file.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import impedance_envs  # noqa: E402,F401  (registers the ids)
+from eval.tune import env_timing, evaluate  # noqa: E402
+from hold_oracle import ENV, SEEDS, ZOO, agent_actions, constant, search_holds  # noqa: E402
+from identified_hold import features  # noqa: E402
+
+TRAIN = list(range(0, 512))
+
+
+def main() -> None:
+    t0 = time.time()
+    period, _ = env_timing(ENV)
+    first_tr = agent_actions(TRAIN)
+    rows_tr = evaluate(ENV, [(constant(a), s) for a, s in zip(first_tr, TRAIN, strict=True)])
+    best_tr, early_tr, dec_tr = search_holds(TRAIN, first_tr, rows_tr, 16)
+    sched_tr = [dec_tr[o](best_tr[o][0]) for o in range(len(TRAIN))]
+    touched = [o for o, e in enumerate(early_tr) if e is not None and sched_tr[o]["kind"] == "two_phase"]
+    (HERE / "hold_oracle_train512.json").write_text(json.dumps(
+        {"seeds": [TRAIN[0], TRAIN[-1]], "approach": "shipped agent (LB384G1 seed 0)",
+         "objects": [{"seed": s, "earliest_switch_s": early_tr[o], "schedule": sched_tr[o],
+                      "composite": best_tr[o][2]["composite"], "approach_composite": rows_tr[o]["composite"]}
+                     for o, s in enumerate(TRAIN)]}))
+    f_tr = features(TRAIN)[touched]
+    hold_tr = np.array([sched_tr[o]["action2"] for o in touched])
+    delay_tr = np.array([sched_tr[o]["switch_time"] - early_tr[o] for o in touched])
+
+    first = agent_actions(SEEDS)
+    rows = evaluate(ENV, [(constant(a), s) for a, s in zip(first, SEEDS, strict=True)])
+    _, early, _ = search_holds(SEEDS, first, rows, 0)  # the earliest switch per object (no search)
+    f_he = features(SEEDS)
+    out = {"train_hold_oracle_composite": float(np.mean([b[2]["composite"] for b in best_tr])),
+           "train_approach_composite": float(np.mean([m["composite"] for m in rows_tr]))}
+    results = {}
+    for k in (1, 5):
+        scheds = []
+        for o in range(len(SEEDS)):
+            if early[o] is None:
+                scheds.append(constant(first[o]))
+                continue
+            near = np.argsort(np.linalg.norm(f_tr - f_he[o], axis=1))[:k]
+            t = early[o] + float(np.median(delay_tr[near]))
+            scheds.append({"kind": "two_phase", "action1": [float(v) for v in first[o]],
+                           "action2": [float(v) for v in hold_tr[near].mean(axis=0)],
+                           "switch_time": float(round(t / period) * period)})
+        held = evaluate(ENV, list(zip(scheds, SEEDS, strict=True)))
+        results[f"nearest {k}"] = held
+    report = json.loads((ZOO / "report" / "oracle_subset" / "results.json").read_text())
+    oracle = json.loads((ZOO / "report" / "oracle_12600k_first50.json").read_text())
+    analog = report["policies"]["analog"]["summary"]["composite"]["mean"]
+    two_phase = oracle["summary"]["two_phase"]["composite"]
+    comp = {"approach only": float(np.mean([m["composite"] for m in rows]))}
+    comp.update({k: float(np.mean([m["composite"] for m in v])) for k, v in results.items()})
+    out.update({"heldout_composite": comp, "analog": analog, "oracle_two_phase": two_phase,
+                "headroom": {k: (analog - v) / (analog - two_phase) for k, v in comp.items()},
+                "heldout_success": {k: float(np.mean([m["success"] for m in v])) for k, v in results.items()},
+                "train_objects_touched": len(touched), "seconds": round(time.time() - t0, 1)})
+    (HERE / "hold_lookup.json").write_text(json.dumps(out, indent=1))
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    gym.logger.min_level = 40
+    main()

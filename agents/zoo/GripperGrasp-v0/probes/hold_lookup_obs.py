@@ -1,0 +1,112 @@
+"""Probe: the hold oracle's gains looked up from what the policy OBSERVES a few ms after the touch-down.
+
+    PYTHONPATH=. NUMBA_NUM_THREADS=2 python agents/zoo/GripperGrasp-v0/probes/hold_lookup_obs.py   # ~1 min
+    (after hold_lookup.py, whose hold_oracle_train512.json it reads)
+
+``hold_lookup.py`` looks the hold up by the object's true parameters (privileged identification) and reaches 0.70
+of the composite headroom with the mean of the 5 nearest training objects' hold-oracle actions. Here the lookup
+key is the observation the policy itself has: the shipped agent's approach (LB384G1 seed 0) is played, and ``d``
+agent steps after the step in which the first contact began the observation (entries 0-11: measured positions,
+velocity and acceleration estimates, currents, voltages, commands; 18, 19: target force, time; standardized over
+the training objects) is the key; the hold action is the mean of the 5 nearest training objects' hold-oracle
+actions (``hold_oracle_train512.json``, reset seeds 0..511), applied from the next agent step on. What is still
+privileged: the moment of the touch-down (the contact's first agent step, from the env's ``first_impact_time``),
+which a policy would have to detect from the same signals. Scored on the hold oracle's 50 held-out objects
+(12,600,000..12,600,049). Writes ``hold_lookup_obs.json`` beside this file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import impedance_envs  # noqa: E402,F401  (registers the ids)
+from eval.tune import env_timing, evaluate  # noqa: E402
+from hold_oracle import ENV, SEEDS, ZOO, agent_actions, constant  # noqa: E402
+
+KEYS = list(range(12)) + [18, 19]
+DELAYS = (1, 3, 5, 10)  # agent steps after the contact's first step
+K = 5
+
+
+def observations(seeds: list[int], actions: np.ndarray) -> np.ndarray:
+    """(n, steps, obs) observations of the constant-action episodes (one batched env, the env's own rollout)."""
+    spec = gym.spec(ENV)
+    venv = gym.make_vec(ENV, num_envs=len(seeds), vectorization_mode="vector_entry_point")
+    obs, _ = venv.reset(seed=list(seeds))
+    trace = [obs]
+    for _ in range(spec.max_episode_steps - 1):
+        obs, *_ = venv.step(actions)
+        trace.append(obs)
+    venv.close()
+    return np.stack(trace, axis=1)
+
+
+def contact_step(rows: list[dict], period: float) -> list[int | None]:
+    """The agent step (0-based) in which the first contact began; None if never touched."""
+    return [math.floor(m["first_impact_time"] / period + 1e-9) if m["touched"] > 0 and
+            math.isfinite(m["first_impact_time"]) else None for m in rows]
+
+
+def main() -> None:
+    t0 = time.time()
+    period, _ = env_timing(ENV)
+    train = json.loads((HERE / "hold_oracle_train512.json").read_text())["objects"]
+    tr_seeds = [o["seed"] for o in train]
+    tr_first = np.array([o["schedule"].get("action1", o["schedule"].get("action")) for o in train], np.float32)
+    tr_rows = evaluate(ENV, [(constant(a), s) for a, s in zip(tr_first, tr_seeds, strict=True)])
+    tr_obs = observations(tr_seeds, tr_first)
+    tr_c = contact_step(tr_rows, period)
+    he_first = agent_actions(SEEDS)
+    he_rows = evaluate(ENV, [(constant(a), s) for a, s in zip(he_first, SEEDS, strict=True)])
+    he_obs = observations(SEEDS, he_first)
+    he_c = contact_step(he_rows, period)
+    n_steps = tr_obs.shape[1]
+    report = json.loads((ZOO / "report" / "oracle_subset" / "results.json").read_text())
+    oracle = json.loads((ZOO / "report" / "oracle_12600k_first50.json").read_text())
+    analog = report["policies"]["analog"]["summary"]["composite"]["mean"]
+    two_phase = oracle["summary"]["two_phase"]["composite"]
+    out = {"approach_only": float(np.mean([m["composite"] for m in he_rows])), "k": K, "keys": KEYS, "delays": {}}
+    for d in DELAYS:
+        usable = [o for o, c in enumerate(tr_c) if c is not None and c + d < n_steps
+                  and train[o]["schedule"]["kind"] == "two_phase"]
+        key_tr = np.array([tr_obs[o, tr_c[o] + d, KEYS] for o in usable])
+        mu, sd = key_tr.mean(axis=0), key_tr.std(axis=0) + 1e-9
+        hold_tr = np.array([train[o]["schedule"]["action2"] for o in usable])
+        scheds = []
+        for o in range(len(SEEDS)):
+            c = he_c[o]
+            if c is None or c + d >= n_steps:
+                scheds.append(constant(he_first[o]))
+                continue
+            key = (he_obs[o, c + d, KEYS] - mu) / sd
+            near = np.argsort(np.linalg.norm((key_tr - mu) / sd - key, axis=1))[:K]
+            # the observation at index c + d is the one after step c + d - 1: the hold starts at step c + d
+            scheds.append({"kind": "two_phase", "action1": [float(v) for v in he_first[o]],
+                           "action2": [float(v) for v in hold_tr[near].mean(axis=0)],
+                           "switch_time": float((c + d) * period)})
+        held = evaluate(ENV, list(zip(scheds, SEEDS, strict=True)))
+        comp = float(np.mean([m["composite"] for m in held]))
+        out["delays"][str(d)] = {"composite": comp, "headroom": (analog - comp) / (analog - two_phase),
+                                 "success": float(np.mean([m["success"] for m in held])),
+                                 "first_impact_error": float(np.mean([m["first_impact_error"] for m in held])),
+                                 "grip_force_error": float(np.mean([m["grip_force_error"] for m in held]))}
+    out.update({"analog": analog, "oracle_two_phase": two_phase,
+                "approach_headroom": (analog - out["approach_only"]) / (analog - two_phase),
+                "seconds": round(time.time() - t0, 1)})
+    (HERE / "hold_lookup_obs.json").write_text(json.dumps(out, indent=1))
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    gym.logger.min_level = 40
+    main()
