@@ -1,0 +1,171 @@
+"""Probe: the object identified from the observations after the touch-down, then the hold looked up.
+
+    PYTHONPATH=. NUMBA_NUM_THREADS=2 python agents/zoo/GripperGrasp-v0/probes/hold_lookup_est.py   # ~1 min
+    (after hold_lookup.py, whose hold_oracle_train512.json it reads)
+
+``hold_lookup.py``: with the TRUE object parameters the mean of the 5 nearest training objects' hold-oracle actions
+reaches 0.70 of the composite headroom; ``hold_lookup_obs.py``: one raw observation as the key does not identify the
+object (0.59-0.63). Here the parameters are estimated: a ridge regression (numpy, the penalty chosen by 5-fold
+cross-validation on the training objects) from the ``w`` observations after the contact step (entries 0-11 of
+each: positions, velocity and acceleration estimates, currents, voltages, commands; a squeeze stiffness of each,
+the measured grip force over half the closing of the measured width since the touch-down; plus the target force
+and the contact time) to the five centred parameters of ``identified_hold.features``, fitted on the 512 training objects
+(reset seeds 0..511, the shipped agent's approach); each held-out object's estimate is then the key of the
+5-nearest lookup in the training objects' true parameters (all five, or log k, radius and target force only:
+with the true values that key reaches 0.71), and the hold starts at the step after the window.
+What is still privileged: the training labels (the objects' parameters, as any supervised identifier has) and the
+moment of the touch-down (the contact's agent step, from the env's ``first_impact_time``). Scored on the hold
+oracle's 50 objects (12,600,000..12,600,049). Writes ``hold_lookup_est.json`` beside this file.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+import impedance_envs  # noqa: E402,F401  (registers the ids)
+from eval.tune import env_timing, evaluate  # noqa: E402
+from hold_lookup_obs import contact_step, observations  # noqa: E402
+from hold_oracle import ENV, SEEDS, ZOO, agent_actions, constant  # noqa: E402
+from identified_hold import features  # noqa: E402
+from impedance_envs.gripper.params import GripperParams  # noqa: E402
+
+FORCE_PER_AMP = GripperParams().force_per_amp  # Km/rg [N/A]
+OBS_POSITION_SCALE, OBS_CURRENT_SCALE = 0.03175, 8.0  # the Grasp observation's scales [m], [A]
+#: lookup keys: the estimated parameters' columns (of identified_hold.features) the nearest neighbours are found in
+KEYS = {"all five": [0, 1, 2, 3, 4], "log k, radius, target": [0, 3, 4]}
+
+ENTRIES = list(range(12))
+WINDOWS = (2, 5, 10, 20)
+K = 5
+PENALTIES = (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0)
+
+
+def squeeze_stiffness(obs: np.ndarray, c: int, j: int) -> tuple[float, float]:
+    """(log10 F, log10 F/dx) at observation ``j`` after the contact step ``c``: F the mean of the two measured
+    armature currents times Km/rg (the static grip force, Sec. II), dx half the closing of the measured finger
+    width since the contact step's start -- a squeeze stiffness in N/m (observation scales: the env docstring)."""
+    width0 = (obs[c, 1] - obs[c, 0]) * OBS_POSITION_SCALE
+    width = (obs[j, 1] - obs[j, 0]) * OBS_POSITION_SCALE
+    force = max(FORCE_PER_AMP * 0.5 * (abs(obs[j, 6]) + abs(obs[j, 7])) * OBS_CURRENT_SCALE, 1e-3)
+    dx = max(0.5 * (width0 - width), 1e-6)
+    return math.log10(force), math.log10(force / dx)
+
+
+def window_features(obs: np.ndarray, c: int | None, w: int, period: float) -> np.ndarray | None:
+    """The ``w`` observations after the contact step (entries ENTRIES), the squeeze stiffness of each of them
+    (:func:`squeeze_stiffness`), the target force and the contact time."""
+    if c is None or c + w >= obs.shape[0]:
+        return None
+    squeeze = [v for j in range(c + 1, c + 1 + w) for v in squeeze_stiffness(obs, c, j)]
+    return np.r_[obs[c + 1:c + 1 + w, ENTRIES].ravel(), squeeze, obs[0, 18], c * period]
+
+
+def ridge(x: np.ndarray, y: np.ndarray, lam: float):
+    mu, sd = x.mean(axis=0), x.std(axis=0) + 1e-9
+    z = np.c_[(x - mu) / sd, np.ones(len(x))]
+    reg = lam * np.eye(z.shape[1])
+    reg[-1, -1] = 0.0
+    coef = np.linalg.solve(z.T @ z + reg, z.T @ y)
+    return lambda q: np.c_[(np.atleast_2d(q) - mu) / sd, np.ones(len(np.atleast_2d(q)))] @ coef
+
+
+def cv_penalty(x: np.ndarray, y: np.ndarray, folds: int = 5) -> float:
+    idx = np.arange(len(x)) % folds
+    err = {}
+    for lam in PENALTIES:
+        e = 0.0
+        for f in range(folds):
+            fit = ridge(x[idx != f], y[idx != f], lam)
+            e += float(((fit(x[idx == f]) - y[idx == f]) ** 2).sum())
+        err[lam] = e
+    return min(err, key=err.get)
+
+
+def main() -> None:
+    t0 = time.time()
+    period, _ = env_timing(ENV)
+    train = json.loads((HERE / "hold_oracle_train512.json").read_text())["objects"]
+    tr_seeds = [o["seed"] for o in train]
+    tr_first = np.array([o["schedule"].get("action1", o["schedule"].get("action")) for o in train], np.float32)
+    tr_rows = evaluate(ENV, [(constant(a), s) for a, s in zip(tr_first, tr_seeds, strict=True)])
+    tr_obs, tr_c, tr_true = observations(tr_seeds, tr_first), contact_step(tr_rows, period), features(tr_seeds)
+    he_first = agent_actions(SEEDS)
+    he_rows = evaluate(ENV, [(constant(a), s) for a, s in zip(he_first, SEEDS, strict=True)])
+    he_obs, he_c, he_true = observations(SEEDS, he_first), contact_step(he_rows, period), features(SEEDS)
+    report = json.loads((ZOO / "report" / "oracle_subset" / "results.json").read_text())
+    oracle = json.loads((ZOO / "report" / "oracle_12600k_first50.json").read_text())
+    analog = report["policies"]["analog"]["summary"]["composite"]["mean"]
+    two_phase = oracle["summary"]["two_phase"]["composite"]
+    approach = float(np.mean([m["composite"] for m in he_rows]))
+    out = {"approach_only": approach, "approach_headroom": (analog - approach) / (analog - two_phase),
+           "analog": analog, "oracle_two_phase": two_phase, "k": K, "windows": {}}
+    for w in WINDOWS:
+        usable = [o for o in range(len(train)) if train[o]["schedule"]["kind"] == "two_phase"
+                  and window_features(tr_obs[o], tr_c[o], w, period) is not None]
+        x = np.array([window_features(tr_obs[o], tr_c[o], w, period) for o in usable])
+        y = tr_true[usable]
+        lam = cv_penalty(x, y)
+        fit = ridge(x, y, lam)
+        hold_tr = np.array([train[o]["schedule"]["action2"] for o in usable])
+        est, true = {}, {}
+        for o in range(len(SEEDS)):
+            q = window_features(he_obs[o], he_c[o], w, period)
+            if q is not None:
+                est[o], true[o] = fit(q)[0], he_true[o]
+        e_arr, t_arr = np.array(list(est.values())), np.array(list(true.values()))
+        r2 = 1.0 - ((e_arr - t_arr) ** 2).sum(axis=0) / ((t_arr - t_arr.mean(axis=0)) ** 2).sum(axis=0)
+        res = {"penalty": lam, "heldout_r2": dict(zip(["log k", "log p", "log m", "radius", "target"],
+                                                      [round(float(v), 3) for v in r2], strict=True))}
+        for key, cols in KEYS.items():
+            scheds = []
+            for o in range(len(SEEDS)):
+                if o not in est:
+                    scheds.append(constant(he_first[o]))
+                    continue
+                near = np.argsort(np.linalg.norm(y[:, cols] - est[o][cols], axis=1))[:K]
+                scheds.append({"kind": "two_phase", "action1": [float(v) for v in he_first[o]],
+                               "action2": [float(v) for v in hold_tr[near].mean(axis=0)],
+                               "switch_time": float((he_c[o] + 1 + w) * period)})
+            held = evaluate(ENV, list(zip(scheds, SEEDS, strict=True)))
+            comp = float(np.mean([m["composite"] for m in held]))
+            res[key] = {"composite": comp, "headroom": (analog - comp) / (analog - two_phase),
+                        "success": float(np.mean([m["success"] for m in held]))}
+        out["windows"][str(w)] = res
+    # the same lookups keyed by the TRUE parameters, the hold from the first step after the contact step plus the
+    # neighbours' median switch delay (as hold_lookup.py): the value of perfect identification per key
+    usable = [o for o in range(len(train)) if train[o]["schedule"]["kind"] == "two_phase"]
+    y, hold_tr = tr_true[usable], np.array([train[o]["schedule"]["action2"] for o in usable])
+    delay = np.array([train[o]["schedule"]["switch_time"] - train[o]["earliest_switch_s"] for o in usable])
+    out["true_parameters"] = {}
+    for key, cols in KEYS.items():
+        scheds = []
+        for o in range(len(SEEDS)):
+            if he_c[o] is None:
+                scheds.append(constant(he_first[o]))
+                continue
+            near = np.argsort(np.linalg.norm(y[:, cols] - he_true[o, cols], axis=1))[:K]
+            t = (he_c[o] + 1) * period + float(np.median(delay[near]))
+            scheds.append({"kind": "two_phase", "action1": [float(v) for v in he_first[o]],
+                           "action2": [float(v) for v in hold_tr[near].mean(axis=0)],
+                           "switch_time": float(round(t / period) * period)})
+        held = evaluate(ENV, list(zip(scheds, SEEDS, strict=True)))
+        comp = float(np.mean([m["composite"] for m in held]))
+        out["true_parameters"][key] = {"composite": comp, "headroom": (analog - comp) / (analog - two_phase)}
+    out["seconds"] = round(time.time() - t0, 1)
+    (HERE / "hold_lookup_est.json").write_text(json.dumps(out, indent=1))
+    print(json.dumps(out, indent=1))
+
+
+if __name__ == "__main__":
+    gym.logger.min_level = 40
+    main()
