@@ -7,7 +7,9 @@ The hold-lookup probes take the touch-down's agent step from the env's ``first_i
 512 training objects with the shipped agent's approach, this prints the percentiles of three observed signals in
 the 5 observations before the contact and in the first one after it (observation scales of the env docstring):
 the closing speed (velocity estimates, entries 3 - 2), the acceleration estimates' difference (5 - 4) and the
-measured currents (|6| + |7|). Where the two ranges overlap, a detector of the touch-down needs more steps.
+measured currents (|6| + |7|), and, second, the approach's own largest magnitude of each (from step 20 to the
+contact) against the magnitude 1-5 steps after the contact. Where the ranges overlap, a detector of the
+touch-down from these signals needs more steps.
 """
 
 from __future__ import annotations
@@ -47,6 +49,15 @@ def main() -> None:
         fmt = " / ".join
         print(f"| {name} | {fmt(f'{v:.3f}' for v in np.percentile(pre, [1, 50, 99]))} | "
               f"{fmt(f'{v:.3f}' for v in np.percentile(post, [1, 50, 99]))} |")
+    print("\nThe approach's own largest value (from step 20 to the contact step) against the value d steps after it")
+    print("| signal (magnitude) | approach max: p50 / p99 / max | d = 1 | 2 | 3 | 5 (each p1 / p10 / p50) |")
+    print("|---|---|---|---|---|---|")
+    for name, fn in SIGNALS.items():
+        pre = np.array([np.abs(fn(obs[o]))[20:c[o] + 1].max() for o in ok])
+        cells = [" / ".join(f"{v:.3f}" for v in np.percentile([abs(fn(obs[o])[c[o] + d]) for o in ok], [1, 10, 50]))
+                 for d in (1, 2, 3, 5)]
+        print(f"| {name} | {' / '.join(f'{v:.3f}' for v in (np.median(pre), np.percentile(pre, 99), pre.max()))} | "
+              + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
