@@ -5,7 +5,8 @@ InvertedPendulum-v5 in the same run (a MuJoCo env of similar size as the yardsti
         [--physics-step auto,2e-5] [--contact-events off,on] [--threads 2 1] [--json out/bench_envs.json]
 
 Single env: ``gym.make(id)`` (TimeLimit, OrderEnforcing, PassiveEnvChecker wrappers, as users get it),
-actions sampled beforehand so that the sampler is not timed. Batched: ``gym.make_vec(id, num_envs=N,
+actions sampled beforehand so that the sampler is not timed; InvertedPendulum-v5 is timed again just before each
+env and the ratio is to that measurement (the hosts' speed drifts within minutes). Batched: ``gym.make_vec(id, num_envs=N,
 vectorization_mode="vector_entry_point")`` (one compiled call per step, threads over envs). Targets: single
 >= 4x InvertedPendulum-v5, 64 batched >= 400,000 env-steps/s on 2 cores. ``--physics-step`` times the envs at
 each given step ("auto": the per-object default; a number: fixed, e.g. 2e-5, the earlier default), the mean
@@ -134,6 +135,9 @@ def bench(args: Args, argv: list[str] | None = None) -> None:
             kw = {"physics_step": step}
             if mode == "on":
                 kw["params"] = gym.make(env_id).unwrapped.params.replace(contact_events=True)
+            # the yardstick again just before each env: this host's speed drifts by up to 1.5x within minutes, so
+            # a ratio is only as good as the reference beside it
+            ip = best_of(r, bench_single, "InvertedPendulum-v5", args.steps)
             s = best_of(r, bench_single, env_id, args.steps, **kw)
             batched = []
             for n in args.batch:
@@ -146,10 +150,11 @@ def bench(args: Args, argv: list[str] | None = None) -> None:
             sub = mean_substeps(env_id, **kw)
             cells = ", ".join(f"x{b['n_envs']} {b['threads']} thr {b['env_steps_per_s']:,.0f}" for b in batched)
             print(f"{env_id:36s} step {str(step):>5s} contact events {mode:3s} ({sub:5.1f} substeps) single {s:9,.0f} "
-                  f"steps/s ({s / ref:4.2f}x InvertedPendulum-v5)   batched env-steps/s: {cells}", flush=True)
+                  f"steps/s ({s / ip:4.2f}x InvertedPendulum-v5 at {ip:,.0f} just before)   batched env-steps/s: "
+                  f"{cells}", flush=True)
             rows.append(dict(env=env_id, physics_step=step, contact_events=mode == "on", mean_substeps=sub,
-                             single_steps_per_s=s, vs_inverted_pendulum=s / ref, batched=batched,
-                             load_average=os.getloadavg()[0]))
+                             single_steps_per_s=s, reference_steps_per_s=ip, vs_inverted_pendulum=s / ip,
+                             batched=batched, load_average=os.getloadavg()[0]))
         print(f"load average {os.getloadavg()[0]:.1f}")
     write_results(json_path, command_line("benchmarks.bench_gripper_envs", argv), load0, rows)
     plot(rows, json_path.with_suffix(".png"))

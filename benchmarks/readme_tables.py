@@ -56,14 +56,18 @@ def gripper_envs(data: dict) -> str:
     sizes = list(dict.fromkeys(b["n_envs"] for r in envs for b in r["batched"]))
     threads = sorted({b["threads"] for r in envs for b in r["batched"]}, reverse=True)
     per = " / ".join(f"{t} thread{'s' * (t > 1)}" if i == 0 else str(t) for i, t in enumerate(threads))
-    head = ["env", "step (mean substeps)", "single env steps/s", f"vs {IP} ({_int(ref)} in the same run)"]
+    beside = all("reference_steps_per_s" in r for r in envs)  # the yardstick timed just before each env
+    head = ["env", "step (mean substeps)", "single env steps/s",
+            f"vs {IP} timed just before it (its steps/s)" if beside else f"vs {IP} ({_int(ref)} in the same run)"]
     head += [f"{n} batched, env-steps/s ({per})" for n in sizes]
     lines = ["| " + " | ".join(head) + " |", "| " + " | ".join("---" for _ in head) + " |"]
     for r in envs:
         step = r["physics_step"]
         label = "auto" if step == "auto" else f"{float(step) * 1e6:g} us"
+        ip = r["reference_steps_per_s"] if beside else ref
+        ratio = f"{r['single_steps_per_s'] / ip:.2f}x" + (f" ({_int(ip)})" if beside else "")
         cells = [r["env"].split("/")[-1], f"{label} ({_short(r['mean_substeps'])})", _int(r["single_steps_per_s"]),
-                 f"{r['single_steps_per_s'] / ref:.2f}x"]
+                 ratio]
         rate = {(b["n_envs"], b["threads"]): b["env_steps_per_s"] for b in r["batched"]}
         cells += [" / ".join(_int(rate[n, t]) if (n, t) in rate else "-" for t in threads) for n in sizes]
         lines.append("| " + " | ".join(cells) + " |")

@@ -40,6 +40,17 @@ def test_gripper_envs_table():
     ]
 
 
+def test_gripper_envs_table_with_the_yardstick_beside_each_env():
+    """Rows that carry the InvertedPendulum-v5 rate timed just before them are rated against it."""
+    data = _envs_json()
+    data["results"][1]["reference_steps_per_s"] = 30000.0
+    data["results"][2]["reference_steps_per_s"] = 25000.0
+    lines = rt.render("gripper_envs", data).split("\n")
+    assert "| vs InvertedPendulum-v5 timed just before it (its steps/s) |" in lines[2]
+    assert lines[4] == "| GripperGrasp-v0 | auto (26.5) | 68,551 | 2.29x (30,000) | 113,961 / 71,444 | 150,000 / - |"
+    assert lines[5] == "| GripperGrasp-v0 | 20 us (50) | 54,960 | 2.20x (25,000) | 125,743 / 85,777 | - / - |"
+
+
 def test_rcc_core_and_training_tables():
     rcc = {"command": "python -m benchmarks.bench_rcc", "machine": MACHINE, "load_average": LOAD, "results": [
         {"env": "InvertedPendulum-v5", "steps_per_s": 42346.0, "vs_inverted_pendulum": 1.0},
