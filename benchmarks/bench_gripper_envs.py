@@ -6,8 +6,9 @@ InvertedPendulum-v5 in the same run (a MuJoCo env of similar size as the yardsti
 
 Single env: ``gym.make(id)`` (TimeLimit, OrderEnforcing, PassiveEnvChecker wrappers, as users get it),
 actions sampled beforehand so that the sampler is not timed; InvertedPendulum-v5 is timed again just before each
-env and the ratio is to that measurement (the hosts' speed drifts within minutes). Batched: ``gym.make_vec(id, num_envs=N,
-vectorization_mode="vector_entry_point")`` (one compiled call per step, threads over envs). Targets: single
+env and the ratio is to that measurement (the hosts' speed drifts within minutes). Batched:
+``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` (one compiled call per step, threads
+over envs). Targets: single
 >= 4x InvertedPendulum-v5, 64 batched >= 400,000 env-steps/s on 2 cores. ``--physics-step`` times the envs at
 each given step ("auto": the per-object default; a number: fixed, e.g. 2e-5, the earlier default), the mean
 physics steps per agent period of the run is printed beside. ``--contact-events off,on`` times each env also
