@@ -29,7 +29,7 @@ sys.path.insert(0, str(HERE))
 
 import impedance_envs  # noqa: E402,F401  (registers the ids)
 from eval.tune import env_timing, evaluate  # noqa: E402
-from hold_oracle import ENV, SEEDS, ZOO, agent_actions, constant, search_holds  # noqa: E402
+from hold_oracle import ENV, SEEDS, agent_actions, constant, reference_composites, search_holds  # noqa: E402
 from identified_hold import features  # noqa: E402
 
 TRAIN = list(range(0, 512))
@@ -72,10 +72,7 @@ def main() -> None:
                            "switch_time": float(round(t / period) * period)})
         held = evaluate(ENV, list(zip(scheds, SEEDS, strict=True)))
         results[f"nearest {k}"] = held
-    report = json.loads((ZOO / "report" / "oracle_subset" / "results.json").read_text())
-    oracle = json.loads((ZOO / "report" / "oracle_12600k_first50.json").read_text())
-    analog = report["policies"]["analog"]["summary"]["composite"]["mean"]
-    two_phase = oracle["summary"]["two_phase"]["composite"]
+    analog, two_phase = reference_composites()
     comp = {"approach only": float(np.mean([m["composite"] for m in rows]))}
     comp.update({k: float(np.mean([m["composite"] for m in v])) for k, v in results.items()})
     out.update({"heldout_composite": comp, "analog": analog, "oracle_two_phase": two_phase,

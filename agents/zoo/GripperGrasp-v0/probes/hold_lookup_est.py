@@ -34,8 +34,8 @@ sys.path.insert(0, str(HERE))
 
 import impedance_envs  # noqa: E402,F401  (registers the ids)
 from eval.tune import env_timing, evaluate  # noqa: E402
-from hold_lookup_obs import contact_step, observations  # noqa: E402
-from hold_oracle import ENV, SEEDS, ZOO, agent_actions, constant  # noqa: E402
+from hold_lookup_obs import approach_episodes, training_set  # noqa: E402
+from hold_oracle import ENV, SEEDS, agent_actions, constant, reference_composites  # noqa: E402
 from identified_hold import features  # noqa: E402
 from impedance_envs.gripper.params import GripperParams  # noqa: E402
 
@@ -94,18 +94,13 @@ def cv_penalty(x: np.ndarray, y: np.ndarray, folds: int = 5) -> float:
 def main() -> None:
     t0 = time.time()
     period, _ = env_timing(ENV)
-    train = json.loads((HERE / "hold_oracle_train512.json").read_text())["objects"]
-    tr_seeds = [o["seed"] for o in train]
-    tr_first = np.array([o["schedule"].get("action1", o["schedule"].get("action")) for o in train], np.float32)
-    tr_rows = evaluate(ENV, [(constant(a), s) for a, s in zip(tr_first, tr_seeds, strict=True)])
-    tr_obs, tr_c, tr_true = observations(tr_seeds, tr_first), contact_step(tr_rows, period), features(tr_seeds)
+    train, tr_seeds, tr_first = training_set()
+    _, tr_obs, tr_c = approach_episodes(tr_seeds, tr_first, period)
+    tr_true = features(tr_seeds)
     he_first = agent_actions(SEEDS)
-    he_rows = evaluate(ENV, [(constant(a), s) for a, s in zip(he_first, SEEDS, strict=True)])
-    he_obs, he_c, he_true = observations(SEEDS, he_first), contact_step(he_rows, period), features(SEEDS)
-    report = json.loads((ZOO / "report" / "oracle_subset" / "results.json").read_text())
-    oracle = json.loads((ZOO / "report" / "oracle_12600k_first50.json").read_text())
-    analog = report["policies"]["analog"]["summary"]["composite"]["mean"]
-    two_phase = oracle["summary"]["two_phase"]["composite"]
+    he_rows, he_obs, he_c = approach_episodes(SEEDS, he_first, period)
+    he_true = features(SEEDS)
+    analog, two_phase = reference_composites()
     approach = float(np.mean([m["composite"] for m in he_rows]))
     out = {"approach_only": approach, "approach_headroom": (analog - approach) / (analog - two_phase),
            "analog": analog, "oracle_two_phase": two_phase, "k": K, "windows": {}}

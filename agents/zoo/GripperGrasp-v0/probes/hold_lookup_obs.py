@@ -31,7 +31,7 @@ sys.path.insert(0, str(HERE))
 
 import impedance_envs  # noqa: E402,F401  (registers the ids)
 from eval.tune import env_timing, evaluate  # noqa: E402
-from hold_oracle import ENV, SEEDS, ZOO, agent_actions, constant  # noqa: E402
+from hold_oracle import ENV, SEEDS, agent_actions, constant, reference_composites  # noqa: E402
 
 KEYS = list(range(12)) + [18, 19]
 DELAYS = (1, 3, 5, 10)  # agent steps after the contact's first step
@@ -57,24 +57,28 @@ def contact_step(rows: list[dict], period: float) -> list[int | None]:
             math.isfinite(m["first_impact_time"]) else None for m in rows]
 
 
+def approach_episodes(seeds: list[int], first: np.ndarray, period: float):
+    """(metrics rows, observation traces, contact steps) of the approach played throughout on ``seeds``."""
+    rows = evaluate(ENV, [(constant(a), s) for a, s in zip(first, seeds, strict=True)])
+    return rows, observations(seeds, first), contact_step(rows, period)
+
+
+def training_set() -> tuple[list[dict], list[int], np.ndarray]:
+    """The hold oracle's training objects (``hold_oracle_train512.json``): entries, seeds, approach actions."""
+    train = json.loads((HERE / "hold_oracle_train512.json").read_text())["objects"]
+    first = np.array([o["schedule"].get("action1", o["schedule"].get("action")) for o in train], np.float32)
+    return train, [o["seed"] for o in train], first
+
+
 def main() -> None:
     t0 = time.time()
     period, _ = env_timing(ENV)
-    train = json.loads((HERE / "hold_oracle_train512.json").read_text())["objects"]
-    tr_seeds = [o["seed"] for o in train]
-    tr_first = np.array([o["schedule"].get("action1", o["schedule"].get("action")) for o in train], np.float32)
-    tr_rows = evaluate(ENV, [(constant(a), s) for a, s in zip(tr_first, tr_seeds, strict=True)])
-    tr_obs = observations(tr_seeds, tr_first)
-    tr_c = contact_step(tr_rows, period)
+    train, tr_seeds, tr_first = training_set()
+    _, tr_obs, tr_c = approach_episodes(tr_seeds, tr_first, period)
     he_first = agent_actions(SEEDS)
-    he_rows = evaluate(ENV, [(constant(a), s) for a, s in zip(he_first, SEEDS, strict=True)])
-    he_obs = observations(SEEDS, he_first)
-    he_c = contact_step(he_rows, period)
+    he_rows, he_obs, he_c = approach_episodes(SEEDS, he_first, period)
     n_steps = tr_obs.shape[1]
-    report = json.loads((ZOO / "report" / "oracle_subset" / "results.json").read_text())
-    oracle = json.loads((ZOO / "report" / "oracle_12600k_first50.json").read_text())
-    analog = report["policies"]["analog"]["summary"]["composite"]["mean"]
-    two_phase = oracle["summary"]["two_phase"]["composite"]
+    analog, two_phase = reference_composites()
     out = {"approach_only": float(np.mean([m["composite"] for m in he_rows])), "k": K, "keys": KEYS, "delays": {}}
     for d in DELAYS:
         usable = [o for o, c in enumerate(tr_c) if c is not None and c + d < n_steps

@@ -64,6 +64,14 @@ def agent_actions(seeds: list[int]) -> np.ndarray:
     return np.array(out, dtype=np.float32)
 
 
+def reference_composites() -> tuple[float, float]:
+    """(analog's, the two-phase oracle's) mean composite on SEEDS: the headroom's ends (report/oracle_subset and
+    the oracle JSON of the shipped agent's evaluation)."""
+    report = json.loads((ZOO / "report" / "oracle_subset" / "results.json").read_text())
+    oracle = json.loads((ZOO / "report" / "oracle_12600k_first50.json").read_text())
+    return report["policies"]["analog"]["summary"]["composite"]["mean"], oracle["summary"]["two_phase"]["composite"]
+
+
 def constant(a) -> dict:
     return {"kind": "constant", "action": [float(v) for v in a]}
 
@@ -132,8 +140,7 @@ def main(argv=None) -> None:
     decoder = decoders.__getitem__
     comp = {"approach only (phase 1 throughout)": float(np.mean([m["composite"] for m in first_rows])),
             "hold oracle": float(np.mean([b[2]["composite"] for b in best]))}
-    analog = report["policies"]["analog"]["summary"]["composite"]["mean"]
-    two_phase = oracle["summary"]["two_phase"]["composite"]
+    analog, two_phase = reference_composites()
     headroom = {k: (analog - v) / (analog - two_phase) for k, v in comp.items()}
     by_term = {}
     for name in ("first_impact_error", "settle_time_capped", "grip_force_error", "success"):

@@ -31,7 +31,7 @@ sys.path.insert(0, str(HERE))
 
 import impedance_envs  # noqa: E402,F401  (registers the ids)
 from eval.tune import cma_search, env_timing, evaluate  # noqa: E402
-from hold_oracle import ENV, SEEDS, ZOO, agent_actions, constant  # noqa: E402
+from hold_oracle import ENV, SEEDS, agent_actions, constant, reference_composites  # noqa: E402
 from impedance_envs.baselines.tuned import tuned_values  # noqa: E402
 
 TRAIN = list(range(0, 256))
@@ -88,10 +88,7 @@ def main() -> None:
     best, best_score, _ = cma_search(scores, x0, 0.3, 12, 20, 0)
     seeds, first, feats, switch, approach_rows = data["heldout"]
     held = evaluate(ENV, list(zip(schedules(best, first, feats, switch), seeds, strict=True)))
-    report = json.loads((ZOO / "report" / "oracle_subset" / "results.json").read_text())
-    oracle = json.loads((ZOO / "report" / "oracle_12600k_first50.json").read_text())
-    analog = report["policies"]["analog"]["summary"]["composite"]["mean"]
-    two_phase = oracle["summary"]["two_phase"]["composite"]
+    analog, two_phase = reference_composites()
     comp = {"approach only": float(np.mean([m["composite"] for m in approach_rows])),
             "identified hold": float(np.mean([m["composite"] for m in held]))}
     out = {"train_composite": {"approach only": float(np.mean([m["composite"] for m in data["train"][4]])),
