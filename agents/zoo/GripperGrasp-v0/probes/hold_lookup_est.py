@@ -15,7 +15,8 @@ and the contact time) to the five centred parameters of ``identified_hold.featur
 with the true values that key reaches 0.71), and the hold starts at the step after the window.
 What is still privileged: the training labels (the objects' parameters, as any supervised identifier has) and the
 moment of the touch-down (the contact's agent step, from the env's ``first_impact_time``). Scored on the hold
-oracle's 50 objects (12,600,000..12,600,049). Writes ``hold_lookup_est.json`` beside this file.
+oracle's 50 objects (12,600,000..12,600,049). Writes ``hold_lookup_est.json`` beside this file, with the structure
+of the hold oracle's own schedules there (:func:`hold_oracle_structure`).
 """
 
 from __future__ import annotations
@@ -91,6 +92,29 @@ def cv_penalty(x: np.ndarray, y: np.ndarray, folds: int = 5) -> float:
     return min(err, key=err.get)
 
 
+def hold_oracle_structure() -> dict:
+    """What the hold oracle's schedules on the 50 objects (``hold_oracle_agent.json``) look like: its switch after
+    the earliest moment (median, 10th-90th percentile [s]) and, per action entry, the R^2 of a linear fit of its
+    hold action in the object's centred parameters and each parameter's correlation with it."""
+    objs = [o for o in json.loads((HERE / "hold_oracle_agent.json").read_text())["objects"]
+            if o["schedule"]["kind"] == "two_phase"]
+    x = features([o["seed"] for o in objs])
+    y = np.array([o["schedule"]["action2"] for o in objs])
+    delay = np.array([o["schedule"]["switch_time"] - o["earliest_switch_s"] for o in objs])
+    a = np.c_[x, np.ones(len(x))]
+    names = ["log k", "log p", "log m", "radius", "target"]
+    fits = {}
+    for j, entry in enumerate("abcef"):
+        coef = np.linalg.lstsq(a, y[:, j], rcond=None)[0]
+        r2 = 1.0 - ((a @ coef - y[:, j]) ** 2).sum() / ((y[:, j] - y[:, j].mean()) ** 2).sum()
+        fits[entry] = {"mean": round(float(y[:, j].mean()), 3), "r2": round(float(r2), 3),
+                       "correlation": {n: round(float(np.corrcoef(x[:, i], y[:, j])[0, 1]), 2)
+                                       for i, n in enumerate(names)}}
+    return {"objects": len(objs), "switch_delay_s": {"median": float(np.median(delay)),
+                                                     "p10_p90": [float(v) for v in np.percentile(delay, [10, 90])]},
+            "hold_action_fit": fits}
+
+
 def main() -> None:
     t0 = time.time()
     period, _ = env_timing(ENV)
@@ -156,6 +180,7 @@ def main() -> None:
         held = evaluate(ENV, list(zip(scheds, SEEDS, strict=True)))
         comp = float(np.mean([m["composite"] for m in held]))
         out["true_parameters"][key] = {"composite": comp, "headroom": (analog - comp) / (analog - two_phase)}
+    out["hold_oracle_structure"] = hold_oracle_structure()
     out["seconds"] = round(time.time() - t0, 1)
     (HERE / "hold_lookup_est.json").write_text(json.dumps(out, indent=1))
     print(json.dumps(out, indent=1))
