@@ -11,11 +11,13 @@ then gets the hold action and switch delay of its nearest training object in the
 ``identified_hold.features`` (log k, log p, log m, radius, target force; Euclidean), or the mean hold action of
 its 5 nearest, switched at its own earliest moment plus the neighbour's delay. Privileged (the true parameters);
 a bound for what an identifier plus a lookup table could reach. Writes ``hold_lookup.json`` and the training
-objects' hold-oracle schedules, ``hold_oracle_train512.json``, beside this file.
+objects' hold-oracle schedules, ``hold_oracle_train512.json``, beside this file (``--train N``: reset seeds
+0..N-1, ``hold_lookup_N.json`` and ``hold_oracle_trainN.json``).
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 import time
@@ -32,23 +34,25 @@ from eval.tune import env_timing, evaluate  # noqa: E402
 from hold_oracle import ENV, SEEDS, agent_actions, constant, reference_composites, search_holds  # noqa: E402
 from identified_hold import features  # noqa: E402
 
-TRAIN = list(range(0, 512))
-
-
-def main() -> None:
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--train", type=int, default=512, help="training objects, reset seeds 0..N-1 (default 512)")
+    n_train = p.parse_args(argv).train
+    train_seeds = list(range(n_train))
+    suffix = "" if n_train == 512 else f"_{n_train}"
     t0 = time.time()
     period, _ = env_timing(ENV)
-    first_tr = agent_actions(TRAIN)
-    rows_tr = evaluate(ENV, [(constant(a), s) for a, s in zip(first_tr, TRAIN, strict=True)])
-    best_tr, early_tr, dec_tr = search_holds(TRAIN, first_tr, rows_tr, 16)
-    sched_tr = [dec_tr[o](best_tr[o][0]) for o in range(len(TRAIN))]
+    first_tr = agent_actions(train_seeds)
+    rows_tr = evaluate(ENV, [(constant(a), s) for a, s in zip(first_tr, train_seeds, strict=True)])
+    best_tr, early_tr, dec_tr = search_holds(train_seeds, first_tr, rows_tr, 16)
+    sched_tr = [dec_tr[o](best_tr[o][0]) for o in range(len(train_seeds))]
     touched = [o for o, e in enumerate(early_tr) if e is not None and sched_tr[o]["kind"] == "two_phase"]
-    (HERE / "hold_oracle_train512.json").write_text(json.dumps(
-        {"seeds": [TRAIN[0], TRAIN[-1]], "approach": "shipped agent (LB384G1 seed 0)",
+    (HERE / f"hold_oracle_train{n_train}.json").write_text(json.dumps(
+        {"seeds": [train_seeds[0], train_seeds[-1]], "approach": "shipped agent (LB384G1 seed 0)",
          "objects": [{"seed": s, "earliest_switch_s": early_tr[o], "schedule": sched_tr[o],
                       "composite": best_tr[o][2]["composite"], "approach_composite": rows_tr[o]["composite"]}
-                     for o, s in enumerate(TRAIN)]}))
-    f_tr = features(TRAIN)[touched]
+                     for o, s in enumerate(train_seeds)]}))
+    f_tr = features(train_seeds)[touched]
     hold_tr = np.array([sched_tr[o]["action2"] for o in touched])
     delay_tr = np.array([sched_tr[o]["switch_time"] - early_tr[o] for o in touched])
 
@@ -79,7 +83,7 @@ def main() -> None:
                 "headroom": {k: (analog - v) / (analog - two_phase) for k, v in comp.items()},
                 "heldout_success": {k: float(np.mean([m["success"] for m in v])) for k, v in results.items()},
                 "train_objects_touched": len(touched), "seconds": round(time.time() - t0, 1)})
-    (HERE / "hold_lookup.json").write_text(json.dumps(out, indent=1))
+    (HERE / f"hold_lookup{suffix}.json").write_text(json.dumps(out, indent=1))
     print(json.dumps(out, indent=1))
 
 

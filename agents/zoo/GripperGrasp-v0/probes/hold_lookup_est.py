@@ -16,11 +16,13 @@ with the true values that key reaches 0.71), and the hold starts at the step aft
 What is still privileged: the training labels (the objects' parameters, as any supervised identifier has) and the
 moment of the touch-down (the contact's agent step, from the env's ``first_impact_time``). Scored on the hold
 oracle's 50 objects (12,600,000..12,600,049). Writes ``hold_lookup_est.json`` beside this file, with the structure
-of the hold oracle's own schedules there (:func:`hold_oracle_structure`).
+of the hold oracle's own schedules there (:func:`hold_oracle_structure`); ``--train N`` reads
+``hold_oracle_trainN.json`` (``hold_lookup.py --train N``) and writes ``hold_lookup_est_N.json``.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -115,10 +117,14 @@ def hold_oracle_structure() -> dict:
             "hold_action_fit": fits}
 
 
-def main() -> None:
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--train", type=int, default=512, help="the hold oracle's training objects to read, "
+                   "hold_oracle_train<N>.json (default 512)")
+    n_train = p.parse_args(argv).train
     t0 = time.time()
     period, _ = env_timing(ENV)
-    train, tr_seeds, tr_first = training_set()
+    train, tr_seeds, tr_first = training_set(n_train)
     _, tr_obs, tr_c = approach_episodes(tr_seeds, tr_first, period)
     tr_true = features(tr_seeds)
     he_first = agent_actions(SEEDS)
@@ -182,7 +188,8 @@ def main() -> None:
         out["true_parameters"][key] = {"composite": comp, "headroom": (analog - comp) / (analog - two_phase)}
     out["hold_oracle_structure"] = hold_oracle_structure()
     out["seconds"] = round(time.time() - t0, 1)
-    (HERE / "hold_lookup_est.json").write_text(json.dumps(out, indent=1))
+    suffix = "" if n_train == 512 else f"_{n_train}"
+    (HERE / f"hold_lookup_est{suffix}.json").write_text(json.dumps(out, indent=1))
     print(json.dumps(out, indent=1))
 
 

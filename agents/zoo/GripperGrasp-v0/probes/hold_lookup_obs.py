@@ -63,9 +63,9 @@ def approach_episodes(seeds: list[int], first: np.ndarray, period: float):
     return rows, observations(seeds, first), contact_step(rows, period)
 
 
-def training_set() -> tuple[list[dict], list[int], np.ndarray]:
-    """The hold oracle's training objects (``hold_oracle_train512.json``): entries, seeds, approach actions."""
-    train = json.loads((HERE / "hold_oracle_train512.json").read_text())["objects"]
+def training_set(n: int = 512) -> tuple[list[dict], list[int], np.ndarray]:
+    """The hold oracle's ``n`` training objects (``hold_oracle_train<n>.json``): entries, seeds, approach actions."""
+    train = json.loads((HERE / f"hold_oracle_train{n}.json").read_text())["objects"]
     first = np.array([o["schedule"].get("action1", o["schedule"].get("action")) for o in train], np.float32)
     return train, [o["seed"] for o in train], first
 
