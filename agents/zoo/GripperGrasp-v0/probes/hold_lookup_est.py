@@ -17,7 +17,8 @@ What is still privileged: the training labels (the objects' parameters, as any s
 moment of the touch-down (the contact's agent step, from the env's ``first_impact_time``). Scored on the hold
 oracle's 50 objects (12,600,000..12,600,049). Writes ``hold_lookup_est.json`` beside this file, with the structure
 of the hold oracle's own schedules there (:func:`hold_oracle_structure`); ``--train N`` reads
-``hold_oracle_trainN.json`` (``hold_lookup.py --train N``) and writes ``hold_lookup_est_N.json``.
+``hold_oracle_trainN.json`` (``hold_lookup.py --train N``) and writes ``hold_lookup_est_N.json``;
+``--estimator mlp`` fits a small MLP (:func:`mlp`) instead of the ridge regression (``..._mlp.json``).
 """
 
 from __future__ import annotations
@@ -82,6 +83,32 @@ def ridge(x: np.ndarray, y: np.ndarray, lam: float):
     return lambda q: np.c_[(np.atleast_2d(q) - mu) / sd, np.ones(len(np.atleast_2d(q)))] @ coef
 
 
+def mlp(x: np.ndarray, y: np.ndarray, hidden: int = 64, epochs: int = 2000, seed: int = 0):
+    """A small MLP (torch; two tanh layers of ``hidden``, Adam lr 1e-3, weight decay 1e-4, full batch, ``epochs``)
+    on standardized inputs and outputs: the nonlinear alternative to :func:`ridge`."""
+    import torch
+
+    torch.manual_seed(seed)
+    mu, sd = x.mean(axis=0), x.std(axis=0) + 1e-9
+    ym, ys = y.mean(axis=0), y.std(axis=0) + 1e-9
+    xt = torch.tensor((x - mu) / sd, dtype=torch.float32)
+    yt = torch.tensor((y - ym) / ys, dtype=torch.float32)
+    net = torch.nn.Sequential(torch.nn.Linear(x.shape[1], hidden), torch.nn.Tanh(), torch.nn.Linear(hidden, hidden),
+                              torch.nn.Tanh(), torch.nn.Linear(hidden, y.shape[1]))
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3, weight_decay=1e-4)
+    for _ in range(epochs):
+        opt.zero_grad()
+        loss = ((net(xt) - yt) ** 2).mean()
+        loss.backward()
+        opt.step()
+
+    def predict(q):
+        with torch.no_grad():
+            z = torch.tensor((np.atleast_2d(q) - mu) / sd, dtype=torch.float32)
+            return net(z).numpy().astype(float) * ys + ym
+    return predict
+
+
 def cv_penalty(x: np.ndarray, y: np.ndarray, folds: int = 5) -> float:
     idx = np.arange(len(x)) % folds
     err = {}
@@ -121,7 +148,9 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--train", type=int, default=512, help="the hold oracle's training objects to read, "
                    "hold_oracle_train<N>.json (default 512)")
-    n_train = p.parse_args(argv).train
+    p.add_argument("--estimator", choices=("ridge", "mlp"), default="ridge")
+    args = p.parse_args(argv)
+    n_train = args.train
     t0 = time.time()
     period, _ = env_timing(ENV)
     train, tr_seeds, tr_first = training_set(n_train)
@@ -139,8 +168,11 @@ def main(argv=None) -> None:
                   and window_features(tr_obs[o], tr_c[o], w, period) is not None]
         x = np.array([window_features(tr_obs[o], tr_c[o], w, period) for o in usable])
         y = tr_true[usable]
-        lam = cv_penalty(x, y)
-        fit = ridge(x, y, lam)
+        if args.estimator == "ridge":
+            lam = cv_penalty(x, y)
+            fit = ridge(x, y, lam)
+        else:
+            lam, fit = None, mlp(x, y)
         hold_tr = np.array([train[o]["schedule"]["action2"] for o in usable])
         est, true = {}, {}
         for o in range(len(SEEDS)):
@@ -188,7 +220,8 @@ def main(argv=None) -> None:
         out["true_parameters"][key] = {"composite": comp, "headroom": (analog - comp) / (analog - two_phase)}
     out["hold_oracle_structure"] = hold_oracle_structure()
     out["seconds"] = round(time.time() - t0, 1)
-    suffix = "" if n_train == 512 else f"_{n_train}"
+    suffix = ("" if n_train == 512 else f"_{n_train}") + ("" if args.estimator == "ridge" else f"_{args.estimator}")
+    out["estimator"] = args.estimator
     (HERE / f"hold_lookup_est{suffix}.json").write_text(json.dumps(out, indent=1))
     print(json.dumps(out, indent=1))
 
