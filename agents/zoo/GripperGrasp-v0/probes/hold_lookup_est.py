@@ -18,7 +18,10 @@ moment of the touch-down (the contact's agent step, from the env's ``first_impac
 oracle's 50 objects (12,600,000..12,600,049). Writes ``hold_lookup_est.json`` beside this file, with the structure
 of the hold oracle's own schedules there (:func:`hold_oracle_structure`); ``--train N`` reads
 ``hold_oracle_trainN.json`` (``hold_lookup.py --train N``) and writes ``hold_lookup_est_N.json``;
-``--estimator mlp`` fits a small MLP (:func:`mlp`) instead of the ridge regression (``..._mlp.json``).
+``--estimator mlp`` fits a small MLP (:func:`mlp`) instead of the ridge regression (``..._mlp.json``);
+``--detector current`` takes the touch-down's step from the observations (:func:`detected_step`) instead of the
+env's first-impact time, for the training and the held-out objects alike (``..._current.json``; the
+``true_parameters`` rows keep the privileged step).
 """
 
 from __future__ import annotations
@@ -72,6 +75,21 @@ def window_features(obs: np.ndarray, c: int | None, w: int, period: float) -> np
         return None
     squeeze = [v for j in range(c + 1, c + 1 + w) for v in squeeze_stiffness(obs, c, j)]
     return np.r_[obs[c + 1:c + 1 + w, ENTRIES].ravel(), squeeze, obs[0, 18], c * period]
+
+
+#: the observable touch-down detector of ``--detector current``: the sum of the measured currents' magnitudes
+#: (observation units, /8 A) above the approach's own largest value (0.049 on the 2048 training objects,
+#: ``contact_signals.py``) with a margin, from step 20 on (no false detection on those objects)
+CURRENT_THRESHOLD = 0.055
+
+
+def detected_step(obs: np.ndarray) -> int | None:
+    """The step taken as the touch-down's by the observable detector: the observation after step j is the first
+    (from step 20 on) whose |I1| + |I2| exceeds CURRENT_THRESHOLD; returned as the step before it, in the
+    convention of :func:`hold_lookup_obs.contact_step` (the features start at the observation after it)."""
+    s = np.abs(obs[:, 6]) + np.abs(obs[:, 7])
+    hit = np.flatnonzero(s[20:] > CURRENT_THRESHOLD)
+    return int(20 + hit[0] - 1) if hit.size else None
 
 
 def ridge(x: np.ndarray, y: np.ndarray, lam: float):
@@ -149,6 +167,8 @@ def main(argv=None) -> None:
     p.add_argument("--train", type=int, default=512, help="the hold oracle's training objects to read, "
                    "hold_oracle_train<N>.json (default 512)")
     p.add_argument("--estimator", choices=("ridge", "mlp"), default="ridge")
+    p.add_argument("--detector", choices=("privileged", "current"), default="privileged",
+                   help="the touch-down's step: the env's first_impact_time, or detected_step from the observations")
     args = p.parse_args(argv)
     n_train = args.train
     t0 = time.time()
@@ -159,6 +179,16 @@ def main(argv=None) -> None:
     he_first = agent_actions(SEEDS)
     he_rows, he_obs, he_c = approach_episodes(SEEDS, he_first, period)
     he_true = features(SEEDS)
+    detection = None
+    if args.detector == "current":  # the windows (and the holds) start at the observable detection instead
+        det = [detected_step(o) for o in tr_obs]
+        touched = [o for o, c in enumerate(tr_c) if c is not None]
+        lag = np.array([det[o] - tr_c[o] for o in touched if det[o] is not None])
+        detection = {"training_objects_touched": len(touched), "early": int((lag < 0).sum()),
+                     "never": sum(1 for o in touched if det[o] is None),
+                     "lag_steps_p50_p90_max": [float(v) for v in np.percentile(lag[lag >= 0], [50, 90, 100])]}
+        tr_c = det
+        he_c = [detected_step(o) for o in he_obs]
     analog, two_phase = reference_composites()
     approach = float(np.mean([m["composite"] for m in he_rows]))
     out = {"approach_only": approach, "approach_headroom": (analog - approach) / (analog - two_phase),
@@ -220,8 +250,9 @@ def main(argv=None) -> None:
         out["true_parameters"][key] = {"composite": comp, "headroom": (analog - comp) / (analog - two_phase)}
     out["hold_oracle_structure"] = hold_oracle_structure()
     out["seconds"] = round(time.time() - t0, 1)
-    suffix = ("" if n_train == 512 else f"_{n_train}") + ("" if args.estimator == "ridge" else f"_{args.estimator}")
-    out["estimator"] = args.estimator
+    suffix = (("" if n_train == 512 else f"_{n_train}") + ("" if args.estimator == "ridge" else f"_{args.estimator}")
+              + ("" if args.detector == "privileged" else f"_{args.detector}"))
+    out["estimator"], out["detector"], out["detection_on_training_objects"] = args.estimator, args.detector, detection
     (HERE / f"hold_lookup_est{suffix}.json").write_text(json.dumps(out, indent=1))
     print(json.dumps(out, indent=1))
 
