@@ -169,8 +169,18 @@ def load_policy(spec: str, env_id: str, env_kwargs: dict, oracle: str | None = N
         cls = _import(target)
         return PolicySpec(spec, "baseline", {**env_kwargs, **needs}, [], lambda env: cls(env))
     path = Path(spec)
+    if path.suffix == ".json" and path.exists():  # a fitted agents.hold_lookup policy
+        from agents.hold_lookup import HoldLookupPolicy, load_fitted
+
+        with blame(f"--policies {spec}"):
+            fitted = load_fitted(path)
+        if fitted["env"] != env_id:
+            raise UsageError(f"--policies {spec}: fitted for {fitted['env']}, not {env_id}")
+        label = str(path.parent.name + "/" + path.stem) if path.parent.name else path.stem
+        return PolicySpec(label, "agent", dict(env_kwargs), [], lambda env: HoldLookupPolicy(path))
     if path.suffix != ".zip" or not path.exists():
-        raise UsageError(f"--policies {spec}: neither a baseline of {env_id} ({sorted(table)}) nor an SB3 zip")
+        raise UsageError(f"--policies {spec}: neither a baseline of {env_id} ({sorted(table)}), an SB3 zip nor a "
+                         "fitted agents.hold_lookup JSON")
     with blame(f"--policies {spec}"):
         agent = load_agent(path)
     if agent.env_id is not None and agent.env_id != env_id:

@@ -1,0 +1,295 @@
+"""GripperGrasp-v0: a policy that identifies the object after the touch-down and holds it with looked-up gains.
+
+    python -m agents.hold_lookup agents/zoo/GripperGrasp-v0/probes/hold_oracle_train2048.json --seed 0 \\
+        --out runs/hold_lookup_s0/policy.json                 # fit (seconds); then
+    python -m eval.compare --env impedance_envs/GripperGrasp-v0 --policies tuned runs/hold_lookup_s0/policy.json ...
+
+The approach is an existing agent's (``approach_model``, e.g. the zoo's recipe LB384G1: a gain vector chosen by the
+target force), played through its own wrappers. From step ``DETECT_FROM`` on, the touch-down is detected from the
+observations: the first observation whose measured currents |I1| + |I2| (observation units) exceed ``threshold``
+(above the approach's own largest value). The ``window`` observations from the detection on are turned into
+features (:func:`window_features`: the raw sensor entries, a squeeze stiffness per observation, the target force,
+the detection time), a small MLP estimates the object's centred parameters (log stiffness, radius, target force)
+from them, and the hold action -- applied from the next step to the episode's end -- is the mean of the ``k``
+nearest training objects' hold actions in those parameters. The table's hold actions are the hold oracle's
+(``agents/zoo/GripperGrasp-v0/probes/hold_oracle.py``: a constant hold per training object, searched on that very
+object); the MLP is fitted on the training objects' true parameters. Nothing privileged is used at play time: the
+policy sees the env's observations only. The probes that led here: the zoo README, "What it takes to get there".
+
+The fitted policy is one JSON file (``kind: hold_lookup``): what :class:`HoldLookupPolicy` plays and
+``eval.compare --policies <file>`` loads.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated
+
+import gymnasium as gym
+import numpy as np
+import tyro
+
+from impedance_envs._cli import UsageError, at_least, run_cli
+
+ENV = "impedance_envs/GripperGrasp-v0"
+KIND, FORMAT = "hold_lookup", 1
+#: the sensor entries of the window features: positions, velocity and acceleration estimates, currents, voltages,
+#: commands (the GripperGrasp observation table)
+ENTRIES = list(range(12))
+TARGET_ENTRY = 18
+OBS_POSITION_SCALE, OBS_CURRENT_SCALE = 0.03175, 8.0  # the Grasp observation's scales [m], [A]
+#: detections start here (the approach's first steps move the fingers with large currents)
+DETECT_FROM = 20
+#: the approach the hold-oracle training files were searched after: recipe LB384G1 seed 0 (the zoo's model.zip)
+APPROACH_MODEL = "agents/zoo/GripperGrasp-v0/report/models/s0/final.zip"
+#: the centred object parameters the MLP estimates and the lookup's key (log10 k, radius, target force)
+PARAMETER_NAMES = ("(log10 k - 4)/2", "(radius - 1.5 cm)/1 cm", "(target - 11 N)/9 N")
+
+
+def object_parameters(seeds: list[int]) -> np.ndarray:
+    """The training labels: each reset seed's centred (log10 stiffness, radius, target force) (privileged: the
+    env's sampled object, known at fit time only)."""
+    env = gym.make(ENV)
+    out = []
+    for s in seeds:
+        env.reset(seed=int(s))
+        ep = env.unwrapped.episode
+        b = ep["ball"]
+        out.append([(math.log10(b.stiffness) - 4) / 2, (b.radius - 0.015) / 0.01, (ep["target_force"] - 11.0) / 9.0])
+    env.close()
+    return np.array(out)
+
+
+def squeeze_stiffness(obs: np.ndarray, c: int, j: int, force_per_amp: float) -> tuple[float, float]:
+    """(log10 F, log10 F/dx) at observation ``j`` of the trace ``obs``: F the mean of the two measured armature
+    currents times Km/rg (the static grip force, Sec. II), dx half the closing of the measured finger width since
+    observation ``c`` -- a squeeze stiffness in N/m."""
+    width0 = (obs[c, 1] - obs[c, 0]) * OBS_POSITION_SCALE
+    width = (obs[j, 1] - obs[j, 0]) * OBS_POSITION_SCALE
+    force = max(force_per_amp * 0.5 * (abs(obs[j, 6]) + abs(obs[j, 7])) * OBS_CURRENT_SCALE, 1e-3)
+    dx = max(0.5 * (width0 - width), 1e-6)
+    return math.log10(force), math.log10(force / dx)
+
+
+def window_features(obs: np.ndarray, c: int | None, w: int, period: float, force_per_amp: float) -> np.ndarray | None:
+    """Features of the ``w`` observations after ``c`` (observation indices c+1 .. c+w of the trace ``obs``): their
+    sensor entries (ENTRIES), the squeeze stiffness of each against observation ``c``, the target force and c's
+    time. None if ``c`` is None or the trace is too short."""
+    if c is None or c + w >= obs.shape[0]:
+        return None
+    squeeze = [v for j in range(c + 1, c + 1 + w) for v in squeeze_stiffness(obs, c, j, force_per_amp)]
+    return np.r_[obs[c + 1:c + 1 + w, ENTRIES].ravel(), squeeze, obs[0, TARGET_ENTRY], c * period]
+
+
+def detected_step(obs: np.ndarray, threshold: float) -> int | None:
+    """The detection on a whole trace, as :class:`HoldLookupPolicy` makes it step by step: the observation index
+    j >= DETECT_FROM of the first |I1| + |I2| above ``threshold``, returned as j - 1 (the step in which the
+    contact showed; the window's features start at observation j)."""
+    s = np.abs(obs[:, 6]) + np.abs(obs[:, 7])
+    hit = np.flatnonzero(s[DETECT_FROM:] > threshold)
+    return int(DETECT_FROM + hit[0] - 1) if hit.size else None
+
+
+def fit_mlp(x: np.ndarray, y: np.ndarray, seed: int, hidden: int = 64, epochs: int = 2000) -> dict:
+    """A small MLP (two tanh layers of ``hidden``; torch, Adam lr 1e-3, weight decay 1e-4, full batch, ``epochs``,
+    seeded) from standardized features ``x`` to standardized targets ``y``; returned as plain lists (the JSON)."""
+    import torch
+
+    torch.manual_seed(seed)
+    mu, sd = x.mean(axis=0), x.std(axis=0) + 1e-9
+    ym, ys = y.mean(axis=0), y.std(axis=0) + 1e-9
+    xt = torch.tensor((x - mu) / sd, dtype=torch.float32)
+    yt = torch.tensor((y - ym) / ys, dtype=torch.float32)
+    net = torch.nn.Sequential(torch.nn.Linear(x.shape[1], hidden), torch.nn.Tanh(), torch.nn.Linear(hidden, hidden),
+                              torch.nn.Tanh(), torch.nn.Linear(hidden, y.shape[1]))
+    opt = torch.optim.Adam(net.parameters(), lr=1e-3, weight_decay=1e-4)
+    for _ in range(epochs):
+        opt.zero_grad()
+        loss = ((net(xt) - yt) ** 2).mean()
+        loss.backward()
+        opt.step()
+    layers = [m for m in net if isinstance(m, torch.nn.Linear)]
+    return {"x_mean": mu.tolist(), "x_std": sd.tolist(), "y_mean": ym.tolist(), "y_std": ys.tolist(),
+            "layers": [{"weight": m.weight.detach().double().numpy().tolist(),
+                        "bias": m.bias.detach().double().numpy().tolist()} for m in layers],
+            "hidden": hidden, "epochs": epochs, "seed": seed, "final_loss": float(loss.item())}
+
+
+def mlp_predict(m: dict, q: np.ndarray) -> np.ndarray:
+    """The MLP of :func:`fit_mlp` on features ``q`` (float64, tanh between the layers)."""
+    z = (np.atleast_2d(q) - np.asarray(m["x_mean"])) / np.asarray(m["x_std"])
+    layers = m["layers"]
+    for i, layer in enumerate(layers):
+        z = z @ np.asarray(layer["weight"]).T + np.asarray(layer["bias"])
+        if i < len(layers) - 1:
+            z = np.tanh(z)
+    return z * np.asarray(m["y_std"]) + np.asarray(m["y_mean"])
+
+
+class HoldLookupPolicy:
+    """Plays a fitted ``hold_lookup`` JSON (module docstring) with SB3's ``predict`` signature; its state is the
+    episode's observation history, reset by :meth:`begin_episode` or an ``episode_start``."""
+
+    def __init__(self, path: str | Path):
+        from agents.policies import load_agent
+        from agents.wrappers import ActionOffset
+
+        self.path = Path(path)
+        d = load_fitted(self.path)
+        self.d = d
+        self.approach = load_agent(d["approach_model"])
+        env = self.approach.make_env()
+        chain = []
+        while isinstance(env, gym.Wrapper):
+            chain.append(env)
+            env = env.env
+        self._env = env
+        # the approach's observation transforms, inner first: gymnasium's ObservationWrapper.observation, or the
+        # package's stateful wrappers' _observe (ObservationPeak); the replay is tested against the agent's own run
+        self._obs_wrappers = [w for w in reversed(chain)
+                              if isinstance(w, gym.ObservationWrapper) or hasattr(w, "_observe")]
+        offsets = [w for w in chain if isinstance(w, ActionOffset)]
+        self._offset = offsets[0] if offsets else None
+        self._space = chain[0].action_space if chain else env.action_space
+        self.period = float(env.unwrapped.core.period)
+        self.force_per_amp = float(env.unwrapped.params.force_per_amp)
+        self.table_keys = np.asarray(d["table"]["keys"])
+        self.table_holds = np.asarray(d["table"]["holds"])
+        self.begin_episode(None, None)
+
+    def begin_episode(self, seed, options) -> None:
+        self.history, self.detected, self.hold = [], None, None
+        for w in self._obs_wrappers:
+            if hasattr(w, "_peak"):
+                w._peak = None  # ObservationPeak's running peak restarts at a reset
+
+    def _approach_action(self, obs: np.ndarray) -> np.ndarray:
+        o = obs
+        for w in self._obs_wrappers:
+            o = w.observation(o) if isinstance(w, gym.ObservationWrapper) else w._observe(o)
+        a, _ = self.approach.predict(o, deterministic=True)
+        a = np.clip(a, self._space.low, self._space.high)
+        return self._offset.action(a) if self._offset is not None else a
+
+    def predict(self, observation, state=None, episode_start=None, deterministic=True):
+        if episode_start is not None and bool(np.asarray(episode_start).ravel()[0]) and self.history:
+            self.begin_episode(None, None)
+        obs = np.asarray(observation, dtype=np.float32).ravel()
+        self.history.append(obs)
+        t = len(self.history) - 1  # this observation's index in the episode (the reset's is 0)
+        d = self.d
+        approach = self._approach_action(obs)  # every step: its wrappers keep their running state
+        if self.detected is None and t >= DETECT_FROM and abs(obs[6]) + abs(obs[7]) > d["detector"]["threshold"]:
+            self.detected = t
+        w = d["window"]
+        if self.hold is None and self.detected is not None and t == self.detected + w:
+            trace = np.stack(self.history)
+            q = window_features(trace, self.detected - 1, w, self.period, self.force_per_amp)
+            est = mlp_predict(d["mlp"], q)[0]
+            near = np.argsort(np.linalg.norm(self.table_keys - est, axis=1))[:d["k"]]
+            self.hold = self.table_holds[near].mean(axis=0).astype(np.float32)
+        return (self.hold if self.hold is not None else approach), state
+
+
+def load_fitted(path: Path) -> dict:
+    """A fitted policy's JSON, checked: a clear error naming the file and the field."""
+    try:
+        d = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ValueError(f"{path}: not a readable JSON ({exc})") from None
+    if not isinstance(d, dict) or d.get("kind") != KIND:
+        raise ValueError(f"{path}: kind must be {KIND!r}, got {d.get('kind') if isinstance(d, dict) else d!r}")
+    if d.get("format") != FORMAT:
+        raise ValueError(f"{path}: format must be {FORMAT}, got {d.get('format')!r}")
+    for key in ("env", "approach_model", "detector", "window", "k", "mlp", "table"):
+        if key not in d:
+            raise ValueError(f"{path}: missing field {key!r}")
+    if d["env"] != ENV:
+        raise ValueError(f"{path}: env must be {ENV}, got {d['env']!r}")
+    keys, holds = np.asarray(d["table"].get("keys")), np.asarray(d["table"].get("holds"))
+    if keys.ndim != 2 or holds.ndim != 2 or len(keys) != len(holds) or len(keys) < d["k"]:
+        raise ValueError(f"{path}: table.keys and table.holds must be two lists of equal length >= k")
+    return d
+
+
+def fit(train_json: Path, seed: int, window: int = 20, k: int = 5, threshold: float = 0.055) -> dict:
+    """Fit a ``hold_lookup`` policy on a hold-oracle training file (``hold_oracle.py``/``hold_lookup.py --train
+    N``: per object its seed and the schedule, approach ``action1`` and hold ``action2``): the approach episodes
+    replayed (one batched env), the detection and window features per object, the MLP on the true parameters,
+    the table of (true parameters, hold action)."""
+    from eval.tune import env_timing
+
+    data = json.loads(Path(train_json).read_text())
+    objs = [o for o in data["objects"] if o["schedule"]["kind"] == "two_phase"]
+    seeds = [o["seed"] for o in objs]
+    first = np.array([o["schedule"]["action1"] for o in objs], dtype=np.float32)
+    period, _ = env_timing(ENV)
+    spec = gym.spec(ENV)
+    venv = gym.make_vec(ENV, num_envs=len(seeds), vectorization_mode="vector_entry_point")
+    obs, _ = venv.reset(seed=seeds)
+    trace = [obs]
+    for _ in range(spec.max_episode_steps - 1):
+        obs, *_ = venv.step(first)
+        trace.append(obs)
+    force_per_amp = float(venv.unwrapped.core.params.force_per_amp)
+    venv.close()
+    trace = np.stack(trace, axis=1)
+    labels = object_parameters(seeds)
+    xs, ys, used = [], [], []
+    for o in range(len(seeds)):
+        c = detected_step(trace[o], threshold)
+        q = window_features(trace[o], c, window, period, force_per_amp)
+        if q is not None:
+            xs.append(q)
+            ys.append(labels[o])
+            used.append(o)
+    x, y = np.array(xs), np.array(ys)
+    mlp = fit_mlp(x, y, seed)
+    return {"kind": KIND, "format": FORMAT, "env": ENV, "approach_model": data.get("approach_model", APPROACH_MODEL),
+            "detector": {"signal": "|I1| + |I2| (observation units)", "threshold": threshold, "from_step": DETECT_FROM},
+            "window": window, "k": k, "parameters": list(PARAMETER_NAMES), "mlp": mlp,
+            "table": {"keys": labels.tolist(), "holds": [o["schedule"]["action2"] for o in objs]},
+            "training": {"file": str(train_json), "objects": len(objs), "mlp_samples": len(used),
+                         "seeds": [min(seeds), max(seeds)]}}
+
+
+@dataclass
+class Args:
+    """Fit a GripperGrasp-v0 hold_lookup policy on a hold-oracle training file."""
+
+    train: Annotated[str, tyro.conf.Positional]
+    """the hold oracle's training objects (hold_oracle_train<N>.json of the GripperGrasp probes)"""
+    out: str
+    """the fitted policy's JSON"""
+    seed: int = 0
+    """the MLP's torch seed"""
+    window: Annotated[int, at_least(1)] = 20
+    """observations after the detection the features are taken from"""
+    k: Annotated[int, at_least(1)] = 5
+    """training objects whose hold actions are averaged"""
+    threshold: float = 0.055
+    """the detector's current threshold (observation units)"""
+
+
+def run(a: Args) -> None:
+    if not Path(a.train).is_file():
+        raise UsageError(f"train: {a.train}: no such file")
+    if not a.threshold > 0:
+        raise UsageError(f"--threshold: must be > 0, got {a.threshold!r}")
+    d = fit(Path(a.train), a.seed, a.window, a.k, a.threshold)
+    out = Path(a.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(json.dumps(d))
+    print(f"wrote {out}: {d['training']['mlp_samples']} MLP samples, table of {len(d['table']['keys'])}, "
+          f"final loss {d['mlp']['final_loss']:.4f}")
+
+
+def main(argv: list[str] | None = None) -> None:
+    run_cli(Args, run, argv, description=__doc__)
+
+
+if __name__ == "__main__":
+    main()
