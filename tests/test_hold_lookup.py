@@ -1,0 +1,97 @@
+"""agents.hold_lookup: the GripperGrasp policy that detects the touch-down, estimates the object and looks its hold
+up. Its approach replays the agent it wraps exactly; the hold starts at the detection plus the window and is the
+table's mean of the nearest training objects to the MLP's estimate; bad files are refused naming the field."""
+
+import json
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import impedance_envs  # noqa: F401
+from agents import hold_lookup as hl
+
+ZOO = Path(__file__).resolve().parents[1] / "agents" / "zoo" / "GripperGrasp-v0"
+TRAIN = ZOO / "probes" / "hold_oracle_train512.json"
+
+
+@pytest.fixture(scope="module")
+def fitted(tmp_path_factory):
+    """A policy fitted on 24 of the committed hold-oracle training objects (fast; the numbers do not matter)."""
+    d = json.loads(TRAIN.read_text())
+    d["objects"] = [o for o in d["objects"] if o["schedule"]["kind"] == "two_phase"][:24]
+    root = tmp_path_factory.mktemp("hl")
+    (root / "train.json").write_text(json.dumps(d))
+    pol = hl.fit(root / "train.json", seed=0, window=5, k=3)
+    path = root / "policy.json"
+    path.write_text(json.dumps(pol))
+    return path
+
+
+def _play(policy, seed):
+    env = gym.make(hl.ENV)
+    obs, _ = env.reset(seed=seed)
+    policy.begin_episode(seed, None)
+    trace, actions, done = [obs], [], False
+    while not done:
+        a, _ = policy.predict(obs)
+        actions.append(np.asarray(a, dtype=np.float32))
+        obs, _, term, trunc, info = env.step(a)
+        trace.append(obs)
+        done = term or trunc
+    return np.stack(trace), np.stack(actions), info["metrics"]
+
+
+def test_the_approach_replays_the_wrapped_agent_exactly(fitted, tmp_path):
+    """With a detector that never fires the policy is its approach: eval.compare's rows of the policy equal those of
+    the agent it wraps (the shipped LB384G1 seed 0), metric for metric."""
+    from eval.compare import Args, compare
+
+    d = json.loads(fitted.read_text())
+    d["detector"]["threshold"] = 1e9
+    never = tmp_path / "never" / "policy.json"
+    never.parent.mkdir()
+    never.write_text(json.dumps(d))
+    res = compare(Args(env=hl.ENV, policies=[d["approach_model"], str(never)], n_objects=3, seed=12_600_000,
+                       plot_objects=0, out=str(tmp_path / "report")))
+    rows = [res["policies"][label]["rows"] for label in res["policies"]]
+    for a, b in zip(*rows, strict=True):
+        assert a["metrics"] == b["metrics"]
+
+
+def test_the_hold_starts_after_the_window_and_is_the_nearest_objects_mean(fitted):
+    policy = hl.HoldLookupPolicy(fitted)
+    d = policy.d
+    trace, actions, _ = _play(policy, 12_600_000)
+    c = hl.detected_step(trace, d["detector"]["threshold"])
+    assert c is not None and policy.detected == c + 1  # the observation after step c is the first above threshold
+    start = policy.detected + d["window"]
+    q = hl.window_features(trace, c, d["window"], policy.period, policy.force_per_amp)
+    est = hl.mlp_predict(d["mlp"], q)[0]
+    near = np.argsort(np.linalg.norm(np.asarray(d["table"]["keys"]) - est, axis=1))[:d["k"]]
+    hold = np.asarray(d["table"]["holds"])[near].mean(axis=0).astype(np.float32)
+    np.testing.assert_array_equal(actions[start:], np.tile(hold, (len(actions) - start, 1)))
+    assert np.all(actions[:start] == actions[0])  # the approach: one gain vector chosen by the target force
+    assert not np.array_equal(actions[0], hold)
+    # a second episode starts from the approach again (begin_episode resets the history and the detection)
+    _, again, _ = _play(policy, 12_600_000)
+    np.testing.assert_array_equal(again, actions)
+
+
+def test_bad_files_are_refused_naming_the_field(fitted, tmp_path):
+    from eval.compare import load_policy
+    from impedance_envs._cli import UsageError
+
+    d = json.loads(fitted.read_text())
+    for change, match in (({"kind": "other"}, "kind must be 'hold_lookup'"), ({"format": 9}, "format must be 1"),
+                          ({"env": "impedance_envs/GripperPosition-v0"}, "env must be")):
+        p = tmp_path / "bad.json"
+        p.write_text(json.dumps({**d, **change}))
+        with pytest.raises(ValueError, match=match):
+            hl.load_fitted(p)
+        with pytest.raises(UsageError, match="--policies"):
+            load_policy(str(p), hl.ENV, {})
+    p.write_text(json.dumps({k: v for k, v in d.items() if k != "mlp"}))
+    with pytest.raises(ValueError, match="missing field 'mlp'"):
+        hl.load_fitted(p)
