@@ -32,7 +32,7 @@ import gymnasium as gym
 import numpy as np
 import tyro
 
-from impedance_envs._cli import UsageError, at_least, run_cli
+from impedance_envs._cli import UsageError, at_least, blame, run_cli
 
 ENV = "impedance_envs/GripperGrasp-v0"
 KIND, FORMAT = "hold_lookup", 1
@@ -215,15 +215,17 @@ def load_fitted(path: Path) -> dict:
     return d
 
 
-def fit(train_json: Path, seed: int, window: int = 20, k: int = 5, threshold: float = 0.055) -> dict:
-    """Fit a ``hold_lookup`` policy on a hold-oracle training file (``hold_oracle.py``/``hold_lookup.py --train
-    N``: per object its seed and the schedule, approach ``action1`` and hold ``action2``): the approach episodes
-    replayed (one batched env), the detection and window features per object, the MLP on the true parameters,
-    the table of (true parameters, hold action)."""
+def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, threshold: float = 0.055) -> dict:
+    """Fit a ``hold_lookup`` policy on hold-oracle training files (``hold_lookup.py --train N [--first-seed F]``:
+    per object its seed and the schedule, approach ``action1`` and hold ``action2``; several files are joined):
+    the approach episodes replayed (one batched env), the detection and window features per object, the MLP on
+    the true parameters, the table of (true parameters, hold action)."""
     from eval.tune import env_timing
 
-    data = json.loads(Path(train_json).read_text())
-    objs = [o for o in data["objects"] if o["schedule"]["kind"] == "two_phase"]
+    files = [Path(train_json)] if isinstance(train_json, (str, Path)) else [Path(f) for f in train_json]
+    objs = [o for f in files for o in json.loads(f.read_text())["objects"] if o["schedule"]["kind"] == "two_phase"]
+    if len({o["seed"] for o in objs}) != len(objs):
+        raise ValueError(f"training files {[str(f) for f in files]}: a reset seed appears twice")
     seeds = [o["seed"] for o in objs]
     first = np.array([o["schedule"]["action1"] for o in objs], dtype=np.float32)
     period, _ = env_timing(ENV)
@@ -248,11 +250,11 @@ def fit(train_json: Path, seed: int, window: int = 20, k: int = 5, threshold: fl
             used.append(o)
     x, y = np.array(xs), np.array(ys)
     mlp = fit_mlp(x, y, seed)
-    return {"kind": KIND, "format": FORMAT, "env": ENV, "approach_model": data.get("approach_model", APPROACH_MODEL),
+    return {"kind": KIND, "format": FORMAT, "env": ENV, "approach_model": APPROACH_MODEL,
             "detector": {"signal": "|I1| + |I2| (observation units)", "threshold": threshold, "from_step": DETECT_FROM},
             "window": window, "k": k, "parameters": list(PARAMETER_NAMES), "mlp": mlp,
             "table": {"keys": labels.tolist(), "holds": [o["schedule"]["action2"] for o in objs]},
-            "training": {"file": str(train_json), "objects": len(objs), "mlp_samples": len(used),
+            "training": {"files": [str(f) for f in files], "objects": len(objs), "mlp_samples": len(used),
                          "seeds": [min(seeds), max(seeds)]}}
 
 
@@ -260,8 +262,9 @@ def fit(train_json: Path, seed: int, window: int = 20, k: int = 5, threshold: fl
 class Args:
     """Fit a GripperGrasp-v0 hold_lookup policy on a hold-oracle training file."""
 
-    train: Annotated[str, tyro.conf.Positional]
-    """the hold oracle's training objects (hold_oracle_train<N>.json of the GripperGrasp probes)"""
+    train: Annotated[list[str], tyro.conf.Positional]
+    """the hold oracle's training objects (hold_oracle_train<N>[_from<F>].json of the GripperGrasp probes; several
+    are joined)"""
     out: str
     """the fitted policy's JSON"""
     seed: int = 0
@@ -275,11 +278,13 @@ class Args:
 
 
 def run(a: Args) -> None:
-    if not Path(a.train).is_file():
-        raise UsageError(f"train: {a.train}: no such file")
+    for f in a.train:
+        if not Path(f).is_file():
+            raise UsageError(f"train: {f}: no such file")
     if not a.threshold > 0:
         raise UsageError(f"--threshold: must be > 0, got {a.threshold!r}")
-    d = fit(Path(a.train), a.seed, a.window, a.k, a.threshold)
+    with blame("train"):
+        d = fit([Path(f) for f in a.train], a.seed, a.window, a.k, a.threshold)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(d))

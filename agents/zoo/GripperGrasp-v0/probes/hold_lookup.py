@@ -12,7 +12,7 @@ then gets the hold action and switch delay of its nearest training object in the
 its 5 nearest, switched at its own earliest moment plus the neighbour's delay. Privileged (the true parameters);
 a bound for what an identifier plus a lookup table could reach. Writes ``hold_lookup.json`` and the training
 objects' hold-oracle schedules, ``hold_oracle_train512.json``, beside this file (``--train N``: reset seeds
-0..N-1, ``hold_lookup_N.json`` and ``hold_oracle_trainN.json``).
+0..N-1, ``hold_lookup_N.json`` and ``hold_oracle_trainN.json``; ``--first-seed F``: seeds F..F+N-1, ``..._fromF``).
 """
 
 from __future__ import annotations
@@ -37,9 +37,12 @@ from identified_hold import features  # noqa: E402
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--train", type=int, default=512, help="training objects, reset seeds 0..N-1 (default 512)")
-    n_train = p.parse_args(argv).train
-    train_seeds = list(range(n_train))
-    suffix = "" if n_train == 512 else f"_{n_train}"
+    p.add_argument("--first-seed", type=int, default=0, help="the first training reset seed (default 0)")
+    args = p.parse_args(argv)
+    n_train = args.train
+    train_seeds = list(range(args.first_seed, args.first_seed + n_train))
+    from_tag = f"_from{args.first_seed}" if args.first_seed else ""
+    suffix = ("" if n_train == 512 else f"_{n_train}") + from_tag
     t0 = time.time()
     period, _ = env_timing(ENV)
     first_tr = agent_actions(train_seeds)
@@ -47,7 +50,7 @@ def main(argv=None) -> None:
     best_tr, early_tr, dec_tr = search_holds(train_seeds, first_tr, rows_tr, 16)
     sched_tr = [dec_tr[o](best_tr[o][0]) for o in range(len(train_seeds))]
     touched = [o for o, e in enumerate(early_tr) if e is not None and sched_tr[o]["kind"] == "two_phase"]
-    (HERE / f"hold_oracle_train{n_train}.json").write_text(json.dumps(
+    (HERE / f"hold_oracle_train{n_train}{from_tag}.json").write_text(json.dumps(
         {"seeds": [train_seeds[0], train_seeds[-1]], "approach": "shipped agent (LB384G1 seed 0)",
          "objects": [{"seed": s, "earliest_switch_s": early_tr[o], "schedule": sched_tr[o],
                       "composite": best_tr[o][2]["composite"], "approach_composite": rows_tr[o]["composite"]}
