@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -44,52 +43,29 @@ from eval.tune import env_timing, evaluate  # noqa: E402
 from hold_lookup_obs import approach_episodes, training_set  # noqa: E402
 from hold_oracle import ENV, SEEDS, agent_actions, constant, reference_composites  # noqa: E402
 from identified_hold import features  # noqa: E402
+from agents import hold_lookup as hl  # noqa: E402
 from impedance_envs.gripper.params import GripperParams  # noqa: E402
 
 FORCE_PER_AMP = GripperParams().force_per_amp  # Km/rg [N/A]
-OBS_POSITION_SCALE, OBS_CURRENT_SCALE = 0.03175, 8.0  # the Grasp observation's scales [m], [A]
+#: the observable touch-down detector of ``--detector current`` (agents.hold_lookup's default, whose docstring says
+#: why: above the approach's own largest current, ``contact_signals.py``)
+CURRENT_THRESHOLD = 0.055
 #: lookup keys: the estimated parameters' columns (of identified_hold.features) the nearest neighbours are found in
 KEYS = {"all five": [0, 1, 2, 3, 4], "log k, radius, target": [0, 3, 4]}
 
-ENTRIES = list(range(12))
 WINDOWS = (2, 5, 10, 20)
 K = 5
 PENALTIES = (1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0)
 
 
-def squeeze_stiffness(obs: np.ndarray, c: int, j: int) -> tuple[float, float]:
-    """(log10 F, log10 F/dx) at observation ``j`` after the contact step ``c``: F the mean of the two measured
-    armature currents times Km/rg (the static grip force, Sec. II), dx half the closing of the measured finger
-    width since the contact step's start -- a squeeze stiffness in N/m (observation scales: the env docstring)."""
-    width0 = (obs[c, 1] - obs[c, 0]) * OBS_POSITION_SCALE
-    width = (obs[j, 1] - obs[j, 0]) * OBS_POSITION_SCALE
-    force = max(FORCE_PER_AMP * 0.5 * (abs(obs[j, 6]) + abs(obs[j, 7])) * OBS_CURRENT_SCALE, 1e-3)
-    dx = max(0.5 * (width0 - width), 1e-6)
-    return math.log10(force), math.log10(force / dx)
-
-
 def window_features(obs: np.ndarray, c: int | None, w: int, period: float) -> np.ndarray | None:
-    """The ``w`` observations after the contact step (entries ENTRIES), the squeeze stiffness of each of them
-    (:func:`squeeze_stiffness`), the target force and the contact time."""
-    if c is None or c + w >= obs.shape[0]:
-        return None
-    squeeze = [v for j in range(c + 1, c + 1 + w) for v in squeeze_stiffness(obs, c, j)]
-    return np.r_[obs[c + 1:c + 1 + w, ENTRIES].ravel(), squeeze, obs[0, 18], c * period]
-
-
-#: the observable touch-down detector of ``--detector current``: the sum of the measured currents' magnitudes
-#: (observation units, /8 A) above the approach's own largest value (0.049 on the 2048 training objects,
-#: ``contact_signals.py``) with a margin, from step 20 on (no false detection on those objects)
-CURRENT_THRESHOLD = 0.055
+    """:func:`agents.hold_lookup.window_features` with this env's Km/rg (one source of the features)."""
+    return hl.window_features(obs, c, w, period, FORCE_PER_AMP)
 
 
 def detected_step(obs: np.ndarray) -> int | None:
-    """The step taken as the touch-down's by the observable detector: the observation after step j is the first
-    (from step 20 on) whose |I1| + |I2| exceeds CURRENT_THRESHOLD; returned as the step before it, in the
-    convention of :func:`hold_lookup_obs.contact_step` (the features start at the observation after it)."""
-    s = np.abs(obs[:, 6]) + np.abs(obs[:, 7])
-    hit = np.flatnonzero(s[20:] > CURRENT_THRESHOLD)
-    return int(20 + hit[0] - 1) if hit.size else None
+    """:func:`agents.hold_lookup.detected_step` at CURRENT_THRESHOLD."""
+    return hl.detected_step(obs, CURRENT_THRESHOLD)
 
 
 def ridge(x: np.ndarray, y: np.ndarray, lam: float):
