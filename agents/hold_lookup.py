@@ -35,6 +35,7 @@ import tyro
 from impedance_envs._cli import UsageError, at_least, blame, run_cli
 
 ENV = "impedance_envs/GripperGrasp-v0"
+REPO = Path(__file__).resolve().parents[1]
 KIND, FORMAT = "hold_lookup", 1
 #: the sensor entries of the window features: positions, velocity and acceleration estimates, currents, voltages,
 #: commands (the GripperGrasp observation table)
@@ -130,8 +131,9 @@ def mlp_predict(m: dict, q: np.ndarray) -> np.ndarray:
 
 
 class HoldLookupPolicy:
-    """Plays a fitted ``hold_lookup`` JSON (module docstring) with SB3's ``predict`` signature; its state is the
-    episode's observation history, reset by :meth:`begin_episode` or an ``episode_start``."""
+    """Plays a fitted ``hold_lookup`` JSON (module docstring) with SB3's ``predict`` signature, for one env (an
+    observation of shape (20,) or (1, 20)); its state is the episode's observation history, reset by
+    :meth:`begin_episode` or an ``episode_start``."""
 
     def __init__(self, path: str | Path):
         from agents.policies import load_agent
@@ -140,7 +142,10 @@ class HoldLookupPolicy:
         self.path = Path(path)
         d = load_fitted(self.path)
         self.d = d
-        self.approach = load_agent(d["approach_model"])
+        approach = Path(d["approach_model"])
+        if not approach.is_absolute() and not approach.exists():
+            approach = REPO / approach  # a path from the checkout's root, as fit writes it
+        self.approach = load_agent(approach)
         env = self.approach.make_env()
         chain = []
         while isinstance(env, gym.Wrapper):
@@ -177,7 +182,10 @@ class HoldLookupPolicy:
     def predict(self, observation, state=None, episode_start=None, deterministic=True):
         if episode_start is not None and bool(np.asarray(episode_start).ravel()[0]) and self.history:
             self.begin_episode(None, None)
-        obs = np.asarray(observation, dtype=np.float32).ravel()
+        obs = np.asarray(observation, dtype=np.float32)
+        if obs.ndim > 1 and obs.shape[0] != 1:
+            raise ValueError(f"HoldLookupPolicy plays one env: got observations of shape {obs.shape}")
+        obs = obs.ravel()
         self.history.append(obs)
         t = len(self.history) - 1  # this observation's index in the episode (the reset's is 0)
         d = self.d
