@@ -95,3 +95,5 @@ def test_bad_files_are_refused_naming_the_field(fitted, tmp_path):
     p.write_text(json.dumps({k: v for k, v in d.items() if k != "mlp"}))
     with pytest.raises(ValueError, match="missing field 'mlp'"):
         hl.load_fitted(p)
+    with pytest.raises(ValueError, match="plays one env"):
+        hl.HoldLookupPolicy(fitted).predict(np.zeros((2, 20), dtype=np.float32))
