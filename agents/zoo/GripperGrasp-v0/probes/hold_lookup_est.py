@@ -77,30 +77,11 @@ def ridge(x: np.ndarray, y: np.ndarray, lam: float):
     return lambda q: np.c_[(np.atleast_2d(q) - mu) / sd, np.ones(len(np.atleast_2d(q)))] @ coef
 
 
-def mlp(x: np.ndarray, y: np.ndarray, hidden: int = 64, epochs: int = 2000, seed: int = 0):
-    """A small MLP (torch; two tanh layers of ``hidden``, Adam lr 1e-3, weight decay 1e-4, full batch, ``epochs``)
-    on standardized inputs and outputs: the nonlinear alternative to :func:`ridge`."""
-    import torch
-
-    torch.manual_seed(seed)
-    mu, sd = x.mean(axis=0), x.std(axis=0) + 1e-9
-    ym, ys = y.mean(axis=0), y.std(axis=0) + 1e-9
-    xt = torch.tensor((x - mu) / sd, dtype=torch.float32)
-    yt = torch.tensor((y - ym) / ys, dtype=torch.float32)
-    net = torch.nn.Sequential(torch.nn.Linear(x.shape[1], hidden), torch.nn.Tanh(), torch.nn.Linear(hidden, hidden),
-                              torch.nn.Tanh(), torch.nn.Linear(hidden, y.shape[1]))
-    opt = torch.optim.Adam(net.parameters(), lr=1e-3, weight_decay=1e-4)
-    for _ in range(epochs):
-        opt.zero_grad()
-        loss = ((net(xt) - yt) ** 2).mean()
-        loss.backward()
-        opt.step()
-
-    def predict(q):
-        with torch.no_grad():
-            z = torch.tensor((np.atleast_2d(q) - mu) / sd, dtype=torch.float32)
-            return net(z).numpy().astype(float) * ys + ym
-    return predict
+def mlp(x: np.ndarray, y: np.ndarray, seed: int = 0):
+    """:func:`agents.hold_lookup.fit_mlp` (the policy's estimator) as a predictor: the nonlinear alternative to
+    :func:`ridge`."""
+    m = hl.fit_mlp(x, y, seed)
+    return lambda q: hl.mlp_predict(m, q)
 
 
 def cv_penalty(x: np.ndarray, y: np.ndarray, folds: int = 5) -> float:
