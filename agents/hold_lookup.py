@@ -46,22 +46,46 @@ OBS_POSITION_SCALE, OBS_CURRENT_SCALE = 0.03175, 8.0  # the Grasp observation's 
 DETECT_FROM = 20
 #: the approach the hold-oracle training files were searched after: recipe LB384G1 seed 0 (the zoo's model.zip)
 APPROACH_MODEL = "agents/zoo/GripperGrasp-v0/report/models/s0/final.zip"
-#: the centred object parameters the MLP estimates and the lookup's key (log10 k, radius, target force)
-PARAMETER_NAMES = ("(log10 k - 4)/2", "(radius - 1.5 cm)/1 cm", "(target - 11 N)/9 N")
 
 
-def object_parameters(seeds: list[int]) -> np.ndarray:
-    """The training labels: each reset seed's centred (log10 stiffness, radius, target force) (privileged: the
-    env's sampled object, known at fit time only)."""
+#: the centred parameters of a sampled object, in :func:`object_features`' columns
+FEATURE_NAMES = ("(log10 k - 4)/2", "log10 p / 2", "(log10 m + 0.65)/0.65", "(radius - 1.5 cm)/1 cm",
+                 "(target - 11 N)/9 N")
+#: the columns of :func:`object_features` the MLP estimates and the lookup keys on (log10 k, radius, target force)
+PARAMETER_COLUMNS = [0, 3, 4]
+
+
+def object_features(seeds: list[int]) -> np.ndarray:
+    """Each reset seed's sampled object as centred parameters (FEATURE_NAMES; privileged: known at fit time only)."""
     env = gym.make(ENV)
     out = []
     for s in seeds:
         env.reset(seed=int(s))
         ep = env.unwrapped.episode
         b = ep["ball"]
-        out.append([(math.log10(b.stiffness) - 4) / 2, (b.radius - 0.015) / 0.01, (ep["target_force"] - 11.0) / 9.0])
+        out.append([(math.log10(b.stiffness) - 4) / 2, math.log10(b.damping) / 2, (math.log10(b.mass) + 0.65) / 0.65,
+                    (b.radius - 0.015) / 0.01, (ep["target_force"] - 11.0) / 9.0])
     env.close()
     return np.array(out)
+
+
+def object_parameters(seeds: list[int]) -> np.ndarray:
+    """The training labels: each reset seed's centred (log10 stiffness, radius, target force)."""
+    return object_features(seeds)[:, PARAMETER_COLUMNS]
+
+
+def constant_action_traces(seeds: list[int], actions: np.ndarray) -> np.ndarray:
+    """(n, steps, obs) observations of episodes with a constant action per object (one batched env; the reset's
+    observation first)."""
+    spec = gym.spec(ENV)
+    venv = gym.make_vec(ENV, num_envs=len(seeds), vectorization_mode="vector_entry_point")
+    obs, _ = venv.reset(seed=[int(s) for s in seeds])
+    trace = [obs]
+    for _ in range(spec.max_episode_steps - 1):
+        obs, *_ = venv.step(actions)
+        trace.append(obs)
+    venv.close()
+    return np.stack(trace, axis=1)
 
 
 def squeeze_stiffness(obs: np.ndarray, c: int, j: int, force_per_amp: float) -> tuple[float, float]:
@@ -189,7 +213,8 @@ class HoldLookupPolicy:
         self.history.append(obs)
         t = len(self.history) - 1  # this observation's index in the episode (the reset's is 0)
         d = self.d
-        approach = self._approach_action(obs)  # every step: its wrappers keep their running state
+        # the approach until the hold is chosen (its wrappers' running state is then never read again)
+        approach = self._approach_action(obs) if self.hold is None else None
         if self.detected is None and t >= DETECT_FROM and abs(obs[6]) + abs(obs[7]) > d["detector"]["threshold"]:
             self.detected = t
         w = d["window"]
@@ -237,16 +262,8 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
     seeds = [o["seed"] for o in objs]
     first = np.array([o["schedule"]["action1"] for o in objs], dtype=np.float32)
     period, _ = env_timing(ENV)
-    spec = gym.spec(ENV)
-    venv = gym.make_vec(ENV, num_envs=len(seeds), vectorization_mode="vector_entry_point")
-    obs, _ = venv.reset(seed=seeds)
-    trace = [obs]
-    for _ in range(spec.max_episode_steps - 1):
-        obs, *_ = venv.step(first)
-        trace.append(obs)
-    force_per_amp = float(venv.unwrapped.core.params.force_per_amp)
-    venv.close()
-    trace = np.stack(trace, axis=1)
+    force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
+    trace = constant_action_traces(seeds, first)
     labels = object_parameters(seeds)
     xs, ys, used = [], [], []
     for o in range(len(seeds)):
@@ -260,7 +277,7 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
     mlp = fit_mlp(x, y, seed)
     return {"kind": KIND, "format": FORMAT, "env": ENV, "approach_model": APPROACH_MODEL,
             "detector": {"signal": "|I1| + |I2| (observation units)", "threshold": threshold, "from_step": DETECT_FROM},
-            "window": window, "k": k, "parameters": list(PARAMETER_NAMES), "mlp": mlp,
+            "window": window, "k": k, "parameters": [FEATURE_NAMES[c] for c in PARAMETER_COLUMNS], "mlp": mlp,
             "table": {"keys": labels.tolist(), "holds": [o["schedule"]["action2"] for o in objs]},
             "training": {"files": [str(f) for f in files], "objects": len(objs), "mlp_samples": len(used),
                          "seeds": [min(seeds), max(seeds)]}}

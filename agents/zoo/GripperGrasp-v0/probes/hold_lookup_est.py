@@ -19,7 +19,9 @@ oracle's 50 objects (12,600,000..12,600,049). Writes ``hold_lookup_est.json`` be
 of the hold oracle's own schedules there (:func:`hold_oracle_structure`); ``--train N`` reads
 ``hold_oracle_trainN.json`` (``hold_lookup.py --train N``) and writes ``hold_lookup_est_N.json``;
 ``--estimator mlp`` fits a small MLP (:func:`mlp`) instead of the ridge regression (``..._mlp.json``);
-``--detector current`` takes the touch-down's step from the observations (:func:`detected_step`) instead of the
+(The MLP's numbers depend on the threads it runs with: under ``NUMBA_NUM_THREADS=1`` instead of 2 the
+``--train 2048 --estimator mlp --detector current`` rows shift by up to 0.05 of headroom.) ``--detector current``
+takes the touch-down's step from the observations (:func:`detected_step`) instead of the
 env's first-impact time, for the training and the held-out objects alike (``..._current.json``; the
 ``true_parameters`` rows keep the privileged step).
 """

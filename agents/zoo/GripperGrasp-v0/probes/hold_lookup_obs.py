@@ -30,6 +30,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import impedance_envs  # noqa: E402,F401  (registers the ids)
+from agents import hold_lookup as hl  # noqa: E402
 from eval.tune import env_timing, evaluate  # noqa: E402
 from hold_oracle import ENV, SEEDS, agent_actions, constant, reference_composites  # noqa: E402
 
@@ -39,16 +40,8 @@ K = 5
 
 
 def observations(seeds: list[int], actions: np.ndarray) -> np.ndarray:
-    """(n, steps, obs) observations of the constant-action episodes (one batched env, the env's own rollout)."""
-    spec = gym.spec(ENV)
-    venv = gym.make_vec(ENV, num_envs=len(seeds), vectorization_mode="vector_entry_point")
-    obs, _ = venv.reset(seed=list(seeds))
-    trace = [obs]
-    for _ in range(spec.max_episode_steps - 1):
-        obs, *_ = venv.step(actions)
-        trace.append(obs)
-    venv.close()
-    return np.stack(trace, axis=1)
+    """(n, steps, obs) observations of constant-action episodes (:func:`agents.hold_lookup.constant_action_traces`)."""
+    return hl.constant_action_traces(seeds, actions)
 
 
 def contact_step(rows: list[dict], period: float) -> list[int | None]:

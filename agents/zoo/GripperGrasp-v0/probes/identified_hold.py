@@ -30,6 +30,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import impedance_envs  # noqa: E402,F401  (registers the ids)
+from agents import hold_lookup as hl  # noqa: E402
 from eval.tune import cma_search, env_timing, evaluate  # noqa: E402
 from hold_oracle import ENV, SEEDS, agent_actions, constant, reference_composites  # noqa: E402
 from impedance_envs.baselines.tuned import tuned_values  # noqa: E402
@@ -38,15 +39,8 @@ TRAIN = list(range(0, 256))
 
 
 def features(seeds: list[int]) -> np.ndarray:
-    env = gym.make(ENV)
-    out = []
-    for s in seeds:
-        env.reset(seed=s)
-        ep = env.unwrapped.episode
-        b = ep["ball"]
-        out.append([(math.log10(b.stiffness) - 4) / 2, math.log10(b.damping) / 2, (math.log10(b.mass) + 0.65) / 0.65,
-                    (b.radius - 0.015) / 0.01, (ep["target_force"] - 11.0) / 9.0])
-    return np.array(out)
+    """The objects' five centred parameters (:func:`agents.hold_lookup.object_features`)."""
+    return hl.object_features(seeds)
 
 
 def switch_times(rows: list[dict], period: float) -> list[float | None]:
