@@ -10,10 +10,14 @@ observations: the first observation whose measured currents |I1| + |I2| (observa
 (above the approach's own largest value). The ``window`` observations from the detection on are turned into
 features (:func:`window_features`: the raw sensor entries, a squeeze stiffness per observation, the target force,
 the detection time), a small MLP estimates the object's centred parameters (log stiffness, radius, target force)
-from them, and the hold action -- applied from the next step to the episode's end -- is the mean of the ``k``
-nearest training objects' hold actions in those parameters. The table's hold actions are the hold oracle's
-(``agents/zoo/GripperGrasp-v0/probes/hold_oracle.py``: a constant hold per training object, searched on that very
-object); the MLP is fitted on the training objects' true parameters. Nothing privileged is used at play time: the
+from them, and the hold action -- applied from the next step to the episode's end -- is chosen among the ``k``
+nearest training objects in those parameters by the ``rule``: ``mean``, the mean of their hold actions (recipe
+HL2048); ``robust``, the one of their hold actions with the least mean composite over those ``k`` objects
+(:func:`robust_choice`), read from a cost table made at fit time (:func:`cost_table`: each training object played
+with each of its ``m`` nearest training objects' hold actions, switched where the policy switches). The table's
+hold actions are the hold oracle's (``agents/zoo/GripperGrasp-v0/probes/hold_oracle.py``: a constant hold per
+training object, searched on that very object; ``probes/policy_step_holds.py``: the same with the switch at the
+policy's step); the MLP is fitted on the training objects' true parameters. Nothing privileged is used at play time: the
 policy sees the env's observations only. The probes that led here: the zoo README, "What it takes to get there".
 
 The fitted policy is one JSON file (``kind: hold_lookup``): what :class:`HoldLookupPolicy` plays and
@@ -26,7 +30,7 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Literal
 
 import gymnasium as gym
 import numpy as np
@@ -44,6 +48,8 @@ TARGET_ENTRY = 18
 OBS_POSITION_SCALE, OBS_CURRENT_SCALE = 0.03175, 8.0  # the Grasp observation's scales [m], [A]
 #: detections start here (the approach's first steps move the fingers with large currents)
 DETECT_FROM = 20
+#: the hold rules (module docstring)
+RULES = ("mean", "robust")
 #: the approach the hold-oracle training files were searched after: recipe LB384G1 seed 0 (the zoo's model.zip)
 APPROACH_MODEL = "agents/zoo/GripperGrasp-v0/report/models/s0/final.zip"
 
@@ -118,6 +124,54 @@ def detected_step(obs: np.ndarray, threshold: float) -> int | None:
     return int(DETECT_FROM + hit[0] - 1) if hit.size else None
 
 
+def policy_step(obs: np.ndarray, threshold: float, window: int) -> int | None:
+    """The step from which :class:`HoldLookupPolicy` holds on the trace ``obs`` (the detection's observation plus
+    the window, :func:`detected_step` + 1 + ``window``); None if it never holds (no detection, or too late)."""
+    c = detected_step(obs, threshold)
+    return None if c is None or c + 1 + window >= obs.shape[0] else c + 1 + window
+
+
+def cost_table(seeds: list[int], approach: np.ndarray, holds: np.ndarray, keys: np.ndarray, steps: list, m: int,
+               period: float) -> tuple[np.ndarray, np.ndarray]:
+    """(neighbours, costs) of the ``robust`` rule: per training object ``i`` its ``m`` nearest training objects in
+    ``keys`` (Euclidean, itself first) and the composite of object ``i`` played with its approach action until
+    ``steps[i]`` and object ``neighbours[i, r]``'s hold action from then on (NaN where ``steps[i]`` is None: the
+    policy never holds it). Both (n, m); one batched env (``eval.tune.evaluate``)."""
+    from eval.tune import evaluate
+
+    dist = np.linalg.norm(keys[:, None, :] - keys[None, :, :], axis=2)
+    nbr = np.argsort(dist, axis=1, kind="stable")[:, :m]
+    rows, where = [], []
+    for i, s in enumerate(seeds):
+        if steps[i] is None:
+            continue
+        for r in range(m):
+            rows.append(({"kind": "two_phase", "action1": [float(v) for v in approach[i]],
+                          "action2": [float(v) for v in holds[nbr[i, r]]], "switch_time": float(steps[i] * period)},
+                         int(s)))
+            where.append((i, r))
+    cost = np.full(nbr.shape, np.nan)
+    for (i, r), mtr in zip(where, evaluate(ENV, rows, chunk=2048), strict=True):
+        cost[i, r] = mtr["composite"]
+    return nbr, cost
+
+
+def robust_choice(near: np.ndarray, nbr: np.ndarray, cost: np.ndarray) -> int:
+    """The training object among ``near`` (nearest first) whose hold action has the least mean cost over the
+    objects of ``near`` whose row of the cost table holds it, where at least half of them do; the nearest one if
+    none qualifies (ties: the nearer)."""
+    best, best_j = np.inf, int(near[0])
+    for j in near:
+        vals = []
+        for i in near:
+            r = np.flatnonzero(nbr[i] == j)
+            if r.size and np.isfinite(cost[i, r[0]]):
+                vals.append(cost[i, r[0]])
+        if 2 * len(vals) >= len(near) and np.mean(vals) < best:
+            best, best_j = float(np.mean(vals)), int(j)
+    return best_j
+
+
 def fit_mlp(x: np.ndarray, y: np.ndarray, seed: int, hidden: int = 64, epochs: int = 2000) -> dict:
     """A small MLP (two tanh layers of ``hidden``; torch, Adam lr 1e-3, weight decay 1e-4, full batch, ``epochs``,
     seeded) from standardized features ``x`` to standardized targets ``y``; returned as plain lists (the JSON)."""
@@ -187,6 +241,10 @@ class HoldLookupPolicy:
         self.force_per_amp = float(env.unwrapped.params.force_per_amp)
         self.table_keys = np.asarray(d["table"]["keys"])
         self.table_holds = np.asarray(d["table"]["holds"])
+        self.rule = d.get("rule", "mean")  # the files of recipe HL2048 have no rule field: the mean
+        if self.rule == "robust":
+            self.neighbours = np.asarray(d["table"]["neighbours"])
+            self.costs = np.array(d["table"]["costs"], dtype=float)  # JSON nulls (never held) become NaN
         self.begin_episode(None, None)
 
     def begin_episode(self, seed, options) -> None:
@@ -222,8 +280,12 @@ class HoldLookupPolicy:
             trace = np.stack(self.history)
             q = window_features(trace, self.detected - 1, w, self.period, self.force_per_amp)
             est = mlp_predict(d["mlp"], q)[0]
-            near = np.argsort(np.linalg.norm(self.table_keys - est, axis=1))[:d["k"]]
-            self.hold = self.table_holds[near].mean(axis=0).astype(np.float32)
+            if self.rule == "robust":
+                near = np.argsort(np.linalg.norm(self.table_keys - est, axis=1), kind="stable")[:d["k"]]
+                self.hold = self.table_holds[robust_choice(near, self.neighbours, self.costs)].astype(np.float32)
+            else:
+                near = np.argsort(np.linalg.norm(self.table_keys - est, axis=1))[:d["k"]]
+                self.hold = self.table_holds[near].mean(axis=0).astype(np.float32)
         return (self.hold if self.hold is not None else approach), state
 
 
@@ -245,14 +307,26 @@ def load_fitted(path: Path) -> dict:
     keys, holds = np.asarray(d["table"].get("keys")), np.asarray(d["table"].get("holds"))
     if keys.ndim != 2 or holds.ndim != 2 or len(keys) != len(holds) or len(keys) < d["k"]:
         raise ValueError(f"{path}: table.keys and table.holds must be two lists of equal length >= k")
+    rule = d.get("rule", "mean")
+    if rule not in RULES:
+        raise ValueError(f"{path}: rule must be one of {RULES}, got {rule!r}")
+    if rule == "robust":
+        for key in ("neighbours", "costs"):
+            a = np.asarray(d["table"].get(key), dtype=float)
+            if a.ndim != 2 or a.shape[0] != len(keys):
+                raise ValueError(f"{path}: table.{key} must be a list of one row per table entry (rule 'robust')")
     return d
 
 
-def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, threshold: float = 0.055) -> dict:
+def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, threshold: float = 0.055,
+        rule: str = "mean", m: int = 24) -> dict:
     """Fit a ``hold_lookup`` policy on hold-oracle training files (``hold_lookup.py --train N [--first-seed F]``:
     per object its seed and the schedule, approach ``action1`` and hold ``action2``; several files are joined):
     the approach episodes replayed (one batched env), the detection and window features per object, the MLP on
-    the true parameters, the table of (true parameters, hold action)."""
+    the true parameters, the table of (true parameters, hold action); for ``rule`` ``robust`` also the cost table
+    of each object's ``m`` nearest (:func:`cost_table`; minutes)."""
+    if rule not in RULES:
+        raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
     from eval.tune import env_timing
 
     files = [Path(train_json)] if isinstance(train_json, (str, Path)) else [Path(f) for f in train_json]
@@ -275,10 +349,16 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
             used.append(o)
     x, y = np.array(xs), np.array(ys)
     mlp = fit_mlp(x, y, seed)
+    holds = [o["schedule"]["action2"] for o in objs]
+    table = {"keys": labels.tolist(), "holds": holds}
+    if rule == "robust":
+        steps = [policy_step(trace[o], threshold, window) for o in range(len(seeds))]
+        nbr, cost = cost_table(seeds, first, np.asarray(holds), labels, steps, m, period)
+        table.update(neighbours=nbr.tolist(), costs=[[None if np.isnan(v) else float(v) for v in r] for r in cost])
     return {"kind": KIND, "format": FORMAT, "env": ENV, "approach_model": APPROACH_MODEL,
             "detector": {"signal": "|I1| + |I2| (observation units)", "threshold": threshold, "from_step": DETECT_FROM},
-            "window": window, "k": k, "parameters": [FEATURE_NAMES[c] for c in PARAMETER_COLUMNS], "mlp": mlp,
-            "table": {"keys": labels.tolist(), "holds": [o["schedule"]["action2"] for o in objs]},
+            "window": window, "k": k, **({"rule": rule} if rule != "mean" else {}),  # (HL2048's files: no field)
+            "parameters": [FEATURE_NAMES[c] for c in PARAMETER_COLUMNS], "mlp": mlp, "table": table,
             "training": {"files": [str(f) for f in files], "objects": len(objs), "mlp_samples": len(used),
                          "seeds": [min(seeds), max(seeds)]}}
 
@@ -300,6 +380,10 @@ class Args:
     """training objects whose hold actions are averaged"""
     threshold: float = 0.055
     """the detector's current threshold (observation units)"""
+    rule: Literal["mean", "robust"] = "mean"
+    """how the hold is chosen among the k nearest: their mean, or the one doing best on them (module docstring)"""
+    m: Annotated[int, at_least(1)] = 24
+    """rule robust: the neighbours per training object in the cost table"""
 
 
 def run(a: Args) -> None:
@@ -309,7 +393,7 @@ def run(a: Args) -> None:
     if not a.threshold > 0:
         raise UsageError(f"--threshold: must be > 0, got {a.threshold!r}")
     with blame("train"):
-        d = fit([Path(f) for f in a.train], a.seed, a.window, a.k, a.threshold)
+        d = fit([Path(f) for f in a.train], a.seed, a.window, a.k, a.threshold, a.rule, a.m)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(d))

@@ -1,6 +1,8 @@
 """agents.hold_lookup: the GripperGrasp policy that detects the touch-down, estimates the object and looks its hold
 up. Its approach replays the agent it wraps exactly; the hold starts at the detection plus the window and is the
-table's mean of the nearest training objects to the MLP's estimate; bad files are refused naming the field."""
+table's mean of the nearest training objects to the MLP's estimate (rule mean) or the one of their actions with the
+least mean cost on them (rule robust; the cost table is the single env's episode); bad files are refused naming
+the field."""
 
 import json
 from pathlib import Path
@@ -97,3 +99,83 @@ def test_bad_files_are_refused_naming_the_field(fitted, tmp_path):
         hl.load_fitted(p)
     with pytest.raises(ValueError, match="plays one env"):
         hl.HoldLookupPolicy(fitted).predict(np.zeros((2, 20), dtype=np.float32))
+
+
+def test_robust_choice_takes_the_action_best_on_the_neighbours():
+    """A hand-made table of three objects (rows: an object's neighbours and its cost with their hold actions):
+    object 2's action has the least mean cost over the three; one whose row misses it from more than half of
+    them is not a candidate; with no candidate the nearest wins."""
+    nbr = np.array([[0, 1, 2], [1, 0, 2], [2, 1, 0]])
+    cost = np.array([[3.0, 2.0, 1.0], [3.0, 3.0, 1.5], [1.0, 0.5, 4.0]])
+    # mean over i of cost(i, j): j=0: (3 + 3 + 4)/3, j=1: (2 + 3 + 0.5)/3, j=2: (1 + 1.5 + 1)/3
+    assert hl.robust_choice(np.array([0, 1, 2]), nbr, cost) == 2
+    assert hl.robust_choice(np.array([1, 0]), nbr, cost) == 1  # j=1: (2 + 3)/2 against j=0: (3 + 3)/2
+    sparse = np.array([[0, 9, 9], [1, 9, 9], [2, 9, 9]])  # each row holds its own action only: 1 of 3 < half
+    assert hl.robust_choice(np.array([2, 0, 1]), sparse, cost) == 2
+    never = np.where(np.arange(3) == 2, np.nan, cost)  # NaN (never held) is not counted: j=2 then has 1 of 3
+    assert hl.robust_choice(np.array([0, 1, 2]), nbr, never) == 1  # j=1: (2 + 3 + 0.5)/3 against j=0: (3 + 3)/2
+
+
+@pytest.fixture(scope="module")
+def fitted_robust(tmp_path_factory):
+    """The fixture's 24 objects with the robust rule and a cost table of 4 neighbours each."""
+    d = json.loads(TRAIN.read_text())
+    d["objects"] = [o for o in d["objects"] if o["schedule"]["kind"] == "two_phase"][:24]
+    root = tmp_path_factory.mktemp("hlr")
+    (root / "train.json").write_text(json.dumps(d))
+    pol = hl.fit(root / "train.json", seed=0, window=5, k=3, rule="robust", m=4)
+    path = root / "policy.json"
+    path.write_text(json.dumps(pol))
+    return path, d["objects"]
+
+
+def test_the_cost_table_is_the_single_env_episode_with_the_neighbours_hold(fitted_robust):
+    """An entry of the cost table recomputed in a plain single env, step by step: the object's approach action
+    until the policy's step on its own approach trace, its neighbour's hold action from then on."""
+    from impedance_envs.registry import composite_score
+
+    path, objs = fitted_robust
+    d = json.loads(path.read_text())
+    nbr, cost = np.asarray(d["table"]["neighbours"]), np.array(d["table"]["costs"], dtype=float)
+    assert nbr.shape == (24, 4) and np.all(nbr[:, 0] == np.arange(24))
+    i, r = next((i, r) for i in range(24) for r in (3, 2, 1) if np.isfinite(cost[i, r]) and nbr[i, r] != i)
+    a1 = np.asarray(objs[i]["schedule"]["action1"], dtype=np.float32)
+    a2 = np.asarray(objs[nbr[i, r]]["schedule"]["action2"], dtype=np.float32)
+    env = gym.make(hl.ENV)
+    obs, _ = env.reset(seed=objs[i]["seed"])
+    trace, step, done = [obs], 0, False
+    while not done:
+        obs, _, term, trunc, info = env.step(a1)
+        trace.append(obs)
+        done = term or trunc
+    start = hl.policy_step(np.stack(trace), d["detector"]["threshold"], d["window"])
+    assert start is not None and start > hl.DETECT_FROM
+    env.reset(seed=objs[i]["seed"])
+    done = False
+    while not done:
+        _, _, term, trunc, info = env.step(a2 if step >= start else a1)
+        step += 1
+        done = term or trunc
+    m = {k: float(v) for k, v in info["metrics"].items()}
+    assert cost[i, r] == pytest.approx(composite_score(hl.ENV, m), abs=1e-12)
+
+
+def test_the_robust_hold_is_the_choice_among_the_nearest_and_files_are_checked(fitted_robust, tmp_path):
+    path, _ = fitted_robust
+    policy = hl.HoldLookupPolicy(path)
+    d = policy.d
+    trace, actions, _ = _play(policy, 12_600_000)
+    c = hl.detected_step(trace, d["detector"]["threshold"])
+    start = c + 1 + d["window"]
+    est = hl.mlp_predict(d["mlp"], hl.window_features(trace, c, d["window"], policy.period, policy.force_per_amp))[0]
+    near = np.argsort(np.linalg.norm(np.asarray(d["table"]["keys"]) - est, axis=1), kind="stable")[:d["k"]]
+    j = hl.robust_choice(near, np.asarray(d["table"]["neighbours"]), np.array(d["table"]["costs"], dtype=float))
+    hold = np.asarray(d["table"]["holds"][j], dtype=np.float32)
+    np.testing.assert_array_equal(actions[start:], np.tile(hold, (len(actions) - start, 1)))
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps({**d, "rule": "median"}))
+    with pytest.raises(ValueError, match="rule must be one of"):
+        hl.load_fitted(p)
+    p.write_text(json.dumps({**d, "table": {**d["table"], "costs": d["table"]["costs"][:3]}}))
+    with pytest.raises(ValueError, match="table.costs must be"):
+        hl.load_fitted(p)
