@@ -89,7 +89,8 @@ def test_compiled_option_is_validated():
 
 def _vector_vs_single(vec_cls, env_cls, kw, n=3, steps=700, seed=10):
     """Step the batched env and n single envs (gymnasium's NEXT_STEP autoreset done by hand) with the same
-    random actions; every observation, reward, flag and reward term must agree. Returns the episode ends seen."""
+    random actions; every observation, reward, flag, reward term and info entry both have must agree. Returns the
+    episode ends seen."""
     venv = vec_cls(n, **kw)
     singles = [env_cls(**kw) for _ in range(n)]
     obs, _ = venv.reset(seed=seed)
@@ -113,6 +114,10 @@ def _vector_vs_single(vec_cls, env_cls, kw, n=3, steps=700, seed=10):
             assert (r[i], te[i], tr[i]) == (ri, tei, tri)
             for key in (k for k in ii if k.startswith("reward_")):
                 assert info[f"_{key}"][i] and info[key][i] == ii[key]
+            if ii:  # the single env's info holds the kernel's FINISH_INFO entries, equal to the batched env's
+                assert set(env_cls.FINISH_INFO) <= set(ii)
+                for key in (k for k in ii if k != "metrics" and k in info):
+                    np.testing.assert_array_equal(info[key][i], ii[key], err_msg=key)
             if "metrics" in ii:
                 assert info["_metrics"][i] and info["metrics"]["success"][i] == ii["metrics"]["success"]
     return ends

@@ -63,15 +63,24 @@ def _action_vector(n: int, h_max: tuple[float, float], control_period: float, fr
     return e
 
 
-def _action_floats(action) -> tuple[float, float, float]:
+#: the dtypes of :func:`_action_floats`' fast path (native float32 and float64; any other takes the full check)
+_F32, _F64 = np.dtype(np.float32), np.dtype(np.float64)
+#: the observation arrays of the single envs (a fresh one per step: the caller may keep it)
+OBS_DTYPE = _F32
+
+
+def _action_floats(action) -> tuple[float, float, float] | list[float]:
     """The entries of an action checked by :func:`~impedance_envs._validation.check_action` (the policy of the env
-    docstrings: ValueError for a bad one, clipped to the box), as floats. A float32 or float64 array of shape (3,)
-    inside the box, the common case, is taken as is without numpy's per-call overhead (check_action would return
-    it unchanged)."""
-    if type(action) is np.ndarray and action.shape == (3,) and action.dtype.char in "fd":
-        a0, a1, a2 = action.tolist()
-        if -1.0 <= a0 <= 1.0 and -1.0 <= a1 <= 1.0 and -1.0 <= a2 <= 1.0:  # False for NaN
-            return a0, a1, a2
+    docstrings: ValueError for a bad one, clipped to the box), as three floats. A native float32 or float64 array
+    of shape (3,) inside the box, the common case, is taken as is without numpy's per-call overhead (check_action
+    would return it unchanged; its ``tolist`` gives the same floats)."""
+    if type(action) is np.ndarray and action.shape == (3,):
+        dtype = action.dtype
+        if dtype is _F32 or dtype is _F64:  # the singletons: an equal dtype object that is not takes the check
+            values = action.tolist()
+            a0, a1, a2 = values
+            if -1.0 <= a0 <= 1.0 and -1.0 <= a1 <= 1.0 and -1.0 <= a2 <= 1.0:  # False for NaN
+                return values
     a0, a1, a2 = (float(v) for v in check_action(action, (3,), labels=ACTION_NAMES).tolist())
     return a0, a1, a2
 
@@ -130,9 +139,17 @@ class _RccEnv(gym.Env):
         return _action_vector(n, self.h_max, self.params.control_period, self.frame_skip, n_steps)
 
     def _reset_schedule(self) -> None:
-        """Start of an episode: step count 0, H = 0 and the normal corner at its top (a2 = +1)."""
+        """Start of an episode (its environment set): step count 0, H = 0 and the normal corner at its top
+        (a2 = +1), and the episode's bound for ``stability_violation`` (:meth:`_take_episode_bound`)."""
         e = self._e
         e[[K.E_STEP, K.E_H_N, K.E_H_T, K.E_CORNER, K.E_A2]] = (0, 0.0, 0.0, 2 * math.pi * CORNER_RANGE_HZ[1], 1.0)
+        self._take_episode_bound()
+
+    def _take_episode_bound(self) -> None:
+        """``_step_bound``: :meth:`_episode_bound` of :meth:`_actual_stiffness`, which every step's
+        ``stability_violation`` compares H with (:meth:`_violation`'s comparison; the batched env reads it per
+        row), taken once the environment is set (construction and reset) instead of per step."""
+        self._step_bound = self._episode_bound(self._actual_stiffness())
 
     # the applied schedule, kept in the env vector of the compiled step
     step_count = property(lambda self: int(self._e[K.E_STEP]), doc="Steps taken in this episode.")
@@ -180,8 +197,9 @@ class _RccEnv(gym.Env):
         return self._ep_bound
 
     def _violation(self, actual_stiffness: tuple[float, float], h_n: float, h_t: float) -> bool:
-        """``info["stability_violation"]``: H = (h_n, h_t) exceeds the bound of the actual environment (the
-        batched env compares the same way, :meth:`_episode_bound` per row)."""
+        """``info["stability_violation"]``: H = (h_n, h_t) exceeds the bound of the actual environment (the steps
+        of the single and the batched env compare the same way with the episode's ``_step_bound``,
+        :meth:`_take_episode_bound`)."""
         bn, bt = self._episode_bound(actual_stiffness)
         return h_n > bn or h_t > bt
 

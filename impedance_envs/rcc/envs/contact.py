@@ -13,6 +13,7 @@ from impedance_envs._validation import check_number, check_options
 from impedance_envs.rcc import control as C
 from impedance_envs.rcc.envs import kernel as K
 from impedance_envs.rcc.envs.base import (
+    OBS_DTYPE,
     PROJECTION_MARGIN,
     _action_floats,
     _add_box,
@@ -131,6 +132,7 @@ class RccContactEnv(_RccEnv):
         self._e = self._new_vector(K.N_CONTACT, self.n_steps)
         self._e[[K.C_SPEED, K.C_CMD_MAX]] = self.APPROACH_SPEED, self.COMMAND_MAX
         self._hist = np.zeros(self.n_steps + 1)
+        self._take_episode_bound()
 
     target_force = property(lambda self: float(self._e[K.C_F]),
                             lambda self, v: self._e.__setitem__(K.C_F, v), doc="F* of the episode [N].")
@@ -175,13 +177,13 @@ class RccContactEnv(_RccEnv):
         self.sim.reset()
         self._reset_schedule()
         self._e[[K.C_F_PREV, K.C_CONTACT, K.C_SEPARATIONS, K.C_N_HIST]] = 0.0
-        obs = np.empty(12, dtype=np.float32)
+        obs = np.empty(12, OBS_DTYPE)
         K.contact_observe(self.sim.address_row, self._e, obs)
         return obs, {"diverged": False}
 
     def step(self, action):
         a0, a1, a2 = _action_floats(action)
-        obs = np.empty(12, dtype=np.float32)
+        obs = np.empty(12, OBS_DTYPE)
         sim = self.sim
         if sim.compiled and sim._env_kind != ENV_PYTHON:  # one compiled call: action, periods, the rest
             out = K.contact_step(sim._ptr, self._e, self._hist, a0, a1, a2, obs)
@@ -198,23 +200,30 @@ class RccContactEnv(_RccEnv):
 
     def _finish_step(self):
         """The rest of :meth:`step` once the periods ran: (obs, reward, terminated, truncated, info)."""
-        obs = np.empty(12, dtype=np.float32)
+        obs = np.empty(12, OBS_DTYPE)
         return self._outputs(K.contact_finish(self.sim._ptr, self._e, self._hist, obs), obs)
 
     def _outputs(self, out: tuple, obs: np.ndarray):
         """(obs, reward, terminated, truncated, info) of a step from what :func:`.kernel.contact_finish` returned
         (the step's bookkeeping, the reward terms but ``reward_success``, and the observation; class docstring,
         ## Rewards). Contact is read from the wall's force law: the sensor reading is filtered and includes the
-        tool's inertial force. A diverged step pays only the divergence (and a missed success)."""
+        tool's inertial force. A diverged step pays only the divergence (and a missed success).
+
+        The info is one dict literal (the hot path of every step): the ``FINISH_INFO`` entries in its order, then
+        ``reward_success``, ``stability_bound``, ``stability_violation`` and, at the end, ``metrics``."""
         fn, diverged, truncated, r_force, r_chat, r_sep, r_div, h_n, h_t, n = out
         if n >= len(self._hist):
             self._hist = self._grown(self._hist, n)
-        metrics = self._metrics(diverged) if diverged or truncated else None
-        r_succ = -self.SUCCESS_WEIGHT if truncated and not metrics["success"] else 0.0
-        info = {key: out[i] for key, i in self.FINISH_INFO.items()}
-        info.update(reward_success=r_succ, stability_bound=self._bound,
-                    stability_violation=self._violation(self._actual_stiffness(), h_n, h_t))
-        if metrics is not None:
+        bn, bt = self._step_bound
+        info = {"reward_force": r_force, "reward_chatter": r_chat, "reward_separation": r_sep,
+                "reward_diverged": r_div, "diverged": diverged, "contact_force": fn, "h_n": h_n, "h_t": h_t,
+                "reward_success": 0.0, "stability_bound": self._bound,
+                "stability_violation": h_n > bn or h_t > bt}  # _violation with the episode's bound
+        r_succ = 0.0
+        if diverged or truncated:
+            metrics = self._metrics(diverged)
+            if truncated and not metrics["success"]:
+                info["reward_success"] = r_succ = -self.SUCCESS_WEIGHT
             info["metrics"] = metrics
         return obs, self._reward(r_force, r_chat, r_sep, r_succ, r_div), diverged, truncated, info
 

@@ -15,6 +15,7 @@ from impedance_envs.rcc import control as C
 from impedance_envs.rcc.deburr import DeburrParams, DeburrProcess, part_from_options, random_part
 from impedance_envs.rcc.envs import kernel as K
 from impedance_envs.rcc.envs.base import (
+    OBS_DTYPE,
     PROJECTION_MARGIN,
     _action_floats,
     _add_box,
@@ -163,6 +164,7 @@ class RccDeburrEnv(_RccEnv):
         self._e = e
         self._hist = np.zeros(self.max_steps + 1)
         self._scratch = np.zeros(len(self.process.x))
+        self._take_episode_bound()
 
     @property
     def _forces(self) -> np.ndarray:
@@ -194,13 +196,13 @@ class RccDeburrEnv(_RccEnv):
         self.sim.reset()
         self._reset_schedule()
         self._e[[K.D_FINAL, K.D_STALLS_SEEN, K.D_N_HIST, K.D_W_MIN]] = (0, 0, 0, 1.0)
-        obs = np.empty(12, dtype=np.float32)
+        obs = np.empty(12, OBS_DTYPE)
         K.deburr_observe(self.sim.address_row, self._e, obs)
         return obs, {"diverged": False}
 
     def step(self, action):
         a0, a1, a2 = _action_floats(action)
-        obs = np.empty(12, dtype=np.float32)
+        obs = np.empty(12, OBS_DTYPE)
         sim = self.sim
         if sim.compiled and sim._env_kind != ENV_PYTHON:  # one compiled call: action, periods, the rest
             out = K.deburr_step(sim._ptr, self._e, self._hist, self._scratch, a0, a1, a2, obs)
@@ -217,21 +219,25 @@ class RccDeburrEnv(_RccEnv):
 
     def _finish_step(self):
         """The rest of :meth:`step` once the periods ran: (obs, reward, terminated, truncated, info)."""
-        obs = np.empty(12, dtype=np.float32)
+        obs = np.empty(12, OBS_DTYPE)
         return self._outputs(K.deburr_finish(self.sim._ptr, self._e, self._hist, self._scratch, obs), obs)
 
     def _outputs(self, out: tuple, obs: np.ndarray):
         """(obs, reward, terminated, truncated, info) of a step from what :func:`.kernel.deburr_finish` returned:
         the reward and its terms (class docstring, ## Rewards), having consumed what the step finished (the
         profile cells now behind the wheel's rear edge at its furthest, all remaining cells once the pass is
-        complete, and the new stalls), and the observation."""
+        complete, and the new stalls), and the observation.
+
+        The info is one dict literal (the hot path of every step): the ``FINISH_INFO`` entries in its order, then
+        ``stability_bound``, ``stability_violation`` and, at the end, ``metrics``."""
         reward, diverged, completed, truncated, stalled, surf, r_stall, r_force, r_div, h_n, h_t, n = out
         if n >= len(self._hist):
             self._hist = self._grown(self._hist, n)
+        bn, bt = self._step_bound
         terminated = diverged or completed
-        info = {key: out[i] for key, i in self.FINISH_INFO.items()}
-        info.update(stability_bound=self._bound,
-                    stability_violation=self._violation(self._actual_stiffness(), h_n, h_t))
+        info = {"reward_surface": surf, "reward_stall": r_stall, "reward_force": r_force, "reward_diverged": r_div,
+                "diverged": diverged, "stalled": stalled, "h_n": h_n, "h_t": h_t, "stability_bound": self._bound,
+                "stability_violation": h_n > bn or h_t > bt}  # _violation with the episode's bound
         if terminated or truncated:
             info["metrics"] = self._metrics(completed, diverged)
         return obs, reward, terminated, truncated, info

@@ -149,7 +149,7 @@ class _RccVectorEnv(VectorEnv):
         env = self.envs[i]
         obs, info = env.reset(seed=seed, options=options)
         self._bind_env(i)
-        self._episode_bounds[i] = env._episode_bound(env._actual_stiffness())
+        self._episode_bounds[i] = env._step_bound  # the episode's bound, taken by the reset
         self._needs_reset[i] = False
         return obs, info
 
