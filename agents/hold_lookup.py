@@ -13,12 +13,14 @@ the detection time), a small MLP estimates the object's centred parameters (log 
 from them, and the hold action -- applied from the next step to the episode's end -- is chosen among the ``k``
 nearest training objects in those parameters by the ``rule``: ``mean``, the mean of their hold actions (recipe
 HL2048); ``robust``, the one of their hold actions with the least mean composite over those ``k`` objects
-(:func:`robust_choice`), read from a cost table made at fit time (:func:`cost_table`: each training object played
-with each of its ``m`` nearest training objects' hold actions, switched where the policy switches). The table's
-hold actions are the hold oracle's (``agents/zoo/GripperGrasp-v0/probes/hold_oracle.py``: a constant hold per
-training object, searched on that very object; ``probes/policy_step_holds.py``: the same with the switch at the
-policy's step); the MLP is fitted on the training objects' true parameters. Nothing privileged is used at play time: the
-policy sees the env's observations only. The probes that led here: the zoo README, "What it takes to get there".
+(:func:`robust_choice`; recipe HLR5); ``wide``, the same among their hold actions and those of every training object
+in their cost-table rows. The composites are read from a cost table made at fit time (:func:`cost_table`: each
+training object played with each of its ``m`` nearest training objects' hold actions, switched where the policy
+switches). The table's hold actions are the hold oracle's (``agents/zoo/GripperGrasp-v0/probes/hold_oracle.py``: a
+constant hold per training object, searched on that very object; ``probes/policy_step_holds.py``: the same with the
+switch at the policy's step); the MLP is fitted on the training objects' true parameters. Nothing privileged is used
+at play time: the policy sees the env's observations only. The probes that led here: the zoo README, "What it takes
+to get there".
 
 The fitted policy is one JSON file (``kind: hold_lookup``): what :class:`HoldLookupPolicy` plays and
 ``eval.compare --policies <file>`` loads.
@@ -49,7 +51,7 @@ OBS_POSITION_SCALE, OBS_CURRENT_SCALE = 0.03175, 8.0  # the Grasp observation's 
 #: detections start here (the approach's first steps move the fingers with large currents)
 DETECT_FROM = 20
 #: the hold rules (module docstring)
-RULES = ("mean", "robust")
+RULES = ("mean", "robust", "wide")
 #: the approach the hold-oracle training files were searched after: recipe LB384G1 seed 0 (the zoo's model.zip)
 APPROACH_MODEL = "agents/zoo/GripperGrasp-v0/report/models/s0/final.zip"
 
@@ -156,19 +158,21 @@ def cost_table(seeds: list[int], approach: np.ndarray, holds: np.ndarray, keys: 
     return nbr, cost
 
 
-def robust_choice(near: np.ndarray, nbr: np.ndarray, cost: np.ndarray) -> int:
-    """The training object among ``near`` (nearest first) whose hold action has the least mean cost over the
-    objects of ``near`` whose row of the cost table holds it, where at least half of them do; the nearest one if
-    none qualifies (ties: the nearer)."""
-    best, best_j = np.inf, int(near[0])
-    for j in near:
-        vals = []
-        for i in near:
-            r = np.flatnonzero(nbr[i] == j)
-            if r.size and np.isfinite(cost[i, r[0]]):
-                vals.append(cost[i, r[0]])
-        if 2 * len(vals) >= len(near) and np.mean(vals) < best:
-            best, best_j = float(np.mean(vals)), int(j)
+def robust_choice(near: np.ndarray, nbr: np.ndarray, cost: np.ndarray, wide: bool = False) -> int:
+    """The training object among the candidates whose hold action has the least mean cost over the objects of
+    ``near`` (nearest first) whose row of the cost table holds it (ties: the earlier candidate). Rule ``robust``:
+    the candidates are ``near`` itself and need a cost on at least half of them; rule ``wide`` (``wide``): also
+    every other training object in their rows (in index order), and a candidate needs a cost on all of them. The
+    nearest one if none qualifies."""
+    near = [int(j) for j in near]
+    rows = [{int(j): r for r, j in enumerate(nbr[i])} for i in near]
+    candidates = near + (sorted({int(j) for i in near for j in nbr[i]} - set(near)) if wide else [])
+    best, best_j = np.inf, near[0]
+    for j in candidates:
+        vals = [cost[i, row[j]] for i, row in zip(near, rows, strict=True) if j in row and np.isfinite(cost[i, row[j]])]
+        enough = len(vals) == len(near) if wide else 2 * len(vals) >= len(near)
+        if enough and np.mean(vals) < best:
+            best, best_j = float(np.mean(vals)), j
     return best_j
 
 
@@ -242,7 +246,7 @@ class HoldLookupPolicy:
         self.table_keys = np.asarray(d["table"]["keys"])
         self.table_holds = np.asarray(d["table"]["holds"])
         self.rule = d.get("rule", "mean")  # the files of recipe HL2048 have no rule field: the mean
-        if self.rule == "robust":
+        if self.rule in ("robust", "wide"):
             self.neighbours = np.asarray(d["table"]["neighbours"])
             self.costs = np.array(d["table"]["costs"], dtype=float)  # JSON nulls (never held) become NaN
         self.begin_episode(None, None)
@@ -280,9 +284,10 @@ class HoldLookupPolicy:
             trace = np.stack(self.history)
             q = window_features(trace, self.detected - 1, w, self.period, self.force_per_amp)
             est = mlp_predict(d["mlp"], q)[0]
-            if self.rule == "robust":
+            if self.rule in ("robust", "wide"):
                 near = np.argsort(np.linalg.norm(self.table_keys - est, axis=1), kind="stable")[:d["k"]]
-                self.hold = self.table_holds[robust_choice(near, self.neighbours, self.costs)].astype(np.float32)
+                j = robust_choice(near, self.neighbours, self.costs, wide=self.rule == "wide")
+                self.hold = self.table_holds[j].astype(np.float32)
             else:
                 near = np.argsort(np.linalg.norm(self.table_keys - est, axis=1))[:d["k"]]
                 self.hold = self.table_holds[near].mean(axis=0).astype(np.float32)
@@ -310,11 +315,11 @@ def load_fitted(path: Path) -> dict:
     rule = d.get("rule", "mean")
     if rule not in RULES:
         raise ValueError(f"{path}: rule must be one of {RULES}, got {rule!r}")
-    if rule == "robust":
+    if rule in ("robust", "wide"):
         for key in ("neighbours", "costs"):
             a = np.asarray(d["table"].get(key), dtype=float)
             if a.ndim != 2 or a.shape[0] != len(keys):
-                raise ValueError(f"{path}: table.{key} must be a list of one row per table entry (rule 'robust')")
+                raise ValueError(f"{path}: table.{key} must be a list of one row per table entry (rule {rule!r})")
     return d
 
 
@@ -323,7 +328,7 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
     """Fit a ``hold_lookup`` policy on hold-oracle training files (``hold_lookup.py --train N [--first-seed F]``:
     per object its seed and the schedule, approach ``action1`` and hold ``action2``; several files are joined):
     the approach episodes replayed (one batched env), the detection and window features per object, the MLP on
-    the true parameters, the table of (true parameters, hold action); for ``rule`` ``robust`` also the cost table
+    the true parameters, the table of (true parameters, hold action); for ``rule`` ``robust`` or ``wide`` the cost table
     of each object's ``m`` nearest (:func:`cost_table`; minutes)."""
     if rule not in RULES:
         raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
@@ -351,7 +356,7 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
     mlp = fit_mlp(x, y, seed)
     holds = [o["schedule"]["action2"] for o in objs]
     table = {"keys": labels.tolist(), "holds": holds}
-    if rule == "robust":
+    if rule in ("robust", "wide"):
         steps = [policy_step(trace[o], threshold, window) for o in range(len(seeds))]
         nbr, cost = cost_table(seeds, first, np.asarray(holds), labels, steps, m, period)
         table.update(neighbours=nbr.tolist(), costs=[[None if np.isnan(v) else float(v) for v in r] for r in cost])
@@ -380,10 +385,10 @@ class Args:
     """training objects whose hold actions are averaged"""
     threshold: float = 0.055
     """the detector's current threshold (observation units)"""
-    rule: Literal["mean", "robust"] = "mean"
-    """how the hold is chosen among the k nearest: their mean, or the one doing best on them (module docstring)"""
+    rule: Literal["mean", "robust", "wide"] = "mean"
+    """how the hold is chosen among the k nearest: their mean, or the action doing best on them (module docstring)"""
     m: Annotated[int, at_least(1)] = 24
-    """rule robust: the neighbours per training object in the cost table"""
+    """rules robust and wide: the neighbours per training object in the cost table"""
 
 
 def run(a: Args) -> None:

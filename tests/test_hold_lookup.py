@@ -104,7 +104,7 @@ def test_bad_files_are_refused_naming_the_field(fitted, tmp_path):
 def test_robust_choice_takes_the_action_best_on_the_neighbours():
     """A hand-made table of three objects (rows: an object's neighbours and its cost with their hold actions):
     object 2's action has the least mean cost over the three; one whose row misses it from more than half of
-    them is not a candidate; with no candidate the nearest wins."""
+    them is not a candidate; with no candidate the nearest wins; rule wide looks beyond the nearest."""
     nbr = np.array([[0, 1, 2], [1, 0, 2], [2, 1, 0]])
     cost = np.array([[3.0, 2.0, 1.0], [3.0, 3.0, 1.5], [1.0, 0.5, 4.0]])
     # mean over i of cost(i, j): j=0: (3 + 3 + 4)/3, j=1: (2 + 3 + 0.5)/3, j=2: (1 + 1.5 + 1)/3
@@ -114,6 +114,12 @@ def test_robust_choice_takes_the_action_best_on_the_neighbours():
     assert hl.robust_choice(np.array([2, 0, 1]), sparse, cost) == 2
     never = np.where(np.arange(3) == 2, np.nan, cost)  # NaN (never held) is not counted: j=2 then has 1 of 3
     assert hl.robust_choice(np.array([0, 1, 2]), nbr, never) == 1  # j=1: (2 + 3 + 0.5)/3 against j=0: (3 + 3)/2
+    # rule wide: object 2 is no neighbour of the estimate, but its action is in the rows of both and does best on
+    # them, (1 + 1.5)/2; without a cost on every one of them it is no candidate
+    assert hl.robust_choice(np.array([1, 0]), nbr, cost, wide=True) == 2
+    gap = cost.copy()
+    gap[1, 2] = np.nan
+    assert hl.robust_choice(np.array([1, 0]), nbr, gap, wide=True) == 1
 
 
 @pytest.fixture(scope="module")

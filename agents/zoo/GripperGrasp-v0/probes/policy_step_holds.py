@@ -3,17 +3,17 @@
     PYTHONPATH=. NUMBA_NUM_THREADS=2 python agents/zoo/GripperGrasp-v0/probes/policy_step_holds.py   # ~10 min
     (after robust_lookup.py, whose cost table gives one of the starts)
 
-``hold_oracle_train2048.json`` searched each training object's hold action together with its switch time (from
-the first agent step after the touch-down, up to 0.25 s later). ``agents.hold_lookup`` switches at its own step,
-the detection plus one plus the window (``robust_lookup.py``, ``switch_steps``): played there, an object's own
+``hold_oracle_train2048.json`` searched each training object's hold action together with its switch time (from the
+first agent step after the touch-down, up to 0.25 s later). ``agents.hold_lookup`` switches at its own step, the
+detection plus one plus the window (``robust_lookup.py``, ``switch_steps``): played there, an object's own
 hold-oracle action scores 2.120 on average against its 1.717 at its own switch, and the best of its 24 neighbours'
 actions 1.868 (``robust_lookup.json``). Here the hold action alone is searched per training object with the switch
-fixed at the policy's step (``eval.oracle.lockstep_cma``: popsize 8, 16 generations, sigma 0.3; starts: its
-hold-oracle action, the best of its neighbours' in ``robust_lookup_costs.npz``, the approach action, the tuned
-action). Privileged, as the hold oracle (a training target). Objects the detector never finds keep their
-hold-oracle schedule (the policy never holds them, but they are neighbours of objects it does). Writes
-``hold_oracle_train2048_policystep.json`` beside this file, in the format of ``hold_oracle_train2048.json``
-(``agents.hold_lookup`` fits on it).
+fixed at the policy's step (recipe HL2048 seed 0's detector and window; ``eval.oracle.lockstep_cma``: popsize 8, 16
+generations, sigma 0.3; starts: its hold-oracle action, the best of its neighbours' in ``robust_lookup_costs.npz``,
+the approach action, the tuned action). Privileged, as the hold oracle (a training target). Objects the detector
+never finds keep their hold-oracle schedule (the policy never holds them, but they are neighbours of objects it
+does). Writes ``hold_oracle_train2048_policystep.json`` beside this file, in the format of
+``hold_oracle_train2048.json`` (``agents.hold_lookup`` fits on it).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from eval.oracle import lockstep_cma  # noqa: E402
 from eval.tune import env_timing  # noqa: E402
 from hold_oracle import ENV  # noqa: E402
 from impedance_envs.baselines.tuned import tuned_values  # noqa: E402
-from robust_lookup import POLICY, TRAIN, switch_steps, two_phase  # noqa: E402
+from robust_lookup import TRAIN, hl2048_policy, switch_steps, two_phase  # noqa: E402
 
 POPSIZE, GENERATIONS, SIGMA0 = 8, 16, 0.3
 
@@ -43,7 +43,7 @@ POPSIZE, GENERATIONS, SIGMA0 = 8, 16, 0.3
 def main() -> None:
     t0 = time.time()
     period, _ = env_timing(ENV)
-    d = hl.load_fitted(POLICY)
+    d = hl2048_policy()
     objs = [o for o in json.loads(TRAIN.read_text())["objects"] if o["schedule"]["kind"] == "two_phase"]
     seeds = [o["seed"] for o in objs]
     first = np.array([o["schedule"]["action1"] for o in objs], dtype=np.float32)
