@@ -7,7 +7,8 @@ random actions, and reset whenever an episode ends (resets are counted in the ti
 one env at a time; the best of three repeats is reported. The RCC envs run at their default
 frame_skip (2 control periods of 1 ms per step) and, for reference, at frame_skip=1, and batched
 (``gymnasium.make_vec(..., vectorization_mode="vector_entry_point")``, ``--n-envs``, env-steps/s with the
-numba threads available). Writes ``--json`` (with the machine and the load average) and a bar plot beside it,
+numba threads available). InvertedPendulum-v5 is timed again just before each row and the row's ratio is to that
+(``reference_steps_per_s``). Writes ``--json`` (with the machine and the load average) and a bar plot beside it,
 ``<json stem>.png``; ``python -m benchmarks.readme_tables`` renders the README's table from the JSON.
 """
 
@@ -72,19 +73,25 @@ def main(argv: list[str] | None = None) -> None:
 def bench(args: Args, argv: list[str] | None = None) -> None:
     json_path = checked_json_path(args.json)
     load0 = load_average()
-    results = {i: single_env_steps_per_second(i, args.steps) for i in IDS}
-    for i in IDS[1:]:
-        results[f"{i} (frame_skip=1)"] = single_env_steps_per_second(i, args.steps, frame_skip=1)
-    for i in IDS[1:]:
-        for n in args.n_envs:
-            if n < 1:
-                raise UsageError(f"--n-envs: batch sizes must be >= 1, got {n}")
-            results[f"{i} ({n} batched, env-steps/s)"] = batched_env_steps_per_second(i, n, args.steps)
-    ref = results[IDS[0]]
-    print(f"{'env':50s} {'steps/s':>10s} {'vs InvertedPendulum-v5':>24s}")
-    for i, v in results.items():
-        print(f"{i:50s} {v:10.0f} {v / ref:23.2f}x")
-    rows = [dict(env=i, steps_per_s=v, vs_inverted_pendulum=v / ref) for i, v in results.items()]
+    for n in args.n_envs:
+        if n < 1:
+            raise UsageError(f"--n-envs: batch sizes must be >= 1, got {n}")
+    runs = [(i, lambda i=i: single_env_steps_per_second(i, args.steps)) for i in IDS[1:]]
+    runs += [(f"{i} (frame_skip=1)", lambda i=i: single_env_steps_per_second(i, args.steps, frame_skip=1))
+             for i in IDS[1:]]
+    runs += [(f"{i} ({n} batched, env-steps/s)", lambda i=i, n=n: batched_env_steps_per_second(i, n, args.steps))
+             for i in IDS[1:] for n in args.n_envs]
+    ref = single_env_steps_per_second(IDS[0], args.steps)
+    rows = [dict(env=IDS[0], steps_per_s=ref, vs_inverted_pendulum=1.0)]
+    print(f"{'env':50s} {'steps/s':>10s} {'vs InvertedPendulum-v5 timed just before':>42s}")
+    print(f"{IDS[0]:50s} {ref:10.0f} {1.0:41.2f}x")
+    for label, run in runs:
+        # the yardstick again just before each row: this host's speed drifts by up to 1.5x within minutes (as in
+        # bench_gripper_envs), so a ratio is only as good as the reference beside it
+        ip = single_env_steps_per_second(IDS[0], args.steps)
+        v = run()
+        print(f"{label:50s} {v:10.0f} {v / ip:41.2f}x  ({ip:,.0f})", flush=True)
+        rows.append(dict(env=label, steps_per_s=v, reference_steps_per_s=ip, vs_inverted_pendulum=v / ip))
     write_results(json_path, command_line("benchmarks.bench_rcc", argv), load0, rows)
     plot(rows, json_path.with_suffix(".png"))
     print(f"wrote {json_path} and {json_path.with_suffix('.png')}")

@@ -75,11 +75,15 @@ def gripper_envs(data: dict) -> str:
 
 
 def rcc(data: dict) -> str:
-    """``benchmarks.bench_rcc``: steps/s of each env and its ratio to InvertedPendulum-v5."""
-    lines = [f"| env | steps/s | vs {IP} |", "| --- | --- | --- |"]
+    """``benchmarks.bench_rcc``: steps/s of each env and its ratio to InvertedPendulum-v5 (timed just before the row,
+    where the JSON has it: its steps/s in brackets)."""
+    beside = any("reference_steps_per_s" in r for r in data["results"])
+    lines = [f"| env | steps/s | vs {IP}{' timed just before it (its steps/s)' if beside else ''} |",
+             "| --- | --- | --- |"]
     for r in data["results"]:
+        ip = f" ({_int(r['reference_steps_per_s'])})" if "reference_steps_per_s" in r else ""
         lines.append(f"| {r['env'].removeprefix('impedance_envs/')} | {_int(r['steps_per_s'])} | "
-                     f"{r['vs_inverted_pendulum']:.2f}x |")
+                     f"{r['vs_inverted_pendulum']:.2f}x{ip} |")
     return "\n".join(lines)
 
 

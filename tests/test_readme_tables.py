@@ -58,6 +58,11 @@ def test_rcc_core_and_training_tables():
          "vs_inverted_pendulum": 59217.0 / 42346.0}]}
     assert rt.rcc(rcc).split("\n")[2:] == ["| InvertedPendulum-v5 | 42,346 | 1.00x |",
                                            "| RccContact-v0 (frame_skip=1) | 59,217 | 1.40x |"]
+    rcc["results"][1].update(reference_steps_per_s=30000.0, vs_inverted_pendulum=59217.0 / 30000.0)
+    beside = rt.rcc(rcc).split("\n")
+    assert beside[0] == "| env | steps/s | vs InvertedPendulum-v5 timed just before it (its steps/s) |"
+    assert beside[2:] == ["| InvertedPendulum-v5 | 42,346 | 1.00x |",
+                          "| RccContact-v0 (frame_skip=1) | 59,217 | 1.97x (30,000) |"]
     core = {"results": [
         {"case": "Fig. 5a (a = 0)", "solver": "compiled RK4, h = 5 us", "default_step": True, "wall_s": 8.4e-3,
          "sim_per_wall": 29.76, "peak_error": 3e-6, "vs_scipy_matched": 52.6, "vs_scipy_matched_rtol": "1e-07",
@@ -111,3 +116,4 @@ def test_bench_rcc_writes_the_json_and_plot_it_renders_from(tmp_path):
                                                        "impedance_envs/RccDeburr-v0"]
     assert path.with_suffix(".png").stat().st_size > 1000
     assert rt.render("rcc", data).split("\n")[5].startswith("| RccContact-v0 | ")
+    assert all(r["vs_inverted_pendulum"] == r["steps_per_s"] / r["reference_steps_per_s"] for r in data["results"][1:])
