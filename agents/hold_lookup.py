@@ -323,6 +323,17 @@ def load_fitted(path: Path) -> dict:
     return d
 
 
+def training_objects(files: list[Path]) -> tuple[list[dict], list[int], np.ndarray, np.ndarray]:
+    """The hold-oracle training files' objects with a hold (schedule kind ``two_phase``; several files joined): the
+    objects, their reset seeds, approach actions (float32, as a policy hands them to the env) and hold actions."""
+    objs = [o for f in files for o in json.loads(Path(f).read_text())["objects"]
+            if o["schedule"]["kind"] == "two_phase"]
+    if len({o["seed"] for o in objs}) != len(objs):
+        raise ValueError(f"training files {[str(f) for f in files]}: a reset seed appears twice")
+    return (objs, [o["seed"] for o in objs], np.array([o["schedule"]["action1"] for o in objs], dtype=np.float32),
+            np.array([o["schedule"]["action2"] for o in objs]))
+
+
 def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, threshold: float = 0.055,
         rule: str = "mean", m: int = 24) -> dict:
     """Fit a ``hold_lookup`` policy on hold-oracle training files (``hold_lookup.py --train N [--first-seed F]``:
@@ -335,11 +346,7 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
     from eval.tune import env_timing
 
     files = [Path(train_json)] if isinstance(train_json, (str, Path)) else [Path(f) for f in train_json]
-    objs = [o for f in files for o in json.loads(f.read_text())["objects"] if o["schedule"]["kind"] == "two_phase"]
-    if len({o["seed"] for o in objs}) != len(objs):
-        raise ValueError(f"training files {[str(f) for f in files]}: a reset seed appears twice")
-    seeds = [o["seed"] for o in objs]
-    first = np.array([o["schedule"]["action1"] for o in objs], dtype=np.float32)
+    objs, seeds, first, _ = training_objects(files)
     period, _ = env_timing(ENV)
     force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
     trace = constant_action_traces(seeds, first)
@@ -354,7 +361,7 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
             used.append(o)
     x, y = np.array(xs), np.array(ys)
     mlp = fit_mlp(x, y, seed)
-    holds = [o["schedule"]["action2"] for o in objs]
+    holds = [o["schedule"]["action2"] for o in objs]  # as the files hold them (the JSON's table)
     table = {"keys": labels.tolist(), "holds": holds}
     if rule in ("robust", "wide"):
         steps = [policy_step(trace[o], threshold, window) for o in range(len(seeds))]

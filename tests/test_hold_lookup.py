@@ -18,17 +18,21 @@ ZOO = Path(__file__).resolve().parents[1] / "agents" / "zoo" / "GripperGrasp-v0"
 TRAIN = ZOO / "probes" / "hold_oracle_train512.json"
 
 
-@pytest.fixture(scope="module")
-def fitted(tmp_path_factory):
-    """A policy fitted on 24 of the committed hold-oracle training objects (fast; the numbers do not matter)."""
+def _fit_24(tmp_path_factory, **kw):
+    """A policy fitted on 24 of the committed hold-oracle training objects (fast; the numbers do not matter):
+    (its JSON's path, the 24 objects)."""
     d = json.loads(TRAIN.read_text())
     d["objects"] = [o for o in d["objects"] if o["schedule"]["kind"] == "two_phase"][:24]
     root = tmp_path_factory.mktemp("hl")
     (root / "train.json").write_text(json.dumps(d))
-    pol = hl.fit(root / "train.json", seed=0, window=5, k=3)
     path = root / "policy.json"
-    path.write_text(json.dumps(pol))
-    return path
+    path.write_text(json.dumps(hl.fit(root / "train.json", seed=0, window=5, k=3, **kw)))
+    return path, d["objects"]
+
+
+@pytest.fixture(scope="module")
+def fitted(tmp_path_factory):
+    return _fit_24(tmp_path_factory)[0]
 
 
 def _play(policy, seed):
@@ -124,15 +128,8 @@ def test_robust_choice_takes_the_action_best_on_the_neighbours():
 
 @pytest.fixture(scope="module")
 def fitted_robust(tmp_path_factory):
-    """The fixture's 24 objects with the robust rule and a cost table of 4 neighbours each."""
-    d = json.loads(TRAIN.read_text())
-    d["objects"] = [o for o in d["objects"] if o["schedule"]["kind"] == "two_phase"][:24]
-    root = tmp_path_factory.mktemp("hlr")
-    (root / "train.json").write_text(json.dumps(d))
-    pol = hl.fit(root / "train.json", seed=0, window=5, k=3, rule="robust", m=4)
-    path = root / "policy.json"
-    path.write_text(json.dumps(pol))
-    return path, d["objects"]
+    """The same 24 objects with the robust rule and a cost table of 4 neighbours each."""
+    return _fit_24(tmp_path_factory, rule="robust", m=4)
 
 
 def test_the_cost_table_is_the_single_env_episode_with_the_neighbours_hold(fitted_robust):

@@ -58,10 +58,7 @@ def main() -> None:
     period, _ = env_timing(ENV)
     d = hl.load_fitted(POLICY)
     force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
-    objs = [o for o in json.loads(TRAIN.read_text())["objects"] if o["schedule"]["kind"] == "two_phase"]
-    seeds = [o["seed"] for o in objs]
-    first = np.array([o["schedule"]["action1"] for o in objs], dtype=np.float32)
-    holds = np.array([o["schedule"]["action2"] for o in objs])
+    objs, seeds, first, holds = hl.training_objects([TRAIN])
     true = hl.object_parameters(seeds)
     trace = hl.constant_action_traces(seeds, first)
     steps = switch_steps(trace, d)

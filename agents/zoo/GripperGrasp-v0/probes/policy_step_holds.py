@@ -44,10 +44,7 @@ def main() -> None:
     t0 = time.time()
     period, _ = env_timing(ENV)
     d = hl2048_policy()
-    objs = [o for o in json.loads(TRAIN.read_text())["objects"] if o["schedule"]["kind"] == "two_phase"]
-    seeds = [o["seed"] for o in objs]
-    first = np.array([o["schedule"]["action1"] for o in objs], dtype=np.float32)
-    holds = np.array([o["schedule"]["action2"] for o in objs])
+    objs, seeds, first, holds = hl.training_objects([TRAIN])
     steps = switch_steps(hl.constant_action_traces(seeds, first), d)
     costs = np.load(HERE / "robust_lookup_costs.npz")
     assert list(costs["seeds"]) == seeds

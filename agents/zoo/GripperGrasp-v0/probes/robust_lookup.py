@@ -77,10 +77,7 @@ def main(argv=None) -> None:
     t0 = time.time()
     period, _ = env_timing(ENV)
     d = hl2048_policy()
-    objs = [o for o in json.loads(train.read_text())["objects"] if o["schedule"]["kind"] == "two_phase"]
-    seeds = [o["seed"] for o in objs]
-    first = np.array([o["schedule"]["action1"] for o in objs], dtype=np.float32)
-    holds = np.array([o["schedule"]["action2"] for o in objs])
+    objs, seeds, first, holds = hl.training_objects([train])
     keys = hl.object_parameters(seeds)
     assert np.allclose(keys, np.asarray(d["table"]["keys"]))  # the policy's objects (its MLP is used below)
     assert train != TRAIN or np.allclose(holds, np.asarray(d["table"]["holds"]))
