@@ -50,8 +50,8 @@ TARGET_ENTRY = 18
 OBS_POSITION_SCALE, OBS_CURRENT_SCALE = 0.03175, 8.0  # the Grasp observation's scales [m], [A]
 #: detections start here (the approach's first steps move the fingers with large currents)
 DETECT_FROM = 20
-#: the hold rules (module docstring)
-RULES = ("mean", "robust", "wide")
+#: the hold rules (module docstring) and those of them that read a cost table
+RULES, COST_RULES = ("mean", "robust", "wide"), ("robust", "wide")
 #: the approach the hold-oracle training files were searched after: recipe LB384G1 seed 0 (the zoo's model.zip)
 APPROACH_MODEL = "agents/zoo/GripperGrasp-v0/report/models/s0/final.zip"
 
@@ -135,10 +135,10 @@ def policy_step(obs: np.ndarray, threshold: float, window: int) -> int | None:
 
 def cost_table(seeds: list[int], approach: np.ndarray, holds: np.ndarray, keys: np.ndarray, steps: list, m: int,
                period: float) -> tuple[np.ndarray, np.ndarray]:
-    """(neighbours, costs) of the ``robust`` rule: per training object ``i`` its ``m`` nearest training objects in
-    ``keys`` (Euclidean, itself first) and the composite of object ``i`` played with its approach action until
-    ``steps[i]`` and object ``neighbours[i, r]``'s hold action from then on (NaN where ``steps[i]`` is None: the
-    policy never holds it). Both (n, m); one batched env (``eval.tune.evaluate``)."""
+    """(neighbours, costs) of the ``robust`` and ``wide`` rules: per training object ``i`` its ``m`` nearest
+    training objects in ``keys`` (Euclidean, itself first) and the composite of object ``i`` played with its
+    approach action until ``steps[i]`` and object ``neighbours[i, r]``'s hold action from then on (NaN where
+    ``steps[i]`` is None: the policy never holds it). Both (n, m); one batched env (``eval.tune.evaluate``)."""
     from eval.tune import evaluate
 
     dist = np.linalg.norm(keys[:, None, :] - keys[None, :, :], axis=2)
@@ -246,7 +246,7 @@ class HoldLookupPolicy:
         self.table_keys = np.asarray(d["table"]["keys"])
         self.table_holds = np.asarray(d["table"]["holds"])
         self.rule = d.get("rule", "mean")  # the files of recipe HL2048 have no rule field: the mean
-        if self.rule in ("robust", "wide"):
+        if self.rule in COST_RULES:
             self.neighbours = np.asarray(d["table"]["neighbours"])
             self.costs = np.array(d["table"]["costs"], dtype=float)  # JSON nulls (never held) become NaN
         self.begin_episode(None, None)
@@ -284,7 +284,7 @@ class HoldLookupPolicy:
             trace = np.stack(self.history)
             q = window_features(trace, self.detected - 1, w, self.period, self.force_per_amp)
             est = mlp_predict(d["mlp"], q)[0]
-            if self.rule in ("robust", "wide"):
+            if self.rule in COST_RULES:
                 near = np.argsort(np.linalg.norm(self.table_keys - est, axis=1), kind="stable")[:d["k"]]
                 j = robust_choice(near, self.neighbours, self.costs, wide=self.rule == "wide")
                 self.hold = self.table_holds[j].astype(np.float32)
@@ -315,7 +315,7 @@ def load_fitted(path: Path) -> dict:
     rule = d.get("rule", "mean")
     if rule not in RULES:
         raise ValueError(f"{path}: rule must be one of {RULES}, got {rule!r}")
-    if rule in ("robust", "wide"):
+    if rule in COST_RULES:
         for key in ("neighbours", "costs"):
             a = np.asarray(d["table"].get(key), dtype=float)
             if a.ndim != 2 or a.shape[0] != len(keys):
@@ -363,7 +363,7 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
     mlp = fit_mlp(x, y, seed)
     holds = [o["schedule"]["action2"] for o in objs]  # as the files hold them (the JSON's table)
     table = {"keys": labels.tolist(), "holds": holds}
-    if rule in ("robust", "wide"):
+    if rule in COST_RULES:
         steps = [policy_step(trace[o], threshold, window) for o in range(len(seeds))]
         nbr, cost = cost_table(seeds, first, np.asarray(holds), labels, steps, m, period)
         table.update(neighbours=nbr.tolist(), costs=[[None if np.isnan(v) else float(v) for v in r] for r in cost])
@@ -389,7 +389,7 @@ class Args:
     window: Annotated[int, at_least(1)] = 20
     """observations after the detection the features are taken from"""
     k: Annotated[int, at_least(1)] = 5
-    """training objects whose hold actions are averaged"""
+    """the nearest training objects the hold is chosen from (rule mean: their hold actions averaged)"""
     threshold: float = 0.055
     """the detector's current threshold (observation units)"""
     rule: Literal["mean", "robust", "wide"] = "mean"
