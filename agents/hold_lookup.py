@@ -133,6 +133,12 @@ def policy_step(obs: np.ndarray, threshold: float, window: int) -> int | None:
     return None if c is None or c + 1 + window >= obs.shape[0] else c + 1 + window
 
 
+def hold_schedule(approach, hold, step: int, period: float) -> dict:
+    """The ``eval.tune`` schedule the policy plays on an object: ``approach`` until ``step``, ``hold`` from it on."""
+    return {"kind": "two_phase", "action1": [float(v) for v in approach], "action2": [float(v) for v in hold],
+            "switch_time": float(step * period)}
+
+
 def cost_table(seeds: list[int], approach: np.ndarray, holds: np.ndarray, keys: np.ndarray, steps: list, m: int,
                period: float) -> tuple[np.ndarray, np.ndarray]:
     """(neighbours, costs) of the ``robust`` and ``wide`` rules: per training object ``i`` its ``m`` nearest
@@ -148,9 +154,7 @@ def cost_table(seeds: list[int], approach: np.ndarray, holds: np.ndarray, keys: 
         if steps[i] is None:
             continue
         for r in range(m):
-            rows.append(({"kind": "two_phase", "action1": [float(v) for v in approach[i]],
-                          "action2": [float(v) for v in holds[nbr[i, r]]], "switch_time": float(steps[i] * period)},
-                         int(s)))
+            rows.append((hold_schedule(approach[i], holds[nbr[i, r]], steps[i], period), int(s)))
             where.append((i, r))
     cost = np.full(nbr.shape, np.nan)
     for (i, r), mtr in zip(where, evaluate(ENV, rows, chunk=2048), strict=True):

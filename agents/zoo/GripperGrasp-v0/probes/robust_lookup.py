@@ -56,9 +56,8 @@ def hl2048_policy() -> dict:
     return hl.fit(TRAIN, seed=0)
 
 
-def two_phase(a1, a2, step: int, period: float) -> dict:
-    return {"kind": "two_phase", "action1": [float(v) for v in a1], "action2": [float(v) for v in a2],
-            "switch_time": float(step * period)}
+#: the schedule the policy plays (one source: agents.hold_lookup)
+two_phase = hl.hold_schedule
 
 
 def switch_steps(trace: np.ndarray, d: dict) -> list[int | None]:
