@@ -14,12 +14,14 @@ wall time.
 The rollouts of a batch of (schedule, seed) rows are shared with :mod:`eval.oracle` (:func:`evaluate`): the
 gripper envs step all rows in one batched env (:class:`~impedance_envs.gripper.envs.base.GripperVectorEnv`), other
 envs loop over one env. A schedule is ``{"kind": "constant", "action": [...]}`` or ``{"kind": "two_phase",
-"action1": [...], "action2": [...], "switch_time": s}`` (action1 for the steps that start before ``switch_time``)
-or, on the supervised gripper envs, ``{"kind": "contact", "action1": [...], "action2": [...]}``: action1 until the
-close-to-force supervisor has found the object (both fingers stopped on it, the state ``CS.HAS_WIDTH`` of
+"action1": [...], "action2": [...], "switch_time": s}`` (action1 for the steps that start before ``switch_time``),
+``{"kind": "phases", "actions": [a0, a1, ...], "switch_times": [t1, ...]}`` (the same with several switches: action
+``a_j`` from ``t_j`` on, the times non-decreasing, one fewer than the actions) or, on the supervised gripper envs,
+``{"kind": "contact", "action1": [...], "action2": [...]}``: action1 until the close-to-force supervisor has found
+the object (both fingers stopped on it, the state ``CS.HAS_WIDTH`` of
 :func:`impedance_envs.gripper.control.close_to_force_step`: a signal the controller itself computes from the
-measured positions and velocities), action2 from the next step on -- a two-phase schedule switched by the
-device's own contact detection instead of by the clock.
+measured positions and velocities), action2 from the next step on -- a two-phase schedule switched by the device's
+own contact detection instead of by the clock.
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ from impedance_envs.registry import ENVS, record
 
 
 #: Schedule kinds (module docstring).
-KINDS = ("constant", "two_phase", "contact")
+KINDS = ("constant", "two_phase", "phases", "contact")
 #: ``switch_step`` of a contact-switched schedule: no clock switch (its switch is the supervisor's)
 NEVER = 2**62
 
@@ -58,6 +60,11 @@ def _check_kind(schedule: dict) -> str:
     return kind
 
 
+def _time_step(t: float, period: float) -> int:
+    """Index of the first step that starts at or after time ``t`` (steps k with k * period < t come before)."""
+    return int(math.ceil(t / period - 1e-9))
+
+
 def switch_step(schedule: dict, period: float) -> int:
     """Index of the first step that uses action2 (steps k with k * period < switch_time use action1)."""
     kind = _check_kind(schedule)
@@ -65,16 +72,33 @@ def switch_step(schedule: dict, period: float) -> int:
         return 0
     if kind == "contact":
         return NEVER
-    return int(math.ceil(schedule["switch_time"] / period - 1e-9))
+    if kind == "phases":
+        raise ValueError("a 'phases' schedule has several switches: use phases()")
+    return _time_step(schedule["switch_time"], period)
+
+
+def phases(schedule: dict, period: float) -> tuple[list, list[int]]:
+    """(actions, switch steps) of a clock schedule: action ``j`` from switch step ``j - 1`` on (one step fewer than
+    actions). A ``contact`` schedule's second action has no clock step (:data:`NEVER`)."""
+    kind = _check_kind(schedule)
+    if kind == "constant":
+        return [schedule["action"]], []
+    if kind != "phases":
+        return [schedule["action1"], schedule["action2"]], [switch_step(schedule, period)]
+    actions, times = schedule["actions"], list(schedule["switch_times"])
+    if len(actions) != len(times) + 1 or any(b < a for a, b in zip(times, times[1:], strict=False)):
+        raise ValueError(f"a 'phases' schedule needs one more action than switch_times and non-decreasing times; "
+                         f"got {len(actions)} actions and switch_times {times}")
+    return list(actions), [_time_step(t, period) for t in times]
 
 
 def schedule_action(schedule: dict, step: int, period: float, contact: bool = False) -> np.ndarray:
     """The schedule's action at ``step``; ``contact``: the supervisor has found the object before this step
     (used by the ``contact`` kind only)."""
-    if _check_kind(schedule) == "constant":
-        return np.asarray(schedule["action"], dtype=np.float32)
-    second = contact if schedule["kind"] == "contact" else step >= switch_step(schedule, period)
-    return np.asarray(schedule["action2" if second else "action1"], dtype=np.float32)
+    if _check_kind(schedule) == "contact":
+        return np.asarray(schedule["action2" if contact else "action1"], dtype=np.float32)
+    actions, steps = phases(schedule, period)
+    return np.asarray(actions[sum(step >= k for k in steps)], dtype=np.float32)
 
 
 def supervisor_found(core) -> np.ndarray:
@@ -118,10 +142,12 @@ def _evaluate_gripper(env_id: str, rows: list[tuple[dict, int]], env_kwargs: dic
         if opts:  # the same seed with this row's reset options (other rows are not reset again)
             venv.reset(seed=seeds, options={"reset_mask": np.arange(n) == i, **opts})
     n_act = venv.core.n_act
-    # float32 as a policy hands them to the single env (eval.compare replays these schedules bit for bit)
-    a1 = np.array([s.get("action1", s.get("action")) for s, _ in rows], dtype=np.float32).reshape(n, n_act)
-    a2 = np.array([s.get("action2", s.get("action")) for s, _ in rows], dtype=np.float32).reshape(n, n_act)
-    ks = np.array([switch_step(s, period) for s, _ in rows])
+    # per row its phases' actions (float32 as a policy hands them to the single env: eval.compare replays these
+    # schedules bit for bit) and switch steps, padded with the last action and NEVER to the longest schedule's
+    plan = [phases(s, period) for s, _ in rows]
+    n_ph = max(len(a) for a, _ in plan)
+    acts = np.array([a + [a[-1]] * (n_ph - len(a)) for a, _ in plan], dtype=np.float32).reshape(n, n_ph, n_act)
+    ks = np.array([k + [NEVER] * (n_ph - 1 - len(k)) for _, k in plan], dtype=np.int64).reshape(n, n_ph - 1)
     by_contact = np.array([s["kind"] == "contact" for s, _ in rows])
     found = np.zeros(n, dtype=bool)  # contact rows: the supervisor found the object before this step
     returns = np.zeros(n)
@@ -129,7 +155,8 @@ def _evaluate_gripper(env_id: str, rows: list[tuple[dict, int]], env_kwargs: dic
     out: list[dict | None] = [None] * n
     step = 0
     while not done.all():
-        act = np.where(((step >= ks) | found)[:, None], a2, a1)
+        phase = np.where(found, 1, (step >= ks).sum(axis=1))  # a contact row's second phase: its supervisor's
+        act = acts[np.arange(n), phase]
         _, rew, term, trunc, info = venv.step(act)
         live = ~done
         returns[live] += rew[live]

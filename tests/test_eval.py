@@ -255,6 +255,39 @@ def test_contact_switched_schedule_switches_when_the_supervisor_finds_the_object
         evaluate(env_id, [({"kind": "ramp", "action": a1}, 0)])
 
 
+def test_phases_schedule_switches_at_each_time():
+    """eval.tune's ``phases`` schedule in the batched rollout == a single env stepped by hand with action j from
+    the first step starting at or after switch time j (metrics equal to float rounding, alongside a two-phase row
+    in the same batch); with one switch it is the two-phase schedule exactly; the second switch matters; a
+    schedule with the wrong number of actions or decreasing times is refused."""
+    import gymnasium as gym
+
+    from eval.tune import evaluate, schedule_action
+
+    env_id, seed, period = "impedance_envs/GripperGrasp-v0", 3, 1e-3
+    a = [[0.2, -0.1, 0.0, 0.1, 0.0], [-0.3, 0.2, 0.1, -0.2, 0.1], [0.1, 0.4, -0.2, 0.0, -0.1]]
+    three = {"kind": "phases", "actions": a, "switch_times": [0.1205, 0.25]}
+    two = {"kind": "two_phase", "action1": a[0], "action2": a[1], "switch_time": 0.1205}
+    got = evaluate(env_id, [(three, seed), (two, seed), ({**three, "actions": a[:2], "switch_times": [0.1205]},
+                                                          seed)])
+    assert got[1] == got[2]
+    assert got[0]["composite"] != got[1]["composite"]
+    assert [schedule_action(three, k, period).tolist() for k in (120, 121, 249, 250)] == [
+        np.float32(a[i]).tolist() for i in (0, 1, 1, 2)]
+    env = gym.make(env_id)
+    env.reset(seed=seed)
+    k, done = 0, False
+    while not done:
+        *_, term, trunc, info = env.step(np.asarray(a[0 if k < 121 else 1 if k < 250 else 2], dtype=np.float32))
+        done, k = term or trunc, k + 1
+    for key, v in info["metrics"].items():
+        assert got[0][key] == pytest.approx(float(v), rel=1e-9, abs=1e-12), key
+    with pytest.raises(ValueError, match="one more action than switch_times"):
+        evaluate(env_id, [({**three, "switch_times": [0.1]}, seed)])
+    with pytest.raises(ValueError, match="non-decreasing times"):
+        evaluate(env_id, [({**three, "switch_times": [0.2, 0.1]}, seed)])
+
+
 def test_guard_margins_fail_a_guard_only_beyond_the_margin():
     """GripperPosition's guards carry non-inferiority margins (2 ms, 1 um): a guard worse with its whole interval
     inside the margin passes, one whose interval lies beyond it fails, an unmarked guard fails on any significant
