@@ -18,9 +18,10 @@ in their cost-table rows. The composites are read from a cost table made at fit 
 training object played with each of its ``m`` nearest training objects' hold actions, switched where the policy
 switches). The table's hold actions are the hold oracle's (``agents/zoo/GripperGrasp-v0/probes/hold_oracle.py``: a
 constant hold per training object, searched on that very object; ``probes/policy_step_holds.py``: the same with the
-switch at the policy's step); the MLP is fitted on the training objects' true parameters. Nothing privileged is used
-at play time: the policy sees the env's observations only. The probes that led here: the zoo README, "What it takes
-to get there".
+switch at the policy's step); the MLP is fitted on the training objects' true parameters, and with
+``--estimator-objects N`` on N more objects' (reset seeds 30,000,000 on: an approach episode each, no hold search).
+Nothing privileged is used at play time: the policy sees the env's observations only. The probes that led here: the
+zoo README, "What it takes to get there".
 
 The fitted policy is one JSON file (``kind: hold_lookup``): what :class:`HoldLookupPolicy` plays and
 ``eval.compare --policies <file>`` loads.
@@ -54,6 +55,8 @@ DETECT_FROM = 20
 RULES, COST_RULES = ("mean", "robust", "wide"), ("robust", "wide")
 #: the approach the hold-oracle training files were searched after: recipe LB384G1 seed 0 (the zoo's model.zip)
 APPROACH_MODEL = "agents/zoo/GripperGrasp-v0/report/models/s0/final.zip"
+#: the first reset seed of the estimator-only objects (``fit``'s ``estimator_objects``; never used elsewhere)
+ESTIMATOR_SEED = 30_000_000
 
 
 #: the centred parameters of a sampled object, in :func:`object_features`' columns
@@ -80,6 +83,27 @@ def object_features(seeds: list[int]) -> np.ndarray:
 def object_parameters(seeds: list[int]) -> np.ndarray:
     """The training labels: each reset seed's centred (log10 stiffness, radius, target force)."""
     return object_features(seeds)[:, PARAMETER_COLUMNS]
+
+
+def approach_actions(seeds: list[int]) -> np.ndarray:
+    """(n, 5) float32: the approach model's env action on each reset seed's object, from the reset observation
+    through its wrappers (as :class:`HoldLookupPolicy` applies it; constant over the approach: the model reads the
+    target force only, the hold-oracle files' ``action1``)."""
+    from agents.policies import load_agent
+    from agents.wrappers import ActionOffset
+
+    agent = load_agent(REPO / APPROACH_MODEL)
+    env = agent.make_env()
+    w = env
+    while not isinstance(w, ActionOffset):
+        w = w.env
+    out = []
+    for s in seeds:
+        obs, _ = env.reset(seed=int(s))
+        act, _ = agent.predict(obs, deterministic=True)
+        out.append(w.action(np.clip(act, w.action_space.low, w.action_space.high)))
+    env.close()
+    return np.array(out, dtype=np.float32)
 
 
 def constant_action_traces(seeds: list[int], actions: np.ndarray) -> np.ndarray:
@@ -338,13 +362,40 @@ def training_objects(files: list[Path]) -> tuple[list[dict], list[int], np.ndarr
             np.array([o["schedule"]["action2"] for o in objs]))
 
 
+def trace_samples(trace: np.ndarray, threshold: float, window: int, period: float,
+                  force_per_amp: float) -> tuple[list[np.ndarray], list[int]]:
+    """(window features, their traces' indices) of the traces on which the detector fires early enough."""
+    xs, used = [], []
+    for o in range(len(trace)):
+        q = window_features(trace[o], detected_step(trace[o], threshold), window, period, force_per_amp)
+        if q is not None:
+            xs.append(q)
+            used.append(o)
+    return xs, used
+
+
+def mlp_samples(seeds: list[int], actions: np.ndarray, threshold: float, window: int, period: float,
+                force_per_amp: float, chunk: int = 4096) -> tuple[np.ndarray, np.ndarray, list[int]]:
+    """(window features, true parameters, indices into ``seeds``) of the objects the detector finds early enough,
+    each played with its approach action (one batched env per ``chunk`` of objects, to bound the traces' memory)."""
+    xs, used = [], []
+    for lo in range(0, len(seeds), chunk):
+        x, u = trace_samples(constant_action_traces(seeds[lo:lo + chunk], actions[lo:lo + chunk]), threshold, window,
+                             period, force_per_amp)
+        xs += x
+        used += [lo + o for o in u]
+    return np.array(xs), object_parameters([seeds[o] for o in used]), used
+
+
 def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, threshold: float = 0.055,
-        rule: str = "mean", m: int = 24) -> dict:
+        rule: str = "mean", m: int = 24, estimator_objects: int = 0) -> dict:
     """Fit a ``hold_lookup`` policy on hold-oracle training files (``hold_lookup.py --train N [--first-seed F]``:
     per object its seed and the schedule, approach ``action1`` and hold ``action2``; several files are joined):
     the approach episodes replayed (one batched env), the detection and window features per object, the MLP on
     the true parameters, the table of (true parameters, hold action); for ``rule`` ``robust`` or ``wide`` the cost table
-    of each object's ``m`` nearest (:func:`cost_table`; minutes)."""
+    of each object's ``m`` nearest (:func:`cost_table`; minutes). ``estimator_objects``: that many more objects (reset
+    seeds ESTIMATOR_SEED on, :func:`approach_actions`) train the MLP beside the table's (an identifier needs only
+    an object's approach episode and its true parameters, not its hold-oracle search)."""
     if rule not in RULES:
         raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
     from eval.tune import env_timing
@@ -355,15 +406,15 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
     force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
     trace = constant_action_traces(seeds, first)
     labels = object_parameters(seeds)
-    xs, ys, used = [], [], []
-    for o in range(len(seeds)):
-        c = detected_step(trace[o], threshold)
-        q = window_features(trace[o], c, window, period, force_per_amp)
-        if q is not None:
-            xs.append(q)
-            ys.append(labels[o])
-            used.append(o)
-    x, y = np.array(xs), np.array(ys)
+    xs, used = trace_samples(trace, threshold, window, period, force_per_amp)
+    x, y = np.array(xs), labels[used]
+    extra = {}
+    if estimator_objects > 0:
+        e_seeds = list(range(ESTIMATOR_SEED, ESTIMATOR_SEED + estimator_objects))
+        xe, ye, e_used = mlp_samples(e_seeds, approach_actions(e_seeds), threshold, window, period, force_per_amp)
+        x, y = np.vstack([x, xe]), np.vstack([y, ye])
+        extra = {"estimator_objects": estimator_objects, "estimator_seeds": [e_seeds[0], e_seeds[-1]],
+                 "estimator_samples": len(e_used)}
     mlp = fit_mlp(x, y, seed)
     holds = [o["schedule"]["action2"] for o in objs]  # as the files hold them (the JSON's table)
     table = {"keys": labels.tolist(), "holds": holds}
@@ -376,7 +427,7 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
             "window": window, "k": k, **({"rule": rule} if rule != "mean" else {}),  # (HL2048's files: no field)
             "parameters": [FEATURE_NAMES[c] for c in PARAMETER_COLUMNS], "mlp": mlp, "table": table,
             "training": {"files": [str(f) for f in files], "objects": len(objs), "mlp_samples": len(used),
-                         "seeds": [min(seeds), max(seeds)]}}
+                         "seeds": [min(seeds), max(seeds)], **extra}}
 
 
 @dataclass
@@ -400,6 +451,8 @@ class Args:
     """how the hold is chosen among the k nearest: their mean, or the action doing best on them (module docstring)"""
     m: Annotated[int, at_least(1)] = 24
     """rules robust and wide: the neighbours per training object in the cost table"""
+    estimator_objects: Annotated[int, at_least(0)] = 0
+    """more objects (reset seeds 30,000,000 on) whose approach episodes train the MLP only"""
 
 
 def run(a: Args) -> None:
@@ -409,7 +462,7 @@ def run(a: Args) -> None:
     if not a.threshold > 0:
         raise UsageError(f"--threshold: must be > 0, got {a.threshold!r}")
     with blame("train"):
-        d = fit([Path(f) for f in a.train], a.seed, a.window, a.k, a.threshold, a.rule, a.m)
+        d = fit([Path(f) for f in a.train], a.seed, a.window, a.k, a.threshold, a.rule, a.m, a.estimator_objects)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(d))

@@ -85,6 +85,37 @@ def test_the_hold_starts_after_the_window_and_is_the_nearest_objects_mean(fitted
     np.testing.assert_array_equal(again, actions)
 
 
+def test_estimator_objects_train_the_mlp_only(fitted, tmp_path_factory):
+    """``estimator_objects``: the approach action of an object is the wrapped agent's (equal to the hold-oracle
+    file's ``action1`` on the table's objects); an estimator object's MLP sample is the window of its single-env
+    episode played with that action; the table is the fit's without them, the MLP is not, and the file says which
+    seeds trained it."""
+    base = json.loads(fitted.read_text())
+    path, objs = _fit_24(tmp_path_factory, estimator_objects=6)
+    d = json.loads(path.read_text())
+    first = np.array([o["schedule"]["action1"] for o in objs], dtype=np.float32)
+    np.testing.assert_array_equal(hl.approach_actions([o["seed"] for o in objs]), first)
+    assert d["table"] == base["table"] and d["mlp"] != base["mlp"]
+    seeds = list(range(hl.ESTIMATOR_SEED, hl.ESTIMATOR_SEED + 6))
+    assert d["training"]["estimator_seeds"] == [seeds[0], seeds[-1]]
+    actions = hl.approach_actions(seeds)
+    period, fpa = 1e-3, float(gym.make(hl.ENV).unwrapped.params.force_per_amp)
+    x, y, used = hl.mlp_samples(seeds, actions, base["detector"]["threshold"], base["window"], period, fpa, chunk=4)
+    assert d["training"]["estimator_samples"] == len(used) >= 3
+    np.testing.assert_array_equal(y, hl.object_parameters([seeds[o] for o in used]))
+    o = used[-1]
+    env = gym.make(hl.ENV)
+    obs, _ = env.reset(seed=seeds[o])
+    trace, done = [obs], False
+    while not done:
+        obs, _, term, trunc, _ = env.step(actions[o])
+        trace.append(obs)
+        done = term or trunc
+    trace = np.stack(trace)
+    c = hl.detected_step(trace, base["detector"]["threshold"])
+    np.testing.assert_allclose(x[-1], hl.window_features(trace, c, base["window"], period, fpa), rtol=0, atol=1e-12)
+
+
 def test_bad_files_are_refused_naming_the_field(fitted, tmp_path):
     from eval.compare import load_policy
     from impedance_envs._cli import UsageError
