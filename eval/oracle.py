@@ -21,9 +21,11 @@ composite on their own episodes and by 0.13-0.17 on the same objects under two o
   the best constant schedule is a candidate (two-phase is never worse than constant).
 
 All objects are searched in lockstep, so one batched rollout evaluates every object's population
-(:func:`eval.tune.evaluate`). The JSON (per object: seed, options, schedule, composite, metrics; meta: budget,
-wall time, command) is what ``eval.compare --policies oracle oracle_constant --oracle <file>`` replays, with the
-headroom captured = (analog - policy) / (analog - oracle) in its report.
+(:func:`eval.tune.evaluate`); each object's CMA-ES draws from a generator of its own (seeded by ``--seed`` and the
+object's index), so an object's result does not depend on the objects searched beside it. The JSON (per object:
+seed, options, schedule, composite, metrics; meta: budget, wall time, command) is what ``eval.compare --policies
+oracle oracle_constant --oracle <file>`` replays, with the headroom captured = (analog - policy) / (analog - oracle)
+in its report.
 """
 
 from __future__ import annotations
@@ -52,6 +54,12 @@ def replica_options(seed: int, options: dict | None, replicas: int) -> list[dict
     if replicas == 0:
         return [options]
     return [{**(options or {}), "noise_seed": int(seed) * MAX_REPLICAS + k} for k in range(replicas)]
+
+
+def _normal(seed: int):
+    """``cma``'s ``randn(lam, N)`` drawn from a generator of its own (:func:`lockstep_cma`)."""
+    rng = np.random.default_rng(seed)
+    return lambda *shape: rng.standard_normal(shape)
 
 
 def lockstep_cma(seeds: list[int], x0s: list[np.ndarray], decode, env_id: str, popsize: int, generations: int,
@@ -93,8 +101,11 @@ def lockstep_cma(seeds: list[int], x0s: list[np.ndarray], decode, env_id: str, p
 
     start = [[x0s[o]] + (extra[o] if extra else []) for o in range(n)]
     run(start)
+    # each object's own normal generator: cma's ``seed`` option seeds numpy's GLOBAL generator, which every
+    # object's ``ask`` then drew from in turn, so an object's search depended on the objects searched beside it
+    # (the same object's two-phase composite 3.91 in a 50-object run, 11.37 in a 200-object one)
     es = [cma.CMAEvolutionStrategy(np.clip(x0s[o], -1, 1), sigma0,
-                                   {"seed": cma_seed(seed + o), "popsize": popsize, "bounds": [-1, 1],
+                                   {"randn": _normal(cma_seed(seed + o)), "popsize": popsize, "bounds": [-1, 1],
                                     "verbose": -9})
           for o in range(n)]
     for _ in range(generations):

@@ -189,6 +189,25 @@ def test_oracle_searches_a_noisy_env_on_other_noise_realizations_of_each_object(
                switch_range=(0.02, 0.8), replicas=65)
 
 
+def test_lockstep_cma_searches_each_object_independently_of_the_others():
+    """An object's search in eval.oracle.lockstep_cma does not depend on the objects searched beside it: the first
+    object alone and with two more ends at the same point and score (cma's ``seed`` option seeded numpy's global
+    generator, from which every object's CMA-ES drew in turn); two objects' searches draw different samples."""
+    from eval.oracle import lockstep_cma
+
+    env_id = "impedance_envs/GripperGrasp-v0"
+
+    def const(x):
+        return {"kind": "constant", "action": [float(v) for v in np.clip(x, -1, 1)]}
+
+    seeds = [5_000_000, 5_000_001, 5_000_002]
+    alone = lockstep_cma(seeds[:1], [np.zeros(5)], const, env_id, popsize=4, generations=2, seed=0, sigma0=0.3)
+    together = lockstep_cma(seeds, [np.zeros(5)] * 3, const, env_id, popsize=4, generations=2, seed=0, sigma0=0.3)
+    np.testing.assert_array_equal(alone[0][0], together[0][0])
+    assert alone[0][1] == together[0][1]
+    assert not np.array_equal(together[0][0], together[1][0])
+
+
 def test_lockstep_cma_takes_one_decoder_per_object():
     """eval.oracle.lockstep_cma with a list of decoders decodes each object's candidates with its own: two
     objects whose decoders pin different first phases end at schedules with those first phases, each scored as
