@@ -13,11 +13,15 @@ generations, sigma 0.3; starts: its hold-oracle action, the best of its neighbou
 the approach action, the tuned action). Privileged, as the hold oracle (a training target). Objects the detector
 never finds keep their hold-oracle schedule (the policy never holds them, but they are neighbours of objects it
 does). Writes ``hold_oracle_train2048_policystep.json`` beside this file, in the format of
-``hold_oracle_train2048.json`` (``agents.hold_lookup`` fits on it).
+``hold_oracle_train2048.json`` (``agents.hold_lookup`` fits on it). ``--train F``: another hold-oracle training file
+beside this one (e.g. ``hold_oracle_train2048_from2048.json``, seeds 2048..4095); its neighbours' start is taken from
+a cost table made here on its own objects (``agents.hold_lookup.cost_table``, M = 24, ~3 min more); writes
+``<F's stem>_policystep.json``.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 import time
@@ -40,15 +44,21 @@ from robust_lookup import TRAIN, hl2048_policy, switch_steps, two_phase  # noqa:
 POPSIZE, GENERATIONS, SIGMA0 = 8, 16, 0.3
 
 
-def main() -> None:
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--train", default=TRAIN.name, help=f"a hold-oracle training file beside this one ({TRAIN.name})")
+    train = HERE / p.parse_args(argv).train
     t0 = time.time()
     period, _ = env_timing(ENV)
     d = hl2048_policy()
-    objs, seeds, first, holds = hl.training_objects([TRAIN])
+    objs, seeds, first, holds = hl.training_objects([train])
     steps = switch_steps(hl.constant_action_traces(seeds, first), d)
-    costs = np.load(HERE / "robust_lookup_costs.npz")
-    assert list(costs["seeds"]) == seeds
-    nbr, cost = costs["nbr"], costs["cost"]
+    if train == TRAIN:
+        costs = np.load(HERE / "robust_lookup_costs.npz")
+        assert list(costs["seeds"]) == seeds
+        nbr, cost = costs["nbr"], costs["cost"]
+    else:
+        nbr, cost = hl.cost_table(seeds, first, holds, hl.object_parameters(seeds), steps, 24, period)
     tuned = np.array(tuned_values(ENV)["action"], dtype=np.float64)
     held = [i for i, s in enumerate(steps) if s is not None]
 
@@ -76,7 +86,7 @@ def main() -> None:
                "searched_at_policy_step": float(np.mean([found[i][1] for i in held])),
                "search": {"popsize": POPSIZE, "generations": GENERATIONS, "sigma0": SIGMA0},
                "seconds": round(time.time() - t0, 1)}
-    (HERE / "hold_oracle_train2048_policystep.json").write_text(json.dumps(
+    (HERE / f"{train.stem}_policystep.json").write_text(json.dumps(
         {"seeds": [seeds[0], seeds[-1]], "approach": "shipped agent (LB384G1 seed 0)",
          "switch": "the policy's step (agents.hold_lookup: detection + 1 + window, the shipped policy's detector)",
          "summary": summary, "objects": out}))
