@@ -201,8 +201,10 @@ class GripperPositionEnv(GripperEnv):
     (0.15 s) and chatter <= ``success_chatter`` (20 /s). Calibration: with 0.1 s a per-object oracle
     (``eval.oracle``) succeeded on 17 of 20 training targets, the long moves needing longer at a chatter-free
     gain; with 0.15 s, searched on 4 other noise realizations of each target (the oracle knows the targets,
-    not the noise), its constant schedules succeed on 20 of 20 training and 16 of 20 held-out targets, its
-    two-phase ones on 16 of 20 and 18 of 20 (``eval/reports/GripperPosition-v0``), the tuned constant action
+    not the noise), its constant schedules succeed on 17 of 20 training and 15 of 20 held-out targets, its
+    two-phase ones on 17 of 20 and 17 of 20 (``eval/reports/GripperPosition-v0``; 20, 16, 16 and 18 of 20 in
+    the search before each object's CMA-ES had a generator of its own: the rates move by a few targets with the
+    search's random stream, short of the 90 % aimed at), the tuned constant action
     on 88 % of 24 training targets and the analog baseline on none (its high-gain hold chatters at ~130 /s).
     Success thresholds a chatter count that depends on the noise realization: the same gains on the same
     targets can pass with one and fail with another, which is why the oracle's held-out rates are below 100 %.

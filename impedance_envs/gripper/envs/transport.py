@@ -211,8 +211,8 @@ class GripperTransportEnv(GripperEnv):
     ``success_force_error`` (0.1). Calibration: 1 mm RMS is out of reach under the largest arm accelerations
     (20 m/s^2 swings the held object by millimetres even with the stiffest common-mode feedback): a per-object
     oracle met it on 12 of 20 training objects. With 5 mm the privileged two-phase oracle of ``eval.oracle``
-    succeeds on 15 of 20 training and 15 of 20 held-out objects (75 %, short of the 90 % aimed at; constant
-    gains the same), the analog baseline on 29 % and the tuned constant action on 71 % of 24 training objects.
+    succeeds on 16 of 20 training and 16 of 20 held-out objects (80 %, short of the 90 % aimed at; constant
+    gains on 15 of 20 each), the analog baseline on 29 % and the tuned constant action on 71 % of 24 training objects.
     The rest are heavy (0.7-1 kg), soft objects whose inertial load m*alpha is 1-5 times the grip force: held
     by stiff fingers they lose contact, held by compliant ones they ride the arm's swing by centimetres -- a
     trade-off no gain schedule removes, left in the task as its hard cases. A diverged episode scores the worst
