@@ -21,11 +21,11 @@ composite on their own episodes and by 0.13-0.17 on the same objects under two o
   the best constant schedule is a candidate (two-phase is never worse than constant).
 
 All objects are searched in lockstep, so one batched rollout evaluates every object's population
-(:func:`eval.tune.evaluate`); each object's CMA-ES draws from a generator of its own (seeded by ``--seed`` and the
-object's index), so an object's result does not depend on the objects searched beside it. The JSON (per object:
-seed, options, schedule, composite, metrics; meta: budget, wall time, command) is what ``eval.compare --policies
-oracle oracle_constant --oracle <file>`` replays, with the headroom captured = (analog - policy) / (analog - oracle)
-in its report.
+(:func:`eval.tune.evaluate`); each object's CMA-ES draws from a generator of its own (seeded by ``--search-seed``
+plus the object's index), so an object's result does not depend on the objects searched beside it. The JSON (per
+object: seed, options, schedule, composite, metrics; meta: budget, wall time, command) is what ``eval.compare
+--policies oracle oracle_constant --oracle <file>`` replays, with the headroom captured = (analog - policy) /
+(analog - oracle) in its report.
 """
 
 from __future__ import annotations
