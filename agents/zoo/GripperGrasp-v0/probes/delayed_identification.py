@@ -31,10 +31,10 @@ sys.path.insert(0, str(HERE))
 
 import impedance_envs  # noqa: E402,F401  (registers the ids)
 from agents import hold_lookup as hl  # noqa: E402
-from estimate_ensemble import SETS, references  # noqa: E402
+from estimate_ensemble import SETS, pooled_headroom, set_headroom  # noqa: E402
 from estimator_data import POLICY, features  # noqa: E402
 from eval.tune import env_timing, evaluate  # noqa: E402
-from hold_oracle import ENV, constant, reference_composites  # noqa: E402
+from hold_oracle import ENV, constant  # noqa: E402
 
 DELAYS = (10, 30, 60, 100, 150)
 
@@ -100,20 +100,9 @@ def main() -> None:
         names = list(rows)
         res = evaluate(ENV, [r for n in names for r in rows[n]], chunk=2048)
         comps = {n: [m["composite"] for m in res[i * 50:(i + 1) * 50]] for i, n in enumerate(names)}
-        if base in SETS:
-            analog, oracle = references(base)
-            for n, v in comps.items():
-                pooled.setdefault(n, []).extend(v)
-            pooled["analog"] += analog
-            pooled["oracle"] += oracle
-            a, o_ = float(np.mean(analog)), float(np.mean(oracle))
-        else:
-            a, o_ = reference_composites()
-        out[str(base)] = {n: round((a - float(np.mean(v))) / (a - o_), 4) for n, v in comps.items()}
+        out[str(base)] = set_headroom(base, comps, pooled)
         print(base, out[str(base)], flush=True)
-    a, o_ = float(np.mean(pooled["analog"])), float(np.mean(pooled["oracle"]))
-    out["pooled over the four evaluation sets"] = {n: round((a - float(np.mean(v))) / (a - o_), 4)
-                                                   for n, v in pooled.items() if n not in ("analog", "oracle")}
+    out["pooled over the four evaluation sets"] = pooled_headroom(pooled)
     (HERE / "delayed_identification.json").write_text(json.dumps(out, indent=1))
     print(json.dumps(out, indent=1))
 

@@ -43,6 +43,28 @@ def references(base: int) -> tuple[list[float], list[float]]:
             [r["metrics"]["composite"] for r in res["oracle"]["rows"]])
 
 
+def set_headroom(base: int, comps: dict, pooled: dict) -> dict:
+    """Each variant's headroom on set ``base`` (its 50 composites in ``comps``) against analog and the two-phase
+    oracle of the set's committed oracle subset (the probes' reference for the development set); the four
+    evaluation sets' composites, analog's and the oracle's are added to ``pooled``."""
+    if base in SETS:
+        analog, oracle = references(base)
+        for n, v in comps.items():
+            pooled.setdefault(n, []).extend(v)
+        pooled.setdefault("analog", []).extend(analog)
+        pooled.setdefault("oracle", []).extend(oracle)
+        a, o_ = float(np.mean(analog)), float(np.mean(oracle))
+    else:
+        a, o_ = reference_composites()
+    return {n: round((a - float(np.mean(v))) / (a - o_), 4) for n, v in comps.items()}
+
+
+def pooled_headroom(pooled: dict) -> dict:
+    """Each variant's headroom over the four evaluation sets' 200 objects (:func:`set_headroom`'s ``pooled``)."""
+    a, o_ = float(np.mean(pooled["analog"])), float(np.mean(pooled["oracle"]))
+    return {n: round((a - float(np.mean(v))) / (a - o_), 4) for n, v in pooled.items() if n not in ("analog", "oracle")}
+
+
 def main() -> None:
     for p in POLICIES:
         if not p.is_file():
@@ -54,7 +76,7 @@ def main() -> None:
     nbr, cost = np.asarray(d["table"]["neighbours"]), np.array(d["table"]["costs"], dtype=float)
     force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
     variants = {"seed 0": [0], "seed 1": [1], "seed 2": [2], "mean of the three estimates": [0, 1, 2]}
-    out, pooled = {}, {k: [] for k in [*variants, "analog", "oracle"]}
+    out, pooled = {}, {}
     for base in (12_600_000, *SETS):
         seeds = list(range(base, base + 50))
         first = agent_actions(seeds)
@@ -71,20 +93,9 @@ def main() -> None:
             scheds = [constant(first[o]) if steps[o] is None else two_phase(first[o], choose(o), steps[o], period)
                       for o in range(len(seeds))]
             comps[name] = [m["composite"] for m in evaluate(ENV, list(zip(scheds, seeds, strict=True)))]
-        if base in SETS:
-            analog, oracle = references(base)
-            for k, v in comps.items():
-                pooled[k] += v
-            pooled["analog"] += analog
-            pooled["oracle"] += oracle
-            a, o_ = float(np.mean(analog)), float(np.mean(oracle))
-        else:
-            a, o_ = reference_composites()
-        out[str(base)] = {k: round((a - float(np.mean(v))) / (a - o_), 4) for k, v in comps.items()}
+        out[str(base)] = set_headroom(base, comps, pooled)
         print(base, out[str(base)], flush=True)
-    a, o_ = float(np.mean(pooled["analog"])), float(np.mean(pooled["oracle"]))
-    out["pooled over the four evaluation sets"] = {k: round((a - float(np.mean(pooled[k]))) / (a - o_), 4)
-                                                   for k in variants}
+    out["pooled over the four evaluation sets"] = pooled_headroom(pooled)
     (HERE / "estimate_ensemble.json").write_text(json.dumps(out, indent=1))
     print(json.dumps(out, indent=1))
 

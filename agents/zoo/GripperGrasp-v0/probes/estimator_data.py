@@ -34,8 +34,8 @@ sys.path.insert(0, str(HERE))
 import impedance_envs  # noqa: E402,F401  (registers the ids)
 from agents import hold_lookup as hl  # noqa: E402
 from eval.tune import env_timing, evaluate  # noqa: E402
-from estimate_ensemble import SETS, references  # noqa: E402
-from hold_oracle import ENV, agent_actions, constant, reference_composites  # noqa: E402
+from estimate_ensemble import SETS, pooled_headroom, set_headroom  # noqa: E402
+from hold_oracle import ENV, agent_actions, constant  # noqa: E402
 from robust_lookup import switch_steps, two_phase  # noqa: E402
 
 ROOT = HERE.parents[3]
@@ -108,20 +108,9 @@ def main(argv=None) -> None:
             scheds = [constant(fa[o]) if st[o] is None else two_phase(fa[o], choose(o), st[o], period)
                       for o in range(len(sd))]
             comps[name] = [m["composite"] for m in evaluate(ENV, list(zip(scheds, sd, strict=True)))]
-        if base in SETS:
-            analog, oracle = references(base)
-            for n, v in comps.items():
-                pooled.setdefault(n, []).extend(v)
-            pooled["analog"] += analog
-            pooled["oracle"] += oracle
-            a, o_ = float(np.mean(analog)), float(np.mean(oracle))
-        else:
-            a, o_ = reference_composites()
-        out[str(base)] = {n: round((a - float(np.mean(v))) / (a - o_), 4) for n, v in comps.items()}
+        out[str(base)] = set_headroom(base, comps, pooled)
         print(base, out[str(base)], flush=True)
-    a, o_ = float(np.mean(pooled["analog"])), float(np.mean(pooled["oracle"]))
-    out["pooled over the four evaluation sets"] = {n: round((a - float(np.mean(v))) / (a - o_), 4)
-                                                   for n, v in pooled.items() if n not in ("analog", "oracle")}
+    out["pooled over the four evaluation sets"] = pooled_headroom(pooled)
     rmse = {str(n): np.sqrt(np.mean(np.square(errs[str(n)]), axis=0)).round(4).tolist() for n in mlps}
     out["rmse"] = {n: dict(zip(d["parameters"], r, strict=True)) for n, r in rmse.items()}
     out["mlp_samples"] = {str(n): len(x) + int(np.sum(np.asarray(e_used) < n)) for n in mlps}

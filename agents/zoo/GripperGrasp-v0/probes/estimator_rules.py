@@ -31,10 +31,10 @@ sys.path.insert(0, str(HERE))
 
 import impedance_envs  # noqa: E402,F401  (registers the ids)
 from agents import hold_lookup as hl  # noqa: E402
-from estimate_ensemble import SETS, references  # noqa: E402
+from estimate_ensemble import SETS, pooled_headroom, set_headroom  # noqa: E402
 from estimator_data import features  # noqa: E402
 from eval.tune import env_timing, evaluate  # noqa: E402
-from hold_oracle import ENV, constant, reference_composites  # noqa: E402
+from hold_oracle import ENV, constant  # noqa: E402
 
 ROOT = HERE.parents[3]
 POLICIES = [ROOT / "runs" / f"hle8_s{s}" / "policy.json" for s in (0, 1, 2)]
@@ -73,20 +73,9 @@ def main(argv=None) -> None:
                     rows.append((hl.hold_schedule(first[o], hold, steps[o], period), sd))
         res = evaluate(ENV, rows, chunk=2048)
         comps = {n: [m["composite"] for m in res[i * 50:(i + 1) * 50]] for i, n in enumerate(names)}
-        if base in SETS:
-            analog, oracle = references(base)
-            for n, v in comps.items():
-                pooled.setdefault(n, []).extend(v)
-            pooled.setdefault("analog", []).extend(analog)
-            pooled.setdefault("oracle", []).extend(oracle)
-            a, o_ = float(np.mean(analog)), float(np.mean(oracle))
-        else:
-            a, o_ = reference_composites()
-        out[str(base)] = {n: round((a - float(np.mean(v))) / (a - o_), 4) for n, v in comps.items()}
+        out[str(base)] = set_headroom(base, comps, pooled)
         print(base, out[str(base)], flush=True)
-    a, o_ = float(np.mean(pooled["analog"])), float(np.mean(pooled["oracle"]))
-    out["pooled over the four evaluation sets"] = {n: round((a - float(np.mean(pooled[n]))) / (a - o_), 4)
-                                                   for n in names}
+    out["pooled over the four evaluation sets"] = pooled_headroom(pooled)
     out["pooled, mean over the seeds"] = {
         r: round(float(np.mean([out["pooled over the four evaluation sets"][f"seed {s}, {r}"]
                                 for s in range(len(ds))])), 4) for r in RULES}
