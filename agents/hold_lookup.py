@@ -240,6 +240,16 @@ def mlp_predict(m: dict, q: np.ndarray) -> np.ndarray:
     return z * np.asarray(m["y_std"]) + np.asarray(m["y_mean"])
 
 
+def table_arrays(d: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """A fitted policy's table as arrays: (keys, holds, neighbours, costs); the last two None without a cost table
+    (rule ``mean``), the costs' JSON nulls (never held) as NaN."""
+    t = d["table"]
+    if "costs" not in t:
+        return np.asarray(t["keys"]), np.asarray(t["holds"]), None, None
+    return (np.asarray(t["keys"]), np.asarray(t["holds"]), np.asarray(t["neighbours"]),
+            np.array(t["costs"], dtype=float))
+
+
 class HoldLookupPolicy:
     """Plays a fitted ``hold_lookup`` JSON (module docstring) with SB3's ``predict`` signature, for one env (an
     observation of shape (20,) or (1, 20)); its state is the episode's observation history, reset by
@@ -271,12 +281,8 @@ class HoldLookupPolicy:
         self._space = chain[0].action_space if chain else env.action_space
         self.period = float(env.unwrapped.core.period)
         self.force_per_amp = float(env.unwrapped.params.force_per_amp)
-        self.table_keys = np.asarray(d["table"]["keys"])
-        self.table_holds = np.asarray(d["table"]["holds"])
+        self.table_keys, self.table_holds, self.neighbours, self.costs = table_arrays(d)
         self.rule = d.get("rule", "mean")  # the files of recipe HL2048 have no rule field: the mean
-        if self.rule in COST_RULES:
-            self.neighbours = np.asarray(d["table"]["neighbours"])
-            self.costs = np.array(d["table"]["costs"], dtype=float)  # JSON nulls (never held) become NaN
         self.begin_episode(None, None)
 
     def begin_episode(self, seed, options) -> None:

@@ -63,8 +63,7 @@ def main() -> None:
     period, _ = env_timing(ENV)
     force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
     d = hl.load_fitted(POLICY)
-    keys, holds = np.asarray(d["table"]["keys"]), np.asarray(d["table"]["holds"])
-    nbr, cost = np.asarray(d["table"]["neighbours"]), np.array(d["table"]["costs"], dtype=float)
+    keys, holds, nbr, cost = hl.table_arrays(d)
     steps_total = gym.spec(ENV).max_episode_steps
 
     def pick(key):

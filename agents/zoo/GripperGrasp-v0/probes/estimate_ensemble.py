@@ -72,8 +72,7 @@ def main() -> None:
     period, _ = env_timing(ENV)
     ds = [hl.load_fitted(p) for p in POLICIES]
     d = ds[0]
-    keys, holds = np.asarray(d["table"]["keys"]), np.asarray(d["table"]["holds"])
-    nbr, cost = np.asarray(d["table"]["neighbours"]), np.array(d["table"]["costs"], dtype=float)
+    keys, holds, nbr, cost = hl.table_arrays(d)
     force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
     variants = {"seed 0": [0], "seed 1": [1], "seed 2": [2], "mean of the three estimates": [0, 1, 2]}
     out, pooled = {}, {}

@@ -53,8 +53,7 @@ def main(argv=None) -> None:
     force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
     ds = [hl.load_fitted(f) for f in POLICIES]
     t = hl.load_fitted(Path(args.table)) if args.table else ds[0]
-    keys, holds = np.asarray(t["table"]["keys"]), np.asarray(t["table"]["holds"])
-    nbr, cost = np.asarray(t["table"]["neighbours"]), np.array(t["table"]["costs"], dtype=float)
+    keys, holds, nbr, cost = hl.table_arrays(t)
     names = [f"seed {s}, {r}" for s in range(len(ds)) for r in RULES]
     out, pooled = {"table": str(args.table or POLICIES[0].relative_to(ROOT)), "table_objects": len(keys)}, {}
     for base in (12_600_000, *SETS):
