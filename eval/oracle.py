@@ -8,11 +8,15 @@ eval.compare gives them) CMA-ES (``cma``, seeded) minimizes that object's compos
 (the env record's ``composite`` in :mod:`impedance_envs.registry`) by evaluating the candidates on the very
 object -- knowledge no deployable policy has, so its numbers bound what a constant or two-phase gain schedule can reach.
 The oracle knows the object, not the future sensor noise: where the env's episodes carry noise apart from the
-object (GripperPosition-v0; the env's ``sensor_noise``), each candidate is scored on ``--noise-replicas`` (4)
-other noise realizations of the object (reset option ``noise_seed``) and the chosen schedule is then reported on
-the object's own episode, which the search never saw. (Searched on the episode itself, the GripperPosition
-oracle fitted that episode's noise: on 200 objects 7,200,000+ its constant schedules beat tuned by 0.64 in
-composite on their own episodes and by 0.13-0.17 on the same objects under two other noise realizations.)
+object (GripperPosition-v0; the env's ``sensor_noise``), each candidate is scored on ``--noise-replicas``
+(:data:`NOISY_REPLICAS`, 16) other noise realizations of the object (reset option ``noise_seed``) and the chosen
+schedule is then reported on the object's own episode, which the search never saw. (Searched on the episode
+itself, the GripperPosition oracle fitted that episode's noise: on 200 objects 7,200,000+ its constant schedules
+beat tuned by 0.64 in composite on their own episodes and by 0.13-0.17 on the same objects under two other noise
+realizations. On 4 realizations, the default until 2026-12-25, it still chose schedules at the edge of the
+success's chatter bound: on the 20 training targets of ``eval/reports/GripperPosition-v0`` 3 of the 20 own episodes
+failed (chatter 20.6-29.1 /s against 20 /s) with schedules that had passed 3-4 of the 4 (11-16 of 16 others); on
+16, 20 of 20 succeed.)
 
 * ``constant``: one action for the whole episode; start point the shipped tuned action (``eval.tune``), and the
   analog and tuned actions are candidates too (never worse than either on that object);
@@ -45,6 +49,9 @@ from impedance_envs._cli import UsageError, at_least, blame, output_dir, run_cli
 
 #: most noise replicas per object (their noise seeds are ``seed * MAX_REPLICAS + k``)
 MAX_REPLICAS = 64
+#: noise replicas per object by default on an env with sensor noise (module docstring: on 4 the chosen schedules
+#: still failed 3 of 20 training targets' own episodes by their chatter count)
+NOISY_REPLICAS = 16
 
 
 def replica_options(seed: int, options: dict | None, replicas: int) -> list[dict | None]:
@@ -121,14 +128,14 @@ def lockstep_cma(seeds: list[int], x0s: list[np.ndarray], decode, env_id: str, p
 
 
 def default_replicas(env_id: str) -> int:
-    """4 noise replicas per object where the env's episodes carry sensor noise apart from the object (its
-    ``sensor_noise``), else 0 (a noiseless episode is the object itself)."""
+    """:data:`NOISY_REPLICAS` noise replicas per object where the env's episodes carry sensor noise apart from the
+    object (its ``sensor_noise``), else 0 (a noiseless episode is the object itself)."""
     import gymnasium as gym
 
     env = gym.make(env_id)
     noisy = bool(getattr(env.unwrapped, "sensor_noise", False))
     env.close()
-    return 4 if noisy else 0
+    return NOISY_REPLICAS if noisy else 0
 
 
 def oracle(env_id: str, seeds: list[int], options_list: list | None, popsize: int, generations: int,
@@ -218,7 +225,7 @@ class Args:
     switch_range: tuple[float, float] = (0.02, 0.8)
     """switch time range as fractions of the episode: LOW HIGH"""
     noise_replicas: Annotated[int, at_least(0)] | None = None
-    """search each object on this many other sensor-noise realizations of it (default: 4 where the env has
+    """search each object on this many other sensor-noise realizations of it (default: 16 where the env has
     sensor noise, else 0 = the object's own episode)"""
 
 

@@ -167,7 +167,7 @@ def test_oracle_searches_a_noisy_env_on_other_noise_realizations_of_each_object(
     from eval.tune import evaluate
 
     env_id = "impedance_envs/GripperPosition-v0"
-    assert default_replicas(env_id) == 4 and default_replicas("impedance_envs/GripperGrasp-v0") == 0
+    assert default_replicas(env_id) == 16 and default_replicas("impedance_envs/GripperGrasp-v0") == 0
     assert replica_options(5, {"target": (-0.01, 0.01)}, 2) == [
         {"target": (-0.01, 0.01), "noise_seed": 320}, {"target": (-0.01, 0.01), "noise_seed": 321}]
     seeds = [5_000_000, 5_000_001]

@@ -200,14 +200,16 @@ class GripperPositionEnv(GripperEnv):
     settled; clipped to 1000 /s) [1/s]; ``diverged``; ``success`` = settled within ``success_settle_time``
     (0.15 s) and chatter <= ``success_chatter`` (20 /s). Calibration: with 0.1 s a per-object oracle
     (``eval.oracle``) succeeded on 17 of 20 training targets, the long moves needing longer at a chatter-free
-    gain; with 0.15 s, searched on 4 other noise realizations of each target (the oracle knows the targets,
-    not the noise), its constant schedules succeed on 17 of 20 training and 15 of 20 held-out targets, its
-    two-phase ones on 17 of 20 and 17 of 20 (``eval/reports/GripperPosition-v0``; 20, 16, 16 and 18 of 20 in
-    the search before each object's CMA-ES had a generator of its own: the rates move by a few targets with the
-    search's random stream, short of the 90 % aimed at), the tuned constant action
-    on 88 % of 24 training targets and the analog baseline on none (its high-gain hold chatters at ~130 /s).
-    Success thresholds a chatter count that depends on the noise realization: the same gains on the same
-    targets can pass with one and fail with another, which is why the oracle's held-out rates are below 100 %.
+    gain; with 0.15 s, searched on 16 other noise realizations of each target (the oracle knows the targets,
+    not the noise), its constant schedules succeed on 20 of 20 training and 14 of 20 held-out targets, its
+    two-phase ones on 20 of 20 and 18 of 20 (``eval/reports/GripperPosition-v0``: 95 % of the 40 targets
+    two-phase), the tuned constant action on 88 % of 24 training targets and the analog baseline on none (its
+    high-gain hold chatters at ~130 /s). Success thresholds a chatter count that depends on the noise realization:
+    the same gains on the same targets can pass with one and fail with another. Searched on 4 realizations the
+    oracle chose gains nearer the bound: the schedules that failed 3 of the 20 training targets' own episodes (17
+    of 20 constant and two-phase) had passed 3-4 of those 4 (and pass 11-16 of 16 others). Of the held-out failures on 16, four (constant) are targets on
+    which the search found no constant gains that pass most realizations (search composites 0.97-1.89), two
+    (constant and two-phase) pass most and fail their own episode's count (20.8 and 28.8 /s).
     A diverged episode never settles (settle_time inf) and scores final_position_error 3.8 cm (the travel),
     overshoot 2 and chatter 1000 /s, no success.
 
