@@ -2,14 +2,17 @@
 
     PYTHONPATH=. NUMBA_NUM_THREADS=2 python agents/zoo/GripperGrasp-v0/probes/delayed_identification.py   # ~2 min
     (after command_hlw12.txt for seed 0: runs/hlw12_s0/policy.json)
+    PYTHONPATH=. python agents/zoo/GripperGrasp-v0/probes/delayed_identification.py \\
+        --policy agents/zoo/GripperGrasp-v0/hold_lookup_policy.json --out delayed_identification_hle8.json   # HLE8
 
 Recipe HLW12's estimate misses mostly the radius (``estimator_data.py``: with the true radius in the key the pooled
 headroom rises by ~0.04, with the true stiffness not at all): at the policy's switch (20 ms after the detection)
 the first finger has touched, the other often not -- the ball lies off centre by up to 1 cm, so the measured width
 holds the radius plus an unknown offset until the second touch, tens of ms later. A policy could look the hold up
-again then. Its best case is measured here: recipe HLW12 seed 0 holds with its own choice from its switch ``s``,
-and from ``s + D`` with the hold its rule picks for the TRUE parameters (privileged; eval.tune's ``phases``
-schedule), for several delays D, on the first 50 objects of the probes' development set (12,600,000+) and of the
+again then. Its best case is measured here: the policy (``--policy``; recipe HLW12 seed 0) holds with its own
+choice from its switch ``s``, and from ``s + D`` with the hold its rule picks for the TRUE parameters (privileged;
+eval.tune's ``phases`` schedule), for several delays D, on the first 50 objects of the probes' development set
+(12,600,000+) and of the
 four evaluation sets (12,800,000+ ... 13,100,000+); headroom against analog and the two-phase oracle of each set's
 committed oracle subset, pooled over the four. D = 0 is the true parameters from the switch on. Also, on the
 development set's stiff balls (k > 10^4.5 N/m, where the squeeze hardly compresses the ball): the measured width at
@@ -19,6 +22,7 @@ within 0.2 mm of the diameter (the second finger's touch). Writes ``delayed_iden
 
 from __future__ import annotations
 
+import argparse
 import json
 import sys
 from pathlib import Path
@@ -57,12 +61,17 @@ def second_touch(seeds: list[int], first: np.ndarray, truth: np.ndarray, d: dict
             "steps_to_second_touch": later}
 
 
-def main() -> None:
-    if not POLICY.is_file():
-        raise SystemExit(f"{POLICY}: missing; run command_hlw12.txt for seed 0 first")
+def main(argv=None) -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--policy", type=Path, default=POLICY,
+                   help="the fitted hold_lookup policy (default: recipe HLW12 seed 0's)")
+    p.add_argument("--out", default="delayed_identification.json", help="the output's name, beside this file")
+    args = p.parse_args(argv)
+    if not args.policy.is_file():
+        raise SystemExit(f"{args.policy}: missing; run its recipe's command (e.g. command_hlw12.txt) for seed 0 first")
     period, _ = env_timing(ENV)
     force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
-    d = hl.load_fitted(POLICY)
+    d = hl.load_fitted(args.policy)
     keys, holds, nbr, cost = hl.table_arrays(d)
     steps_total = gym.spec(ENV).max_episode_steps
 
@@ -102,7 +111,7 @@ def main() -> None:
         out[str(base)] = set_headroom(base, comps, pooled)
         print(base, out[str(base)], flush=True)
     out["pooled over the four evaluation sets"] = pooled_headroom(pooled)
-    (HERE / "delayed_identification.json").write_text(json.dumps(out, indent=1))
+    (HERE / args.out).write_text(json.dumps(out, indent=1))
     print(json.dumps(out, indent=1))
 
 
