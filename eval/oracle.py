@@ -15,8 +15,8 @@ itself, the GripperPosition oracle fitted that episode's noise: on 200 objects 7
 beat tuned by 0.64 in composite on their own episodes and by 0.13-0.17 on the same objects under two other noise
 realizations. On 4 realizations, the default until 2026-12-25, it still chose schedules at the edge of the
 success's chatter bound: on the 20 training targets of ``eval/reports/GripperPosition-v0`` 3 of the 20 own episodes
-failed (chatter 20.6-29.1 /s against 20 /s) with schedules that had passed 3-4 of the 4 (11-16 of 16 others); on
-16, 20 of 20 succeed.)
+failed (chatter 20.6-29.1 /s against 20 /s) with schedules that had passed 3-4 of the 4 (11-16 of 16, those 4
+among them); on 16, 20 of 20 succeed.)
 
 * ``constant``: one action for the whole episode; start point the shipped tuned action (``eval.tune``), and the
   analog and tuned actions are candidates too (never worse than either on that object);

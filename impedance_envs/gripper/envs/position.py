@@ -207,7 +207,7 @@ class GripperPositionEnv(GripperEnv):
     high-gain hold chatters at ~130 /s). Success thresholds a chatter count that depends on the noise realization:
     the same gains on the same targets can pass with one and fail with another. Searched on 4 realizations the
     oracle chose gains nearer the bound: the schedules that failed 3 of the 20 training targets' own episodes (17
-    of 20 constant and two-phase) had passed 3-4 of those 4 (and pass 11-16 of 16 others). Of the held-out
+    of 20 constant and two-phase) had passed 3-4 of those 4 (11-16 of 16, those 4 among them). Of the held-out
     failures on 16, four (constant) are targets on which the search found no constant gains that pass most
     realizations (search composites 0.97-1.89), two (constant and two-phase) pass most and fail their own
     episode's count (20.8 and 28.8 /s).
