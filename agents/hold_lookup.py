@@ -250,6 +250,19 @@ def table_arrays(d: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, np
             np.array(t["costs"], dtype=float))
 
 
+def lookup_hold(table: tuple, est: np.ndarray, k: int, rule: str) -> np.ndarray:
+    """The hold action (float64) the ``rule`` takes from a fitted policy's ``table`` (:func:`table_arrays`) for the
+    estimated parameters ``est``: ``mean``, the mean of the k nearest training objects' holds; ``robust`` /
+    ``wide``, :func:`robust_choice` among the k nearest (stable order). What :class:`HoldLookupPolicy` plays and the
+    probes replay."""
+    keys, holds, nbr, cost = table
+    dist = np.linalg.norm(keys - est, axis=1)
+    if rule in COST_RULES:
+        near = np.argsort(dist, kind="stable")[:k]
+        return holds[robust_choice(near, nbr, cost, wide=rule == "wide")]
+    return holds[np.argsort(dist)[:k]].mean(axis=0)
+
+
 class HoldLookupPolicy:
     """Plays a fitted ``hold_lookup`` JSON (module docstring) with SB3's ``predict`` signature, for one env (an
     observation of shape (20,) or (1, 20)); its state is the episode's observation history, reset by
@@ -281,7 +294,7 @@ class HoldLookupPolicy:
         self._space = chain[0].action_space if chain else env.action_space
         self.period = float(env.unwrapped.core.period)
         self.force_per_amp = float(env.unwrapped.params.force_per_amp)
-        self.table_keys, self.table_holds, self.neighbours, self.costs = table_arrays(d)
+        self.table = table_arrays(d)  # (keys, holds, neighbours, costs)
         self.rule = d.get("rule", "mean")  # the files of recipe HL2048 have no rule field: the mean
         self.begin_episode(None, None)
 
@@ -318,13 +331,7 @@ class HoldLookupPolicy:
             trace = np.stack(self.history)
             q = window_features(trace, self.detected - 1, w, self.period, self.force_per_amp)
             est = mlp_predict(d["mlp"], q)[0]
-            if self.rule in COST_RULES:
-                near = np.argsort(np.linalg.norm(self.table_keys - est, axis=1), kind="stable")[:d["k"]]
-                j = robust_choice(near, self.neighbours, self.costs, wide=self.rule == "wide")
-                self.hold = self.table_holds[j].astype(np.float32)
-            else:
-                near = np.argsort(np.linalg.norm(self.table_keys - est, axis=1))[:d["k"]]
-                self.hold = self.table_holds[near].mean(axis=0).astype(np.float32)
+            self.hold = lookup_hold(self.table, est, d["k"], self.rule).astype(np.float32)
         return (self.hold if self.hold is not None else approach), state
 
 

@@ -72,12 +72,11 @@ def main(argv=None) -> None:
     period, _ = env_timing(ENV)
     force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
     d = hl.load_fitted(args.policy)
-    keys, holds, nbr, cost = hl.table_arrays(d)
+    table = hl.table_arrays(d)
     steps_total = gym.spec(ENV).max_episode_steps
 
     def pick(key):
-        near = np.argsort(np.linalg.norm(keys - key, axis=1), kind="stable")[:d["k"]]
-        return [float(v) for v in holds[hl.robust_choice(near, nbr, cost, wide=d.get("rule") == "wide")]]
+        return [float(v) for v in hl.lookup_hold(table, key, d["k"], d.get("rule", "mean"))]
 
     out, pooled = {}, {"analog": [], "oracle": []}
     for base in (12_600_000, *SETS):

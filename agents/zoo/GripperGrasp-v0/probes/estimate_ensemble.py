@@ -72,7 +72,7 @@ def main() -> None:
     period, _ = env_timing(ENV)
     ds = [hl.load_fitted(p) for p in POLICIES]
     d = ds[0]
-    keys, holds, nbr, cost = hl.table_arrays(d)
+    table = hl.table_arrays(d)
     force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
     variants = {"seed 0": [0], "seed 1": [1], "seed 2": [2], "mean of the three estimates": [0, 1, 2]}
     out, pooled = {}, {}
@@ -87,8 +87,7 @@ def main() -> None:
         for name, members in variants.items():
             def choose(o, members=members, feats=feats):
                 est = np.mean([hl.mlp_predict(ds[m]["mlp"], feats[o])[0] for m in members], axis=0)
-                near = np.argsort(np.linalg.norm(keys - est, axis=1), kind="stable")[:d["k"]]
-                return holds[hl.robust_choice(near, nbr, cost)]
+                return hl.lookup_hold(table, est, d["k"], d.get("rule", "mean"))
             scheds = [constant(first[o]) if steps[o] is None else two_phase(first[o], choose(o), steps[o], period)
                       for o in range(len(seeds))]
             comps[name] = [m["composite"] for m in evaluate(ENV, list(zip(scheds, seeds, strict=True)))]

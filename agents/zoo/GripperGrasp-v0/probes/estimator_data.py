@@ -66,7 +66,7 @@ def main(argv=None) -> None:
     period, _ = env_timing(ENV)
     force_per_amp = float(gym.make(ENV).unwrapped.params.force_per_amp)
     d = hl.load_fitted(POLICY)
-    keys, holds, nbr, cost = hl.table_arrays(d)
+    table = hl.table_arrays(d)
     _, seeds, first, _ = hl.training_objects([ROOT / f for f in d["training"]["files"]])
 
     t0 = time.time()
@@ -102,8 +102,7 @@ def main(argv=None) -> None:
                 est = hl.mlp_predict(mlp, fe[o])[0]
                 errs.setdefault(name, []).append(est - truth[o])
                 est[list(true_cols)] = truth[o][list(true_cols)]
-                near = np.argsort(np.linalg.norm(keys - est, axis=1), kind="stable")[:d["k"]]
-                return holds[hl.robust_choice(near, nbr, cost, wide=d.get("rule") == "wide")]
+                return hl.lookup_hold(table, est, d["k"], d.get("rule", "mean"))
             scheds = [constant(fa[o]) if st[o] is None else two_phase(fa[o], choose(o), st[o], period)
                       for o in range(len(sd))]
             comps[name] = [m["composite"] for m in evaluate(ENV, list(zip(scheds, sd, strict=True)))]

@@ -41,7 +41,7 @@ SCALE = 0.5
 
 def prepare(seeds: list[int], d: dict, period: float, force_per_amp: float) -> list[tuple]:
     """Per object (seed, approach action, policy step or None, estimate, looked-up hold), as the policy plays it."""
-    keys, holds, nbr, cost = hl.table_arrays(d)
+    table = hl.table_arrays(d)
     thr, w = d["detector"]["threshold"], d["window"]
     first = hl.approach_actions(seeds)
     trace = hl.constant_action_traces(seeds, first)
@@ -52,8 +52,7 @@ def prepare(seeds: list[int], d: dict, period: float, force_per_amp: float) -> l
             out.append((sd, first[o], None, None, None))
             continue
         est = hl.mlp_predict(d["mlp"], hl.window_features(trace[o], s - 1 - w, w, period, force_per_amp))[0]
-        near = np.argsort(np.linalg.norm(keys - est, axis=1), kind="stable")[:d["k"]]
-        out.append((sd, first[o], s, est, holds[hl.robust_choice(near, nbr, cost, wide=d.get("rule") == "wide")]))
+        out.append((sd, first[o], s, est, hl.lookup_hold(table, est, d["k"], d.get("rule", "mean"))))
     return out
 
 

@@ -42,7 +42,7 @@ def main() -> None:
     period, _ = env_timing(hl.ENV)
     force_per_amp = float(gym.make(hl.ENV).unwrapped.params.force_per_amp)
     d = hl.load_fitted(POLICY)
-    keys, holds, nbr, cost = hl.table_arrays(d)
+    table = hl.table_arrays(d)
     thr, w0 = d["detector"]["threshold"], d["window"]
     tuned = np.array(tuned_values(hl.ENV)["action"], dtype=np.float64)
     out, pooled = {"policy": str(POLICY.relative_to(HERE.parents[3]))}, {"analog": [], "oracle": []}
@@ -56,8 +56,7 @@ def main() -> None:
             s = hl.policy_step(trace[o], thr, w0)
             if s is not None:
                 est = hl.mlp_predict(d["mlp"], hl.window_features(trace[o], s - 1 - w0, w0, period, force_per_amp))[0]
-                near = np.argsort(np.linalg.norm(keys - est, axis=1), kind="stable")[:d["k"]]
-                own[o] = holds[hl.robust_choice(near, nbr, cost, wide=d.get("rule") == "wide")]
+                own[o] = hl.lookup_hold(table, est, d["k"], d.get("rule", "mean"))
         comps = {}
         for w in WINDOWS:
             steps = [hl.policy_step(trace[o], thr, w) for o in range(len(seeds))]
