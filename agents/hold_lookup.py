@@ -20,8 +20,12 @@ switches). The table's hold actions are the hold oracle's (``agents/zoo/GripperG
 constant hold per training object, searched on that very object; ``probes/policy_step_holds.py``: the same with the
 switch at the policy's step); the MLP is fitted on the training objects' true parameters, and with
 ``--estimator-objects N`` on N more objects' (reset seeds 30,000,000 on: an approach episode each, no hold search).
-Nothing privileged is used at play time: the policy sees the env's observations only. The probes that led here: the
-zoo README, "What it takes to get there".
+With ``--second-delay D`` (recipe HLS60) the hold is looked up once more, D steps after the switch, for a second MLP's
+estimate from the first window's features and those of the ``--second-window`` observations ending then (the
+second finger's touch shows the radius the first window confuses with the ball's position; the MLP is fitted on the
+same objects, played as the policy plays them, :func:`second_samples`). Nothing privileged is used at play time: the
+policy sees the env's observations only. The probes that led here: the zoo README, "What it takes to get there"
+and "Probe: a second look-up".
 
 The fitted policy is one JSON file (``kind: hold_lookup``): what :class:`HoldLookupPolicy` plays and
 ``eval.compare --policies <file>`` loads.
@@ -155,6 +159,37 @@ def policy_step(obs: np.ndarray, threshold: float, window: int) -> int | None:
     the window, :func:`detected_step` + 1 + ``window``); None if it never holds (no detection, or too late)."""
     c = detected_step(obs, threshold)
     return None if c is None or c + 1 + window >= obs.shape[0] else c + 1 + window
+
+
+def played_traces(seeds: list[int], first: np.ndarray, holds: list, steps: list) -> np.ndarray:
+    """(n, steps, obs) observations of each object played with its approach action ``first[o]`` until step
+    ``steps[o]`` and ``holds[o]`` from then on (the approach throughout where ``steps[o]`` is None; one batched env,
+    as :func:`constant_action_traces`)."""
+    spec = gym.spec(ENV)
+    n = len(seeds)
+    a1 = np.asarray(first, np.float32)
+    a2 = np.array([a1[i] if steps[i] is None else holds[i] for i in range(n)], np.float32)
+    at = np.array([spec.max_episode_steps if steps[i] is None else steps[i] for i in range(n)])
+    venv = gym.make_vec(ENV, num_envs=n, vectorization_mode="vector_entry_point")
+    obs, _ = venv.reset(seed=[int(s) for s in seeds])
+    trace = [obs]
+    for t in range(spec.max_episode_steps - 1):
+        obs, *_ = venv.step(np.where((t >= at)[:, None], a2, a1))
+        trace.append(obs)
+    venv.close()
+    return np.stack(trace, axis=1)
+
+
+def second_features(obs: np.ndarray, s: int, q1: np.ndarray, delay: int, window: int, force_per_amp: float,
+                    c: int) -> np.ndarray | None:
+    """Features of the second look-up ``delay`` steps after the switch ``s``: the first window's ``q1`` and the
+    sensor entries of the ``window`` observations ending at index s + delay of the trace ``obs``, with their squeeze
+    stiffness against the detection's observation ``c``. None if the trace is too short."""
+    end = s + delay
+    if end >= obs.shape[0]:
+        return None
+    squeeze = [v for j in range(end - window + 1, end + 1) for v in squeeze_stiffness(obs, c, j, force_per_amp)]
+    return np.r_[q1, obs[end - window + 1:end + 1, ENTRIES].ravel(), squeeze]
 
 
 def hold_schedule(approach, hold, step: int, period: float) -> dict:
@@ -299,7 +334,7 @@ class HoldLookupPolicy:
         self.begin_episode(None, None)
 
     def begin_episode(self, seed, options) -> None:
-        self.history, self.detected, self.hold = [], None, None
+        self.history, self.detected, self.hold, self.switch, self.q1 = [], None, None, None, None
         for w in self._obs_wrappers:
             if hasattr(w, "_peak"):
                 w._peak = None  # ObservationPeak's running peak restarts at a reset
@@ -332,6 +367,12 @@ class HoldLookupPolicy:
             q = window_features(trace, self.detected - 1, w, self.period, self.force_per_amp)
             est = mlp_predict(d["mlp"], q)[0]
             self.hold = lookup_hold(self.table, est, d["k"], self.rule).astype(np.float32)
+            self.switch, self.q1 = t, q
+        second = d.get("second")
+        if second is not None and self.switch is not None and t == self.switch + second["delay"]:
+            q2 = second_features(np.stack(self.history), self.switch, self.q1, second["delay"], second["window"],
+                                 self.force_per_amp, self.detected - 1)
+            self.hold = lookup_hold(self.table, mlp_predict(second["mlp"], q2)[0], d["k"], self.rule).astype(np.float32)
         return (self.hold if self.hold is not None else approach), state
 
 
@@ -400,15 +441,45 @@ def mlp_samples(seeds: list[int], actions: np.ndarray, threshold: float, window:
     return np.array(xs), object_parameters([seeds[o] for o in used]), used
 
 
+def second_samples(seeds: list[int], actions: np.ndarray, policy: dict, delay: int, window2: int, period: float,
+                   force_per_amp: float, chunk: int = 4096) -> tuple[np.ndarray, list[int]]:
+    """(second look-up features, indices into ``seeds``) of the objects ``policy`` (a fitted JSON without its second
+    stage) holds, each played as it plays them: the approach, the detection, the first estimate's hold from the
+    switch (one batched env per ``chunk``), the features ``delay`` steps after the switch (:func:`second_features`)."""
+    thr, w = policy["detector"]["threshold"], policy["window"]
+    table = table_arrays(policy)
+    xs, used = [], []
+    for lo in range(0, len(seeds), chunk):
+        sd, act = seeds[lo:lo + chunk], actions[lo:lo + chunk]
+        trace = constant_action_traces(sd, act)
+        steps = [policy_step(trace[o], thr, w) for o in range(len(sd))]
+        q1 = [None if s is None else window_features(trace[o], s - 1 - w, w, period, force_per_amp)
+              for o, s in enumerate(steps)]
+        holds = [None if q is None else lookup_hold(table, mlp_predict(policy["mlp"], q)[0], policy["k"],
+                                                    policy.get("rule", "mean")) for q in q1]
+        del trace
+        played = played_traces(sd, act, holds, steps)
+        for o, s in enumerate(steps):
+            q = None if s is None else second_features(played[o], s, q1[o], delay, window2, force_per_amp, s - 1 - w)
+            if q is not None:
+                xs.append(q)
+                used.append(lo + o)
+    return np.array(xs), used
+
+
 def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, threshold: float = 0.055,
-        rule: str = "mean", m: int = 24, estimator_objects: int = 0) -> dict:
+        rule: str = "mean", m: int = 24, estimator_objects: int = 0, second_delay: int = 0,
+        second_window: int = 20) -> dict:
     """Fit a ``hold_lookup`` policy on hold-oracle training files (``hold_lookup.py --train N [--first-seed F]``:
     per object its seed and the schedule, approach ``action1`` and hold ``action2``; several files are joined):
     the approach episodes replayed (one batched env), the detection and window features per object, the MLP on
     the true parameters, the table of (true parameters, hold action); for ``rule`` ``robust`` or ``wide`` the cost table
     of each object's ``m`` nearest (:func:`cost_table`; minutes). ``estimator_objects``: that many more objects (reset
     seeds ESTIMATOR_SEED on, :func:`approach_actions`) train the MLP beside the table's (an identifier needs only
-    an object's approach episode and its true parameters, not its hold-oracle search)."""
+    an object's approach episode and its true parameters, not its hold-oracle search). ``second_delay`` > 0: a second
+    MLP, on the first window's features and those of the ``second_window`` observations ending ``second_delay`` steps
+    after the switch, fitted on the same objects played as the policy plays them (:func:`second_samples`); the
+    policy looks the hold up again for its estimate then (the module docstring)."""
     if rule not in RULES:
         raise ValueError(f"rule must be one of {RULES}, got {rule!r}")
     from eval.tune import env_timing
@@ -424,7 +495,8 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
     extra = {}
     if estimator_objects > 0:
         e_seeds = list(range(ESTIMATOR_SEED, ESTIMATOR_SEED + estimator_objects))
-        xe, ye, e_used = mlp_samples(e_seeds, approach_actions(e_seeds), threshold, window, period, force_per_amp)
+        e_first = approach_actions(e_seeds)
+        xe, ye, e_used = mlp_samples(e_seeds, e_first, threshold, window, period, force_per_amp)
         x, y = np.vstack([x, xe]), np.vstack([y, ye])
         extra = {"estimator_objects": estimator_objects, "estimator_seeds": [e_seeds[0], e_seeds[-1]],
                  "estimator_samples": len(e_used)}
@@ -435,12 +507,22 @@ def fit(train_json: Path | list[Path], seed: int, window: int = 20, k: int = 5, 
         steps = [policy_step(trace[o], threshold, window) for o in range(len(seeds))]
         nbr, cost = cost_table(seeds, first, np.asarray(holds), labels, steps, m, period)
         table.update(neighbours=nbr.tolist(), costs=[[None if np.isnan(v) else float(v) for v in r] for r in cost])
-    return {"kind": KIND, "format": FORMAT, "env": ENV, "approach_model": APPROACH_MODEL,
-            "detector": {"signal": "|I1| + |I2| (observation units)", "threshold": threshold, "from_step": DETECT_FROM},
-            "window": window, "k": k, **({"rule": rule} if rule != "mean" else {}),  # (HL2048's files: no field)
-            "parameters": [FEATURE_NAMES[c] for c in PARAMETER_COLUMNS], "mlp": mlp, "table": table,
-            "training": {"files": [str(f) for f in files], "objects": len(objs), "mlp_samples": len(used),
-                         "seeds": [min(seeds), max(seeds)], **extra}}
+    d = {"kind": KIND, "format": FORMAT, "env": ENV, "approach_model": APPROACH_MODEL,
+         "detector": {"signal": "|I1| + |I2| (observation units)", "threshold": threshold, "from_step": DETECT_FROM},
+         "window": window, "k": k, **({"rule": rule} if rule != "mean" else {}),  # (HL2048's files: no field)
+         "parameters": [FEATURE_NAMES[c] for c in PARAMETER_COLUMNS], "mlp": mlp, "table": table,
+         "training": {"files": [str(f) for f in files], "objects": len(objs), "mlp_samples": len(used),
+                      "seeds": [min(seeds), max(seeds)], **extra}}
+    if second_delay > 0:
+        all_seeds, all_first = list(seeds), first
+        if estimator_objects > 0:
+            all_seeds += e_seeds
+            all_first = np.vstack([first, e_first])
+        x2, used2 = second_samples(all_seeds, all_first, d, second_delay, second_window, period, force_per_amp)
+        labels2 = object_parameters([all_seeds[o] for o in used2])
+        d["second"] = {"delay": second_delay, "window": second_window, "mlp": fit_mlp(x2, labels2, seed),
+                       "samples": len(used2)}
+    return d
 
 
 @dataclass
@@ -466,6 +548,10 @@ class Args:
     """rules robust and wide: the neighbours per training object in the cost table"""
     estimator_objects: Annotated[int, at_least(0)] = 0
     """more objects (reset seeds 30,000,000 on) whose approach episodes train the MLP only"""
+    second_delay: Annotated[int, at_least(0)] = 0
+    """steps after the switch at which the hold is looked up again for a second estimate (0: never)"""
+    second_window: Annotated[int, at_least(1)] = 20
+    """observations ending at the second look-up its MLP adds to the first window's features"""
 
 
 def run(a: Args) -> None:
@@ -475,7 +561,8 @@ def run(a: Args) -> None:
     if not a.threshold > 0:
         raise UsageError(f"--threshold: must be > 0, got {a.threshold!r}")
     with blame("train"):
-        d = fit([Path(f) for f in a.train], a.seed, a.window, a.k, a.threshold, a.rule, a.m, a.estimator_objects)
+        d = fit([Path(f) for f in a.train], a.seed, a.window, a.k, a.threshold, a.rule, a.m, a.estimator_objects,
+                a.second_delay, a.second_window)
     out = Path(a.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(d))

@@ -26,7 +26,7 @@ def _fit_24(tmp_path_factory, **kw):
     root = tmp_path_factory.mktemp("hl")
     (root / "train.json").write_text(json.dumps(d))
     path = root / "policy.json"
-    path.write_text(json.dumps(hl.fit(root / "train.json", seed=0, window=5, k=3, **kw)))
+    path.write_text(json.dumps(hl.fit(root / "train.json", seed=0, window=5, **{"k": 3, **kw})))
     return path, d["objects"]
 
 
@@ -213,3 +213,33 @@ def test_the_robust_hold_is_the_choice_among_the_nearest_and_files_are_checked(f
     p.write_text(json.dumps({**d, "table": {**d["table"], "costs": d["table"]["costs"][:3]}}))
     with pytest.raises(ValueError, match="table.costs must be"):
         hl.load_fitted(p)
+
+
+def test_second_look_up_replays_the_fits_samples(tmp_path_factory):
+    """``second_delay``: the hold changes once, ``delay`` steps after the switch, to the table's hold for the second
+    MLP's estimate; the features the policy builds then from its own single-env episode equal the fit's sample of
+    that object (made from batched episodes played the same way), and the first stage is the fit's without it."""
+    base_path, _ = _fit_24(tmp_path_factory, k=1)  # k = 1: the nearest object, so a new estimate moves it
+    path, _ = _fit_24(tmp_path_factory, k=1, second_delay=10, second_window=4)
+    d, base = json.loads(path.read_text()), json.loads(base_path.read_text())
+    assert d["second"]["delay"] == 10 and d["second"]["window"] == 4
+    assert all(d[k] == base[k] for k in base if k != "training")
+    policy = hl.HoldLookupPolicy(path)
+    seeds = list(range(12_600_000, 12_600_006))  # new objects (a training object's nearest is itself, both times)
+    x2, used = hl.second_samples(seeds, hl.approach_actions(seeds), base, 10, 4, policy.period, policy.force_per_amp)
+    changed = 0
+    for o, seed in enumerate(seeds):
+        trace, actions, _ = _play(policy, seed)
+        s, delay = policy.switch, 10
+        if s is None:
+            assert o not in used
+            continue
+        first_hold = hl.lookup_hold(policy.table, hl.mlp_predict(d["mlp"], policy.q1)[0], d["k"], "mean")
+        q2 = hl.second_features(trace, s, policy.q1, delay, 4, policy.force_per_amp, policy.detected - 1)
+        second_hold = hl.lookup_hold(policy.table, hl.mlp_predict(d["second"]["mlp"], q2)[0], d["k"], "mean")
+        np.testing.assert_array_equal(actions[s:s + delay], np.tile(first_hold.astype(np.float32), (delay, 1)))
+        np.testing.assert_array_equal(actions[s + delay:], np.tile(second_hold.astype(np.float32),
+                                                                  (len(actions) - s - delay, 1)))
+        np.testing.assert_array_equal(x2[used.index(o)], q2)
+        changed += not np.array_equal(first_hold, second_hold)
+    assert len(used) >= 4 and changed >= 1
