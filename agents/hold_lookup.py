@@ -402,6 +402,17 @@ def load_fitted(path: Path) -> dict:
             a = np.asarray(d["table"].get(key), dtype=float)
             if a.ndim != 2 or a.shape[0] != len(keys):
                 raise ValueError(f"{path}: table.{key} must be a list of one row per table entry (rule {rule!r})")
+    second = d.get("second")
+    if second is not None:
+        for key in ("delay", "window"):
+            v = second.get(key) if isinstance(second, dict) else None
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ValueError(f"{path}: second.{key} must be an integer >= 1, got {v!r}")
+        if second["window"] > second["delay"] + d["window"]:
+            raise ValueError(f"{path}: second.window ({second['window']}) must be <= second.delay + window "
+                             f"({second['delay'] + d['window']}): it would reach before the detection")
+        if "mlp" not in second:
+            raise ValueError(f"{path}: missing field 'second.mlp'")
     return d
 
 
@@ -441,24 +452,33 @@ def mlp_samples(seeds: list[int], actions: np.ndarray, threshold: float, window:
     return np.array(xs), object_parameters([seeds[o] for o in used]), used
 
 
+def first_stage_play(policy: dict, seeds: list[int], actions: np.ndarray, period: float,
+                     force_per_amp: float) -> tuple[list, list, list, np.ndarray]:
+    """``policy``'s first stage (a fitted JSON) on ``seeds``, their approach actions ``actions``: (switch steps, the
+    first window's features, the holds, the observations of the episodes played with them; None where it never
+    holds). Two batched envs: the approach episodes, then the played ones."""
+    thr, w = policy["detector"]["threshold"], policy["window"]
+    table = table_arrays(policy)
+    trace = constant_action_traces(seeds, actions)
+    steps = [policy_step(trace[o], thr, w) for o in range(len(seeds))]
+    q1 = [None if s is None else window_features(trace[o], s - 1 - w, w, period, force_per_amp)
+          for o, s in enumerate(steps)]
+    holds = [None if q is None else lookup_hold(table, mlp_predict(policy["mlp"], q)[0], policy["k"],
+                                                policy.get("rule", "mean")) for q in q1]
+    del trace
+    return steps, q1, holds, played_traces(seeds, actions, holds, steps)
+
+
 def second_samples(seeds: list[int], actions: np.ndarray, policy: dict, delay: int, window2: int, period: float,
                    force_per_amp: float, chunk: int = 4096) -> tuple[np.ndarray, list[int]]:
     """(second look-up features, indices into ``seeds``) of the objects ``policy`` (a fitted JSON without its second
-    stage) holds, each played as it plays them: the approach, the detection, the first estimate's hold from the
-    switch (one batched env per ``chunk``), the features ``delay`` steps after the switch (:func:`second_features`)."""
-    thr, w = policy["detector"]["threshold"], policy["window"]
-    table = table_arrays(policy)
+    stage) holds, each played as it plays them (:func:`first_stage_play`, per ``chunk`` of objects), the features
+    ``delay`` steps after the switch (:func:`second_features`)."""
+    w = policy["window"]
     xs, used = [], []
     for lo in range(0, len(seeds), chunk):
-        sd, act = seeds[lo:lo + chunk], actions[lo:lo + chunk]
-        trace = constant_action_traces(sd, act)
-        steps = [policy_step(trace[o], thr, w) for o in range(len(sd))]
-        q1 = [None if s is None else window_features(trace[o], s - 1 - w, w, period, force_per_amp)
-              for o, s in enumerate(steps)]
-        holds = [None if q is None else lookup_hold(table, mlp_predict(policy["mlp"], q)[0], policy["k"],
-                                                    policy.get("rule", "mean")) for q in q1]
-        del trace
-        played = played_traces(sd, act, holds, steps)
+        steps, q1, _, played = first_stage_play(policy, seeds[lo:lo + chunk], actions[lo:lo + chunk], period,
+                                                force_per_amp)
         for o, s in enumerate(steps):
             q = None if s is None else second_features(played[o], s, q1[o], delay, window2, force_per_amp, s - 1 - w)
             if q is not None:

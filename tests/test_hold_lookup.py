@@ -132,6 +132,13 @@ def test_bad_files_are_refused_naming_the_field(fitted, tmp_path):
     p.write_text(json.dumps({k: v for k, v in d.items() if k != "mlp"}))
     with pytest.raises(ValueError, match="missing field 'mlp'"):
         hl.load_fitted(p)
+    for second, match in (({"delay": 0, "window": 4, "mlp": d["mlp"]}, "second.delay must be an integer >= 1"),
+                          ({"delay": 2, "window": 2.5, "mlp": d["mlp"]}, "second.window must be an integer"),
+                          ({"delay": 1, "window": 99, "mlp": d["mlp"]}, "second.window .99. must be <="),
+                          ({"delay": 10, "window": 4}, "missing field 'second.mlp'")):
+        p.write_text(json.dumps({**d, "second": second}))
+        with pytest.raises(ValueError, match=match):
+            hl.load_fitted(p)
     with pytest.raises(ValueError, match="plays one env"):
         hl.HoldLookupPolicy(fitted).predict(np.zeros((2, 20), dtype=np.float32))
 

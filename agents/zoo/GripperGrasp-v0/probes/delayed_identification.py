@@ -23,7 +23,6 @@ within 0.2 mm of the diameter (the second finger's touch). Writes ``delayed_iden
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -35,9 +34,9 @@ sys.path.insert(0, str(HERE))
 
 import impedance_envs  # noqa: E402,F401  (registers the ids)
 from agents import hold_lookup as hl  # noqa: E402
-from estimate_ensemble import SETS, pooled_headroom, set_headroom  # noqa: E402
+from estimate_ensemble import SETS, row_composites, set_headroom, write_output  # noqa: E402
 from estimator_data import POLICY, features  # noqa: E402
-from eval.tune import env_timing, evaluate  # noqa: E402
+from eval.tune import env_timing  # noqa: E402
 from hold_oracle import ENV, constant  # noqa: E402
 
 DELAYS = (10, 30, 60, 100, 150)
@@ -104,14 +103,10 @@ def main(argv=None) -> None:
                         sched = {"kind": "phases", "actions": [a0, own, true],
                                  "switch_times": [s * period, min(s + delay, steps_total - 1) * period]}
                 rows.setdefault(name, []).append((sched, sd))
-        names = list(rows)
-        res = evaluate(ENV, [r for n in names for r in rows[n]], chunk=2048)
-        comps = {n: [m["composite"] for m in res[i * 50:(i + 1) * 50]] for i, n in enumerate(names)}
+        comps = row_composites(rows, 50)
         out[str(base)] = set_headroom(base, comps, pooled)
         print(base, out[str(base)], flush=True)
-    out["pooled over the four evaluation sets"] = pooled_headroom(pooled)
-    (HERE / args.out).write_text(json.dumps(out, indent=1))
-    print(json.dumps(out, indent=1))
+    write_output(out, pooled, HERE / args.out)
 
 
 if __name__ == "__main__":

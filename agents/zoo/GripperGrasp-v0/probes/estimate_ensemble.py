@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import sys
+import time
 from pathlib import Path
 
 import gymnasium as gym
@@ -57,6 +58,25 @@ def set_headroom(base: int, comps: dict, pooled: dict) -> dict:
     else:
         a, o_ = reference_composites()
     return {n: round((a - float(np.mean(v))) / (a - o_), 4) for n, v in comps.items()}
+
+
+def row_composites(rows: dict, n: int) -> dict:
+    """Each variant's ``n`` composites: ``rows`` maps a variant to its (schedule, reset seed) rows, all played in one
+    batched evaluation (``eval.tune.evaluate``)."""
+    names = list(rows)
+    res = evaluate(ENV, [r for name in names for r in rows[name]], chunk=2048)
+    return {name: [m["composite"] for m in res[i * n:(i + 1) * n]] for i, name in enumerate(names)}
+
+
+def write_output(out: dict, pooled: dict, path: Path, t0: float | None = None) -> None:
+    """The probe's end: the pooled headroom (when the four evaluation sets ran), the wall time since ``t0`` (if
+    given), ``out`` as JSON to ``path`` and to stdout."""
+    if pooled:
+        out["pooled over the four evaluation sets"] = pooled_headroom(pooled)
+    if t0 is not None:
+        out["wall_s"] = round(time.time() - t0)
+    path.write_text(json.dumps(out, indent=1))
+    print(json.dumps(out, indent=1))
 
 
 def pooled_headroom(pooled: dict) -> dict:

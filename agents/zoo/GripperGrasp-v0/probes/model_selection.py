@@ -21,7 +21,6 @@ the best candidate on the object itself. Writes ``model_selection.json`` beside 
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
@@ -35,7 +34,7 @@ sys.path.insert(0, str(HERE))
 
 import impedance_envs  # noqa: E402,F401  (registers the ids)
 from agents import hold_lookup as hl  # noqa: E402
-from estimate_ensemble import SETS, pooled_headroom, set_headroom  # noqa: E402
+from estimate_ensemble import SETS, row_composites, set_headroom, write_output  # noqa: E402
 from estimator_data import features  # noqa: E402
 from eval.tune import env_timing, evaluate  # noqa: E402
 from hold_oracle import ENV, constant  # noqa: E402
@@ -167,18 +166,12 @@ def main(argv=None) -> None:
             rows["HLE8 (robust rule)"].append((hl.hold_schedule(a0, own, s, period), sd))
             rows["model selection"].append((hl.hold_schedule(a0, pick, s, period), sd))
             rows["best candidate on the object (privileged)"].append((hl.hold_schedule(a0, best, s, period), sd))
-        names = list(rows)
-        res = evaluate(ENV, [r for n in names for r in rows[n]], chunk=2048)
-        comps = {n: [m["composite"] for m in res[i * args.n:(i + 1) * args.n]] for i, n in enumerate(names)}
+        comps = row_composites(rows, args.n)
         if args.n == 50:
             out[str(base)] = set_headroom(base, comps, pooled)
         out[f"{base} composites"] = {n: round(float(np.mean(v)), 4) for n, v in comps.items()}
         print(base, round(time.time() - t0), out.get(str(base)), out[f"{base} composites"], flush=True)
-    if pooled:
-        out["pooled over the four evaluation sets"] = pooled_headroom(pooled)
-    out["wall_s"] = round(time.time() - t0)
-    (HERE / args.out).write_text(json.dumps(out, indent=1))
-    print(json.dumps(out, indent=1))
+    write_output(out, pooled, HERE / args.out, t0)
 
 
 if __name__ == "__main__":
