@@ -1,7 +1,7 @@
 """Probe: the hold chosen by simulating the candidates on objects that reproduce the episode so far.
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=2 python agents/zoo/GripperGrasp-v0/probes/model_selection.py   # ~10 min
-    (after command_hle8.txt for seed 0: runs/hle8_s0/policy.json)
+    PYTHONPATH=. NUMBA_NUM_THREADS=2 python agents/zoo/GripperGrasp-v0/probes/model_selection.py   # ~7 min
+    (403-440 s on an idle core; after command_hle8.txt for seed 0: runs/hle8_s0/policy.json)
 
 HLE8's robust rule picks, among the holds of the k nearest training objects (nearest to the estimate), the one with
 the least mean composite over those k training objects (the cost table). Its largest loss (~0.065 pooled) is the

@@ -1,7 +1,7 @@
 """Probe: a second estimate and look-up once the second finger has touched (not the true parameters).
 
-    PYTHONPATH=. NUMBA_NUM_THREADS=2 python agents/zoo/GripperGrasp-v0/probes/second_lookup.py   # ~10 min
-    (after command_hle8.txt for seed 0: runs/hle8_s0/policy.json)
+    PYTHONPATH=. NUMBA_NUM_THREADS=2 python agents/zoo/GripperGrasp-v0/probes/second_lookup.py   # 6-12 min
+    (361 s alone, 715 s beside another probe; after command_hle8.txt for seed 0: runs/hle8_s0/policy.json)
 
 ``delayed_identification.py --policy <HLE8>`` bounded it: HLE8's hold from its switch, then the rule's hold for the
 TRUE parameters 10 / 30 / 60 ms later, pooled 0.733 / 0.731 / 0.728 against HLE8's 0.717 -- the radius, most of the
