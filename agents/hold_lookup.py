@@ -198,6 +198,13 @@ def hold_schedule(approach, hold, step: int, period: float) -> dict:
             "switch_time": float(step * period)}
 
 
+def played_schedule(approach, hold, step: int | None, period: float) -> dict:
+    """:func:`hold_schedule`, or the approach throughout where ``step`` is None (the policy never holds the object)."""
+    if step is None:
+        return {"kind": "constant", "action": [float(v) for v in approach]}
+    return hold_schedule(approach, hold, step, period)
+
+
 def cost_table(seeds: list[int], approach: np.ndarray, holds: np.ndarray, keys: np.ndarray, steps: list, m: int,
                period: float) -> tuple[np.ndarray, np.ndarray]:
     """(neighbours, costs) of the ``robust`` and ``wide`` rules: per training object ``i`` its ``m`` nearest
@@ -452,11 +459,10 @@ def mlp_samples(seeds: list[int], actions: np.ndarray, threshold: float, window:
     return np.array(xs), object_parameters([seeds[o] for o in used]), used
 
 
-def first_stage_play(policy: dict, seeds: list[int], actions: np.ndarray, period: float,
-                     force_per_amp: float) -> tuple[list, list, list, np.ndarray]:
+def first_stage(policy: dict, seeds: list[int], actions: np.ndarray, period: float,
+                force_per_amp: float) -> tuple[list, list, list]:
     """``policy``'s first stage (a fitted JSON) on ``seeds``, their approach actions ``actions``: (switch steps, the
-    first window's features, the holds, the observations of the episodes played with them; None where it never
-    holds). Two batched envs: the approach episodes, then the played ones."""
+    first window's features, the holds; None where it never holds). One batched env: the approach episodes."""
     thr, w = policy["detector"]["threshold"], policy["window"]
     table = table_arrays(policy)
     trace = constant_action_traces(seeds, actions)
@@ -465,7 +471,13 @@ def first_stage_play(policy: dict, seeds: list[int], actions: np.ndarray, period
           for o, s in enumerate(steps)]
     holds = [None if q is None else lookup_hold(table, mlp_predict(policy["mlp"], q)[0], policy["k"],
                                                 policy.get("rule", "mean")) for q in q1]
-    del trace
+    return steps, q1, holds
+
+
+def first_stage_play(policy: dict, seeds: list[int], actions: np.ndarray, period: float,
+                     force_per_amp: float) -> tuple[list, list, list, np.ndarray]:
+    """:func:`first_stage`, then the observations of the episodes played with its holds (a second batched env)."""
+    steps, q1, holds = first_stage(policy, seeds, actions, period, force_per_amp)
     return steps, q1, holds, played_traces(seeds, actions, holds, steps)
 
 

@@ -28,8 +28,8 @@ sys.path.insert(0, str(HERE))
 import impedance_envs  # noqa: E402,F401  (registers the ids)
 from agents import hold_lookup as hl  # noqa: E402
 from eval.tune import env_timing, evaluate  # noqa: E402
-from hold_oracle import ENV, agent_actions, constant, reference_composites  # noqa: E402
-from robust_lookup import switch_steps, two_phase  # noqa: E402
+from hold_oracle import ENV, agent_actions, reference_composites  # noqa: E402
+from robust_lookup import switch_steps  # noqa: E402
 
 ROOT = HERE.parents[3]
 POLICIES = [ROOT / "runs" / f"hlr5_s{s}" / "policy.json" for s in (0, 1, 2)]
@@ -108,7 +108,7 @@ def main() -> None:
             def choose(o, members=members, feats=feats):
                 est = np.mean([hl.mlp_predict(ds[m]["mlp"], feats[o])[0] for m in members], axis=0)
                 return hl.lookup_hold(table, est, d["k"], d.get("rule", "mean"))
-            scheds = [constant(first[o]) if steps[o] is None else two_phase(first[o], choose(o), steps[o], period)
+            scheds = [hl.played_schedule(first[o], None if steps[o] is None else choose(o), steps[o], period)
                       for o in range(len(seeds))]
             comps[name] = [m["composite"] for m in evaluate(ENV, list(zip(scheds, seeds, strict=True)))]
         out[str(base)] = set_headroom(base, comps, pooled)

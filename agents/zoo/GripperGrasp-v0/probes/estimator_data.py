@@ -35,8 +35,8 @@ import impedance_envs  # noqa: E402,F401  (registers the ids)
 from agents import hold_lookup as hl  # noqa: E402
 from eval.tune import env_timing, evaluate  # noqa: E402
 from estimate_ensemble import SETS, pooled_headroom, set_headroom  # noqa: E402
-from hold_oracle import ENV, agent_actions, constant  # noqa: E402
-from robust_lookup import switch_steps, two_phase  # noqa: E402
+from hold_oracle import ENV, agent_actions  # noqa: E402
+from robust_lookup import switch_steps  # noqa: E402
 
 ROOT = HERE.parents[3]
 POLICY = ROOT / "runs" / "hlw12_s0" / "policy.json"
@@ -103,7 +103,7 @@ def main(argv=None) -> None:
                 errs.setdefault(name, []).append(est - truth[o])
                 est[list(true_cols)] = truth[o][list(true_cols)]
                 return hl.lookup_hold(table, est, d["k"], d.get("rule", "mean"))
-            scheds = [constant(fa[o]) if st[o] is None else two_phase(fa[o], choose(o), st[o], period)
+            scheds = [hl.played_schedule(fa[o], None if st[o] is None else choose(o), st[o], period)
                       for o in range(len(sd))]
             comps[name] = [m["composite"] for m in evaluate(ENV, list(zip(scheds, sd, strict=True)))]
         out[str(base)] = set_headroom(base, comps, pooled)

@@ -31,7 +31,7 @@ import impedance_envs  # noqa: E402,F401  (registers the ids)
 from agents import hold_lookup as hl  # noqa: E402
 from estimate_ensemble import SETS, row_composites, set_headroom, write_output  # noqa: E402
 from eval.tune import env_timing  # noqa: E402
-from hold_oracle import ENV, constant  # noqa: E402
+from hold_oracle import ENV  # noqa: E402
 
 ROOT = HERE.parents[3]
 POLICY = ROOT / "runs" / "hle8_s0" / "policy.json"
@@ -70,7 +70,7 @@ def main(argv=None) -> None:
         rows = {"HLE8": []} | {f"second look-up {D} ms after the switch": [] for D in args.delays}
         for o, s in enumerate(st):
             for name in rows:
-                rows[name].append((constant(f1[o]) if s is None else hl.hold_schedule(f1[o], h1[o], s, period), sd[o]))
+                rows[name].append((hl.played_schedule(f1[o], h1[o], s, period), sd[o]))
             if s is None:
                 continue
             for D in args.delays:
