@@ -1,6 +1,8 @@
 """Probe: the shipped policy (HLE8) with its approach action moved by one constant offset, searched on training objects.
 
     PYTHONPATH=. NUMBA_NUM_THREADS=1 python agents/zoo/GripperGrasp-v0/probes/approach_offset.py   # ~12 min
+    PYTHONPATH=. NUMBA_NUM_THREADS=1 python agents/zoo/GripperGrasp-v0/probes/approach_offset.py --objects 1536 \
+        --generations 12 --out approach_offset_1536.json   # ~25 min
 
 Why: on the 200 objects of 13,300,000+ (``report_hls60/``) most of the gap between HLE8 (composite 2.321) and the
 two-phase oracle (0.918) is the first impact (0.885 against 0.129), and most of that is the stiff objects (log10 k
