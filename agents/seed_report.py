@@ -31,10 +31,21 @@ def _cell(s: dict) -> str:
 
 
 def _headroom(pols: dict, label: str, metric: str) -> float | None:
+    from eval.compare import headroom_value
+
     if "analog" not in pols or "oracle" not in pols:
         return None
-    a, o, v = (pols[x]["summary"].get(metric, {}).get("mean") for x in ("analog", "oracle", label))
-    return None if None in (a, o, v) or abs(a - o) < 1e-12 else (a - v) / (a - o)
+    return headroom_value(*(pols[x]["summary"].get(metric, {}).get("mean") for x in ("analog", "oracle", label)))
+
+
+def _composite_intervals(results: dict) -> dict:
+    """Each policy's composite headroom interval (``eval.compare.headroom_intervals``) where the report holds the
+    episodes' rows, else nothing."""
+    from eval.compare import headroom_intervals
+
+    if not all("rows" in p for p in results["policies"].values()):
+        return {}
+    return {label: row["composite"] for label, row in headroom_intervals(results).items() if "composite" in row}
 
 
 def report(results: dict, seeds: list[str] | None = None) -> str:
@@ -52,14 +63,19 @@ def report(results: dict, seeds: list[str] | None = None) -> str:
         if unknown or not seeds:
             raise ValueError(f"seeds: {unknown or seeds!r} not among the report's agents {agents}")
         agents = list(seeds)
+    ci = _composite_intervals(results)
     lines = [f"{results['n_episodes']} episodes ({results['objects_source']}); mean [95 % interval]; headroom = "
-             "(analog - policy) / (analog - oracle) on the means:", "",
+             "(analog - policy) / (analog - oracle) on the means" + (" (the composite's with its 95 % paired bootstrap "
+             "interval over the objects, eval.compare.headroom_intervals)" if ci else "") + ":", "",
              "| policy | " + " | ".join(metrics) + " | headroom: " + " / ".join(["composite"] + [m for m, _ in checks])
              + " |", "|---|" + "---|" * (len(metrics) + 1)]
     for label, p in pols.items():
         hr = [_headroom(pols, label, m) for m in ["composite"] + [m for m, _ in checks]]
-        lines.append(f"| {label} | " + " | ".join(_cell(p["summary"][m]) for m in metrics) + " | "
-                     + " / ".join("-" if h is None else f"{h:.2f}" for h in hr) + " |")
+        cells = ["-" if h is None else f"{h:.2f}" for h in hr]
+        if hr[0] is not None and label in ci and None not in ci[label]:
+            cells[0] += f" [{ci[label][0]:.2f}, {ci[label][1]:.2f}]"
+        lines.append(f"| {label} | " + " | ".join(_cell(p["summary"][m]) for m in metrics) + " | " + " / ".join(cells)
+                     + " |")
     if agents:
         means = [np.mean([pols[a]["summary"][m]["mean"] for a in agents]) for m in metrics]
         hr = [np.mean([_headroom(pols, a, m) for a in agents]) if "oracle" in pols else None

@@ -331,24 +331,68 @@ GUARD_MARGINS = {r.id: dict(r.guard_margins) for r in ENVS if r.guard_margins}
 COMPOSITE: dict[str, Composite] = {r.id: r.composite for r in ENVS if r.composite is not None}
 
 
+def headroom_value(analog: float | None, oracle: float | None, policy: float | None) -> float | None:
+    """(analog - policy) / (analog - oracle): 1 = as good as the privileged oracle, 0 = no better than analog, < 0
+    worse; None where a value is missing or analog and oracle tie."""
+    if None in (analog, oracle, policy) or abs(analog - oracle) < 1e-12:
+        return None
+    return (analog - policy) / (analog - oracle)
+
+
+def _headroom_names(results: dict, analog: str) -> list[str]:
+    crit = CRITERIA.get(results["env"], {})
+    names = ["composite", "success"] + [m for role in ("primary", "guards") for m, _ in crit.get(role, [])]
+    return [n for n in dict.fromkeys(names) if n in results["policies"][analog]["summary"]]
+
+
 def headroom(results: dict, analog: str = "analog", oracle: str = "oracle") -> dict[str, dict]:
-    """Headroom captured per policy and metric: (analog - policy) / (analog - oracle) on the summary means
-    (1 = as good as the privileged oracle, 0 = no better than analog, < 0 worse); for the composite, the
-    success rate and the metrics of :data:`CRITERIA`. None where analog and oracle tie."""
+    """Headroom captured per policy and metric, :func:`headroom_value` of the summary means; for the composite, the
+    success rate and the metrics of :data:`CRITERIA`."""
     pols = results["policies"]
     if analog not in pols or oracle not in pols:
         return {}
-    crit = CRITERIA.get(results["env"], {})
-    names = ["composite", "success"] + [m for role in ("primary", "guards") for m, _ in crit.get(role, [])]
-    names = [n for n in dict.fromkeys(names) if n in pols[analog]["summary"]]
+    names = _headroom_names(results, analog)
+    return {label: {n: headroom_value(*(pols[x]["summary"][n]["mean"] for x in (analog, oracle, label)))
+                    for n in names}
+            for label in pols if label not in (analog, oracle)}
+
+
+def headroom_intervals(results: dict, analog: str = "analog", oracle: str = "oracle", n_resamples: int = 2000,
+                       seed: int = 0) -> dict[str, dict]:
+    """95 % interval of each :func:`headroom` entry: a paired bootstrap over the objects (``scipy.stats.bootstrap``,
+    percentile method, ``n_resamples``, seeded), analog's, the oracle's and the policy's episodes of one object
+    resampled together (matched by object and episode; an episode where any of the three is not finite is left
+    out). [None, None] where the statistic is undefined (analog and oracle tie) or fewer than 3 episodes remain."""
+    from scipy import stats
+
+    pols = results["policies"]
+    if analog not in pols or oracle not in pols:
+        return {}
+
+    def keyed(label: str) -> dict:
+        return {(r["object"], r["episode"]): r["metrics"] for r in pols[label]["rows"]}
+
+    a_rows, o_rows = keyed(analog), keyed(oracle)
+
+    def ratio(a, o, v, axis=-1):
+        return (a.mean(axis=axis) - v.mean(axis=axis)) / (a.mean(axis=axis) - o.mean(axis=axis))
+
     out = {}
-    for label, _pol in pols.items():
+    for label in pols:
         if label in (analog, oracle):
             continue
-        row = {}
-        for n in names:
-            a, o, v = (pols[x]["summary"][n]["mean"] for x in (analog, oracle, label))
-            row[n] = None if None in (a, o, v) or abs(a - o) < 1e-12 else (a - v) / (a - o)
+        v_rows, row = keyed(label), {}
+        for n in _headroom_names(results, analog):
+            trip = [(a_rows[k].get(n), o_rows[k].get(n), v.get(n)) for k, v in v_rows.items()
+                    if k in a_rows and k in o_rows]
+            x = np.array([t for t in trip if all(e is not None and math.isfinite(e) for e in t)], dtype=float)
+            if len(x) < 3 or abs(x[:, 0].mean() - x[:, 1].mean()) < 1e-12:
+                row[n] = [None, None]
+                continue
+            ci = stats.bootstrap((x[:, 0], x[:, 1], x[:, 2]), ratio, paired=True, vectorized=True,
+                                 n_resamples=n_resamples, method="percentile",
+                                 rng=np.random.default_rng(seed)).confidence_interval
+            row[n] = [float(ci.low), float(ci.high)]
         out[label] = row
     return out
 
@@ -594,6 +638,7 @@ def compare(args: Args) -> dict:
     results["verdict_vs_reference"] = verdicts(args.env, results["paired_vs_reference"])
     results["composite_definition"] = COMPOSITE.get(args.env, (None,))[0]
     results["headroom_captured"] = headroom(results)  # always against analog, whatever the --reference
+    results["headroom_captured_ci95"] = headroom_intervals(results)
     if all(o is not None for o in results["objects"]):  # replayable with --objects <out>/objects.json
         (out / "objects.json").write_text(json.dumps(results["objects"], indent=1, default=_json_default))
     (out / "results.json").write_text(json.dumps(results, indent=1, default=_json_default))
@@ -611,6 +656,14 @@ def _json_default(o):
     if isinstance(o, (np.floating, np.integer)):
         return o.item()
     return str(o)
+
+
+def _headroom_cell(value: float | None, ci: list | None) -> str:
+    if value is None:
+        return "-"
+    if ci is None or None in ci:
+        return f"{value:.3f}"
+    return f"{value:.3f} [{ci[0]:.3f}, {ci[1]:.3f}]"
 
 
 def markdown_summary(results: dict) -> str:
@@ -646,10 +699,13 @@ def markdown_summary(results: dict) -> str:
     hr = results.get("headroom_captured") or {}
     if hr:
         keys = list(next(iter(hr.values())))
+        ci = results.get("headroom_captured_ci95") or {}
         lines += ["", "Headroom captured = (analog - policy) / (analog - oracle), on the means (1 = oracle, "
-                  "0 = analog):", "", "| policy | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
+                  "0 = analog)" + (", [95 % paired bootstrap interval over the objects]" if ci else "") + ":", "",
+                  "| policy | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
         for label, row in hr.items():
-            lines.append(f"| {label} | " + " | ".join("-" if row[k] is None else f"{row[k]:.3f}" for k in keys) + " |")
+            lines.append(f"| {label} | " + " | ".join(_headroom_cell(row[k], ci.get(label, {}).get(k)) for k in keys)
+                         + " |")
     margins = GUARD_MARGINS.get(results["env"])
     if margins and results.get("verdict_vs_reference"):
         lines += ["", "Guards with a non-inferiority margin (worse only beyond it; `eval.compare.GUARD_MARGINS`): "

@@ -152,11 +152,48 @@ def test_compare_replays_the_oracle_and_reports_headroom(tmp_path):
     mean = {label: pols[label]["summary"]["composite"]["mean"] for label in pols}
     expected = (mean["analog"] - mean["tuned"]) / (mean["analog"] - mean["oracle"])
     assert results["headroom_captured"]["tuned"]["composite"] == pytest.approx(expected, rel=1e-12)
+    assert results["headroom_captured_ci95"]["tuned"]["composite"] == [None, None]  # 2 objects: too few to resample
     summary = (tmp_path / "report" / "summary.md").read_text()
     assert "Headroom captured" in summary and "| tuned |" in summary
     with pytest.raises(SystemExit, match="no schedule for seed"):
         compare(Args(env=env_id, policies=["analog", "oracle"], n_objects=1, seed=7, oracle=str(path),
                      plot_objects=0, out=str(tmp_path / "other")))
+
+
+def test_headroom_interval_is_the_paired_bootstrap_over_the_objects():
+    """eval.compare.headroom_intervals against a plain numpy bootstrap of the same statistic with 20,000 resamples
+    (the percentile interval of 2,000 scipy resamples is within Monte-Carlo error of it, a few % of its width: 10 %
+    allowed); the policy's composite is made to follow analog's and the oracle's per object (headroom ~0.6 on every
+    object but for noise), so the interval of resampling the three together is several times narrower than
+    resampling each on its own -- it fails if the objects are not kept together. A tie of analog and oracle has no
+    interval."""
+    from eval.compare import headroom, headroom_intervals, summarize
+
+    rng = np.random.default_rng(1)
+    n = 200
+    analog, oracle = 5.0 + rng.standard_normal(n), 1.0 + 0.5 * rng.standard_normal(n)
+    vals = {"analog": analog, "oracle": oracle, "policy": 0.4 * analog + 0.6 * oracle + 0.1 * rng.standard_normal(n)}
+
+    def results(v):
+        pols = {}
+        for label, x in v.items():
+            rows = [{"object": i, "episode": 0, "metrics": {"composite": float(c)}} for i, c in enumerate(x)]
+            pols[label] = {"rows": rows, "summary": summarize(rows, ["composite"])}
+        return {"env": "impedance_envs/GripperGrasp-v0", "policies": pols}
+
+    r = results(vals)
+    lo, hi = headroom_intervals(r)["policy"]["composite"]
+    idx = np.random.default_rng(2).integers(0, n, (20000, n))
+    a, o, p = (vals[k][idx].mean(axis=1) for k in ("analog", "oracle", "policy"))
+    ref = np.percentile((a - p) / (a - o), [2.5, 97.5])
+    assert (lo, hi) == pytest.approx(tuple(ref), abs=0.1 * (ref[1] - ref[0]))
+    assert lo < headroom(r)["policy"]["composite"] < hi
+    unpaired = [np.random.default_rng(3 + k).integers(0, n, (20000, n)) for k in range(3)]
+    a, o, p = (vals[k][i].mean(axis=1) for k, i in zip(("analog", "oracle", "policy"), unpaired, strict=True))
+    wide = np.percentile((a - p) / (a - o), [2.5, 97.5])
+    assert (wide[1] - wide[0]) > 3.0 * (hi - lo)
+    tie = results({"analog": analog, "oracle": analog, "policy": vals["policy"]})
+    assert headroom_intervals(tie)["policy"]["composite"] == [None, None]
 
 
 def test_oracle_searches_a_noisy_env_on_other_noise_realizations_of_each_object():
